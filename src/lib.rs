@@ -1,0 +1,2 @@
+pub mod fe;
+pub mod io;
