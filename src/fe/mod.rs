@@ -1,8 +1,20 @@
 //! The numeric core: mesh, materials, elements, assembly, loads and solvers. Pure and
 //! synchronous: no I/O, no async, no database.
 
+pub mod assembly;
+pub mod dofs;
 pub mod element;
+pub mod linear;
+pub mod load_curve;
+pub mod loads;
 pub mod material;
 pub mod mesh;
+pub mod model;
 pub mod quadrature;
+pub mod solver;
+pub mod system;
 pub mod tensor;
+pub mod units;
+
+pub use model::{Constraint, Formulation, Model, Pressure, Traction};
+pub use solver::{solve_static, StaticOptions, StaticSolution};

@@ -6,6 +6,7 @@
 //! `det[x1 - x0, x2 - x0, x3 - x0] > 0`, every region has at least one tet.
 
 mod boundary;
+pub mod generate;
 mod quality;
 mod validate;
 

@@ -1,0 +1,116 @@
+//! A breast-shaped test body: a hemi-ellipsoid (the breast) on a rectangular slab (the chest
+//! wall), one structured grid over the slab footprint. The slab occupies `-T <= z <= 0`; the
+//! breast region spans `0 <= z <= max(dome(x, y), skin)` with
+//! `dome = h sqrt(1 - (x/a)^2 - (y/b)^2)`, so a thin layer of breast tissue also covers the
+//! slab outside the dome, as subcutaneous fat does. Axes: x medial–lateral, y
+//! superior–inferior (+up), z anterior (+front). Regions `breast`, `chestwall`; node sets
+//! `posterior` (z = -T) and `nipple` (the apex).
+
+use super::{merge_blocks, nodes_where, structured_block};
+use crate::fe::mesh::Mesh;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BreastOnSlab {
+    /// Semi-axes of the breast footprint (x, y) and its projection h, mm.
+    pub a: f64,
+    pub b: f64,
+    pub h: f64,
+    /// Half-widths of the slab footprint and its thickness, mm.
+    pub half_width: f64,
+    pub half_height: f64,
+    pub thickness: f64,
+    /// Thickness of breast tissue over the slab outside the dome, mm.
+    pub skin: f64,
+    /// Cells across the footprint in x and y (even, so the apex is a node).
+    pub n: usize,
+    /// Cell layers in the slab and in the breast.
+    pub n_slab: usize,
+    pub n_breast: usize,
+}
+
+impl Default for BreastOnSlab {
+    fn default() -> Self {
+        Self {
+            a: 60.0,
+            b: 55.0,
+            h: 50.0,
+            half_width: 80.0,
+            half_height: 75.0,
+            thickness: 20.0,
+            skin: 4.0,
+            n: 10,
+            n_slab: 2,
+            n_breast: 5,
+        }
+    }
+}
+
+impl BreastOnSlab {
+    /// The same body with every cell count multiplied by `k`.
+    pub fn refined(&self, k: usize) -> Self {
+        Self {
+            n: self.n * k,
+            n_slab: self.n_slab * k,
+            n_breast: self.n_breast * k,
+            ..*self
+        }
+    }
+
+    pub fn dome(&self, x: f64, y: f64) -> f64 {
+        let q = 1.0 - (x / self.a).powi(2) - (y / self.b).powi(2);
+        (self.h * q.max(0.0).sqrt()).max(self.skin)
+    }
+}
+
+pub fn breast_on_slab(p: &BreastOnSlab) -> Mesh {
+    let n = p.n + p.n % 2;
+    let xy = |u: f64, v: f64| {
+        (
+            (2.0 * u - 1.0) * p.half_width,
+            (2.0 * v - 1.0) * p.half_height,
+        )
+    };
+    let slab = structured_block(n, n, p.n_slab, |u, v, w| {
+        let (x, y) = xy(u, v);
+        [x, y, -p.thickness * (1.0 - w)]
+    });
+    let breast = structured_block(n, n, p.n_breast, |u, v, w| {
+        let (x, y) = xy(u, v);
+        [x, y, w * p.dome(x, y)]
+    });
+    let n_slab_tets = slab.1.len();
+    let mut mesh = merge_blocks(vec![slab, breast], 1e-6);
+    mesh.regions = vec!["breast".into(), "chestwall".into()];
+    mesh.tet_region = (0..mesh.n_tets())
+        .map(|e| if e < n_slab_tets { 1 } else { 0 })
+        .collect();
+    let posterior = nodes_where(&mesh, |q| (q[2] + p.thickness).abs() < 1e-9);
+    let nipple = nodes_where(&mesh, |q| {
+        q[0].abs() < 1e-9 && q[1].abs() < 1e-9 && (q[2] - p.h).abs() < 1e-9
+    });
+    mesh.node_sets.insert("posterior".into(), posterior);
+    mesh.node_sets.insert("nipple".into(), nipple);
+    mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phantom_is_valid_with_the_expected_volumes() {
+        let p = BreastOnSlab::default();
+        let m = breast_on_slab(&p);
+        assert!(m.validate().is_ok());
+        assert_eq!(m.node_sets["nipple"].len(), 1);
+        let slab = 4.0 * p.half_width * p.half_height * p.thickness;
+        assert!((m.region_volume("chestwall") - slab).abs() < 1e-6 * slab);
+        // breast: hemi-ellipsoid 2/3 pi a b h plus the skin layer, within discretisation error
+        let fine = breast_on_slab(&p.refined(3));
+        let v_coarse = m.region_volume("breast");
+        let v_fine = fine.region_volume("breast");
+        let hemi = 2.0 / 3.0 * std::f64::consts::PI * p.a * p.b * p.h;
+        assert!(v_fine > hemi && v_fine < hemi + 4.0 * p.half_width * p.half_height * p.skin);
+        assert!((v_coarse - v_fine).abs() < 0.1 * v_fine);
+    }
+}

@@ -1,0 +1,91 @@
+//! The boundary-value problem handed to the solver: a validated mesh, one material per
+//! region, the element formulation, constraints and loads.
+
+use super::load_curve::LoadCurve;
+use super::material::Material;
+use super::mesh::Mesh;
+
+/// The element formulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// Plain displacement tet4 (locks for nearly incompressible tissue).
+    Tet4,
+    /// Herrmann / MINI mixed u–p tet with a condensed bubble (locking-free; the default).
+    #[default]
+    Mini,
+}
+
+/// Prescribed displacement of a node set: the components marked in `components` follow
+/// `displacement_mm * curve(t)`; a fixed set has zero displacement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Constraint {
+    pub name: String,
+    pub nodes: Vec<usize>,
+    pub components: [bool; 3],
+    pub displacement_mm: [f64; 3],
+    pub curve: LoadCurve,
+}
+
+impl Constraint {
+    pub fn fixed(name: &str, nodes: Vec<usize>) -> Self {
+        Self {
+            name: name.to_string(),
+            nodes,
+            components: [true; 3],
+            displacement_mm: [0.0; 3],
+            curve: LoadCurve::ramp(),
+        }
+    }
+}
+
+/// Follower pressure (kPa) on outward-oriented surface triangles, `pressure_kpa * curve(t)`,
+/// acting against the current outward normal (positive pushes into the body).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pressure {
+    pub name: String,
+    pub facets: Vec<[usize; 3]>,
+    pub pressure_kpa: f64,
+    pub curve: LoadCurve,
+}
+
+/// Dead traction (kPa, per unit reference area) on surface triangles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Traction {
+    pub name: String,
+    pub facets: Vec<[usize; 3]>,
+    pub traction_kpa: [f64; 3],
+    pub curve: LoadCurve,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub mesh: Mesh,
+    /// One material per mesh region, in the order of `mesh.regions`.
+    pub materials: Vec<Material>,
+    pub formulation: Formulation,
+    /// Gravitational acceleration (m/s^2), scaled by `gravity_curve(t)`.
+    pub gravity_m_s2: [f64; 3],
+    pub gravity_curve: LoadCurve,
+    pub constraints: Vec<Constraint>,
+    pub pressures: Vec<Pressure>,
+    pub tractions: Vec<Traction>,
+}
+
+impl Model {
+    pub fn new(mesh: Mesh, materials: Vec<Material>, formulation: Formulation) -> Self {
+        Self {
+            mesh,
+            materials,
+            formulation,
+            gravity_m_s2: [0.0; 3],
+            gravity_curve: LoadCurve::ramp(),
+            constraints: Vec::new(),
+            pressures: Vec::new(),
+            tractions: Vec::new(),
+        }
+    }
+
+    pub fn material_of(&self, tet: usize) -> &Material {
+        &self.materials[self.mesh.tet_region[tet]]
+    }
+}

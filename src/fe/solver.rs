@@ -1,0 +1,527 @@
+//! The static solver: load stepping in pseudo-time `t` in [0, 1] with adaptive increments and
+//! cut-back, full Newton–Raphson with the consistent tangent and a line search, convergence on
+//! the relative force residual and the relative energy norm (and the volumetric residual of
+//! the mixed element).
+
+use super::element::ElementFailure;
+use super::linear::{Factorization, LinearError, SparseSolver};
+use super::model::{Formulation, Model};
+use super::system::{ElementState, SetupError, System};
+use serde::Serialize;
+use std::time::Instant;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticOptions {
+    /// Initial number of increments: the first increment is `1 / steps`.
+    pub steps: usize,
+    /// Largest increment (default `1 / steps`).
+    pub max_increment: Option<f64>,
+    /// Smallest increment before giving up.
+    pub min_increment: f64,
+    pub max_iterations: usize,
+    /// Force residual relative to the first residual of the increment.
+    pub residual_tol: f64,
+    /// Energy norm `|du . R|` relative to that of the first iteration of the increment.
+    pub energy_tol: f64,
+    pub line_search: bool,
+    /// Residual norm past which an increment is considered diverging (relative to its first).
+    pub divergence_ratio: f64,
+}
+
+impl Default for StaticOptions {
+    fn default() -> Self {
+        Self {
+            steps: 10,
+            max_increment: None,
+            min_increment: 1e-4,
+            max_iterations: 20,
+            residual_tol: 1e-8,
+            energy_tol: 1e-14,
+            line_search: true,
+            divergence_ratio: 1e8,
+        }
+    }
+}
+
+/// One Newton iteration in the solver log.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IterationRecord {
+    /// Increment number (1-based, counting accepted and rejected attempts).
+    pub step: usize,
+    pub iteration: usize,
+    /// Pseudo-time targeted by the increment.
+    pub t: f64,
+    /// Force residual norm relative to the first of the increment.
+    pub residual: f64,
+    /// Absolute force residual norm, mN.
+    pub residual_mn: f64,
+    /// Energy norm of the last correction relative to the first of the increment.
+    pub energy: f64,
+    /// Line-search factor used for the correction that led here.
+    pub line_search: f64,
+    /// Seconds since the solve started.
+    pub seconds: f64,
+}
+
+/// What the observer is told after each iteration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Progress {
+    pub step: usize,
+    pub iteration: usize,
+    pub t: f64,
+    pub residual: f64,
+    /// Fraction of the load path completed (accepted increments), 0..1.
+    pub fraction: f64,
+}
+
+/// Progress reporting and cooperative cancellation.
+pub trait Observer: Sync {
+    fn progress(&self, _p: &Progress) {}
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// An observer that ignores everything.
+pub struct Silent;
+impl Observer for Silent {}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Timings {
+    pub assembly_s: f64,
+    pub factorization_s: f64,
+    pub solve_s: f64,
+    pub total_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct StaticSolution {
+    /// Nodal displacement, mm.
+    pub displacement: Vec<[f64; 3]>,
+    /// Nodal pressure (kPa, mean over regions meeting at the node) for the mixed element.
+    pub pressure: Option<Vec<f64>>,
+    /// Reaction force (mN) summed over each constraint's node set, in model order.
+    pub reactions_mn: Vec<[f64; 3]>,
+    pub log: Vec<IterationRecord>,
+    pub increments: usize,
+    pub cutbacks: usize,
+    pub newton_iterations: usize,
+    pub equations: usize,
+    pub factorization: Factorization,
+    pub timings: Timings,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    #[error("invalid model: {0}")]
+    Setup(#[from] SetupError),
+    #[error("element {element} inverted at t = {t:.4} and the increment could not be cut further")]
+    ElementInversion { element: usize, t: f64 },
+    #[error(
+        "Newton did not converge at t = {t:.4} (increment {dt:.2e}); residual history {history:?}"
+    )]
+    NonConvergence { t: f64, dt: f64, history: Vec<f64> },
+    #[error(transparent)]
+    Linear(#[from] LinearError),
+    #[error("cancelled")]
+    Cancelled,
+}
+
+enum StepFailure {
+    Inversion(usize),
+    NoConvergence(Vec<f64>),
+    Linear(LinearError),
+    Cancelled,
+}
+
+/// Solves the static problem `R(x, t) = 0` from `t = 0` to `t = 1`.
+pub fn solve_static(
+    model: &Model,
+    opts: &StaticOptions,
+    observer: &dyn Observer,
+) -> Result<StaticSolution, SolveError> {
+    let start = Instant::now();
+    let mut sys = System::new(model)?;
+    let kind = match (model.formulation, sys.is_symmetric()) {
+        (_, false) => Factorization::Lu,
+        (Formulation::Tet4, true) => Factorization::Cholesky,
+        (Formulation::Mini, true) => Factorization::Ldlt,
+    };
+    let mut linear = SparseSolver::new(kind);
+    let n_dofs = sys.dofs.n_dofs;
+    let mut x = vec![0.0; n_dofs];
+    let mut state = sys.initial_state();
+    let mut ctx = Newton {
+        residual: vec![0.0; n_dofs],
+        values: vec![0.0; sys.assembler.pattern.nnz()],
+        trial_x: vec![0.0; n_dofs],
+        trial_residual: vec![0.0; n_dofs],
+        trial_values: vec![0.0; sys.assembler.pattern.nnz()],
+        rhs: vec![0.0; sys.dofs.n_eq],
+        timings: Timings::default(),
+        log: Vec::new(),
+        start,
+        volume_ref: 1e-3 * model.mesh.volume()
+            / (sys.dofs.pressure_node.len().max(1) as f64).sqrt(),
+        last_iterations: 0,
+    };
+
+    let dt_max = opts
+        .max_increment
+        .unwrap_or(1.0 / opts.steps.max(1) as f64)
+        .min(1.0);
+    let mut dt = (1.0 / opts.steps.max(1) as f64).min(dt_max);
+    let mut t = 0.0;
+    let mut increments = 0;
+    let mut cutbacks = 0;
+    let mut newton_iterations = 0;
+    let mut attempt = 0;
+    while t < 1.0 - 1e-12 {
+        let t_new = if t + dt > 1.0 - 1e-9 { 1.0 } else { t + dt };
+        attempt += 1;
+        let mut x_trial = x.clone();
+        let mut state_trial = state.clone();
+        match ctx.increment(
+            &mut sys,
+            &mut linear,
+            &mut x_trial,
+            &mut state_trial,
+            t_new,
+            attempt,
+            t,
+            opts,
+            observer,
+        ) {
+            Ok(iters) => {
+                newton_iterations += iters;
+                x = x_trial;
+                state = state_trial;
+                t = t_new;
+                increments += 1;
+                if iters <= 6 {
+                    dt = (dt * 1.5).min(dt_max);
+                }
+                tracing::debug!(t, iters, "increment converged");
+            }
+            Err(fail) => {
+                let dt_failed = t_new - t;
+                newton_iterations += ctx.last_iterations;
+                if let StepFailure::Cancelled = fail {
+                    return Err(SolveError::Cancelled);
+                }
+                if dt_failed * 0.5 < opts.min_increment {
+                    return Err(match fail {
+                        StepFailure::Inversion(element) => {
+                            SolveError::ElementInversion { element, t: t_new }
+                        }
+                        StepFailure::NoConvergence(history) => SolveError::NonConvergence {
+                            t: t_new,
+                            dt: dt_failed,
+                            history,
+                        },
+                        StepFailure::Linear(e) => SolveError::Linear(e),
+                        StepFailure::Cancelled => SolveError::Cancelled,
+                    });
+                }
+                cutbacks += 1;
+                dt = dt_failed * 0.5;
+                tracing::debug!(t = t_new, dt, "increment failed; cutting back");
+            }
+        }
+    }
+
+    // Reactions and outputs at the converged state.
+    let _ = sys.evaluate(&x, &mut state, 1.0, &mut ctx.residual, None);
+    let reactions_mn = model
+        .constraints
+        .iter()
+        .map(|c| {
+            let mut r = [0.0; 3];
+            for &n in &c.nodes {
+                for k in 0..3 {
+                    if c.components[k] {
+                        r[k] += ctx.residual[3 * n + k];
+                    }
+                }
+            }
+            r
+        })
+        .collect();
+    let n_nodes = model.mesh.n_nodes();
+    let displacement = (0..n_nodes)
+        .map(|n| [x[3 * n], x[3 * n + 1], x[3 * n + 2]])
+        .collect();
+    let pressure = (model.formulation == Formulation::Mini).then(|| {
+        let mut p = vec![0.0; n_nodes];
+        let mut c = vec![0usize; n_nodes];
+        for (i, &n) in sys.dofs.pressure_node.iter().enumerate() {
+            p[n] += x[3 * n_nodes + i];
+            c[n] += 1;
+        }
+        p.iter()
+            .zip(&c)
+            .map(|(p, &c)| if c > 0 { p / c as f64 } else { 0.0 })
+            .collect()
+    });
+    ctx.timings.total_s = start.elapsed().as_secs_f64();
+    Ok(StaticSolution {
+        displacement,
+        pressure,
+        reactions_mn,
+        log: ctx.log,
+        increments,
+        cutbacks,
+        newton_iterations,
+        equations: sys.dofs.n_eq,
+        factorization: linear.kind(),
+        timings: ctx.timings,
+    })
+}
+
+struct Newton {
+    residual: Vec<f64>,
+    values: Vec<f64>,
+    trial_x: Vec<f64>,
+    trial_residual: Vec<f64>,
+    trial_values: Vec<f64>,
+    rhs: Vec<f64>,
+    timings: Timings,
+    log: Vec<IterationRecord>,
+    start: Instant,
+    volume_ref: f64,
+    last_iterations: usize,
+}
+
+impl Newton {
+    /// Norms of the free residual: (force, volumetric).
+    fn norms(&self, sys: &System, r: &[f64]) -> (f64, f64) {
+        let mut f = 0.0;
+        let mut v = 0.0;
+        for (d, &q) in sys.dofs.eq.iter().enumerate() {
+            if q != super::dofs::NONE {
+                if sys.dofs.is_displacement_eq[q as usize] {
+                    f += r[d] * r[d];
+                } else {
+                    v += r[d] * r[d];
+                }
+            }
+        }
+        (f.sqrt(), v.sqrt())
+    }
+
+    fn eval_into_trial(
+        &mut self,
+        sys: &mut System,
+        state: &mut ElementState,
+        t: f64,
+    ) -> Result<(), usize> {
+        let t0 = Instant::now();
+        let res = sys.evaluate(
+            &self.trial_x,
+            state,
+            t,
+            &mut self.trial_residual,
+            Some(&mut self.trial_values),
+        );
+        self.timings.assembly_s += t0.elapsed().as_secs_f64();
+        match res {
+            Ok(_) => Ok(()),
+            Err((e, ElementFailure::Inverted { .. })) | Err((e, ElementFailure::Condensation)) => {
+                Err(e)
+            }
+        }
+    }
+
+    /// `du . R` over free unknowns.
+    fn directional(&self, sys: &System, du: &[f64], r: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (d, &q) in sys.dofs.eq.iter().enumerate() {
+            if q != super::dofs::NONE {
+                s += du[q as usize] * r[d];
+            }
+        }
+        s
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn increment(
+        &mut self,
+        sys: &mut System,
+        linear: &mut SparseSolver,
+        x: &mut [f64],
+        state: &mut ElementState,
+        t: f64,
+        step: usize,
+        t_prev: f64,
+        opts: &StaticOptions,
+        observer: &dyn Observer,
+    ) -> Result<usize, StepFailure> {
+        self.last_iterations_reset();
+        let model = sys.model;
+        // Prescribed values at the new time.
+        for c in &model.constraints {
+            let s = c.curve.value(t);
+            for &n in &c.nodes {
+                for k in 0..3 {
+                    if c.components[k] {
+                        x[3 * n + k] = c.displacement_mm[k] * s;
+                    }
+                }
+            }
+        }
+        self.trial_x.copy_from_slice(x);
+        if let Err(e) = self.eval_into_trial(sys, state, t) {
+            return Err(StepFailure::Inversion(e));
+        }
+        std::mem::swap(&mut self.residual, &mut self.trial_residual);
+        std::mem::swap(&mut self.values, &mut self.trial_values);
+        let (f0, _) = self.norms(sys, &self.residual);
+        let force_scale = f0.max(1e-300);
+        let mut history = vec![1.0];
+        let mut energy0 = f64::NAN;
+        let mut energy_rel = f64::INFINITY;
+        let mut eta_used = 1.0;
+        let n_eq = sys.dofs.n_eq;
+        let mut du = vec![0.0; n_eq];
+        for it in 0..=opts.max_iterations {
+            if observer.cancelled() {
+                return Err(StepFailure::Cancelled);
+            }
+            let (f, v) = self.norms(sys, &self.residual);
+            let rel = f / force_scale;
+            if it > 0 {
+                history.push(rel);
+            }
+            self.log.push(IterationRecord {
+                step,
+                iteration: it,
+                t,
+                residual: rel,
+                residual_mn: f,
+                energy: if it == 0 { 1.0 } else { energy_rel },
+                line_search: eta_used,
+                seconds: self.start.elapsed().as_secs_f64(),
+            });
+            observer.progress(&Progress {
+                step,
+                iteration: it,
+                t,
+                residual: rel,
+                fraction: t_prev,
+            });
+            if !rel.is_finite() || rel > opts.divergence_ratio {
+                return Err(StepFailure::NoConvergence(history));
+            }
+            let volume_ok = v <= opts.residual_tol * self.volume_ref;
+            let converged = (f0 == 0.0 && volume_ok)
+                || (it > 0
+                    && rel <= opts.residual_tol
+                    && energy_rel <= opts.energy_tol
+                    && volume_ok)
+                || (it > 0 && f <= 1e-13 * force_scale.max(1.0) && volume_ok);
+            if converged {
+                self.last_iterations = it;
+                return Ok(it);
+            }
+            if it == opts.max_iterations {
+                break;
+            }
+            // Newton correction: K du = -R on free equations.
+            for (d, &q) in sys.dofs.eq.iter().enumerate() {
+                if q != super::dofs::NONE {
+                    self.rhs[q as usize] = -self.residual[d];
+                }
+            }
+            let t0 = Instant::now();
+            linear
+                .factorize(&sys.assembler.pattern, &self.values)
+                .map_err(StepFailure::Linear)?;
+            self.timings.factorization_s += t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            du.copy_from_slice(&self.rhs);
+            linear
+                .solve(&sys.assembler.pattern, &mut du)
+                .map_err(StepFailure::Linear)?;
+            self.timings.solve_s += t0.elapsed().as_secs_f64();
+            let s0 = self.directional(sys, &du, &self.residual);
+            let e = s0.abs();
+            if it == 0 {
+                energy0 = e.max(1e-300);
+            }
+            energy_rel = e / energy0;
+
+            // Line search on s(eta) = du . R(x + eta du).
+            let mut eta = 1.0;
+            let mut best: Option<(f64, f64)> = None; // (eta, |s|)
+            let mut inverted = None;
+            let mut accepted = false;
+            for trial in 0..8 {
+                self.trial_x.copy_from_slice(x);
+                for (d, &q) in sys.dofs.eq.iter().enumerate() {
+                    if q != super::dofs::NONE {
+                        self.trial_x[d] += eta * du[q as usize];
+                    }
+                }
+                let mut st = state.clone();
+                match self.eval_into_trial(sys, &mut st, t) {
+                    Err(e) => {
+                        inverted = Some(e);
+                        eta *= 0.5;
+                        continue;
+                    }
+                    Ok(()) => {
+                        let s = self.directional(sys, &du, &self.trial_residual);
+                        let good = !opts.line_search || s.abs() <= 0.9 * s0.abs() || trial >= 4;
+                        if best.is_none_or(|(_, bs)| s.abs() < bs) {
+                            best = Some((eta, s.abs()));
+                        }
+                        if good && s.is_finite() {
+                            *state = st;
+                            accepted = true;
+                            break;
+                        }
+                        // secant step towards s = 0, kept in [0.1, 1]
+                        let next = if (s0 - s).abs() > 0.0 {
+                            eta * s0 / (s0 - s)
+                        } else {
+                            0.5 * eta
+                        };
+                        eta = next.clamp(0.1, 1.0);
+                    }
+                }
+            }
+            if !accepted {
+                match best {
+                    Some((b, _)) => {
+                        // re-evaluate at the best factor seen
+                        eta = b;
+                        self.trial_x.copy_from_slice(x);
+                        for (d, &q) in sys.dofs.eq.iter().enumerate() {
+                            if q != super::dofs::NONE {
+                                self.trial_x[d] += eta * du[q as usize];
+                            }
+                        }
+                        if let Err(e) = self.eval_into_trial(sys, state, t) {
+                            return Err(StepFailure::Inversion(e));
+                        }
+                    }
+                    None => {
+                        // every trial inverted an element
+                        self.last_iterations = it + 1;
+                        return Err(StepFailure::Inversion(inverted.unwrap_or(0)));
+                    }
+                }
+            }
+            eta_used = eta;
+            x.copy_from_slice(&self.trial_x);
+            std::mem::swap(&mut self.residual, &mut self.trial_residual);
+            std::mem::swap(&mut self.values, &mut self.trial_values);
+        }
+        self.last_iterations = opts.max_iterations;
+        Err(StepFailure::NoConvergence(history))
+    }
+
+    fn last_iterations_reset(&mut self) {
+        self.last_iterations = 0;
+    }
+}

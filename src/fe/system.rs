@@ -1,0 +1,208 @@
+//! The discrete system of a [`Model`]: unknown numbering, reference geometry, sparsity
+//! pattern, and the evaluation of residual and tangent at a state.
+
+use super::assembly::Assembler;
+use super::dofs::DofMap;
+use super::element::{mini::mini, tet4::tet4, ElementFailure, TetGeometry};
+use super::loads::{dead_traction, follower_pressure};
+use super::model::{Formulation, Model};
+use super::units::body_force_mn_per_mm3;
+use nalgebra::Vector3;
+
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum SetupError {
+    #[error("tet {0} is degenerate")]
+    DegenerateTet(usize),
+    #[error("{0} materials given for {1} regions")]
+    MaterialCount(usize, usize),
+    #[error("the problem has no free unknowns")]
+    NoUnknowns,
+}
+
+/// Per-element local unknown lists for either formulation.
+#[derive(Debug, Clone)]
+enum ElementDofs {
+    Tet4(Vec<[usize; 12]>),
+    Mini(Vec<[usize; 16]>),
+}
+
+pub struct System<'m> {
+    pub model: &'m Model,
+    pub dofs: DofMap,
+    pub geometry: Vec<TetGeometry>,
+    element_dofs: ElementDofs,
+    pub assembler: Assembler,
+    /// Per region: body force per unit gravity scale, mN/mm^3.
+    body_force: Vec<Vector3<f64>>,
+    units: Vec<()>,
+}
+
+/// Per-element state carried between evaluations (bubble displacements of the mixed
+/// element; their values are warm starts, the converged bubble is a function of the corner
+/// unknowns).
+#[derive(Debug, Clone)]
+pub struct ElementState {
+    pub bubbles: Vec<Vector3<f64>>,
+}
+
+impl<'m> System<'m> {
+    pub fn new(model: &'m Model) -> Result<Self, SetupError> {
+        let mesh = &model.mesh;
+        if model.materials.len() != mesh.regions.len() {
+            return Err(SetupError::MaterialCount(
+                model.materials.len(),
+                mesh.regions.len(),
+            ));
+        }
+        let geometry = mesh
+            .tets
+            .iter()
+            .enumerate()
+            .map(|(e, t)| {
+                TetGeometry::new(t.map(|n| mesh.nodes[n])).ok_or(SetupError::DegenerateTet(e))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let dofs = DofMap::new(model);
+        if dofs.n_eq == 0 {
+            return Err(SetupError::NoUnknowns);
+        }
+        let (element_dofs, assembler) = match model.formulation {
+            Formulation::Tet4 => {
+                let ed: Vec<[usize; 12]> = mesh.tets.iter().map(|t| dofs.tet4_dofs(t)).collect();
+                let a = Assembler::new(&dofs, &ed);
+                (ElementDofs::Tet4(ed), a)
+            }
+            Formulation::Mini => {
+                let ed: Vec<[usize; 16]> = mesh
+                    .tets
+                    .iter()
+                    .enumerate()
+                    .map(|(e, t)| dofs.mini_dofs(e, t))
+                    .collect();
+                let a = Assembler::new(&dofs, &ed);
+                (ElementDofs::Mini(ed), a)
+            }
+        };
+        let g = model.gravity_m_s2;
+        let body_force = model
+            .materials
+            .iter()
+            .map(|m| {
+                Vector3::new(
+                    body_force_mn_per_mm3(m.density_kg_m3, g[0]),
+                    body_force_mn_per_mm3(m.density_kg_m3, g[1]),
+                    body_force_mn_per_mm3(m.density_kg_m3, g[2]),
+                )
+            })
+            .collect();
+        let n = mesh.n_tets();
+        Ok(Self {
+            model,
+            dofs,
+            geometry,
+            element_dofs,
+            assembler,
+            body_force,
+            units: vec![(); n],
+        })
+    }
+
+    pub fn initial_state(&self) -> ElementState {
+        let n = match self.model.formulation {
+            Formulation::Tet4 => 0,
+            Formulation::Mini => self.model.mesh.n_tets(),
+        };
+        ElementState {
+            bubbles: vec![Vector3::zeros(); n],
+        }
+    }
+
+    /// True when the tangent is symmetric (no follower pressure).
+    pub fn is_symmetric(&self) -> bool {
+        self.model.pressures.is_empty()
+    }
+
+    /// Residual (all unknowns, reactions at constrained ones) and optionally the tangent on
+    /// the free equations, at state `x` and pseudo-time `t`. Returns the energy or the first
+    /// failing element.
+    pub fn evaluate(
+        &mut self,
+        x: &[f64],
+        state: &mut ElementState,
+        t: f64,
+        residual: &mut [f64],
+        mut values: Option<&mut [f64]>,
+    ) -> Result<f64, (usize, ElementFailure)> {
+        residual.iter_mut().for_each(|r| *r = 0.0);
+        if let Some(v) = values.as_deref_mut() {
+            v.iter_mut().for_each(|a| *a = 0.0);
+        }
+        let model = self.model;
+        let mesh = &model.mesh;
+        let gscale = model.gravity_curve.value(t);
+        let body: Vec<Vector3<f64>> = self.body_force.iter().map(|b| b * gscale).collect();
+        let n_nodes = mesh.n_nodes();
+        let disp = |n: usize| Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
+        let geometry = &self.geometry;
+        let mut energy = match &self.element_dofs {
+            ElementDofs::Tet4(ed) => self.assembler.assemble(
+                ed,
+                &mut self.units,
+                |e, _, out| {
+                    let tet = &mesh.tets[e];
+                    let u = tet.map(disp);
+                    let r = mesh.tet_region[e];
+                    tet4(&geometry[e], &u, &model.materials[r], &body[r], out)
+                },
+                residual,
+                values.as_deref_mut(),
+            )?,
+            ElementDofs::Mini(ed) => {
+                let tp = &self.dofs.tet_pressure;
+                self.assembler.assemble(
+                    ed,
+                    &mut state.bubbles,
+                    |e, b, out| {
+                        let tet = &mesh.tets[e];
+                        let u = tet.map(disp);
+                        let p = tp[e].map(|q| x[3 * n_nodes + q]);
+                        let r = mesh.tet_region[e];
+                        mini(&geometry[e], &u, &p, b, &model.materials[r], &body[r], out)
+                    },
+                    residual,
+                    values.as_deref_mut(),
+                )?
+            }
+        };
+        for load in &model.pressures {
+            let p = load.pressure_kpa * load.curve.value(t);
+            for f in &load.facets {
+                let xc = f.map(|n| Vector3::from(mesh.nodes[n]) + disp(n));
+                let (r, k) = follower_pressure(&xc, p);
+                for a in 0..3 {
+                    for i in 0..3 {
+                        residual[3 * f[a] + i] += r[a][i];
+                    }
+                }
+                if let Some(v) = values.as_deref_mut() {
+                    let g: [usize; 9] = std::array::from_fn(|i| 3 * f[i / 3] + i % 3);
+                    self.assembler.add_block(&self.dofs, &g, &k, v);
+                }
+            }
+        }
+        for load in &model.tractions {
+            let tr = Vector3::from(load.traction_kpa) * load.curve.value(t);
+            for f in &load.facets {
+                let x0 = f.map(|n| Vector3::from(mesh.nodes[n]));
+                let fa = dead_traction(&x0, &tr);
+                for &n in f {
+                    for i in 0..3 {
+                        residual[3 * n + i] -= fa[i];
+                    }
+                    energy -= fa.dot(&disp(n));
+                }
+            }
+        }
+        Ok(energy)
+    }
+}
