@@ -77,6 +77,9 @@ pub struct Progress {
 /// Progress reporting and cooperative cancellation.
 pub trait Observer: Sync {
     fn progress(&self, _p: &Progress) {}
+    /// Called after each accepted increment with its pseudo-time and the state (nodal
+    /// displacements first, `3 n + k`, then pressures).
+    fn increment_converged(&self, _t: f64, _state: &[f64]) {}
     fn cancelled(&self) -> bool {
         false
     }
@@ -198,6 +201,7 @@ pub fn solve_static(
                 state = state_trial;
                 t = t_new;
                 increments += 1;
+                observer.increment_converged(t, &x);
                 if iters <= 6 {
                     dt = (dt * 1.5).min(dt_max);
                 }

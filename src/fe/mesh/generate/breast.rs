@@ -1,8 +1,11 @@
-//! A breast-shaped test body: a hemi-ellipsoid (the breast) on a rectangular slab (the chest
+//! A breast-shaped test body: an elliptic dome (the breast) on a rectangular slab (the chest
 //! wall), one structured grid over the slab footprint. The slab occupies `-T <= z <= 0`; the
-//! breast region spans `0 <= z <= max(dome(x, y), skin)` with
-//! `dome = h sqrt(1 - (x/a)^2 - (y/b)^2)`, so a thin layer of breast tissue also covers the
-//! slab outside the dome, as subcutaneous fat does. Axes: x medial–lateral, y
+//! breast region spans `0 <= z <= skin + h (1 - rho^2)^alpha` (`rho^2 = (x/a)^2 + (y/b)^2`,
+//! zero outside the footprint), so a layer of breast tissue also covers the slab outside the
+//! dome, as subcutaneous fat does. `alpha = 1/2` is a hemi-ellipsoid, whose vertical flank
+//! meets the skin layer in a re-entrant edge (a stress singularity that slows mesh
+//! convergence); `alpha = 3/2` (the default) blends the dome into the chest with zero slope,
+//! as a real breast does. Axes: x medial–lateral, y
 //! superior–inferior (+up), z anterior (+front). Regions `breast`, `chestwall`; node sets
 //! `posterior` (z = -T) and `nipple` (the apex).
 
@@ -15,6 +18,8 @@ pub struct BreastOnSlab {
     pub a: f64,
     pub b: f64,
     pub h: f64,
+    /// Profile exponent `alpha` (1/2: hemi-ellipsoid; 3/2: smooth blend into the chest).
+    pub alpha: f64,
     /// Half-widths of the slab footprint and its thickness, mm.
     pub half_width: f64,
     pub half_height: f64,
@@ -33,7 +38,8 @@ impl Default for BreastOnSlab {
         Self {
             a: 60.0,
             b: 55.0,
-            h: 50.0,
+            h: 60.0,
+            alpha: 1.5,
             half_width: 80.0,
             half_height: 75.0,
             thickness: 20.0,
@@ -58,7 +64,7 @@ impl BreastOnSlab {
 
     pub fn dome(&self, x: f64, y: f64) -> f64 {
         let q = 1.0 - (x / self.a).powi(2) - (y / self.b).powi(2);
-        (self.h * q.max(0.0).sqrt()).max(self.skin)
+        self.skin + self.h * q.max(0.0).powf(self.alpha)
     }
 }
 
@@ -86,7 +92,7 @@ pub fn breast_on_slab(p: &BreastOnSlab) -> Mesh {
         .collect();
     let posterior = nodes_where(&mesh, |q| (q[2] + p.thickness).abs() < 1e-9);
     let nipple = nodes_where(&mesh, |q| {
-        q[0].abs() < 1e-9 && q[1].abs() < 1e-9 && (q[2] - p.h).abs() < 1e-9
+        q[0].abs() < 1e-9 && q[1].abs() < 1e-9 && (q[2] - p.h - p.skin).abs() < 1e-9
     });
     mesh.node_sets.insert("posterior".into(), posterior);
     mesh.node_sets.insert("nipple".into(), nipple);
@@ -105,12 +111,16 @@ mod tests {
         assert_eq!(m.node_sets["nipple"].len(), 1);
         let slab = 4.0 * p.half_width * p.half_height * p.thickness;
         assert!((m.region_volume("chestwall") - slab).abs() < 1e-6 * slab);
-        // breast: hemi-ellipsoid 2/3 pi a b h plus the skin layer, within discretisation error
+        // breast: dome pi a b h / (alpha + 1) plus the skin layer, within discretisation error
+        let exact = std::f64::consts::PI * p.a * p.b * p.h / (p.alpha + 1.0)
+            + 4.0 * p.half_width * p.half_height * p.skin;
         let fine = breast_on_slab(&p.refined(3));
         let v_coarse = m.region_volume("breast");
         let v_fine = fine.region_volume("breast");
-        let hemi = 2.0 / 3.0 * std::f64::consts::PI * p.a * p.b * p.h;
-        assert!(v_fine > hemi && v_fine < hemi + 4.0 * p.half_width * p.half_height * p.skin);
-        assert!((v_coarse - v_fine).abs() < 0.1 * v_fine);
+        assert!((v_fine - exact).abs() < 0.01 * exact, "{v_fine} vs {exact}");
+        assert!(
+            (v_coarse - exact).abs() < 0.05 * exact,
+            "{v_coarse} vs {exact}"
+        );
     }
 }
