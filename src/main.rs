@@ -1,1 +1,188 @@
-fn main() {}
+//! The `mammasim` command line: `run <spec.json> --out DIR` and `phantom --out mesh.json`.
+//! (`serve`, `worker` and `migrate` arrive with the service.)
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
+use mammasim::fe::mesh::Mesh;
+use mammasim::fe::solver::{Observer, Progress};
+use mammasim::io::json_mesh::{read_json_mesh, read_json_mesh_file, write_json_mesh};
+use mammasim::io::vtu::{write_vtu, VtuField};
+use mammasim::jobs::{JobSpec, MeshSource};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "mammasim",
+    version,
+    about = "Nonlinear finite-element simulation of the breast"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run an experiment definition and write DIR/result.json and DIR/deformed.vtu.
+    Run {
+        spec: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Worker threads for assembly and factorization (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Write the built-in breast-on-slab phantom as a native JSON mesh.
+    Phantom {
+        #[arg(long, default_value = "phantom.json")]
+        out: PathBuf,
+        /// Cells across the footprint (even); 10 gives about 4 200 tets.
+        #[arg(long, default_value_t = 10)]
+        cells: usize,
+    },
+}
+
+struct Bar(ProgressBar);
+
+impl Observer for Bar {
+    fn progress(&self, p: &Progress) {
+        self.0.set_position((p.fraction * 1000.0) as u64);
+        self.0.set_message(format!(
+            "t = {:.3}  step {}  iter {}  residual {:.2e}",
+            p.t, p.step, p.iteration, p.residual
+        ));
+    }
+    fn increment_converged(&self, t: f64, _state: &[f64]) {
+        self.0.set_position((t * 1000.0) as u64);
+    }
+}
+
+fn phantom(cells: usize) -> Mesh {
+    let p = BreastOnSlab::default();
+    let k = cells.max(2);
+    breast_on_slab(&BreastOnSlab {
+        n: k,
+        n_slab: (k / 5).max(1),
+        n_breast: (k / 2).max(1),
+        ..p
+    })
+}
+
+fn load_mesh(source: &MeshSource, spec_dir: &Path) -> Result<Mesh> {
+    Ok(match source {
+        MeshSource::Named(name) if name == "phantom" => phantom(10),
+        MeshSource::Named(name) => bail!("/mesh: unknown built-in mesh '{name}' (try \"phantom\")"),
+        MeshSource::File { file } => {
+            let path = spec_dir.join(file);
+            read_json_mesh_file(&path).with_context(|| format!("/mesh/file: {}", path.display()))?
+        }
+        MeshSource::Inline { inline } => {
+            read_json_mesh(&inline.to_string()).context("/mesh/inline")?
+        }
+    })
+}
+
+fn run(spec_path: &Path, out: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(spec_path)
+        .with_context(|| format!("reading {}", spec_path.display()))?;
+    let job: JobSpec = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not a valid experiment definition",
+            spec_path.display()
+        )
+    })?;
+    let JobSpec::Static(spec) = job;
+    spec.validate()?;
+    let dir = spec_path.parent().unwrap_or(Path::new("."));
+    let mesh = load_mesh(&spec.mesh, dir)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {percent:>3}% {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let observer = Bar(bar);
+    let result = mammasim::study::run_static(&spec, mesh, &observer);
+    observer.0.finish_and_clear();
+    let (report, solution, model) = result?;
+
+    let result_path = out.join("result.json");
+    std::fs::write(&result_path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", result_path.display()))?;
+    let flat_u: Vec<f64> = solution.displacement.iter().flatten().copied().collect();
+    let region: Vec<f64> = model.mesh.tet_region.iter().map(|&r| r as f64).collect();
+    let mut point_data = vec![VtuField {
+        name: "displacement",
+        components: 3,
+        values: &flat_u,
+    }];
+    if let Some(p) = &solution.pressure {
+        point_data.push(VtuField {
+            name: "pressure",
+            components: 1,
+            values: p,
+        });
+    }
+    let cell_data = [VtuField {
+        name: "region",
+        components: 1,
+        values: &region,
+    }];
+    let vtu_path = out.join("deformed.vtu");
+    let mut file = std::io::BufWriter::new(
+        std::fs::File::create(&vtu_path)
+            .with_context(|| format!("creating {}", vtu_path.display()))?,
+    );
+    write_vtu(
+        &mut file,
+        &model.mesh.nodes,
+        &model.mesh.tets,
+        &point_data,
+        &cell_data,
+    )?;
+    println!(
+        "converged: {} tets, {} increments, {} Newton iterations, max displacement {:.3} mm, {:.2} s",
+        report.tets, report.increments, report.newton_iterations, report.max_displacement_mm, report.wall_s
+    );
+    for (name, l) in &report.landmarks {
+        println!(
+            "  {name}: displacement [{:.3}, {:.3}, {:.3}] mm",
+            l.displacement_mm[0], l.displacement_mm[1], l.displacement_mm[2]
+        );
+    }
+    println!("wrote {} and {}", result_path.display(), vtu_path.display());
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { spec, out, threads } => {
+            if let Some(n) = threads {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()?;
+            }
+            run(&spec, &out)
+        }
+        Command::Phantom { out, cells } => {
+            let mesh = phantom(cells);
+            std::fs::write(&out, write_json_mesh(&mesh))
+                .with_context(|| format!("writing {}", out.display()))?;
+            println!(
+                "wrote {} ({} nodes, {} tets)",
+                out.display(),
+                mesh.n_nodes(),
+                mesh.n_tets()
+            );
+            Ok(())
+        }
+    }
+}

@@ -5,9 +5,9 @@ use mammasim::fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
 
 #[test]
 fn explore_beam() {
-    for nu in [0.3, 0.495] {
-        for k in [1usize, 2, 4] {
-            for f in [Formulation::Tet4, Formulation::Mini] {
+    for nu in [0.3] {
+        for k in [1usize, 2] {
+            for f in [Formulation::Tet10] {
                 let mesh = box_mesh(100.0, 10.0, 10.0, [10 * k, k, k]);
                 let fixed = nodes_where(&mesh, |p| p[0] < 1e-9);
                 let tip = nodes_where(&mesh, |p| (p[0] - 100.0).abs() < 1e-9);

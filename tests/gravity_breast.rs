@@ -23,7 +23,22 @@ fn model(p: &BreastOnSlab, formulation: Formulation) -> Model {
         bulk_modulus_from_nu(10.0, nu),
         1000.0,
     );
-    let posterior = mesh.node_sets["posterior"].clone();
+    let mut posterior = mesh.node_sets["posterior"].clone();
+    if std::env::var("FIXALL").is_ok() {
+        posterior = (0..mesh.n_nodes())
+            .filter(|&n| mesh.nodes[n][2] < 1e-9)
+            .collect();
+    }
+    if std::env::var("SIDES").is_ok() {
+        posterior = (0..mesh.n_nodes())
+            .filter(|&n| {
+                let q = mesh.nodes[n];
+                q[2] < -p.thickness + 1e-9
+                    || (q[0].abs() - p.half_width).abs() < 1e-9
+                    || (q[1].abs() - p.half_height).abs() < 1e-9
+            })
+            .collect();
+    }
     let mut m = Model::new(mesh, vec![breast, chest], formulation);
     m.gravity_m_s2 = [0.0, -g, 0.0];
     m.constraints
@@ -55,12 +70,26 @@ fn explore() {
         .map(|s| s.parse().unwrap())
         .unwrap_or(4.0);
     for (n, ns, nb) in cases {
-        for f in [Formulation::Mini, Formulation::Tet4] {
+        for f in std::env::var("FORMS")
+            .unwrap_or("mini,tet4".into())
+            .split(',')
+            .map(|f| match f {
+                "mini" => Formulation::Mini,
+                "tet10" => Formulation::Tet10,
+                _ => Formulation::Tet4,
+            })
+        {
             let p = BreastOnSlab {
                 n,
                 n_slab: ns,
                 n_breast: nb,
                 skin,
+                h: std::env::var("H")
+                    .map(|s| s.parse().unwrap())
+                    .unwrap_or(60.0),
+                alpha: std::env::var("AL")
+                    .map(|s| s.parse().unwrap())
+                    .unwrap_or(1.5),
                 ..Default::default()
             };
             let m = model(&p, f);

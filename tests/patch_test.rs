@@ -92,3 +92,8 @@ fn patch_test_tet4() {
 fn patch_test_mixed() {
     run(Formulation::Mini);
 }
+
+#[test]
+fn patch_test_quadratic() {
+    run(Formulation::Tet10);
+}

@@ -1,7 +1,11 @@
-//! Numbering of the unknowns. Global unknown `3 n + k` is displacement component `k` of node
-//! `n`; for the mixed element the pressures follow, one per (node, region) pair, so that the
-//! pressure may jump across material interfaces. Constrained unknowns get no equation.
+//! Numbering of the unknowns. Global unknown `3 n + k` is displacement component `k` of
+//! displacement node `n` (the mesh vertices, then for quadratic elements the edge nodes);
+//! for the mixed elements the pressures follow, one per (vertex, region) pair, so that the
+//! pressure may jump across material interfaces. Constrained unknowns get no equation. An
+//! edge node is constrained in a component when both its vertices are, and follows their
+//! mean (exact for the affine prescribed fields of a node set).
 
+use super::mesh::quadratic::QuadraticTets;
 use super::mesh::Mesh;
 use super::model::{Formulation, Model};
 
@@ -9,7 +13,12 @@ pub const NONE: u32 = u32::MAX;
 
 #[derive(Debug, Clone)]
 pub struct DofMap {
+    /// Mesh vertices.
     pub n_nodes: usize,
+    /// Displacement nodes: vertices plus edge nodes of quadratic elements.
+    pub n_disp_nodes: usize,
+    /// The quadratic topology, for the 10-node element.
+    pub quadratic: Option<QuadraticTets>,
     /// Unknowns in all (displacements, then pressures).
     pub n_dofs: usize,
     /// Per tet, the global pressure unknown of each corner (mixed element only).
@@ -29,15 +38,26 @@ impl DofMap {
         let n_nodes = mesh.n_nodes();
         let (tet_pressure, pressure_node) = match model.formulation {
             Formulation::Tet4 => (Vec::new(), Vec::new()),
-            Formulation::Mini => pressure_numbering(mesh),
+            Formulation::Mini | Formulation::Tet10 => pressure_numbering(mesh),
         };
-        let n_dofs = 3 * n_nodes + pressure_node.len();
+        let quadratic = (model.formulation == Formulation::Tet10).then(|| QuadraticTets::new(mesh));
+        let n_disp_nodes = quadratic.as_ref().map_or(n_nodes, |q| q.n_nodes());
+        let n_dofs = 3 * n_disp_nodes + pressure_node.len();
         let mut constrained = vec![false; n_dofs];
         for c in &model.constraints {
             for &n in &c.nodes {
                 for k in 0..3 {
                     if c.components[k] {
                         constrained[3 * n + k] = true;
+                    }
+                }
+            }
+        }
+        if let Some(q) = &quadratic {
+            for (e, &[a, b]) in q.edges.iter().enumerate() {
+                for k in 0..3 {
+                    if constrained[3 * a + k] && constrained[3 * b + k] {
+                        constrained[3 * (n_nodes + e) + k] = true;
                     }
                 }
             }
@@ -49,11 +69,13 @@ impl DofMap {
             if !constrained[d] {
                 *e = next;
                 next += 1;
-                is_displacement_eq.push(d < 3 * n_nodes);
+                is_displacement_eq.push(d < 3 * n_disp_nodes);
             }
         }
         Self {
             n_nodes,
+            n_disp_nodes,
+            quadratic,
             n_dofs,
             tet_pressure,
             pressure_node,
@@ -78,9 +100,52 @@ impl DofMap {
             if k < 3 {
                 3 * t[a] + k
             } else {
-                3 * self.n_nodes + p[a]
+                self.pressure_dof(p[a])
             }
         })
+    }
+
+    /// The 34 unknowns of a quadratic mixed tet: 10 nodes x 3 displacements, 4 pressures.
+    #[inline]
+    pub fn tet10_dofs(&self, e: usize, t: &[usize; 10]) -> [usize; 34] {
+        let p = self.tet_pressure[e];
+        std::array::from_fn(|i| {
+            if i < 30 {
+                3 * t[i / 3] + i % 3
+            } else {
+                self.pressure_dof(p[i - 30])
+            }
+        })
+    }
+
+    /// Global unknown of pressure number `q`.
+    #[inline]
+    pub fn pressure_dof(&self, q: usize) -> usize {
+        3 * self.n_disp_nodes + q
+    }
+
+    /// Writes the prescribed displacements of `model` at pseudo-time `t` into `x`.
+    pub fn apply_prescribed(&self, model: &Model, t: f64, x: &mut [f64]) {
+        for c in &model.constraints {
+            let s = c.curve.value(t);
+            for &n in &c.nodes {
+                for k in 0..3 {
+                    if c.components[k] {
+                        x[3 * n + k] = c.displacement_mm[k] * s;
+                    }
+                }
+            }
+        }
+        if let Some(q) = &self.quadratic {
+            for (e, &[a, b]) in q.edges.iter().enumerate() {
+                let d = 3 * (self.n_nodes + e);
+                for k in 0..3 {
+                    if self.eq[d + k] == NONE {
+                        x[d + k] = 0.5 * (x[3 * a + k] + x[3 * b + k]);
+                    }
+                }
+            }
+        }
     }
 }
 

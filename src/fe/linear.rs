@@ -337,7 +337,7 @@ mod tests {
     #[test]
     fn ldlt_solves_quasi_definite_and_cholesky_falls_back() {
         // [L  I; I  -0.1 I] for L the 1D Laplacian of size m
-        let m = 20;
+        let m: usize = 20;
         let n = 2 * m;
         let mut col_ptr = vec![0];
         let mut row_idx = Vec::new();

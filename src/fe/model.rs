@@ -13,6 +13,8 @@ pub enum Formulation {
     /// Herrmann / MINI mixed u–p tet with a condensed bubble (locking-free; the default).
     #[default]
     Mini,
+    /// Quadratic 10-node tet built from the tet4 mesh, with linear pressure (Taylor–Hood).
+    Tet10,
 }
 
 /// Prescribed displacement of a node set: the components marked in `components` follow

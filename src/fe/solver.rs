@@ -148,7 +148,7 @@ pub fn solve_static(
     let kind = match (model.formulation, sys.is_symmetric()) {
         (_, false) => Factorization::Lu,
         (Formulation::Tet4, true) => Factorization::Cholesky,
-        (Formulation::Mini, true) => Factorization::Ldlt,
+        (Formulation::Mini | Formulation::Tet10, true) => Factorization::Ldlt,
     };
     let mut linear = SparseSolver::new(kind);
     let n_dofs = sys.dofs.n_dofs;
@@ -255,11 +255,11 @@ pub fn solve_static(
     let displacement = (0..n_nodes)
         .map(|n| [x[3 * n], x[3 * n + 1], x[3 * n + 2]])
         .collect();
-    let pressure = (model.formulation == Formulation::Mini).then(|| {
+    let pressure = (model.formulation != Formulation::Tet4).then(|| {
         let mut p = vec![0.0; n_nodes];
         let mut c = vec![0usize; n_nodes];
         for (i, &n) in sys.dofs.pressure_node.iter().enumerate() {
-            p[n] += x[3 * n_nodes + i];
+            p[n] += x[sys.dofs.pressure_dof(i)];
             c[n] += 1;
         }
         p.iter()
@@ -361,18 +361,8 @@ impl Newton {
         observer: &dyn Observer,
     ) -> Result<usize, StepFailure> {
         self.last_iterations_reset();
-        let model = sys.model;
         // Prescribed values at the new time.
-        for c in &model.constraints {
-            let s = c.curve.value(t);
-            for &n in &c.nodes {
-                for k in 0..3 {
-                    if c.components[k] {
-                        x[3 * n + k] = c.displacement_mm[k] * s;
-                    }
-                }
-            }
-        }
+        sys.dofs.apply_prescribed(sys.model, t, x);
         self.trial_x.copy_from_slice(x);
         if let Err(e) = self.eval_into_trial(sys, state, t) {
             return Err(StepFailure::Inversion(e));

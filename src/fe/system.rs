@@ -3,8 +3,8 @@
 
 use super::assembly::Assembler;
 use super::dofs::DofMap;
-use super::element::{mini::mini, tet4::tet4, ElementFailure, TetGeometry};
-use super::loads::{dead_traction, follower_pressure};
+use super::element::{mini::mini, tet10::tet10, tet4::tet4, ElementFailure, TetGeometry};
+use super::loads::{dead_traction, dead_traction6, follower_pressure, follower_pressure6};
 use super::model::{Formulation, Model};
 use super::units::body_force_mn_per_mm3;
 use nalgebra::Vector3;
@@ -17,6 +17,8 @@ pub enum SetupError {
     MaterialCount(usize, usize),
     #[error("the problem has no free unknowns")]
     NoUnknowns,
+    #[error("facet {facet} of surface load '{set}' is not a face of the mesh")]
+    UnknownFacet { set: String, facet: usize },
 }
 
 /// Per-element local unknown lists for either formulation.
@@ -24,6 +26,7 @@ pub enum SetupError {
 enum ElementDofs {
     Tet4(Vec<[usize; 12]>),
     Mini(Vec<[usize; 16]>),
+    Tet10(Vec<[usize; 34]>),
 }
 
 pub struct System<'m> {
@@ -35,6 +38,11 @@ pub struct System<'m> {
     /// Per region: body force per unit gravity scale, mN/mm^3.
     body_force: Vec<Vector3<f64>>,
     units: Vec<()>,
+    /// Reference positions of all displacement nodes (vertices, then edge nodes).
+    positions: Vec<[f64; 3]>,
+    /// For quadratic elements: 6-node triangles of every pressure and traction facet set.
+    pressure_facets6: Vec<Vec<[usize; 6]>>,
+    traction_facets6: Vec<Vec<[usize; 6]>>,
 }
 
 /// Per-element state carried between evaluations (bubble displacements of the mixed
@@ -82,7 +90,47 @@ impl<'m> System<'m> {
                 let a = Assembler::new(&dofs, &ed);
                 (ElementDofs::Mini(ed), a)
             }
+            Formulation::Tet10 => {
+                let q = dofs.quadratic.as_ref().ok_or(SetupError::NoUnknowns)?;
+                let ed: Vec<[usize; 34]> = q
+                    .tets
+                    .iter()
+                    .enumerate()
+                    .map(|(e, t)| dofs.tet10_dofs(e, t))
+                    .collect();
+                let a = Assembler::new(&dofs, &ed);
+                (ElementDofs::Tet10(ed), a)
+            }
         };
+        let positions = match &dofs.quadratic {
+            Some(q) => q.positions(mesh),
+            None => mesh.nodes.clone(),
+        };
+        let to6 = |set: &str, facets: &[[usize; 3]]| -> Result<Vec<[usize; 6]>, SetupError> {
+            match &dofs.quadratic {
+                None => Ok(Vec::new()),
+                Some(q) => facets
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| {
+                        q.triangle6(f).ok_or(SetupError::UnknownFacet {
+                            set: set.to_string(),
+                            facet: i,
+                        })
+                    })
+                    .collect(),
+            }
+        };
+        let pressure_facets6 = model
+            .pressures
+            .iter()
+            .map(|l| to6(&l.name, &l.facets))
+            .collect::<Result<Vec<_>, _>>()?;
+        let traction_facets6 = model
+            .tractions
+            .iter()
+            .map(|l| to6(&l.name, &l.facets))
+            .collect::<Result<Vec<_>, _>>()?;
         let g = model.gravity_m_s2;
         let body_force = model
             .materials
@@ -104,12 +152,15 @@ impl<'m> System<'m> {
             assembler,
             body_force,
             units: vec![(); n],
+            positions,
+            pressure_facets6,
+            traction_facets6,
         })
     }
 
     pub fn initial_state(&self) -> ElementState {
         let n = match self.model.formulation {
-            Formulation::Tet4 => 0,
+            Formulation::Tet4 | Formulation::Tet10 => 0,
             Formulation::Mini => self.model.mesh.n_tets(),
         };
         ElementState {
@@ -141,7 +192,7 @@ impl<'m> System<'m> {
         let mesh = &model.mesh;
         let gscale = model.gravity_curve.value(t);
         let body: Vec<Vector3<f64>> = self.body_force.iter().map(|b| b * gscale).collect();
-        let n_nodes = mesh.n_nodes();
+        let dofs = &self.dofs;
         let disp = |n: usize| Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
         let geometry = &self.geometry;
         let mut energy = match &self.element_dofs {
@@ -165,7 +216,7 @@ impl<'m> System<'m> {
                     |e, b, out| {
                         let tet = &mesh.tets[e];
                         let u = tet.map(disp);
-                        let p = tp[e].map(|q| x[3 * n_nodes + q]);
+                        let p = tp[e].map(|q| x[dofs.pressure_dof(q)]);
                         let r = mesh.tet_region[e];
                         mini(&geometry[e], &u, &p, b, &model.materials[r], &body[r], out)
                     },
@@ -173,7 +224,59 @@ impl<'m> System<'m> {
                     values.as_deref_mut(),
                 )?
             }
+            ElementDofs::Tet10(ed) => {
+                let tp = &self.dofs.tet_pressure;
+                let q10 = match &self.dofs.quadratic {
+                    Some(q) => &q.tets,
+                    None => return Ok(0.0),
+                };
+                self.assembler.assemble(
+                    ed,
+                    &mut self.units,
+                    |e, _, out| {
+                        let u = q10[e].map(disp);
+                        let p = tp[e].map(|q| x[dofs.pressure_dof(q)]);
+                        let r = mesh.tet_region[e];
+                        tet10(&geometry[e], &u, &p, &model.materials[r], &body[r], out)
+                    },
+                    residual,
+                    values.as_deref_mut(),
+                )?
+            }
         };
+        if self.dofs.quadratic.is_some() {
+            let pos = &self.positions;
+            for (load, facets) in model.pressures.iter().zip(&self.pressure_facets6) {
+                let p = load.pressure_kpa * load.curve.value(t);
+                for f in facets {
+                    let xc = f.map(|n| Vector3::from(pos[n]) + disp(n));
+                    let (r, k) = follower_pressure6(&xc, p);
+                    for a in 0..6 {
+                        for i in 0..3 {
+                            residual[3 * f[a] + i] += r[a][i];
+                        }
+                    }
+                    if let Some(v) = values.as_deref_mut() {
+                        let g: [usize; 18] = std::array::from_fn(|i| 3 * f[i / 3] + i % 3);
+                        self.assembler.add_block(&self.dofs, &g, &k, v);
+                    }
+                }
+            }
+            for (load, facets) in model.tractions.iter().zip(&self.traction_facets6) {
+                let tr = Vector3::from(load.traction_kpa) * load.curve.value(t);
+                for f in facets {
+                    let x0 = f.map(|n| Vector3::from(pos[n]));
+                    let fa = dead_traction6(&x0, &tr);
+                    for a in 0..6 {
+                        for i in 0..3 {
+                            residual[3 * f[a] + i] -= fa[a][i];
+                        }
+                        energy -= fa[a].dot(&disp(f[a]));
+                    }
+                }
+            }
+            return Ok(energy);
+        }
         for load in &model.pressures {
             let p = load.pressure_kpa * load.curve.value(t);
             for f in &load.facets {

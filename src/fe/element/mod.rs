@@ -7,6 +7,7 @@
 mod geometry;
 mod kinematics;
 pub mod mini;
+pub mod tet10;
 pub mod tet4;
 
 pub use geometry::TetGeometry;

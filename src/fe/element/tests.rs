@@ -218,3 +218,62 @@ fn geometry_gradients_reproduce_linear_fields() {
     assert!(s.norm() < 1e-13);
     assert!(g.volume > 0.0);
 }
+
+#[test]
+fn tet10_residual_and_tangent_match_finite_differences() {
+    use super::tet10::tet10;
+    let g = geometry();
+    for m in materials() {
+        let u4 = displacements();
+        // quadratic field: vertex values plus a bulge on the edge nodes
+        let u0: [Vector3<f64>; 10] = std::array::from_fn(|a| {
+            if a < 4 {
+                u4[a]
+            } else {
+                let [i, j] = crate::fe::mesh::quadratic::TET10_EDGES[a - 4];
+                (u4[i] + u4[j]) * 0.5 + Vector3::new(0.1 * a as f64, -0.05, 0.07 * (a % 3) as f64)
+            }
+        });
+        let p0 = [0.05, -0.02, 0.11, 0.07];
+        let mut out = ElementOutput::<34>::zeros();
+        tet10(&g, &u0, &p0, &m, &BODY, &mut out).unwrap();
+        let eval = |d: usize, h: f64| {
+            let (mut u, mut p) = (u0, p0);
+            if d < 30 {
+                u[d / 3][d % 3] += h;
+            } else {
+                p[d - 30] += h;
+            }
+            let mut o = ElementOutput::<34>::zeros();
+            tet10(&g, &u, &p, &m, &BODY, &mut o).unwrap();
+            o
+        };
+        let h = 1e-6;
+        let rs = out.residual.abs().max();
+        let ks = out.tangent.abs().max();
+        for d in 0..34 {
+            let op = eval(d, h);
+            let om = eval(d, -h);
+            assert!(
+                rel_err((op.energy - om.energy) / (2.0 * h), out.residual[d], rs) < 1e-6,
+                "r {d}"
+            );
+            for i in 0..34 {
+                let fd = (op.residual[i] - om.residual[i]) / (2.0 * h);
+                assert!(rel_err(fd, out.tangent[(i, d)], ks) < 1e-6, "K[{i},{d}]");
+            }
+        }
+        assert!((out.tangent - out.tangent.transpose()).abs().max() < 1e-12 * ks);
+    }
+}
+
+#[test]
+fn tet10_shape_functions_partition_unity_and_reproduce_quadratics() {
+    use super::tet10::shape_functions;
+    let g = geometry();
+    let l = [0.1, 0.2, 0.3, 0.4];
+    let (n, grad) = shape_functions(&g, &l);
+    assert!((n.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+    let gs: Vector3<f64> = grad.iter().sum();
+    assert!(gs.norm() < 1e-13);
+}

@@ -7,6 +7,7 @@
 
 mod boundary;
 pub mod generate;
+pub mod quadratic;
 mod quality;
 mod validate;
 

@@ -1,0 +1,45 @@
+//! The tagged job specification and its shared pieces.
+
+use super::static_spec::StaticSpec;
+use serde::{Deserialize, Serialize};
+
+/// A job, tagged by `"kind"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum JobSpec {
+    Static(StaticSpec),
+}
+
+/// Where the mesh of a job comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MeshSource {
+    /// `"phantom"`: the built-in breast-on-slab subject.
+    Named(String),
+    /// `{"file": "path/mesh.json"}`, relative to the spec file's folder.
+    File { file: String },
+    /// `{"inline": {...native JSON mesh...}}`.
+    Inline { inline: serde_json::Value },
+}
+
+/// A specification error, naming the offending field by its JSON pointer (RFC 6901).
+#[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize)]
+#[error("{pointer}: {message}")]
+pub struct SpecError {
+    pub pointer: String,
+    pub message: String,
+}
+
+impl SpecError {
+    pub fn new(pointer: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            pointer: pointer.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Escapes a map key for use in a JSON pointer.
+pub fn pointer_key(key: &str) -> String {
+    key.replace('~', "~0").replace('/', "~1")
+}

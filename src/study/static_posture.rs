@@ -1,0 +1,116 @@
+//! The `static` job: a posture under gravity (and any prescribed displacements or surface
+//! loads), solved to equilibrium, reported as landmark displacements and solver statistics.
+
+use super::landmarks::landmark_displacement;
+use crate::fe::mesh::Mesh;
+use crate::fe::solver::{solve_static, Observer, SolveError, StaticSolution, Timings};
+use crate::fe::Formulation;
+use crate::jobs::{SpecError, StaticSpec};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LandmarkResult {
+    pub initial_mm: [f64; 3],
+    pub displacement_mm: [f64; 3],
+    pub final_mm: [f64; 3],
+    pub distance_mm: f64,
+}
+
+/// The result document of a `static` job (`result.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct StaticReport {
+    pub status: &'static str,
+    pub element: &'static str,
+    pub landmarks: BTreeMap<String, LandmarkResult>,
+    pub max_displacement_mm: f64,
+    pub newton_iterations: usize,
+    pub increments: usize,
+    pub cutbacks: usize,
+    pub equations: usize,
+    pub factorization: crate::fe::linear::Factorization,
+    pub wall_s: f64,
+    pub timings: Timings,
+    pub nodes: usize,
+    pub tets: usize,
+    /// Reaction force (mN) on each constrained set.
+    pub reactions_mn: BTreeMap<String, [f64; 3]>,
+    pub warnings: Vec<String>,
+    pub log: Vec<crate::fe::solver::IterationRecord>,
+}
+
+/// Runs a static job on `mesh`; returns the report and the full solution.
+pub fn run_static(
+    spec: &StaticSpec,
+    mesh: Mesh,
+    observer: &dyn Observer,
+) -> Result<(StaticReport, StaticSolution, crate::fe::Model), StudyError> {
+    let start = Instant::now();
+    let (model, mut warnings) = spec.to_model(mesh)?;
+    if let Ok(w) = model.mesh.validate() {
+        warnings.extend(w.iter().map(|w| w.to_string()));
+    }
+    let span = tracing::info_span!("static", tets = model.mesh.n_tets());
+    let _guard = span.enter();
+    let sol = solve_static(&model, &spec.solver_options(), observer)?;
+    let mesh = &model.mesh;
+    let mut landmarks = BTreeMap::new();
+    for name in &spec.landmarks {
+        if let Some((x0, u)) = landmark_displacement(mesh, &sol.displacement, name) {
+            let fin = [x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]];
+            landmarks.insert(
+                name.clone(),
+                LandmarkResult {
+                    initial_mm: x0,
+                    displacement_mm: u,
+                    final_mm: fin,
+                    distance_mm: (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt(),
+                },
+            );
+        }
+    }
+    let max_displacement_mm = sol
+        .displacement
+        .iter()
+        .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
+        .fold(0.0, f64::max);
+    let mut reactions_mn = BTreeMap::new();
+    for (c, r) in model.constraints.iter().zip(&sol.reactions_mn) {
+        let e = reactions_mn.entry(c.name.clone()).or_insert([0.0; 3]);
+        for k in 0..3 {
+            e[k] += r[k];
+        }
+    }
+    let report = StaticReport {
+        status: "converged",
+        element: match model.formulation {
+            Formulation::Tet4 => "tet4",
+            Formulation::Mini => "mini",
+            Formulation::Tet10 => "tet10",
+        },
+        landmarks,
+        max_displacement_mm,
+        newton_iterations: sol.newton_iterations,
+        increments: sol.increments,
+        cutbacks: sol.cutbacks,
+        equations: sol.equations,
+        factorization: sol.factorization,
+        wall_s: start.elapsed().as_secs_f64(),
+        timings: sol.timings.clone(),
+        nodes: mesh.n_nodes(),
+        tets: mesh.n_tets(),
+        reactions_mn,
+        warnings,
+        log: sol.log.clone(),
+    };
+    Ok((report, sol, model))
+}
