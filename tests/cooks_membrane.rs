@@ -94,3 +94,18 @@ fn mixed_element_converges_and_tet4_locks() {
         "tet4 32x32 is stiffer than the mixed 8x8"
     );
 }
+
+#[test]
+fn quadratic_element_converges_fast() {
+    let q: Vec<f64> = [4, 8, 16]
+        .iter()
+        .map(|&n| tip_deflection(n, Formulation::Tet10))
+        .collect();
+    println!("tet10 {q:?}");
+    for w in q.windows(2) {
+        assert!(w[1] > w[0]);
+    }
+    // 8 x 8 quadratic is already within 2%, 16 x 16 within 0.5% of the reference
+    assert!((q[1] - REFERENCE_TIP_UY).abs() / REFERENCE_TIP_UY < 0.02, "{q:?}");
+    assert!((q[2] - REFERENCE_TIP_UY).abs() / REFERENCE_TIP_UY < 0.005, "{q:?}");
+}

@@ -536,3 +536,84 @@ impl StaticSpec {
         Ok((model, warnings))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
+    use crate::jobs::JobSpec;
+
+    fn spec(json: &str) -> StaticSpec {
+        match serde_json::from_str::<JobSpec>(json).unwrap() {
+            JobSpec::Static(s) => s,
+        }
+    }
+
+    const GOOD: &str = r#"{"kind": "static", "mesh": "phantom", "element": "default",
+        "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495, "density_kg_m3": 1000},
+                      "chestwall": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
+                                    "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495, "density_kg_m3": 1000}},
+        "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"], "steps": 10}"#;
+
+    fn mesh() -> Mesh {
+        breast_on_slab(&BreastOnSlab { n: 4, n_slab: 1, n_breast: 2, ..Default::default() })
+    }
+
+    fn err_pointer(json: &str) -> String {
+        let s = spec(json);
+        match s.to_model(mesh()) {
+            Ok(_) => panic!("accepted"),
+            Err(e) => e.pointer,
+        }
+    }
+
+    #[test]
+    fn the_issue_example_builds_a_model() {
+        let (m, warnings) = spec(GOOD).to_model(mesh()).unwrap();
+        assert_eq!(m.formulation, Formulation::Mini);
+        assert_eq!(m.materials.len(), 2);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        let mu = m.materials[0].initial_shear_modulus();
+        assert!((m.materials[0].poisson_ratio() - 0.495).abs() < 1e-12);
+        assert!((mu - 1.08).abs() < 1e-12);
+        assert_eq!(m.gravity_m_s2, [0.0, -9.81, 0.0]);
+    }
+
+    #[test]
+    fn bad_fields_are_named_by_pointer() {
+        assert_eq!(err_pointer(&GOOD.replace("\"nu\": 0.495, \"density_kg_m3\": 1000},\n", "\"nu\": 0.5, \"density_kg_m3\": 1000},\n")), "/materials/breast/nu");
+        assert_eq!(err_pointer(&GOOD.replace("\"fixed\": [\"posterior\"]", "\"fixed\": [\"back\"]")), "/fixed/0");
+        assert_eq!(err_pointer(&GOOD.replace("\"fixed\": [\"posterior\"]", "\"fixed\": []")), "/fixed");
+        assert_eq!(err_pointer(&GOOD.replace("\"landmarks\": [\"nipple\"]", "\"landmarks\": [\"areola\"]")), "/landmarks/0");
+        assert_eq!(err_pointer(&GOOD.replace("\"chestwall\"", "\"ribs\"")), "/materials");
+        assert_eq!(err_pointer(&GOOD.replace("\"density_kg_m3\": 1000},\n", "\"density_kg_m3\": -5},\n")), "/materials/breast/density_kg_m3");
+        assert_eq!(err_pointer(&GOOD.replace("\"steps\": 10", "\"steps\": 0")), "/steps");
+        let both = GOOD.replace("\"nu\": 0.495, \"density_kg_m3\": 1000},\n", "\"nu\": 0.495, \"d1_per_kpa\": 0.1},\n");
+        assert_eq!(err_pointer(&both), "/materials/breast");
+    }
+
+    #[test]
+    fn unknown_region_in_materials_is_rejected() {
+        let s = GOOD.replace(
+            "\"breast\": {",
+            "\"lesion\": {\"model\": \"neo_hookean\", \"c10_kpa\": 4.2, \"nu\": 0.495}, \"breast\": {",
+        );
+        assert_eq!(err_pointer(&s), "/materials/lesion");
+    }
+
+    #[test]
+    fn negative_coefficients_warn() {
+        let s = GOOD.replace(
+            "\"c10_kpa\": 0.3, \"c01_kpa\": 0.31, \"c11_kpa\": 2.25,\n                                    \"c20_kpa\": 4.72, \"c02_kpa\": 3.8, \"nu\": 0.495",
+            "\"c10_kpa\": 0.09, \"c01_kpa\": -0.06, \"c11_kpa\": -0.02,\n                                    \"c20_kpa\": 0.04, \"c02_kpa\": 0.01, \"d1_per_kpa\": 3.65",
+        );
+        let (_, warnings) = spec(&s).to_model(mesh()).unwrap();
+        assert!(warnings.iter().any(|w| w.contains("negative")), "{warnings:?}");
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected_by_serde() {
+        let s = GOOD.replace("\"steps\": 10", "\"stepz\": 10");
+        assert!(serde_json::from_str::<JobSpec>(&s).is_err());
+    }
+}
