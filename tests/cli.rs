@@ -1,5 +1,7 @@
 //! The command line, end to end: `mammasim run spec.json --out DIR`.
 
+#![allow(clippy::needless_range_loop)]
+
 use std::process::Command;
 
 fn bin() -> &'static str {
@@ -15,12 +17,22 @@ fn run_writes_result_json_and_vtu() {
         .arg(&out)
         .output()
         .expect("runs");
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(result["status"], "converged");
     assert_eq!(result["element"], "mini");
-    for key in ["max_displacement_mm", "newton_iterations", "wall_s", "nodes", "tets"] {
+    for key in [
+        "max_displacement_mm",
+        "newton_iterations",
+        "wall_s",
+        "nodes",
+        "tets",
+    ] {
         assert!(result[key].is_number(), "{key}");
     }
     let nipple = &result["landmarks"]["nipple"];
@@ -57,7 +69,11 @@ fn relative_mesh_paths_resolve_against_the_spec_folder() {
         .arg(dir.join("out"))
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     assert!(dir.join("out/result.json").exists());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -3,6 +3,8 @@
 //! traction of 6.25 on the right edge. Reference: F-bar Q4 tip deflection 6.89 at 30
 //! elements per side (shared/reference/benchmarks.json, after de Souza Neto et al. 1996).
 
+#![allow(clippy::needless_range_loop)]
+
 use mammasim::fe::material::{Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::cooks_membrane;
 use mammasim::fe::solver::Silent;
@@ -106,6 +108,12 @@ fn quadratic_element_converges_fast() {
         assert!(w[1] > w[0]);
     }
     // 8 x 8 quadratic is already within 2%, 16 x 16 within 0.5% of the reference
-    assert!((q[1] - REFERENCE_TIP_UY).abs() / REFERENCE_TIP_UY < 0.02, "{q:?}");
-    assert!((q[2] - REFERENCE_TIP_UY).abs() / REFERENCE_TIP_UY < 0.005, "{q:?}");
+    assert!(
+        (q[1] - REFERENCE_TIP_UY).abs() / REFERENCE_TIP_UY < 0.02,
+        "{q:?}"
+    );
+    assert!(
+        (q[2] - REFERENCE_TIP_UY).abs() / REFERENCE_TIP_UY < 0.005,
+        "{q:?}"
+    );
 }

@@ -2,6 +2,8 @@
 //! including constraints, gravity, dead traction and follower pressure (directional central
 //! differences on a deformed state).
 
+#![allow(clippy::needless_range_loop)]
+
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin};
 use mammasim::fe::mesh::generate::{box_mesh, facets_where, nodes_where};
 use mammasim::fe::system::System;
@@ -11,11 +13,19 @@ use mammasim::fe::{Constraint, Formulation, Model, Pressure, Traction};
 fn assembled_tangent_matches_directional_finite_differences() {
     for form in [Formulation::Tet4, Formulation::Mini, Formulation::Tet10] {
         let mesh = box_mesh(20.0, 10.0, 10.0, [4, 2, 2]);
-        let law = Law::MooneyRivlin(MooneyRivlin { c10: 0.3, c01: 0.31, c11: 2.25, c20: 4.72, c02: 3.8 });
+        let law = Law::MooneyRivlin(MooneyRivlin {
+            c10: 0.3,
+            c01: 0.31,
+            c11: 2.25,
+            c20: 4.72,
+            c02: 3.8,
+        });
         let mat = Material::new(law, bulk_modulus_from_nu(1.22, 0.49), 1000.0);
         let mut model = Model::new(mesh.clone(), vec![mat], form);
         model.gravity_m_s2 = [0.0, -9.81, 3.0];
-        model.constraints.push(Constraint::fixed("x0", nodes_where(&mesh, |p| p[0] < 1e-9)));
+        model
+            .constraints
+            .push(Constraint::fixed("x0", nodes_where(&mesh, |p| p[0] < 1e-9)));
         model.pressures.push(Pressure {
             name: "top".into(),
             facets: facets_where(&mesh, |p| (p[1] - 10.0).abs() < 1e-9),
@@ -33,12 +43,21 @@ fn assembled_tangent_matches_directional_finite_differences() {
         let n = sys.dofs.n_dofs;
         let free = |d: usize| sys.dofs.eq[d] != u32::MAX;
         let x0: Vec<f64> = (0..n)
-            .map(|d| if free(d) { 0.2 * ((d as f64) * 0.7).sin() } else { 0.0 })
+            .map(|d| {
+                if free(d) {
+                    0.2 * ((d as f64) * 0.7).sin()
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let mut r = vec![0.0; n];
         let mut k = vec![0.0; sys.assembler.pattern.nnz()];
-        sys.evaluate(&x0, &mut state, 0.8, &mut r, Some(&mut k)).unwrap();
-        let dir: Vec<f64> = (0..sys.dofs.n_eq).map(|i| ((i as f64) * 1.3).cos()).collect();
+        sys.evaluate(&x0, &mut state, 0.8, &mut r, Some(&mut k))
+            .unwrap();
+        let dir: Vec<f64> = (0..sys.dofs.n_eq)
+            .map(|i| ((i as f64) * 1.3).cos())
+            .collect();
         let mut kv = vec![0.0; sys.dofs.n_eq];
         sys.assembler.pattern.matvec(&k, &dir, &mut kv);
         let h = 1e-6;
@@ -57,7 +76,8 @@ fn assembled_tangent_matches_directional_finite_differences() {
         let scale = kv.iter().map(|v| v.abs()).fold(0.0, f64::max);
         let mut worst = 0.0f64;
         for d in 0..n {
-            if let q @ 0..u32::MAX = sys.dofs.eq[d] {
+            let q = sys.dofs.eq[d];
+            if q != u32::MAX {
                 let fd = (rp[d] - rm[d]) / (2.0 * h);
                 worst = worst.max((fd - kv[q as usize]).abs() / scale);
             }

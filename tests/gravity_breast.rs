@@ -1,6 +1,8 @@
 //! Gravity on a breast-shaped body (the breast-on-slab phantom: an elliptic dome on a chest
 //! wall slab, breast C10 = 0.54 kPa, nu = 0.495; standing, gravity along -y).
 
+#![allow(clippy::needless_range_loop)]
+
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
 use mammasim::fe::solver::Silent;
@@ -21,7 +23,8 @@ fn model(p: &BreastOnSlab, formulation: Formulation) -> Model {
     let posterior = mesh.node_sets["posterior"].clone();
     let mut m = Model::new(mesh, vec![breast, chest], formulation);
     m.gravity_m_s2 = [0.0, -9.81, 0.0];
-    m.constraints.push(Constraint::fixed("posterior", posterior));
+    m.constraints
+        .push(Constraint::fixed("posterior", posterior));
     m
 }
 
@@ -72,14 +75,20 @@ fn newton_converges_quadratically_near_the_solution() {
             quadratic_pairs += 1;
         }
     }
-    assert!(quadratic_pairs >= 1, "no iterations in the asymptotic range: {r:?}");
+    assert!(
+        quadratic_pairs >= 1,
+        "no iterations in the asymptotic range: {r:?}"
+    );
 }
 
 #[test]
 fn default_element_is_within_three_percent_of_the_twice_finer_mesh() {
     let coarse = model(&smooth_breast(10), Formulation::Mini);
     let fine = model(&smooth_breast(20), Formulation::Mini);
-    let opts = StaticOptions { steps: 2, ..Default::default() };
+    let opts = StaticOptions {
+        steps: 2,
+        ..Default::default()
+    };
     let dc = nipple_distance(&coarse, &solve_static(&coarse, &opts, &Silent).unwrap());
     let df = nipple_distance(&fine, &solve_static(&fine, &opts, &Silent).unwrap());
     let rel = (dc - df).abs() / df;
@@ -95,7 +104,10 @@ fn default_element_is_within_three_percent_of_the_twice_finer_mesh() {
 #[test]
 fn results_are_identical_for_one_and_two_threads() {
     let m = model(&smooth_breast(6), Formulation::Mini);
-    let opts = StaticOptions { steps: 2, ..Default::default() };
+    let opts = StaticOptions {
+        steps: 2,
+        ..Default::default()
+    };
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

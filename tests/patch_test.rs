@@ -1,6 +1,8 @@
 //! Patch test: an affine deformation prescribed on the boundary of an irregular mesh is
 //! reproduced exactly inside, for both element formulations.
 
+#![allow(clippy::needless_range_loop)]
+
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin};
 use mammasim::fe::mesh::generate::box_mesh;
 use mammasim::fe::solver::Silent;

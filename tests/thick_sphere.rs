@@ -10,9 +10,11 @@
 //! l_b^3 = 1 + (l_a^3 - 1) (A / B)^3 (shared/reference/benchmarks.json). Integrated here
 //! numerically as well, to check the antiderivative.
 
+#![allow(clippy::needless_range_loop)]
+
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::sphere_shell_octant;
-use mammasim::fe::solver::{Observer, Silent};
+use mammasim::fe::solver::Observer;
 use mammasim::fe::{solve_static, Constraint, Formulation, Model, Pressure, StaticOptions};
 
 const A: f64 = 10.0;

@@ -96,7 +96,8 @@ impl SparseSolver {
         }
     }
 
-    pub fn kind(&self) -> Factorization {
+    /// The factorization used last (after any fallback).
+    pub fn used(&self) -> Factorization {
         self.used
     }
 
@@ -368,7 +369,7 @@ mod tests {
         let mut s = SparseSolver::new(Factorization::Cholesky);
         s.factorize(&p, &values).unwrap();
         assert_eq!(
-            s.kind(),
+            s.used(),
             Factorization::Lu,
             "indefinite: Cholesky falls back to LU"
         );

@@ -277,7 +277,7 @@ pub fn solve_static(
         cutbacks,
         newton_iterations,
         equations: sys.dofs.n_eq,
-        factorization: linear.kind(),
+        factorization: linear.used(),
         timings: ctx.timings,
     })
 }

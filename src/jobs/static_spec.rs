@@ -556,7 +556,12 @@ mod tests {
         "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"], "steps": 10}"#;
 
     fn mesh() -> Mesh {
-        breast_on_slab(&BreastOnSlab { n: 4, n_slab: 1, n_breast: 2, ..Default::default() })
+        breast_on_slab(&BreastOnSlab {
+            n: 4,
+            n_slab: 1,
+            n_breast: 2,
+            ..Default::default()
+        })
     }
 
     fn err_pointer(json: &str) -> String {
@@ -581,14 +586,43 @@ mod tests {
 
     #[test]
     fn bad_fields_are_named_by_pointer() {
-        assert_eq!(err_pointer(&GOOD.replace("\"nu\": 0.495, \"density_kg_m3\": 1000},\n", "\"nu\": 0.5, \"density_kg_m3\": 1000},\n")), "/materials/breast/nu");
-        assert_eq!(err_pointer(&GOOD.replace("\"fixed\": [\"posterior\"]", "\"fixed\": [\"back\"]")), "/fixed/0");
-        assert_eq!(err_pointer(&GOOD.replace("\"fixed\": [\"posterior\"]", "\"fixed\": []")), "/fixed");
-        assert_eq!(err_pointer(&GOOD.replace("\"landmarks\": [\"nipple\"]", "\"landmarks\": [\"areola\"]")), "/landmarks/0");
-        assert_eq!(err_pointer(&GOOD.replace("\"chestwall\"", "\"ribs\"")), "/materials");
-        assert_eq!(err_pointer(&GOOD.replace("\"density_kg_m3\": 1000},\n", "\"density_kg_m3\": -5},\n")), "/materials/breast/density_kg_m3");
-        assert_eq!(err_pointer(&GOOD.replace("\"steps\": 10", "\"steps\": 0")), "/steps");
-        let both = GOOD.replace("\"nu\": 0.495, \"density_kg_m3\": 1000},\n", "\"nu\": 0.495, \"d1_per_kpa\": 0.1},\n");
+        assert_eq!(
+            err_pointer(&GOOD.replace(
+                "\"nu\": 0.495, \"density_kg_m3\": 1000},\n",
+                "\"nu\": 0.5, \"density_kg_m3\": 1000},\n"
+            )),
+            "/materials/breast/nu"
+        );
+        assert_eq!(
+            err_pointer(&GOOD.replace("\"fixed\": [\"posterior\"]", "\"fixed\": [\"back\"]")),
+            "/fixed/0"
+        );
+        assert_eq!(
+            err_pointer(&GOOD.replace("\"fixed\": [\"posterior\"]", "\"fixed\": []")),
+            "/fixed"
+        );
+        assert_eq!(
+            err_pointer(
+                &GOOD.replace("\"landmarks\": [\"nipple\"]", "\"landmarks\": [\"areola\"]")
+            ),
+            "/landmarks/0"
+        );
+        assert_eq!(
+            err_pointer(&GOOD.replace("\"chestwall\"", "\"ribs\"")),
+            "/materials"
+        );
+        assert_eq!(
+            err_pointer(&GOOD.replace("\"density_kg_m3\": 1000},\n", "\"density_kg_m3\": -5},\n")),
+            "/materials/breast/density_kg_m3"
+        );
+        assert_eq!(
+            err_pointer(&GOOD.replace("\"steps\": 10", "\"steps\": 0")),
+            "/steps"
+        );
+        let both = GOOD.replace(
+            "\"nu\": 0.495, \"density_kg_m3\": 1000},\n",
+            "\"nu\": 0.495, \"d1_per_kpa\": 0.1},\n",
+        );
         assert_eq!(err_pointer(&both), "/materials/breast");
     }
 
@@ -608,7 +642,10 @@ mod tests {
             "\"c10_kpa\": 0.09, \"c01_kpa\": -0.06, \"c11_kpa\": -0.02,\n                                    \"c20_kpa\": 0.04, \"c02_kpa\": 0.01, \"d1_per_kpa\": 3.65",
         );
         let (_, warnings) = spec(&s).to_model(mesh()).unwrap();
-        assert!(warnings.iter().any(|w| w.contains("negative")), "{warnings:?}");
+        assert!(
+            warnings.iter().any(|w| w.contains("negative")),
+            "{warnings:?}"
+        );
     }
 
     #[test]

@@ -76,7 +76,7 @@ pub fn uncondensed(
         let gb = bubble_gradient(geom, l);
         let f = f_lin + b * gb.transpose();
         let j = f.determinant();
-        if !(j > 0.0) {
+        if j.is_nan() || j <= 0.0 {
             return Err(ElementFailure::Inverted { jacobian: j });
         }
         let c = f.transpose() * f;

@@ -55,7 +55,7 @@ pub fn tet10(
             f += u[a] * g[a].transpose();
         }
         let j = f.determinant();
-        if !(j > 0.0) {
+        if j.is_nan() || j <= 0.0 {
             return Err(ElementFailure::Inverted { jacobian: j });
         }
         let c = f.transpose() * f;

@@ -22,7 +22,7 @@ pub fn tet4(
 ) -> Result<(), ElementFailure> {
     let f = deformation_gradient(u, &geom.grad);
     let j = f.determinant();
-    if !(j > 0.0) {
+    if j.is_nan() || j <= 0.0 {
         return Err(ElementFailure::Inverted { jacobian: j });
     }
     let c: Matrix3<f64> = f.transpose() * f;

@@ -14,6 +14,9 @@ pub use sphere::sphere_shell_octant;
 use super::Mesh;
 use std::collections::HashMap;
 
+/// Nodes and tets of one structured block.
+pub type Block = (Vec<[f64; 3]>, Vec<[usize; 4]>);
+
 /// Node and tet lists of an `ni x nj x nk` cell block whose node `(i, j, k)` sits at
 /// `map(i / ni, j / nj, k / nk)`. Tets are positively oriented.
 pub fn structured_block(
@@ -21,7 +24,7 @@ pub fn structured_block(
     nj: usize,
     nk: usize,
     map: impl Fn(f64, f64, f64) -> [f64; 3],
-) -> (Vec<[f64; 3]>, Vec<[usize; 4]>) {
+) -> Block {
     let id = |i: usize, j: usize, k: usize| (k * (nj + 1) + j) * (ni + 1) + i;
     let mut nodes = Vec::with_capacity((ni + 1) * (nj + 1) * (nk + 1));
     for k in 0..=nk {
@@ -70,7 +73,7 @@ pub fn structured_block(
 }
 
 /// Concatenates blocks and merges nodes closer than `tol` (mm).
-pub fn merge_blocks(blocks: Vec<(Vec<[f64; 3]>, Vec<[usize; 4]>)>, tol: f64) -> Mesh {
+pub fn merge_blocks(blocks: Vec<Block>, tol: f64) -> Mesh {
     let mut nodes: Vec<[f64; 3]> = Vec::new();
     let mut tets = Vec::new();
     let mut index: HashMap<[i64; 3], usize> = HashMap::new();
