@@ -1,15 +1,21 @@
-//! Gravity on a breast-shaped body (the breast-on-slab phantom: an elliptic dome on a chest
-//! wall slab, breast C10 = 0.54 kPa, nu = 0.495; standing, gravity along -y).
+//! Gravity on a breast-shaped body (the breast-on-slab phantom: a hemi-ellipsoid, semi-axes
+//! 60 x 55 x 60 mm, on a chest-wall slab; breast C10 = 0.54 kPa, nu = 0.495; standing,
+//! gravity along -y).
 
 #![allow(clippy::needless_range_loop)]
 
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
+use mammasim::fe::mesh::refine::refine_uniform;
+use mammasim::fe::mesh::Mesh;
 use mammasim::fe::solver::Silent;
 use mammasim::fe::{solve_static, Constraint, Formulation, Model, StaticOptions, StaticSolution};
 
 fn model(p: &BreastOnSlab, formulation: Formulation) -> Model {
-    let mesh = breast_on_slab(p);
+    model_on(breast_on_slab(p), formulation)
+}
+
+fn model_on(mesh: Mesh, formulation: Formulation) -> Model {
     let breast = Material::new(
         Law::NeoHookean(NeoHookean { c10: 0.54 }),
         bulk_modulus_from_nu(1.08, 0.495),
@@ -33,11 +39,9 @@ fn nipple_distance(m: &Model, s: &StaticSolution) -> f64 {
     (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt()
 }
 
-/// A smooth dome (profile exponent 3/2, 35 mm projection) on the slab.
+/// The phantom with `n` cells across the footprint (n = 10: 4 200 tets).
 fn smooth_breast(n: usize) -> BreastOnSlab {
     BreastOnSlab {
-        h: 35.0,
-        alpha: 1.5,
         n,
         n_slab: n / 5,
         n_breast: n / 2,
@@ -81,24 +85,40 @@ fn newton_converges_quadratically_near_the_solution() {
     );
 }
 
+/// The converged reference is the same problem (the same faceted geometry) on the mesh
+/// refined once uniformly (8x the tets, h/2), and, independently, the quadratic Taylor–Hood
+/// element on the coarse mesh; the two references agree with each other too.
 #[test]
-fn default_element_is_within_three_percent_of_the_twice_finer_mesh() {
-    let coarse = model(&smooth_breast(10), Formulation::Mini);
-    let fine = model(&smooth_breast(20), Formulation::Mini);
+fn default_element_is_within_three_percent_of_converged_references() {
+    let mesh = breast_on_slab(&smooth_breast(10));
     let opts = StaticOptions {
         steps: 2,
         ..Default::default()
     };
-    let dc = nipple_distance(&coarse, &solve_static(&coarse, &opts, &Silent).unwrap());
-    let df = nipple_distance(&fine, &solve_static(&fine, &opts, &Silent).unwrap());
-    let rel = (dc - df).abs() / df;
+    let solve = |m: &Model| nipple_distance(m, &solve_static(m, &opts, &Silent).unwrap());
+    let coarse = model_on(mesh.clone(), Formulation::Mini);
+    let fine = model_on(refine_uniform(&mesh), Formulation::Mini);
+    let quadratic = model_on(mesh.clone(), Formulation::Tet10);
+    let plain = model_on(mesh, Formulation::Tet4);
+    let (dc, df, dq, dp) = (
+        solve(&coarse),
+        solve(&fine),
+        solve(&quadratic),
+        solve(&plain),
+    );
+    let pct = |a: f64, b: f64| 100.0 * (a - b) / b;
     println!(
-        "nipple displacement: {} tets {dc:.4} mm, {} tets {df:.4} mm ({:.2}%)",
+        "nipple displacement: mini {} tets {dc:.4} mm; mini refined {} tets {df:.4} mm ({:+.2}%); \
+         tet10 {dq:.4} mm ({:+.2}%); plain tet4 {dp:.4} mm ({:+.2}% vs tet10)",
         coarse.mesh.n_tets(),
         fine.mesh.n_tets(),
-        100.0 * rel
+        pct(dc, df),
+        pct(dc, dq),
+        pct(dp, dq)
     );
-    assert!(rel < 0.03);
+    assert!(pct(dc, df).abs() < 3.0);
+    assert!(pct(dc, dq).abs() < 3.0);
+    assert!(pct(df, dq).abs() < 1.0, "the two references agree");
 }
 
 #[test]

@@ -9,6 +9,7 @@ mod boundary;
 pub mod generate;
 pub mod quadratic;
 mod quality;
+pub mod refine;
 mod validate;
 
 pub use boundary::{boundary_faces, BoundaryFace};

@@ -2,10 +2,12 @@
 //! wall), one structured grid over the slab footprint. The slab occupies `-T <= z <= 0`; the
 //! breast region spans `0 <= z <= skin + h (1 - rho^2)^alpha` (`rho^2 = (x/a)^2 + (y/b)^2`,
 //! zero outside the footprint), so a layer of breast tissue also covers the slab outside the
-//! dome, as subcutaneous fat does. `alpha = 1/2` is a hemi-ellipsoid, whose vertical flank
-//! meets the skin layer in a re-entrant edge (a stress singularity that slows mesh
-//! convergence); `alpha = 3/2` (the default) blends the dome into the chest with zero slope,
-//! as a real breast does. Axes: x medial–lateral, y
+//! dome, as subcutaneous fat does. `alpha = 1/2` (the default) is a hemi-ellipsoid;
+//! `alpha = 3/2` blends the dome into the chest with zero slope.
+//!
+//! The top surface is sampled at the grid nodes, so meshes with different `n` approximate
+//! the smooth dome differently: for a mesh-convergence study on one geometry refine a mesh
+//! with `refine::refine_uniform` instead of raising `n`. Axes: x medial–lateral, y
 //! superior–inferior (+up), z anterior (+front). Regions `breast`, `chestwall`; node sets
 //! `posterior` (z = -T) and `nipple` (the apex).
 
@@ -18,7 +20,7 @@ pub struct BreastOnSlab {
     pub a: f64,
     pub b: f64,
     pub h: f64,
-    /// Profile exponent `alpha` (1/2: hemi-ellipsoid; 3/2: smooth blend into the chest).
+    /// Profile exponent `alpha` (1/2: hemi-ellipsoid, the default; 3/2: smooth blend).
     pub alpha: f64,
     /// Half-widths of the slab footprint and its thickness, mm.
     pub half_width: f64,
@@ -39,7 +41,7 @@ impl Default for BreastOnSlab {
             a: 60.0,
             b: 55.0,
             h: 60.0,
-            alpha: 1.5,
+            alpha: 0.5,
             half_width: 80.0,
             half_height: 75.0,
             thickness: 20.0,
