@@ -69,8 +69,20 @@ fn run_one(label: &str) {
     let wall = t0.elapsed().as_secs_f64();
     let u = s.displacement[nipple];
     let t = &s.timings;
+    let ord = s
+        .ordering
+        .as_ref()
+        .map(|o| {
+            format!(
+                "{} ({:.1}M vs AMD {:.1}M)",
+                o.chosen,
+                o.nested_dissection_factor_nnz.unwrap_or(o.amd_factor_nnz) as f64 / 1e6,
+                o.amd_factor_nnz as f64 / 1e6
+            )
+        })
+        .unwrap_or_default();
     println!(
-        "| {label} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.3} |",
+        "| {label} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {:.3} | {ord} |",
         model.mesh.n_tets(),
         s.equations,
         s.increments,
@@ -95,9 +107,9 @@ fn main() {
         None => SIZES.iter().map(|s| s.0.to_string()).collect(),
     };
     println!(
-        "| size | tets | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | nipple mm |"
+        "| size | tets | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | nipple mm | ordering (factor nnz) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let exe = std::env::current_exe().expect("own path");
     for label in sizes {
         let out = Command::new(&exe)

@@ -78,6 +78,18 @@ pub struct SparseSolver {
     values: Vec<f64>,
     pub symbolic_analyses: usize,
     pub fallbacks: usize,
+    /// Coordinates of each equation's node, for the nested-dissection ordering.
+    positions: Option<Vec<[f64; 3]>>,
+    /// Which ordering the symmetric factorization uses, and the factor sizes compared.
+    pub ordering: Option<OrderingReport>,
+}
+
+/// The fill-reducing ordering chosen for the symmetric factorization.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OrderingReport {
+    pub chosen: &'static str,
+    pub amd_factor_nnz: usize,
+    pub nested_dissection_factor_nnz: Option<usize>,
 }
 
 impl SparseSolver {
@@ -93,7 +105,16 @@ impl SparseSolver {
             values: Vec::new(),
             symbolic_analyses: 0,
             fallbacks: 0,
+            positions: None,
+            ordering: None,
         }
+    }
+
+    /// Lets the symmetric factorization try a geometric nested dissection as well as AMD
+    /// (keeping the smaller factor); `positions[i]` is the location of equation `i`.
+    pub fn with_positions(mut self, positions: Vec<[f64; 3]>) -> Self {
+        self.positions = Some(positions);
+        self
     }
 
     /// The factorization used last (after any fallback).
@@ -125,13 +146,41 @@ impl SparseSolver {
         kind: Factorization,
     ) -> Result<(), LinearError> {
         if self.cholesky.is_none() {
-            let sym = factorize_symbolic_cholesky(
+            let amd = factorize_symbolic_cholesky(
                 pattern.symbolic(),
                 Side::Upper,
                 SymmetricOrdering::Amd,
                 Default::default(),
             )
             .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+            let mut report = OrderingReport {
+                chosen: "amd",
+                amd_factor_nnz: amd.len_val(),
+                nested_dissection_factor_nnz: None,
+            };
+            let mut sym = amd;
+            if let Some(pos) = self.positions.as_ref().filter(|p| p.len() == pattern.n) {
+                let fwd = super::ordering::nested_dissection(pattern, pos);
+                let mut inv = vec![0usize; fwd.len()];
+                for (new, &old) in fwd.iter().enumerate() {
+                    inv[old] = new;
+                }
+                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, pattern.n);
+                if let Ok(nd) = factorize_symbolic_cholesky(
+                    pattern.symbolic(),
+                    Side::Upper,
+                    SymmetricOrdering::Custom(perm),
+                    Default::default(),
+                ) {
+                    report.nested_dissection_factor_nnz = Some(nd.len_val());
+                    if nd.len_val() < sym.len_val() {
+                        sym = nd;
+                        report.chosen = "nested_dissection";
+                    }
+                }
+            }
+            tracing::debug!(?report, "symbolic factorization");
+            self.ordering = Some(report);
             self.l_values = vec![0.0; sym.len_val()];
             self.cholesky = Some(sym);
             self.symbolic_analyses += 1;

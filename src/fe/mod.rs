@@ -10,6 +10,7 @@ pub mod loads;
 pub mod material;
 pub mod mesh;
 pub mod model;
+pub mod ordering;
 pub mod quadrature;
 pub mod solver;
 pub mod system;

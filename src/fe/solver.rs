@@ -111,6 +111,7 @@ pub struct StaticSolution {
     pub newton_iterations: usize,
     pub equations: usize,
     pub factorization: Factorization,
+    pub ordering: Option<super::linear::OrderingReport>,
     pub timings: Timings,
 }
 
@@ -150,7 +151,7 @@ pub fn solve_static(
         (Formulation::Tet4, true) => Factorization::Cholesky,
         (Formulation::Mini | Formulation::Tet10, true) => Factorization::Ldlt,
     };
-    let mut linear = SparseSolver::new(kind);
+    let mut linear = SparseSolver::new(kind).with_positions(sys.equation_positions());
     let n_dofs = sys.dofs.n_dofs;
     let mut x = vec![0.0; n_dofs];
     let mut state = sys.initial_state();
@@ -278,6 +279,7 @@ pub fn solve_static(
         newton_iterations,
         equations: sys.dofs.n_eq,
         factorization: linear.used(),
+        ordering: linear.ordering.clone(),
         timings: ctx.timings,
     })
 }

@@ -168,6 +168,23 @@ impl<'m> System<'m> {
         }
     }
 
+    /// Location of the node of every equation (pressures sit at their vertex).
+    pub fn equation_positions(&self) -> Vec<[f64; 3]> {
+        let mut out = vec![[0.0; 3]; self.dofs.n_eq];
+        let nd = 3 * self.dofs.n_disp_nodes;
+        for (d, &q) in self.dofs.eq.iter().enumerate() {
+            if q != super::dofs::NONE {
+                let node = if d < nd {
+                    d / 3
+                } else {
+                    self.dofs.pressure_node[d - nd]
+                };
+                out[q as usize] = self.positions[node];
+            }
+        }
+        out
+    }
+
     /// True when the tangent is symmetric (no follower pressure).
     pub fn is_symmetric(&self) -> bool {
         self.model.pressures.is_empty()
