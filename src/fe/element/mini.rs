@@ -96,16 +96,22 @@ pub fn uncondensed(
         for m in 0..5 {
             let rm = bm[m].transpose() * s * w;
             let pm = bm[m].transpose() * jc * w; // d r_m / d p_q (per unit p_q)
-            for n in 0..5 {
+                                                 // the block (m, n) for n >= m; (n, m) is its transpose
+            for n in m..5 {
                 let kmn = bm[m].transpose() * cb[n] * w;
                 let geo = w * geometric_factor(&grads[m], &s, &grads[n]);
                 for i in 0..3 {
                     for k in 0..3 {
                         let val = kmn[(i, k)] + if i == k { geo } else { 0.0 };
                         match (m < 4, n < 4) {
-                            (true, true) => out.k_aa[(4 * m + i, 4 * n + k)] += val,
+                            (true, true) => {
+                                out.k_aa[(4 * m + i, 4 * n + k)] += val;
+                                if n != m {
+                                    out.k_aa[(4 * n + k, 4 * m + i)] += val;
+                                }
+                            }
                             (true, false) => out.k_ab[(4 * m + i, k)] += val,
-                            (false, true) => {} // the transpose of k_ab
+                            (false, true) => {} // not reached: n >= m
                             (false, false) => out.k_bb[(i, k)] += val,
                         }
                     }
