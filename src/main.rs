@@ -1,13 +1,16 @@
-//! The `mammasim` command line: `run <spec.json> --out DIR` and `phantom --out mesh.json`.
+//! The `mammasim` command line: `run <spec.json> --out DIR`, `phantom -o mesh.json`,
+//! `mesh info FILE`, `mesh convert IN OUT`.
 //! (`serve`, `worker` and `migrate` arrive with the service.)
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
+use mammasim::fe::mesh::quality;
 use mammasim::fe::mesh::Mesh;
 use mammasim::fe::solver::{Observer, Progress};
-use mammasim::io::json_mesh::{read_json_mesh, read_json_mesh_file, write_json_mesh};
+use mammasim::io::json_mesh::read_json_mesh;
+use mammasim::io::mesh_file::{read_mesh_file, write_mesh_file};
 use mammasim::io::vtu::{write_vtu, VtuField};
 use mammasim::jobs::{JobSpec, MeshSource};
 use std::path::{Path, PathBuf};
@@ -34,14 +37,118 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Write the built-in breast-on-slab phantom as a native JSON mesh.
+    /// Write the built-in breast-on-slab phantom (format from the extension).
     Phantom {
-        #[arg(long, default_value = "phantom.json")]
+        #[arg(long, short = 'o', default_value = "phantom.json")]
         out: PathBuf,
         /// Cells across the footprint (even); 10 gives about 4 200 tets.
         #[arg(long, default_value_t = 10)]
         cells: usize,
     },
+    /// Inspect or convert meshes (.json, .msh, .vtu, .vtk, .inp).
+    Mesh {
+        #[command(subcommand)]
+        command: MeshCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum MeshCommand {
+    /// Counts, regions, sets, quality and volume.
+    Info {
+        file: PathBuf,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Convert between formats (chosen by the extensions).
+    Convert { input: PathBuf, output: PathBuf },
+}
+
+#[derive(serde::Serialize)]
+struct MeshInfo {
+    file: String,
+    nodes: usize,
+    tets: usize,
+    regions: Vec<RegionInfo>,
+    node_sets: std::collections::BTreeMap<String, usize>,
+    facet_sets: std::collections::BTreeMap<String, usize>,
+    landmarks: Vec<String>,
+    quality: mammasim::fe::mesh::MeshQuality,
+    warnings: Vec<String>,
+}
+
+#[derive(serde::Serialize)]
+struct RegionInfo {
+    name: String,
+    tets: usize,
+    volume_ml: f64,
+}
+
+fn mesh_info(file: &Path, json: bool) -> Result<()> {
+    let mesh = read_mesh_file(file).with_context(|| format!("reading {}", file.display()))?;
+    let warnings = mesh
+        .validate()
+        .map(|w| w.iter().map(|w| w.to_string()).collect())
+        .unwrap_or_default();
+    let info = MeshInfo {
+        file: file.display().to_string(),
+        nodes: mesh.n_nodes(),
+        tets: mesh.n_tets(),
+        regions: mesh
+            .regions
+            .iter()
+            .enumerate()
+            .map(|(r, name)| RegionInfo {
+                name: name.clone(),
+                tets: mesh.tet_region.iter().filter(|&&x| x == r).count(),
+                volume_ml: mesh.region_volume(name) / 1000.0,
+            })
+            .collect(),
+        node_sets: mesh
+            .node_sets
+            .iter()
+            .map(|(k, v)| (k.clone(), v.len()))
+            .collect(),
+        facet_sets: mesh
+            .facet_sets
+            .iter()
+            .map(|(k, v)| (k.clone(), v.len()))
+            .collect(),
+        landmarks: mesh.landmarks.keys().cloned().collect(),
+        quality: quality(&mesh),
+        warnings,
+    };
+    if json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    println!("{}", info.file);
+    println!("  nodes: {}", info.nodes);
+    println!("  tets: {}", info.tets);
+    println!("  volume: {:.2} mL", info.quality.volume_mm3 / 1000.0);
+    println!("  regions: {}", info.regions.len());
+    for r in &info.regions {
+        println!("    {}: {} tets, {:.2} mL", r.name, r.tets, r.volume_ml);
+    }
+    for (k, n) in &info.node_sets {
+        println!("  node set {k}: {n} nodes");
+    }
+    for (k, n) in &info.facet_sets {
+        println!("  facet set {k}: {n} triangles");
+    }
+    for k in &info.landmarks {
+        println!("  landmark {k}");
+    }
+    let q = &info.quality;
+    println!(
+        "  quality: dihedral {:.1}..{:.1} deg, aspect ratio max {:.2} mean {:.2}, edges {:.2}..{:.2} mm",
+        q.min_dihedral_deg, q.max_dihedral_deg, q.max_aspect_ratio, q.mean_aspect_ratio, q.min_edge_mm, q.max_edge_mm
+    );
+    for w in &info.warnings {
+        println!("  warning: {w}");
+    }
+    Ok(())
 }
 
 struct Bar(ProgressBar);
@@ -76,7 +183,7 @@ fn load_mesh(source: &MeshSource, spec_dir: &Path) -> Result<Mesh> {
         MeshSource::Named(name) => bail!("/mesh: unknown built-in mesh '{name}' (try \"phantom\")"),
         MeshSource::File { file } => {
             let path = spec_dir.join(file);
-            read_json_mesh_file(&path).with_context(|| format!("/mesh/file: {}", path.display()))?
+            read_mesh_file(&path).with_context(|| format!("/mesh/file: {}", path.display()))?
         }
         MeshSource::Inline { inline } => {
             read_json_mesh(&inline.to_string()).context("/mesh/inline")?
@@ -172,10 +279,24 @@ fn main() -> Result<()> {
             }
             run(&spec, &out)
         }
+        Command::Mesh { command } => match command {
+            MeshCommand::Info { file, json } => mesh_info(&file, json),
+            MeshCommand::Convert { input, output } => {
+                let mesh = read_mesh_file(&input)
+                    .with_context(|| format!("reading {}", input.display()))?;
+                write_mesh_file(&output, &mesh)?;
+                println!(
+                    "wrote {} ({} nodes, {} tets)",
+                    output.display(),
+                    mesh.n_nodes(),
+                    mesh.n_tets()
+                );
+                Ok(())
+            }
+        },
         Command::Phantom { out, cells } => {
             let mesh = phantom(cells);
-            std::fs::write(&out, write_json_mesh(&mesh))
-                .with_context(|| format!("writing {}", out.display()))?;
+            write_mesh_file(&out, &mesh)?;
             println!(
                 "wrote {} ({} nodes, {} tets)",
                 out.display(),

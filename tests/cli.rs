@@ -99,3 +99,90 @@ fn bad_specs_fail_with_the_field_named() {
     assert!(err.contains("/materials/breast/nu"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+fn mesh_info_json(path: &str) -> serde_json::Value {
+    let out = Command::new(bin())
+        .args(["mesh", "info", "--json", path])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn mesh_info_reports_fixture_counts() {
+    for f in [
+        "box.msh41.msh",
+        "box.msh41bin.msh",
+        "box.msh22.msh",
+        "box.inp",
+    ] {
+        let path = format!("{}/tests/data/{f}", env!("CARGO_MANIFEST_DIR"));
+        let info = mesh_info_json(&path);
+        assert_eq!(info["nodes"], 263, "{f}");
+        assert_eq!(info["tets"], 830, "{f}");
+        let regions = info["regions"].as_array().unwrap();
+        let tets: Vec<(String, u64)> = regions
+            .iter()
+            .map(|r| {
+                (
+                    r["name"].as_str().unwrap().to_string(),
+                    r["tets"].as_u64().unwrap(),
+                )
+            })
+            .collect();
+        assert!(tets.contains(&("breast".into(), 532)), "{f}: {tets:?}");
+        assert!(tets.contains(&("chestwall".into(), 298)), "{f}: {tets:?}");
+    }
+}
+
+#[test]
+fn mesh_info_on_the_real_niftysim_mesh() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/data/niftysim-breast-compression/volmesh3.vtk"
+    );
+    if !std::path::Path::new(path).exists() {
+        eprintln!("shared data not present; skipping");
+        return;
+    }
+    let info = mesh_info_json(path);
+    assert_eq!(info["nodes"], 17595);
+    assert_eq!(info["tets"], 95865);
+    let counts: Vec<u64> = info["regions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["tets"].as_u64().unwrap())
+        .collect();
+    assert_eq!(counts, vec![73903, 15119, 6843]);
+}
+
+#[test]
+fn mesh_convert_round_trips_through_every_format() {
+    let dir = std::env::temp_dir().join(format!("mammasim-cli-conv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = format!("{}/tests/data/box.msh41.msh", env!("CARGO_MANIFEST_DIR"));
+    let mut prev = src.clone();
+    for ext in ["json", "inp", "vtu", "msh"] {
+        let out = dir.join(format!("m.{ext}"));
+        let st = Command::new(bin())
+            .args(["mesh", "convert", &prev])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "{ext}: {}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let info = mesh_info_json(out.to_str().unwrap());
+        assert_eq!(info["tets"], 830, "{ext}");
+        prev = out.to_str().unwrap().to_string();
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,4 +1,11 @@
-//! File formats: the native JSON mesh and VTK XML (`.vtu`) output for ParaView.
+//! File formats: volume meshes (native JSON, Gmsh, VTK, Abaqus), surfaces (STL, OBJ), motion
+//! capture (TRC, CSV), and VTU output for ParaView.
 
+pub mod abaqus;
+pub mod gmsh;
 pub mod json_mesh;
+pub mod mesh_file;
+pub mod surface;
+pub mod trace;
+pub mod vtk;
 pub mod vtu;
