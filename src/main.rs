@@ -214,7 +214,12 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     let observer = Bar(bar);
     let result = mammasim::study::run_static(&spec, mesh, &observer);
     observer.0.finish_and_clear();
-    let (report, solution, model) = result?;
+    let mammasim::study::StaticOutcome {
+        report,
+        solution,
+        model,
+        fields,
+    } = result?;
 
     let result_path = out.join("result.json");
     std::fs::write(&result_path, serde_json::to_string_pretty(&report)?)
@@ -233,11 +238,19 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
             values: p,
         });
     }
-    let cell_data = [VtuField {
-        name: "region",
-        components: 1,
-        values: &region,
-    }];
+    let cauchy: Vec<f64> = fields.cauchy_kpa.iter().flatten().copied().collect();
+    let field = |name, components, values| VtuField {
+        name,
+        components,
+        values,
+    };
+    let cell_data = [
+        field("region", 1, &region),
+        field("J", 1, &fields.jacobian),
+        field("von_mises_kpa", 1, &fields.von_mises_kpa),
+        field("cauchy_stress_kpa", 6, &cauchy),
+        field("strain_energy_density_kpa", 1, &fields.strain_energy_kpa),
+    ];
     let vtu_path = out.join("deformed.vtu");
     let mut file = std::io::BufWriter::new(
         std::fs::File::create(&vtu_path)

@@ -42,6 +42,9 @@ fn run_writes_result_json_and_vtu() {
     let vtu = std::fs::read_to_string(out.join("deformed.vtu")).unwrap();
     assert!(vtu.contains("<VTKFile type=\"UnstructuredGrid\""));
     assert!(vtu.contains("Name=\"displacement\""));
+    assert!(vtu.contains("Name=\"von_mises_kpa\""));
+    assert!(vtu.contains("Name=\"cauchy_stress_kpa\""));
+    assert!(result["max_von_mises_kpa"].as_f64().unwrap() > 0.0);
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -99,3 +99,70 @@ fn patch_test_mixed() {
 fn patch_test_quadratic() {
     run(Formulation::Tet10);
 }
+
+/// Element stresses of the affine patch equal the material's Cauchy stress at F.
+#[test]
+fn element_stress_of_the_patch_is_the_closed_form_stress() {
+    use mammasim::fe::post::element_fields;
+    for formulation in [Formulation::Tet4, Formulation::Mini] {
+        let mesh = box_mesh(10.0, 10.0, 10.0, [2, 2, 2]);
+        let f = [[1.1, 0.05, 0.0], [0.0, 0.95, 0.02], [0.03, 0.0, 1.04]];
+        let law = Law::MooneyRivlin(MooneyRivlin {
+            c10: 0.3,
+            c01: 0.31,
+            c11: 2.25,
+            c20: 4.72,
+            c02: 3.8,
+        });
+        let mat = Material::new(law, bulk_modulus_from_nu(1.22, 0.45), 1000.0);
+        let mut model = Model::new(mesh.clone(), vec![mat], formulation);
+        for &n in &mesh.boundary_node_ids() {
+            let x = mesh.nodes[n];
+            model.constraints.push(Constraint {
+                name: format!("b{n}"),
+                nodes: vec![n],
+                components: [true; 3],
+                displacement_mm: std::array::from_fn(|i| {
+                    (0..3).map(|j| f[i][j] * x[j]).sum::<f64>() - x[i]
+                }),
+                curve: Default::default(),
+            });
+        }
+        let sol = solve_static(
+            &model,
+            &StaticOptions {
+                steps: 1,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .unwrap();
+        let fields = element_fields(&model, &sol.displacement, sol.element_pressure.as_deref());
+        let fm = nalgebra::Matrix3::from_fn(|i, k| f[i][k]);
+        let exact = mat.cauchy_stress(&fm);
+        let scale = exact.abs().max();
+        for s in &fields.cauchy_kpa {
+            let got = [s[0], s[1], s[2], s[3], s[4], s[5]];
+            let want = [
+                exact[(0, 0)],
+                exact[(1, 1)],
+                exact[(2, 2)],
+                exact[(0, 1)],
+                exact[(1, 2)],
+                exact[(0, 2)],
+            ];
+            for k in 0..6 {
+                assert!(
+                    (got[k] - want[k]).abs() < 1e-8 * scale,
+                    "{formulation:?} {k}: {} vs {}",
+                    got[k],
+                    want[k]
+                );
+            }
+        }
+        assert!(fields
+            .jacobian
+            .iter()
+            .all(|&j| (j - fm.determinant()).abs() < 1e-12));
+    }
+}

@@ -11,6 +11,7 @@ pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod ordering;
+pub mod post;
 pub mod quadrature;
 pub mod solver;
 pub mod system;

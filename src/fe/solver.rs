@@ -103,6 +103,8 @@ pub struct StaticSolution {
     pub displacement: Vec<[f64; 3]>,
     /// Nodal pressure (kPa, mean over regions meeting at the node) for the mixed element.
     pub pressure: Option<Vec<f64>>,
+    /// Mean pressure unknown of each tet (kPa) for the mixed elements.
+    pub element_pressure: Option<Vec<f64>>,
     /// Reaction force (mN) summed over each constraint's node set, in model order.
     pub reactions_mn: Vec<[f64; 3]>,
     pub log: Vec<IterationRecord>,
@@ -268,10 +270,18 @@ pub fn solve_static(
             .map(|(p, &c)| if c > 0 { p / c as f64 } else { 0.0 })
             .collect()
     });
+    let element_pressure = (model.formulation != Formulation::Tet4).then(|| {
+        sys.dofs
+            .tet_pressure
+            .iter()
+            .map(|ps| ps.iter().map(|&q| x[sys.dofs.pressure_dof(q)]).sum::<f64>() / 4.0)
+            .collect()
+    });
     ctx.timings.total_s = start.elapsed().as_secs_f64();
     Ok(StaticSolution {
         displacement,
         pressure,
+        element_pressure,
         reactions_mn,
         log: ctx.log,
         increments,

@@ -3,4 +3,4 @@
 pub mod landmarks;
 pub mod static_posture;
 
-pub use static_posture::{run_static, StaticReport, StudyError};
+pub use static_posture::{run_static, StaticOutcome, StaticReport, StudyError};

@@ -3,6 +3,7 @@
 
 use super::landmarks::landmark_displacement;
 use crate::fe::mesh::Mesh;
+use crate::fe::post::{element_fields, ElementFields};
 use crate::fe::solver::{solve_static, Observer, SolveError, StaticSolution, Timings};
 use crate::fe::Formulation;
 use crate::jobs::{SpecError, StaticSpec};
@@ -33,6 +34,8 @@ pub struct StaticReport {
     pub element: &'static str,
     pub landmarks: BTreeMap<String, LandmarkResult>,
     pub max_displacement_mm: f64,
+    /// Largest element von Mises stress, kPa.
+    pub max_von_mises_kpa: f64,
     pub newton_iterations: usize,
     pub increments: usize,
     pub cutbacks: usize,
@@ -48,12 +51,21 @@ pub struct StaticReport {
     pub log: Vec<crate::fe::solver::IterationRecord>,
 }
 
-/// Runs a static job on `mesh`; returns the report and the full solution.
+/// Everything a static job produces: the report (`result.json`), the nodal solution, the
+/// model it solved and the element fields (stress, energy) for output.
+pub struct StaticOutcome {
+    pub report: StaticReport,
+    pub solution: StaticSolution,
+    pub model: crate::fe::Model,
+    pub fields: ElementFields,
+}
+
+/// Runs a static job on `mesh`.
 pub fn run_static(
     spec: &StaticSpec,
     mesh: Mesh,
     observer: &dyn Observer,
-) -> Result<(StaticReport, StaticSolution, crate::fe::Model), StudyError> {
+) -> Result<StaticOutcome, StudyError> {
     let start = Instant::now();
     let (model, mut warnings) = spec.to_model(mesh)?;
     if let Ok(w) = model.mesh.validate() {
@@ -83,6 +95,8 @@ pub fn run_static(
         .iter()
         .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
         .fold(0.0, f64::max);
+    let fields = element_fields(&model, &sol.displacement, sol.element_pressure.as_deref());
+    let max_von_mises_kpa = fields.von_mises_kpa.iter().copied().fold(0.0, f64::max);
     let mut reactions_mn = BTreeMap::new();
     for (c, r) in model.constraints.iter().zip(&sol.reactions_mn) {
         let e = reactions_mn.entry(c.name.clone()).or_insert([0.0; 3]);
@@ -99,6 +113,7 @@ pub fn run_static(
         },
         landmarks,
         max_displacement_mm,
+        max_von_mises_kpa,
         newton_iterations: sol.newton_iterations,
         increments: sol.increments,
         cutbacks: sol.cutbacks,
@@ -112,5 +127,10 @@ pub fn run_static(
         warnings,
         log: sol.log.clone(),
     };
-    Ok((report, sol, model))
+    Ok(StaticOutcome {
+        report,
+        solution: sol,
+        model,
+        fields,
+    })
 }
