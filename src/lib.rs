@@ -7,7 +7,9 @@
 // formulas they transcribe (`for a in 0..4`); iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod api;
 pub mod fe;
 pub mod io;
 pub mod jobs;
+pub mod store;
 pub mod study;

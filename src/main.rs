@@ -28,6 +28,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Start the HTTP service (SQLite in the data directory, workers in-process).
+    Serve {
+        #[arg(long, default_value = "127.0.0.1:8080")]
+        bind: std::net::SocketAddr,
+        #[arg(long, default_value = "data")]
+        data_dir: PathBuf,
+        /// Worker threads (default: the number of cores).
+        #[arg(long)]
+        workers: Option<usize>,
+    },
     /// Run an experiment definition and write DIR/result.json and DIR/deformed.vtu.
     Run {
         spec: PathBuf,
@@ -277,6 +287,51 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+fn serve(bind: std::net::SocketAddr, data_dir: PathBuf, workers: Option<usize>) -> Result<()> {
+    if !bind.ip().is_loopback() {
+        bail!("--bind {bind}: API keys are not configured, so only loopback addresses are served");
+    }
+    let mut config = mammasim::api::Config {
+        bind,
+        data_dir,
+        ..Default::default()
+    };
+    if let Some(n) = workers {
+        config.workers = n;
+    }
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()?;
+    rt.block_on(async move {
+        let running = mammasim::api::start(config).await?;
+        println!("mammasim listening on http://{}", running.addr);
+        shutdown_signal().await;
+        tracing::info!("shutting down: finishing running jobs");
+        running.stop().await;
+        Ok(())
+    })
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        if let Ok(mut s) = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        {
+            s.recv().await;
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
 fn main() -> Result<()> {
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
@@ -284,6 +339,11 @@ fn main() -> Result<()> {
         .init();
     let cli = Cli::parse();
     match cli.command {
+        Command::Serve {
+            bind,
+            data_dir,
+            workers,
+        } => serve(bind, data_dir, workers),
         Command::Run { spec, out, threads } => {
             if let Some(n) = threads {
                 rayon::ThreadPoolBuilder::new()

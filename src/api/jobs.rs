@@ -1,0 +1,243 @@
+//! `/v1/jobs`: submit (with `Idempotency-Key`), read, list with pagination, cancel, result and
+//! progress as server-sent events.
+
+use super::problem::Problem;
+use super::AppState;
+use crate::jobs::events::JobEvent;
+use crate::jobs::worker::resolve_mesh;
+use crate::jobs::JobSpec;
+use crate::store::{JobRow, NewJob};
+use axum::body::Bytes;
+use axum::extract::{Path, Query, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::Deserialize;
+use std::collections::hash_map::DefaultHasher;
+use std::convert::Infallible;
+use std::hash::{Hash, Hasher};
+use tokio_stream::wrappers::BroadcastStream;
+use tokio_stream::{Stream, StreamExt};
+
+const TERMINAL: [&str; 3] = ["succeeded", "failed", "cancelled"];
+
+fn tenant(_headers: &HeaderMap) -> String {
+    String::new()
+}
+
+fn body_hash(body: &[u8]) -> String {
+    let mut h = DefaultHasher::new();
+    body.hash(&mut h);
+    format!("{:016x}-{}", h.finish(), body.len())
+}
+
+/// Validates a job body completely (spec, mesh, regions, sets) before it is queued.
+fn validate(state: &AppState, body: &[u8]) -> Result<JobSpec, Problem> {
+    let job: JobSpec = serde_json::from_slice(body).map_err(|e| {
+        Problem::unprocessable(
+            "",
+            format!(
+                "not a valid experiment definition (line {}, column {}): {e}",
+                e.line(),
+                e.column()
+            ),
+        )
+    })?;
+    let JobSpec::Static(spec) = &job;
+    spec.validate()?;
+    let mesh = resolve_mesh(&spec.mesh, &state.phantom)?;
+    spec.to_model(mesh)?;
+    Ok(job)
+}
+
+pub async fn submit(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Bytes,
+) -> Result<Response, Problem> {
+    let tenant = tenant(&headers);
+    let job = {
+        let state = state.clone();
+        let body = body.clone();
+        // the mesh checks can take a moment on a large inline mesh: off the runtime threads
+        tokio::task::spawn_blocking(move || validate(&state, &body))
+            .await
+            .map_err(|e| Problem::internal(e.to_string()))??
+    };
+    let key = headers
+        .get("idempotency-key")
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string);
+    let spec = serde_json::to_string(&job).map_err(|e| Problem::internal(e.to_string()))?;
+    let kind = match job {
+        JobSpec::Static(_) => "static",
+    };
+    let (row, created) = state
+        .store
+        .insert_job(NewJob {
+            tenant: &tenant,
+            kind,
+            spec: &spec,
+            priority: 0,
+            idempotency_key: key.as_deref(),
+            request_hash: &body_hash(&body),
+        })
+        .await?;
+    let location = format!("/v1/jobs/{}", row.id);
+    let status = if created {
+        StatusCode::ACCEPTED
+    } else {
+        StatusCode::OK
+    };
+    Ok((status, [(header::LOCATION, location)], Json(row)).into_response())
+}
+
+async fn find(state: &AppState, headers: &HeaderMap, id: &str) -> Result<JobRow, Problem> {
+    state
+        .store
+        .get_job(&tenant(headers), id)
+        .await?
+        .ok_or_else(|| Problem::not_found("job"))
+}
+
+pub async fn get(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+) -> Result<Json<JobRow>, Problem> {
+    Ok(Json(find(&state, &headers, &id).await?))
+}
+
+#[derive(Deserialize)]
+pub struct ListQuery {
+    status: Option<String>,
+    page_size: Option<i64>,
+    page_token: Option<String>,
+}
+
+pub async fn list(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<ListQuery>,
+) -> Result<Json<serde_json::Value>, Problem> {
+    if let Some(s) = &q.status {
+        if !["queued", "running", "succeeded", "failed", "cancelled"].contains(&s.as_str()) {
+            return Err(Problem::unprocessable(
+                "/query/status",
+                format!("unknown status '{s}'"),
+            ));
+        }
+    }
+    let size = q.page_size.unwrap_or(50);
+    if !(1..=500).contains(&size) {
+        return Err(Problem::unprocessable(
+            "/query/page_size",
+            "page_size must be in 1..=500",
+        ));
+    }
+    let after = match &q.page_token {
+        None => None,
+        Some(t) => Some(
+            t.parse::<i64>()
+                .map_err(|_| Problem::unprocessable("/query/page_token", "malformed page_token"))?,
+        ),
+    };
+    let rows = state
+        .store
+        .list_jobs(&tenant(&headers), q.status.as_deref(), size + 1, after)
+        .await?;
+    let more = rows.len() as i64 > size;
+    let page: Vec<&JobRow> = rows.iter().take(size as usize).collect();
+    let next = if more {
+        page.last().map(|r| r.rowid.to_string())
+    } else {
+        None
+    };
+    Ok(Json(
+        serde_json::json!({"jobs": page, "next_page_token": next}),
+    ))
+}
+
+pub async fn cancel(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+) -> Result<Response, Problem> {
+    let row = state
+        .store
+        .request_cancel(&tenant(&headers), &id)
+        .await?
+        .ok_or_else(|| Problem::not_found("job"))?;
+    if row.status == "cancelled" {
+        state.events.publish(
+            &row.id,
+            JobEvent::Finished {
+                status: "cancelled".into(),
+            },
+        );
+    }
+    Ok((StatusCode::ACCEPTED, Json(row)).into_response())
+}
+
+pub async fn result(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+) -> Result<Response, Problem> {
+    let row = find(&state, &headers, &id).await?;
+    match (row.status.as_str(), row.result) {
+        ("succeeded", Some(r)) => {
+            Ok(([(header::CONTENT_TYPE, "application/json")], r).into_response())
+        }
+        (status, _) => Err(Problem::new(
+            StatusCode::CONFLICT,
+            "no result",
+            format!("the job is {status}; a result exists once it has succeeded"),
+        )),
+    }
+}
+
+/// Progress events, then one `finished` event; a finished job sends only the latter.
+pub async fn events(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
+    // subscribe before reading the status so that no final event is missed
+    let rx = state.events.subscribe(&id);
+    let row = find(&state, &headers, &id).await?;
+    let first = TERMINAL
+        .contains(&row.status.as_str())
+        .then(|| JobEvent::Finished {
+            status: row.status.clone(),
+        });
+    let done = first.is_some();
+    let head = tokio_stream::iter(first.map(Ok::<_, Infallible>));
+    let live = BroadcastStream::new(rx)
+        .filter_map(|e| e.ok())
+        .take_while(move |_| !done)
+        .map(Ok::<_, Infallible>);
+    // end the live stream after its finished event
+    let mut ended = false;
+    let stream = head.chain(live).take_while(move |e| {
+        let keep = !ended;
+        if let Ok(JobEvent::Finished { .. }) = e {
+            ended = true;
+        }
+        keep
+    });
+    let stream = stream.map(|e| {
+        let e = e.unwrap_or(JobEvent::Finished {
+            status: "unknown".into(),
+        });
+        let name = match &e {
+            JobEvent::Progress { .. } => "progress",
+            JobEvent::Finished { .. } => "finished",
+        };
+        Ok(Event::default()
+            .event(name)
+            .data(serde_json::to_string(&e).unwrap_or_default()))
+    });
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+}

@@ -1,0 +1,148 @@
+//! The HTTP API (axum): routes, request validation, problem+json errors, progress streams.
+//! Solves never run on the runtime: jobs go to the store and the worker threads pick them up.
+
+pub mod jobs;
+pub mod problem;
+
+use crate::fe::mesh::Mesh;
+use crate::jobs::events::EventHub;
+use crate::jobs::worker::WorkerPool;
+use crate::store::Store;
+use axum::extract::{DefaultBodyLimit, State};
+use axum::http::StatusCode;
+use axum::response::IntoResponse;
+use axum::routing::{get, post};
+use axum::Router;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(Clone)]
+pub struct AppState {
+    pub store: Store,
+    pub events: Arc<EventHub>,
+    pub phantom: Arc<Mesh>,
+}
+
+/// Service configuration.
+#[derive(Debug, Clone)]
+pub struct Config {
+    pub bind: SocketAddr,
+    pub data_dir: PathBuf,
+    pub workers: usize,
+    /// Largest accepted job body (inline meshes), bytes.
+    pub job_body_limit: usize,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            data_dir: PathBuf::from("data"),
+            workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            job_body_limit: 64 << 20,
+        }
+    }
+}
+
+pub fn router(state: AppState, config: &Config) -> Router {
+    Router::new()
+        .route("/healthz", get(|| async { "ok" }))
+        .route("/readyz", get(readyz))
+        .route("/v1/jobs", post(jobs::submit).get(jobs::list))
+        .route("/v1/jobs/{id}", get(jobs::get))
+        .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
+        .route("/v1/jobs/{id}/result", get(jobs::result))
+        .route("/v1/jobs/{id}/events", get(jobs::events))
+        .layer(DefaultBodyLimit::max(config.job_body_limit))
+        .fallback(|| async { problem::Problem::not_found("route") })
+        .with_state(state)
+}
+
+async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
+    match state.store.ping().await {
+        Ok(()) => (StatusCode::OK, "ready").into_response(),
+        Err(e) => {
+            problem::Problem::new(StatusCode::SERVICE_UNAVAILABLE, "not ready", e.to_string())
+                .into_response()
+        }
+    }
+}
+
+/// A running service: its address, and how to stop it.
+pub struct Running {
+    pub addr: SocketAddr,
+    shutdown: tokio::sync::oneshot::Sender<()>,
+    server: tokio::task::JoinHandle<()>,
+    pool: WorkerPool,
+}
+
+impl Running {
+    /// Stops accepting requests and claiming jobs, and waits for running jobs.
+    pub async fn stop(self) {
+        let _ = self.shutdown.send(());
+        let _ = self.server.await;
+        let pool = self.pool;
+        let _ = tokio::task::spawn_blocking(move || pool.shutdown()).await;
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    #[error("binding {0}: {1}")]
+    Bind(SocketAddr, std::io::Error),
+    #[error("data directory {0}: {1}")]
+    DataDir(PathBuf, std::io::Error),
+}
+
+/// Opens the store in `data_dir`, re-queues jobs whose lease expired, starts the worker
+/// threads and the HTTP server. Call from inside a tokio runtime.
+pub async fn start(config: Config) -> Result<Running, ServeError> {
+    std::fs::create_dir_all(&config.data_dir)
+        .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
+    let store = Store::open(&config.data_dir.join("mammasim.db")).await?;
+    let (requeued, failed) = store.recover_expired().await?;
+    if requeued + failed > 0 {
+        tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
+    }
+    let phantom = Arc::new(crate::fe::mesh::generate::breast_on_slab(
+        &Default::default(),
+    ));
+    let events = Arc::new(EventHub::default());
+    let state = AppState {
+        store: store.clone(),
+        events: events.clone(),
+        phantom: phantom.clone(),
+    };
+    let pool = WorkerPool::start(
+        config.workers,
+        store,
+        events,
+        phantom,
+        tokio::runtime::Handle::current(),
+    );
+    let listener = tokio::net::TcpListener::bind(config.bind)
+        .await
+        .map_err(|e| ServeError::Bind(config.bind, e))?;
+    let addr = listener
+        .local_addr()
+        .map_err(|e| ServeError::Bind(config.bind, e))?;
+    let app = router(state, &config);
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(async move {
+        let _ = axum::serve(listener, app)
+            .with_graceful_shutdown(async {
+                let _ = rx.await;
+            })
+            .await;
+    });
+    tracing::info!(%addr, workers = config.workers, "mammasim listening");
+    Ok(Running {
+        addr,
+        shutdown: tx,
+        server,
+        pool,
+    })
+}

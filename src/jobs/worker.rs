@@ -1,0 +1,252 @@
+//! The worker pool: dedicated OS threads (never the tokio runtime) that claim jobs from the
+//! store, run them through `study`, heartbeat their lease with progress, honour cancellation
+//! between Newton iterations, and write the result with the final status.
+
+use super::events::{EventHub, JobEvent};
+use super::{JobSpec, MeshSource, SpecError};
+use crate::fe::mesh::Mesh;
+use crate::fe::solver::{Observer, Progress};
+use crate::store::{Lease, Store};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::runtime::Handle;
+
+/// Lease length; heartbeats come at least every `LEASE_MS / 10`.
+pub const LEASE_MS: i64 = 30_000;
+const HEARTBEAT: Duration = Duration::from_millis(500);
+
+/// Resolves the mesh of a job for the service: the built-in phantom or an inline mesh. Files
+/// on the server's disk are not accepted from clients.
+pub fn resolve_mesh(source: &MeshSource, phantom: &Mesh) -> Result<Mesh, SpecError> {
+    match source {
+        MeshSource::Named(n) if n == "phantom" => Ok(phantom.clone()),
+        MeshSource::Named(n) => Err(SpecError::new(
+            "/mesh",
+            format!("unknown mesh '{n}': use \"phantom\" or an inline mesh"),
+        )),
+        MeshSource::File { .. } => Err(SpecError::new(
+            "/mesh/file",
+            "the service does not read files from its own disk: inline the mesh",
+        )),
+        MeshSource::Inline { inline } => crate::io::json_mesh::read_json_mesh(&inline.to_string())
+            .map_err(|e| SpecError::new("/mesh/inline", e.to_string())),
+    }
+}
+
+pub struct WorkerPool {
+    stop: Arc<AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+struct JobObserver<'a> {
+    store: &'a Store,
+    handle: &'a Handle,
+    events: &'a EventHub,
+    id: &'a str,
+    owner: &'a str,
+    attempt: i64,
+    cancel: AtomicBool,
+    lost: AtomicBool,
+    last_beat: Mutex<Instant>,
+    started: Instant,
+}
+
+impl JobObserver<'_> {
+    fn beat(&self, progress: Option<String>) {
+        let lease = self.handle.block_on(self.store.heartbeat(
+            self.id,
+            self.owner,
+            self.attempt,
+            LEASE_MS,
+            progress.as_deref(),
+        ));
+        match lease {
+            Ok(Lease::Held { cancel_requested }) => {
+                if cancel_requested {
+                    self.cancel.store(true, Ordering::SeqCst);
+                }
+            }
+            Ok(Lease::Lost) => {
+                self.lost.store(true, Ordering::SeqCst);
+                self.cancel.store(true, Ordering::SeqCst);
+            }
+            Err(e) => tracing::warn!(error = %e, "heartbeat failed"),
+        }
+    }
+}
+
+impl Observer for JobObserver<'_> {
+    fn progress(&self, p: &Progress) {
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let eta_s = (p.fraction > 0.01).then(|| elapsed * (1.0 - p.fraction) / p.fraction);
+        let event = JobEvent::Progress {
+            step: p.step,
+            iteration: p.iteration,
+            t: p.t,
+            residual: p.residual,
+            percent: 100.0 * p.fraction,
+            eta_s,
+        };
+        let due = {
+            let mut last = match self.last_beat.lock() {
+                Ok(l) => l,
+                Err(e) => e.into_inner(),
+            };
+            if last.elapsed() >= HEARTBEAT {
+                *last = Instant::now();
+                true
+            } else {
+                false
+            }
+        };
+        if due {
+            self.beat(serde_json::to_string(&event).ok());
+        }
+        self.events.publish(self.id, event);
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::SeqCst)
+    }
+}
+
+impl Drop for WorkerPool {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+    }
+}
+
+impl WorkerPool {
+    /// Starts `n` worker threads.
+    pub fn start(
+        n: usize,
+        store: Store,
+        events: Arc<EventHub>,
+        phantom: Arc<Mesh>,
+        handle: Handle,
+    ) -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let threads = (0..n.max(1))
+            .map(|k| {
+                let (store, events, phantom, handle, stop) = (
+                    store.clone(),
+                    events.clone(),
+                    phantom.clone(),
+                    handle.clone(),
+                    stop.clone(),
+                );
+                let owner = format!("{}-{}-{k}", std::process::id(), uuid::Uuid::new_v4());
+                std::thread::Builder::new()
+                    .name(format!("mammasim-worker-{k}"))
+                    .spawn(move || worker_loop(&owner, &store, &events, &phantom, &handle, &stop))
+                    .expect("spawn worker thread")
+            })
+            .collect();
+        Self { stop, threads }
+    }
+
+    /// Stops claiming and waits for the running jobs.
+    pub fn shutdown(mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        for t in std::mem::take(&mut self.threads) {
+            let _ = t.join();
+        }
+    }
+}
+
+fn worker_loop(
+    owner: &str,
+    store: &Store,
+    events: &EventHub,
+    phantom: &Mesh,
+    handle: &Handle,
+    stop: &AtomicBool,
+) {
+    while !stop.load(Ordering::SeqCst) {
+        let job = match handle.block_on(store.claim(owner, LEASE_MS)) {
+            Ok(Some(job)) => job,
+            Ok(None) => {
+                std::thread::sleep(Duration::from_millis(100));
+                continue;
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "claim failed");
+                std::thread::sleep(Duration::from_millis(500));
+                continue;
+            }
+        };
+        let span = tracing::info_span!("job", id = %job.id, attempt = job.attempts);
+        let _guard = span.enter();
+        tracing::info!("started");
+        let obs = JobObserver {
+            store,
+            handle,
+            events,
+            id: &job.id,
+            owner,
+            attempt: job.attempts,
+            cancel: AtomicBool::new(job.cancel_requested),
+            lost: AtomicBool::new(false),
+            last_beat: Mutex::new(Instant::now()),
+            started: Instant::now(),
+        };
+        let outcome = run_job(&job.spec, phantom, &obs);
+        if obs.lost.load(Ordering::SeqCst) {
+            tracing::warn!("lease lost; another worker owns the job now");
+            continue;
+        }
+        let (status, result, error) = match outcome {
+            Ok(result) => ("succeeded", Some(result), None),
+            Err(JobFailure::Cancelled) => ("cancelled", None, None),
+            Err(JobFailure::Failed(problem)) => ("failed", None, Some(problem)),
+        };
+        match handle.block_on(store.finish(
+            &job.id,
+            owner,
+            job.attempts,
+            status,
+            result.as_deref(),
+            error.as_deref(),
+        )) {
+            Ok(true) => tracing::info!(status, "finished"),
+            Ok(false) => tracing::warn!("lease lost before the result was written"),
+            Err(e) => tracing::error!(error = %e, "could not store the result"),
+        }
+        events.publish(
+            &job.id,
+            JobEvent::Finished {
+                status: status.to_string(),
+            },
+        );
+    }
+}
+
+enum JobFailure {
+    Cancelled,
+    /// A problem document (JSON).
+    Failed(String),
+}
+
+fn problem(title: &str, detail: String, pointer: Option<&str>) -> String {
+    serde_json::json!({"title": title, "detail": detail, "pointer": pointer}).to_string()
+}
+
+fn run_job(spec: &str, phantom: &Mesh, obs: &JobObserver) -> Result<String, JobFailure> {
+    let job: JobSpec = serde_json::from_str(spec)
+        .map_err(|e| JobFailure::Failed(problem("invalid stored spec", e.to_string(), None)))?;
+    let JobSpec::Static(spec) = job;
+    let mesh = resolve_mesh(&spec.mesh, phantom)
+        .map_err(|e| JobFailure::Failed(problem("invalid mesh", e.message, Some(&e.pointer))))?;
+    match crate::study::run_static(&spec, mesh, obs) {
+        Ok(outcome) => serde_json::to_string(&outcome.report)
+            .map_err(|e| JobFailure::Failed(problem("result encoding", e.to_string(), None))),
+        Err(crate::study::StudyError::Solve(crate::fe::solver::SolveError::Cancelled)) => {
+            Err(JobFailure::Cancelled)
+        }
+        Err(e) => Err(JobFailure::Failed(problem(
+            "solve failed",
+            e.to_string(),
+            None,
+        ))),
+    }
+}

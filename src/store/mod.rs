@@ -1,0 +1,363 @@
+//! Persistence with sqlx on SQLite (WAL mode, migrations in `migrations/`). The jobs table is
+//! the queue: a job is claimed by one atomic `UPDATE ... RETURNING`, and every heartbeat and
+//! completion is fenced on (id, lease owner, attempt) so a worker that lost its lease cannot
+//! overwrite the work of the one that took over. Results are written in the same statement
+//! that sets the final status.
+
+use serde::Serialize;
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
+use sqlx::Row;
+use std::path::Path;
+use std::str::FromStr;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("database: {0}")]
+    Db(#[from] sqlx::Error),
+    #[error("migration: {0}")]
+    Migrate(#[from] sqlx::migrate::MigrateError),
+    #[error("the Idempotency-Key was used before with a different request")]
+    IdempotencyConflict,
+}
+
+pub fn now_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_millis() as i64)
+        .unwrap_or(0)
+}
+
+/// A job as stored.
+#[derive(Debug, Clone, Serialize)]
+pub struct JobRow {
+    pub id: String,
+    #[serde(skip)]
+    pub tenant: String,
+    pub kind: String,
+    pub status: String,
+    pub priority: i64,
+    pub attempts: i64,
+    pub max_attempts: i64,
+    pub cancel_requested: bool,
+    pub progress: Option<serde_json::Value>,
+    #[serde(skip)]
+    pub spec: String,
+    #[serde(skip)]
+    pub result: Option<String>,
+    pub error: Option<serde_json::Value>,
+    pub created_at_ms: i64,
+    pub started_at_ms: Option<i64>,
+    pub finished_at_ms: Option<i64>,
+    #[serde(skip)]
+    pub rowid: i64,
+}
+
+const COLUMNS: &str = "rowid, id, tenant, kind, status, priority, attempts, max_attempts, \
+    cancel_requested, progress, spec, result, error, created_at, started_at, finished_at";
+
+fn row_to_job(r: &sqlx::sqlite::SqliteRow) -> Result<JobRow, sqlx::Error> {
+    let json = |s: Option<String>| s.and_then(|s| serde_json::from_str(&s).ok());
+    Ok(JobRow {
+        rowid: r.try_get("rowid")?,
+        id: r.try_get("id")?,
+        tenant: r.try_get("tenant")?,
+        kind: r.try_get("kind")?,
+        status: r.try_get("status")?,
+        priority: r.try_get("priority")?,
+        attempts: r.try_get("attempts")?,
+        max_attempts: r.try_get("max_attempts")?,
+        cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+        progress: json(r.try_get("progress")?),
+        spec: r.try_get("spec")?,
+        result: r.try_get("result")?,
+        error: json(r.try_get("error")?),
+        created_at_ms: r.try_get("created_at")?,
+        started_at_ms: r.try_get("started_at")?,
+        finished_at_ms: r.try_get("finished_at")?,
+    })
+}
+
+/// A new job to queue.
+pub struct NewJob<'a> {
+    pub tenant: &'a str,
+    pub kind: &'a str,
+    pub spec: &'a str,
+    pub priority: i64,
+    pub idempotency_key: Option<&'a str>,
+    /// Hash of the request body, compared when the idempotency key repeats.
+    pub request_hash: &'a str,
+}
+
+/// The outcome of a fenced heartbeat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lease {
+    Held { cancel_requested: bool },
+    Lost,
+}
+
+#[derive(Clone)]
+pub struct Store {
+    pool: SqlitePool,
+}
+
+impl Store {
+    /// Opens (creating if needed) the database file and applies the migrations.
+    pub async fn open(path: &Path) -> Result<Self, StoreError> {
+        let opts = SqliteConnectOptions::from_str(&format!("sqlite://{}", path.display()))?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .busy_timeout(std::time::Duration::from_secs(10))
+            .foreign_keys(true);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(8)
+            .connect_with(opts)
+            .await?;
+        sqlx::migrate!("./migrations").run(&pool).await?;
+        Ok(Self { pool })
+    }
+
+    pub async fn ping(&self) -> Result<(), StoreError> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
+    /// Queues a job; with an idempotency key already used by this tenant returns the first
+    /// job (same request) or `IdempotencyConflict` (different request). The flag tells
+    /// whether the job is new.
+    pub async fn insert_job(&self, job: NewJob<'_>) -> Result<(JobRow, bool), StoreError> {
+        if let Some(key) = job.idempotency_key {
+            let q = format!(
+                "SELECT {COLUMNS}, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+            );
+            if let Some(r) = sqlx::query(&q)
+                .bind(job.tenant)
+                .bind(key)
+                .fetch_optional(&self.pool)
+                .await?
+            {
+                let hash: Option<String> = r.try_get("request_hash")?;
+                return if hash.as_deref() == Some(job.request_hash) {
+                    Ok((row_to_job(&r)?, false))
+                } else {
+                    Err(StoreError::IdempotencyConflict)
+                };
+            }
+        }
+        let id = uuid::Uuid::new_v4().to_string();
+        let q = format!(
+            "INSERT INTO jobs (id, tenant, kind, status, priority, spec, idempotency_key, \
+             request_hash, created_at) VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?) RETURNING {COLUMNS}"
+        );
+        let r = sqlx::query(&q)
+            .bind(&id)
+            .bind(job.tenant)
+            .bind(job.kind)
+            .bind(job.priority)
+            .bind(job.spec)
+            .bind(job.idempotency_key)
+            .bind(job.request_hash)
+            .bind(now_ms())
+            .fetch_one(&self.pool)
+            .await;
+        match r {
+            Ok(r) => Ok((row_to_job(&r)?, true)),
+            // a concurrent insert with the same key won the race: answer as above
+            Err(sqlx::Error::Database(e)) if e.is_unique_violation() => {
+                Box::pin(self.insert_job(job)).await
+            }
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    pub async fn get_job(&self, tenant: &str, id: &str) -> Result<Option<JobRow>, StoreError> {
+        let q = format!("SELECT {COLUMNS} FROM jobs WHERE tenant = ? AND id = ?");
+        let r = sqlx::query(&q)
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(r.map(|r| row_to_job(&r)).transpose()?)
+    }
+
+    /// One page of a tenant's jobs, newest first; `after` is the rowid of the last job of the
+    /// previous page.
+    pub async fn list_jobs(
+        &self,
+        tenant: &str,
+        status: Option<&str>,
+        page_size: i64,
+        after: Option<i64>,
+    ) -> Result<Vec<JobRow>, StoreError> {
+        let q = format!(
+            "SELECT {COLUMNS} FROM jobs WHERE tenant = ? AND (? IS NULL OR status = ?) \
+             AND (? IS NULL OR rowid < ?) ORDER BY rowid DESC LIMIT ?"
+        );
+        let rows = sqlx::query(&q)
+            .bind(tenant)
+            .bind(status)
+            .bind(status)
+            .bind(after)
+            .bind(after)
+            .bind(page_size)
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter()
+            .map(|r| row_to_job(r).map_err(Into::into))
+            .collect()
+    }
+
+    /// Cancels a queued job at once, or flags a running one for its worker.
+    pub async fn request_cancel(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<JobRow>, StoreError> {
+        let now = now_ms();
+        sqlx::query(
+            "UPDATE jobs SET status = 'cancelled', finished_at = ?, lease_owner = NULL \
+             WHERE tenant = ? AND id = ? AND status = 'queued'",
+        )
+        .bind(now)
+        .bind(tenant)
+        .bind(id)
+        .execute(&self.pool)
+        .await?;
+        sqlx::query(
+            "UPDATE jobs SET cancel_requested = 1 WHERE tenant = ? AND id = ? AND status = 'running'",
+        )
+        .bind(tenant)
+        .bind(id)
+        .execute(&self.pool)
+        .await?;
+        self.get_job(tenant, id).await
+    }
+
+    /// Claims the next queued job for `owner` with a lease of `lease_ms`.
+    pub async fn claim(&self, owner: &str, lease_ms: i64) -> Result<Option<JobRow>, StoreError> {
+        let now = now_ms();
+        let q = format!(
+            "UPDATE jobs SET status = 'running', lease_owner = ?, lease_expires_at = ?, \
+             attempts = attempts + 1, started_at = COALESCE(started_at, ?) \
+             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' \
+                         ORDER BY priority DESC, created_at, rowid LIMIT 1) \
+             AND status = 'queued' RETURNING {COLUMNS}"
+        );
+        let r = sqlx::query(&q)
+            .bind(owner)
+            .bind(now + lease_ms)
+            .bind(now)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(r.map(|r| row_to_job(&r)).transpose()?)
+    }
+
+    /// Extends the lease and records progress, fenced on (id, owner, attempt).
+    pub async fn heartbeat(
+        &self,
+        id: &str,
+        owner: &str,
+        attempt: i64,
+        lease_ms: i64,
+        progress: Option<&str>,
+    ) -> Result<Lease, StoreError> {
+        let r = sqlx::query(
+            "UPDATE jobs SET lease_expires_at = ?, progress = COALESCE(?, progress) \
+             WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running' \
+             RETURNING cancel_requested",
+        )
+        .bind(now_ms() + lease_ms)
+        .bind(progress)
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(match r {
+            Some(r) => Lease::Held {
+                cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+            },
+            None => Lease::Lost,
+        })
+    }
+
+    /// Writes the final status (and result or error) in one fenced statement; false when the
+    /// lease was lost.
+    pub async fn finish(
+        &self,
+        id: &str,
+        owner: &str,
+        attempt: i64,
+        status: &str,
+        result: Option<&str>,
+        error: Option<&str>,
+    ) -> Result<bool, StoreError> {
+        let done = sqlx::query(
+            "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
+             lease_owner = NULL, lease_expires_at = NULL, \
+             progress = CASE WHEN ? = 'succeeded' THEN '{\"percent\": 100.0}' ELSE progress END \
+             WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running'",
+        )
+        .bind(status)
+        .bind(result)
+        .bind(error)
+        .bind(now_ms())
+        .bind(status)
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    /// Re-queues running jobs whose lease expired (or fails them after `max_attempts`).
+    /// Returns how many were re-queued and failed.
+    pub async fn recover_expired(&self) -> Result<(u64, u64), StoreError> {
+        let now = now_ms();
+        let failed = sqlx::query(
+            "UPDATE jobs SET status = 'failed', finished_at = ?, lease_owner = NULL, \
+             error = '{\"title\": \"worker lost\", \"detail\": \"the job lost its worker too often\"}' \
+             WHERE status = 'running' AND lease_expires_at < ? AND attempts >= max_attempts",
+        )
+        .bind(now)
+        .bind(now)
+        .execute(&self.pool)
+        .await?
+        .rows_affected();
+        let requeued = sqlx::query(
+            "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL \
+             WHERE status = 'running' AND lease_expires_at < ?",
+        )
+        .bind(now)
+        .execute(&self.pool)
+        .await?
+        .rows_affected();
+        Ok((requeued, failed))
+    }
+
+    /// Puts a running job of `owner` back in the queue (graceful shutdown).
+    pub async fn release(&self, id: &str, owner: &str, attempt: i64) -> Result<bool, StoreError> {
+        let r = sqlx::query(
+            "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, \
+             attempts = attempts - 1 WHERE id = ? AND lease_owner = ? AND attempts = ? \
+             AND status = 'running'",
+        )
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(r.rows_affected() == 1)
+    }
+
+    /// Jobs per status (for metrics).
+    pub async fn counts(&self) -> Result<Vec<(String, i64)>, StoreError> {
+        let rows = sqlx::query("SELECT status, COUNT(*) AS n FROM jobs GROUP BY status")
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter()
+            .map(|r| Ok((r.try_get("status")?, r.try_get("n")?)))
+            .collect()
+    }
+}

@@ -1,0 +1,236 @@
+//! The service end to end: the real server on 127.0.0.1 with a temporary database.
+
+use mammasim::api::{start, Config, Running};
+use serde_json::{json, Value};
+use std::time::{Duration, Instant};
+
+async fn server(job_body_limit: usize) -> (Running, String, tempdir::Dir) {
+    let dir = tempdir::Dir::new();
+    let config = Config {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: dir.0.clone(),
+        workers: 2,
+        job_body_limit,
+    };
+    let running = start(config).await.expect("server starts");
+    let base = format!("http://{}", running.addr);
+    (running, base, dir)
+}
+
+mod tempdir {
+    pub struct Dir(pub std::path::PathBuf);
+    impl Dir {
+        pub fn new() -> Self {
+            let p = std::env::temp_dir().join(format!(
+                "mammasim-svc-{}-{}",
+                std::process::id(),
+                uuid::Uuid::new_v4()
+            ));
+            std::fs::create_dir_all(&p).unwrap();
+            Self(p)
+        }
+    }
+    impl Drop for Dir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn phantom_job(steps: usize) -> Value {
+    json!({"kind": "static", "mesh": "phantom",
+        "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495},
+                      "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495}},
+        "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"],
+        "steps": steps, "solver": {"max_increment": 1.0 / steps as f64}})
+}
+
+/// A tiny inline mesh job (a 2x2x2 block of 48 tets) that runs in milliseconds.
+fn tiny_job(c10: f64) -> Value {
+    use mammasim::fe::mesh::generate::{box_mesh, nodes_where};
+    let mut mesh = box_mesh(10.0, 10.0, 10.0, [2, 2, 2]);
+    let bottom = nodes_where(&mesh, |p| p[2] < 1e-9);
+    mesh.node_sets.insert("bottom".into(), bottom);
+    let inline: Value =
+        serde_json::from_str(&mammasim::io::json_mesh::write_json_mesh(&mesh)).unwrap();
+    json!({"kind": "static", "mesh": {"inline": inline},
+        "element": "tet4",
+        "materials": {"tissue": {"model": "neo_hookean", "c10_kpa": c10, "nu": 0.3}},
+        "gravity_m_s2": [0, 0, -9.81], "fixed": ["bottom"], "steps": 1})
+}
+
+async fn wait_status(client: &reqwest::Client, url: &str, want: &str, limit: Duration) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let job: Value = client.get(url).send().await.unwrap().json().await.unwrap();
+        if job["status"] == want {
+            return job;
+        }
+        assert!(
+            t0.elapsed() < limit,
+            "still {} after {limit:?}",
+            job["status"]
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn submit_follow_events_and_read_the_result() {
+    let (running, base, _dir) = server(64 << 20).await;
+    let client = reqwest::Client::new();
+    let resp = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&phantom_job(2))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), 202);
+    let location = resp.headers()["location"].to_str().unwrap().to_string();
+    // follow the event stream to its end
+    let mut sse = client
+        .get(format!("{base}{location}/events"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(sse.headers()["content-type"], "text/event-stream");
+    let mut text = String::new();
+    while let Some(chunk) = sse.chunk().await.unwrap() {
+        text.push_str(&String::from_utf8_lossy(&chunk));
+    }
+    assert!(text.contains("event: finished"), "{text}");
+    assert!(text.contains("\"status\":\"succeeded\""), "{text}");
+    let job: Value = client
+        .get(format!("{base}{location}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(job["status"], "succeeded");
+    let result: Value = client
+        .get(format!("{base}{location}/result"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(result["status"], "converged");
+    assert!(
+        result["landmarks"]["nipple"]["displacement_mm"][1]
+            .as_f64()
+            .unwrap()
+            < -1.0
+    );
+    running.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idempotency_pagination_and_problems() {
+    let (running, base, _dir) = server(1 << 20).await;
+    let client = reqwest::Client::new();
+    let post = |body: Value, key: Option<&str>| {
+        let mut r = client.post(format!("{base}/v1/jobs")).json(&body);
+        if let Some(k) = key {
+            r = r.header("Idempotency-Key", k);
+        }
+        r.send()
+    };
+    let first = post(tiny_job(1.0), Some("k1")).await.unwrap();
+    assert_eq!(first.status(), 202);
+    let a: Value = first.json().await.unwrap();
+    let again = post(tiny_job(1.0), Some("k1")).await.unwrap();
+    assert_eq!(again.status(), 200);
+    let again: Value = again.json().await.unwrap();
+    assert_eq!(a["id"], again["id"], "same key and body: the first job");
+    let other = post(tiny_job(2.0), Some("k1")).await.unwrap();
+    assert_eq!(other.status(), 422);
+    assert_eq!(other.headers()["content-type"], "application/problem+json");
+    let p: Value = other.json().await.unwrap();
+    assert_eq!(p["pointer"], "/headers/idempotency-key");
+    post(tiny_job(3.0), None).await.unwrap();
+    post(tiny_job(4.0), None).await.unwrap();
+
+    // pagination: 3 jobs, pages of 2
+    let page1: Value = client
+        .get(format!("{base}/v1/jobs?page_size=2"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(page1["jobs"].as_array().unwrap().len(), 2);
+    let token = page1["next_page_token"].as_str().unwrap().to_string();
+    let page2: Value = client
+        .get(format!("{base}/v1/jobs?page_size=2&page_token={token}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(page2["jobs"].as_array().unwrap().len(), 1);
+    assert!(page2["next_page_token"].is_null());
+
+    // problems
+    let r = client
+        .get(format!("{base}/v1/jobs/nope"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 404);
+    assert_eq!(r.headers()["content-type"], "application/problem+json");
+    let mut bad = phantom_job(2);
+    bad["materials"]["breast"]["nu"] = json!(0.7);
+    let r = post(bad, None).await.unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/materials/breast/nu");
+    let mut unknown_set = phantom_job(2);
+    unknown_set["fixed"] = json!(["back"]);
+    let p: Value = post(unknown_set, None).await.unwrap().json().await.unwrap();
+    assert_eq!(p["pointer"], "/fixed/0");
+    let huge = "x".repeat(2 << 20);
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .header("content-type", "application/json")
+        .body(huge)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 413);
+    let r = client
+        .get(format!("{base}/v1/jobs?status=done"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    running.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_running_job_is_cancelled_within_two_seconds() {
+    let (running, base, _dir) = server(64 << 20).await;
+    let client = reqwest::Client::new();
+    let resp = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&phantom_job(400))
+        .send()
+        .await
+        .unwrap();
+    let location = resp.headers()["location"].to_str().unwrap().to_string();
+    let url = format!("{base}{location}");
+    wait_status(&client, &url, "running", Duration::from_secs(20)).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let t0 = Instant::now();
+    let r = client.post(format!("{url}/cancel")).send().await.unwrap();
+    assert_eq!(r.status(), 202);
+    wait_status(&client, &url, "cancelled", Duration::from_secs(2)).await;
+    println!("cancelled after {:?}", t0.elapsed());
+    let r = client.get(format!("{url}/result")).send().await.unwrap();
+    assert_eq!(r.status(), 409);
+    running.stop().await;
+}
