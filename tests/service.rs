@@ -234,3 +234,49 @@ async fn a_running_job_is_cancelled_within_two_seconds() {
     assert_eq!(r.status(), 409);
     running.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_api_answers_while_two_solves_run() {
+    let (running, base, _dir) = server(64 << 20).await;
+    let client = reqwest::Client::new();
+    let mut urls = vec![];
+    for _ in 0..2 {
+        let r = client
+            .post(format!("{base}/v1/jobs"))
+            .json(&phantom_job(100))
+            .send()
+            .await
+            .unwrap();
+        urls.push(format!(
+            "{base}{}",
+            r.headers()["location"].to_str().unwrap()
+        ));
+    }
+    for u in &urls {
+        wait_status(&client, u, "running", Duration::from_secs(20)).await;
+    }
+    let mut set = tokio::task::JoinSet::new();
+    for k in 0..200 {
+        let (client, url) = (client.clone(), urls[k % 2].clone());
+        set.spawn(async move {
+            let t0 = Instant::now();
+            let r = client.get(&url).send().await.unwrap();
+            (r.status().as_u16(), t0.elapsed())
+        });
+    }
+    let mut times = vec![];
+    while let Some(r) = set.join_next().await {
+        let (status, t) = r.unwrap();
+        assert_eq!(status, 200);
+        times.push(t);
+    }
+    times.sort();
+    println!(
+        "200 concurrent GETs during two solves: p50 {:?}, p99 {:?}",
+        times[100], times[197]
+    );
+    for u in &urls {
+        client.post(format!("{u}/cancel")).send().await.unwrap();
+    }
+    running.stop().await;
+}

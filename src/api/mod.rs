@@ -103,7 +103,9 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
     std::fs::create_dir_all(&config.data_dir)
         .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
     let store = Store::open(&config.data_dir.join("mammasim.db")).await?;
-    let (requeued, failed) = store.recover_expired().await?;
+    // The embedded SQLite database belongs to this process alone: whatever was running
+    // belonged to a previous process that stopped.
+    let (requeued, failed) = store.recover_orphans().await?;
     if requeued + failed > 0 {
         tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
     }
@@ -116,6 +118,17 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
         events: events.clone(),
         phantom: phantom.clone(),
     };
+    // Leases of workers elsewhere (or stuck here) are reaped periodically as well.
+    let reaper_store = store.clone();
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(std::time::Duration::from_secs(5));
+        loop {
+            tick.tick().await;
+            if let Err(e) = reaper_store.recover_expired().await {
+                tracing::warn!(error = %e, "lease reaper failed");
+            }
+        }
+    });
     let pool = WorkerPool::start(
         config.workers,
         store,

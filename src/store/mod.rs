@@ -336,6 +336,16 @@ impl Store {
         Ok((requeued, failed))
     }
 
+    /// At the start of a process that owns the database alone (embedded SQLite), every job
+    /// still marked running lost its worker with the previous process: re-queue them all (or
+    /// fail those out of attempts). Returns (re-queued, failed).
+    pub async fn recover_orphans(&self) -> Result<(u64, u64), StoreError> {
+        sqlx::query("UPDATE jobs SET lease_expires_at = 0 WHERE status = 'running'")
+            .execute(&self.pool)
+            .await?;
+        self.recover_expired().await
+    }
+
     /// Puts a running job of `owner` back in the queue (graceful shutdown).
     pub async fn release(&self, id: &str, owner: &str, attempt: i64) -> Result<bool, StoreError> {
         let r = sqlx::query(
