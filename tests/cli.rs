@@ -144,6 +144,23 @@ fn mesh_info_reports_fixture_counts() {
 }
 
 #[test]
+fn mesh_info_reads_the_meshio_vtu_fixture() {
+    // written by meshio 5.3.5 (tests/data/make_vtu_fixture.py): zlib-compressed binary VTU,
+    // regions from the integer cell array "gmsh:physical"
+    let path = format!("{}/tests/data/box.vtu", env!("CARGO_MANIFEST_DIR"));
+    let info = mesh_info_json(&path);
+    assert_eq!(info["nodes"], 263);
+    assert_eq!(info["tets"], 830);
+    let regions: Vec<(String, u64)> = info["regions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["name"].as_str().unwrap().to_string(), r["tets"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(regions, vec![("region_1".into(), 532), ("region_2".into(), 298)]);
+}
+
+#[test]
 fn mesh_info_on_the_real_niftysim_mesh() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
