@@ -51,9 +51,22 @@ enum Command {
     Phantom {
         #[arg(long, short = 'o', default_value = "phantom.json")]
         out: PathBuf,
-        /// Cells across the footprint (even); 10 gives about 4 200 tets.
-        #[arg(long, default_value_t = 10)]
-        cells: usize,
+        /// Bra band, cm (65–100).
+        #[arg(long, default_value_t = 80.0)]
+        band: f64,
+        /// Cup, A–E.
+        #[arg(long, default_value_t = 'C')]
+        cup: char,
+        /// Ptosis, 0 (none) to 1.
+        #[arg(long, default_value_t = 0.3)]
+        ptosis: f64,
+        /// Target edge length, mm.
+        #[arg(long, default_value_t = 20.0)]
+        edge_mm: f64,
+        /// Write the one-breast test body (breast on a slab) with this many cells across
+        /// instead of the torso.
+        #[arg(long)]
+        cells: Option<usize>,
     },
     /// Inspect or convert meshes (.json, .msh, .vtu, .vtk, .inp).
     Mesh {
@@ -189,8 +202,13 @@ fn phantom(cells: usize) -> Mesh {
 
 fn load_mesh(source: &MeshSource, spec_dir: &Path) -> Result<Mesh> {
     Ok(match source {
-        MeshSource::Named(name) if name == "phantom" => phantom(10),
-        MeshSource::Named(name) => bail!("/mesh: unknown built-in mesh '{name}' (try \"phantom\")"),
+        MeshSource::Named(name) => match mammasim::jobs::builtin::builtin_mesh(name) {
+            Some(m) => m,
+            None => bail!(
+                "/mesh: unknown built-in mesh '{name}' (one of {:?})",
+                mammasim::jobs::builtin::NAMES
+            ),
+        },
         MeshSource::File { file } => {
             let path = spec_dir.join(file);
             read_mesh_file(&path).with_context(|| format!("/mesh/file: {}", path.display()))?
@@ -367,8 +385,24 @@ fn main() -> Result<()> {
                 Ok(())
             }
         },
-        Command::Phantom { out, cells } => {
-            let mesh = phantom(cells);
+        Command::Phantom {
+            out,
+            band,
+            cup,
+            ptosis,
+            edge_mm,
+            cells,
+        } => {
+            let mesh = match cells {
+                Some(c) => phantom(c),
+                None => mammasim::fe::mesh::generate::TorsoPhantom {
+                    band_cm: band,
+                    cup: cup.to_ascii_uppercase(),
+                    ptosis,
+                    edge_mm,
+                }
+                .mesh()?,
+            };
             write_mesh_file(&out, &mesh)?;
             println!(
                 "wrote {} ({} nodes, {} tets)",

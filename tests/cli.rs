@@ -35,7 +35,8 @@ fn run_writes_result_json_and_vtu() {
     ] {
         assert!(result[key].is_number(), "{key}");
     }
-    let nipple = &result["landmarks"]["nipple"];
+    let nipple = &result["landmarks"]["nipple_left"];
+    assert!(result["landmarks"]["nipple_right"].is_object());
     assert_eq!(nipple["initial_mm"].as_array().unwrap().len(), 3);
     let uy = nipple["displacement_mm"][1].as_f64().unwrap();
     assert!(uy < -1.0, "the nipple sags under gravity along -y: {uy}");
@@ -155,9 +156,17 @@ fn mesh_info_reads_the_meshio_vtu_fixture() {
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| (r["name"].as_str().unwrap().to_string(), r["tets"].as_u64().unwrap()))
+        .map(|r| {
+            (
+                r["name"].as_str().unwrap().to_string(),
+                r["tets"].as_u64().unwrap(),
+            )
+        })
         .collect();
-    assert_eq!(regions, vec![("region_1".into(), 532), ("region_2".into(), 298)]);
+    assert_eq!(
+        regions,
+        vec![("region_1".into(), 532), ("region_2".into(), 298)]
+    );
 }
 
 #[test]

@@ -56,7 +56,7 @@ async fn a_killed_server_finishes_its_job_exactly_once_after_restart() {
     wait_up(&client, &base).await;
 
     let spec = |steps: usize| {
-        json!({"kind": "static", "mesh": "phantom",
+        json!({"kind": "static", "mesh": "breast_on_slab",
             "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495},
                           "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495}},
             "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"],

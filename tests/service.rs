@@ -38,7 +38,7 @@ mod tempdir {
 }
 
 fn phantom_job(steps: usize) -> Value {
-    json!({"kind": "static", "mesh": "phantom",
+    json!({"kind": "static", "mesh": "breast_on_slab",
         "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495},
                       "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495}},
         "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"],
@@ -277,6 +277,71 @@ async fn the_api_answers_while_two_solves_run() {
     );
     for u in &urls {
         client.post(format!("{u}/cancel")).send().await.unwrap();
+    }
+    running.stop().await;
+}
+
+/// `(method, path)` pairs of openapi.yaml, read from its `paths:` block.
+fn openapi_routes() -> Vec<(String, String)> {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml")).unwrap();
+    let mut out = vec![];
+    let mut in_paths = false;
+    let mut path = String::new();
+    for line in text.lines() {
+        if line.starts_with("paths:") {
+            in_paths = true;
+            continue;
+        }
+        if in_paths && !line.starts_with(' ') && !line.is_empty() {
+            break;
+        }
+        if let Some(p) = line.strip_prefix("  /") {
+            path = format!("/{}", p.trim_end_matches(':'));
+        } else if let Some(m) = line.strip_prefix("    ") {
+            let m = m.trim_end_matches(':');
+            if ["get", "post", "put", "delete", "patch"].contains(&m) {
+                out.push((m.to_string(), path.clone()));
+            }
+        }
+    }
+    out
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn openapi_and_router_agree() {
+    let mut spec = openapi_routes();
+    let mut served: Vec<(String, String)> = mammasim::api::ROUTES
+        .iter()
+        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .collect();
+    spec.sort();
+    served.sort();
+    assert_eq!(spec, served, "openapi.yaml and api::ROUTES differ");
+    let (running, base, _dir) = server(1 << 20).await;
+    let client = reqwest::Client::new();
+    for (m, p) in &spec {
+        let url = format!(
+            "{base}{}",
+            p.replace("{id}", "00000000-0000-0000-0000-000000000000")
+        );
+        let r = match m.as_str() {
+            "get" if p.ends_with("/events") => continue, // a stream; covered above
+            "get" => client.get(&url).send().await.unwrap(),
+            _ => client
+                .post(&url)
+                .json(&serde_json::json!({}))
+                .send()
+                .await
+                .unwrap(),
+        };
+        let status = r.status().as_u16();
+        assert_ne!(status, 405, "{m} {p}");
+        if status == 404 {
+            // unknown ids answer 404 with a problem that names the resource, not the route
+            let body: Value = r.json().await.unwrap();
+            assert_eq!(body["detail"], "no job with this id", "{m} {p}");
+        }
     }
     running.stop().await;
 }

@@ -4,7 +4,6 @@
 pub mod jobs;
 pub mod problem;
 
-use crate::fe::mesh::Mesh;
 use crate::jobs::events::EventHub;
 use crate::jobs::worker::WorkerPool;
 use crate::store::Store;
@@ -21,7 +20,8 @@ use std::sync::Arc;
 pub struct AppState {
     pub store: Store,
     pub events: Arc<EventHub>,
-    pub phantom: Arc<Mesh>,
+    /// Built-in subjects, generated once at start.
+    pub phantom: Arc<crate::jobs::builtin::Builtins>,
 }
 
 /// Service configuration.
@@ -44,6 +44,19 @@ impl Default for Config {
         }
     }
 }
+
+/// Every (method, path) the router serves; `tests/service.rs` checks it against
+/// `openapi.yaml` in both directions and sends each one to the server.
+pub const ROUTES: &[(&str, &str)] = &[
+    ("get", "/healthz"),
+    ("get", "/readyz"),
+    ("post", "/v1/jobs"),
+    ("get", "/v1/jobs"),
+    ("get", "/v1/jobs/{id}"),
+    ("post", "/v1/jobs/{id}/cancel"),
+    ("get", "/v1/jobs/{id}/result"),
+    ("get", "/v1/jobs/{id}/events"),
+];
 
 pub fn router(state: AppState, config: &Config) -> Router {
     Router::new()
@@ -109,9 +122,7 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
     if requeued + failed > 0 {
         tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
     }
-    let phantom = Arc::new(crate::fe::mesh::generate::breast_on_slab(
-        &Default::default(),
-    ));
+    let phantom = Arc::new(crate::jobs::builtin::Builtins::generate());
     let events = Arc::new(EventHub::default());
     let state = AppState {
         store: store.clone(),

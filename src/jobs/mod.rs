@@ -2,6 +2,7 @@
 //! `mammasim run spec.json` and `POST /v1/jobs`, with their validation; the worker pool that
 //! runs them for the service, and the event fan-out for progress streams.
 
+pub mod builtin;
 pub mod events;
 pub mod spec;
 pub mod static_spec;

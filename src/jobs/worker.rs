@@ -2,6 +2,7 @@
 //! store, run them through `study`, heartbeat their lease with progress, honour cancellation
 //! between Newton iterations, and write the result with the final status.
 
+use super::builtin::Builtins;
 use super::events::{EventHub, JobEvent};
 use super::{JobSpec, MeshSource, SpecError};
 use crate::fe::mesh::Mesh;
@@ -16,15 +17,19 @@ use tokio::runtime::Handle;
 pub const LEASE_MS: i64 = 30_000;
 const HEARTBEAT: Duration = Duration::from_millis(500);
 
-/// Resolves the mesh of a job for the service: the built-in phantom or an inline mesh. Files
+/// Resolves the mesh of a job for the service: a built-in subject or an inline mesh. Files
 /// on the server's disk are not accepted from clients.
-pub fn resolve_mesh(source: &MeshSource, phantom: &Mesh) -> Result<Mesh, SpecError> {
+pub fn resolve_mesh(source: &MeshSource, builtins: &Builtins) -> Result<Mesh, SpecError> {
     match source {
-        MeshSource::Named(n) if n == "phantom" => Ok(phantom.clone()),
-        MeshSource::Named(n) => Err(SpecError::new(
-            "/mesh",
-            format!("unknown mesh '{n}': use \"phantom\" or an inline mesh"),
-        )),
+        MeshSource::Named(n) => builtins.get(n).cloned().ok_or_else(|| {
+            SpecError::new(
+                "/mesh",
+                format!(
+                    "unknown mesh '{n}': use one of {:?} or an inline mesh",
+                    super::builtin::NAMES
+                ),
+            )
+        }),
         MeshSource::File { .. } => Err(SpecError::new(
             "/mesh/file",
             "the service does not read files from its own disk: inline the mesh",
@@ -122,7 +127,7 @@ impl WorkerPool {
         n: usize,
         store: Store,
         events: Arc<EventHub>,
-        phantom: Arc<Mesh>,
+        phantom: Arc<Builtins>,
         handle: Handle,
     ) -> Self {
         let stop = Arc::new(AtomicBool::new(false));
@@ -158,7 +163,7 @@ fn worker_loop(
     owner: &str,
     store: &Store,
     events: &EventHub,
-    phantom: &Mesh,
+    phantom: &Builtins,
     handle: &Handle,
     stop: &AtomicBool,
 ) {
@@ -231,7 +236,7 @@ fn problem(title: &str, detail: String, pointer: Option<&str>) -> String {
     serde_json::json!({"title": title, "detail": detail, "pointer": pointer}).to_string()
 }
 
-fn run_job(spec: &str, phantom: &Mesh, obs: &JobObserver) -> Result<String, JobFailure> {
+fn run_job(spec: &str, phantom: &Builtins, obs: &JobObserver) -> Result<String, JobFailure> {
     let job: JobSpec = serde_json::from_str(spec)
         .map_err(|e| JobFailure::Failed(problem("invalid stored spec", e.to_string(), None)))?;
     let JobSpec::Static(spec) = job;

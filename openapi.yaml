@@ -1,0 +1,108 @@
+openapi: 3.1.0
+info:
+  title: mammasim
+  version: 0.1.0
+  description: >
+    Nonlinear finite-element simulation of the breast. Units: mm, kPa, kg/m^3, m/s^2, s.
+    Errors are application/problem+json (RFC 9457) with the JSON pointer of the offending
+    field in `pointer`.
+paths:
+  /healthz:
+    get:
+      summary: Liveness
+      responses:
+        "200": {description: ok}
+  /readyz:
+    get:
+      summary: Readiness (database reachable)
+      responses:
+        "200": {description: ready}
+        "503": {$ref: "#/components/responses/Problem"}
+  /v1/jobs:
+    post:
+      summary: Submit an experiment definition
+      parameters:
+        - {name: Idempotency-Key, in: header, schema: {type: string}}
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/JobSpec"}
+      responses:
+        "202": {description: queued; Location names the job, content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}}
+        "200": {description: the job first submitted with this Idempotency-Key and body}
+        "413": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+    get:
+      summary: List jobs, newest first
+      parameters:
+        - {name: status, in: query, schema: {enum: [queued, running, succeeded, failed, cancelled]}}
+        - {name: page_size, in: query, schema: {type: integer, minimum: 1, maximum: 500, default: 50}}
+        - {name: page_token, in: query, schema: {type: string}}
+      responses:
+        "200": {description: "{jobs: [Job], next_page_token}"}
+        "422": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}:
+    get:
+      summary: Status, progress, timings, error
+      parameters: [{$ref: "#/components/parameters/id"}]
+      responses:
+        "200": {content: {application/json: {schema: {$ref: "#/components/schemas/Job"}}}, description: the job}
+        "404": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/cancel:
+    post:
+      summary: Cancel (queued at once; running between Newton iterations)
+      parameters: [{$ref: "#/components/parameters/id"}]
+      responses:
+        "202": {description: the job}
+        "404": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/result:
+    get:
+      summary: The result document of a succeeded job
+      parameters: [{$ref: "#/components/parameters/id"}]
+      responses:
+        "200": {description: "result (for static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log, ...)"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/events:
+    get:
+      summary: Server-sent events (progress with step, iteration, residual, percent, eta_s; then finished)
+      parameters: [{$ref: "#/components/parameters/id"}]
+      responses:
+        "200": {description: text/event-stream}
+        "404": {$ref: "#/components/responses/Problem"}
+components:
+  parameters:
+    id: {name: id, in: path, required: true, schema: {type: string, format: uuid}}
+  responses:
+    Problem:
+      description: RFC 9457 problem
+      content:
+        application/problem+json:
+          schema:
+            type: object
+            properties:
+              type: {type: string}
+              title: {type: string}
+              status: {type: integer}
+              detail: {type: string}
+              pointer: {type: string}
+  schemas:
+    Job:
+      type: object
+      properties:
+        id: {type: string}
+        kind: {type: string}
+        status: {enum: [queued, running, succeeded, failed, cancelled]}
+        attempts: {type: integer}
+        progress: {type: object}
+        error: {type: object}
+        created_at_ms: {type: integer}
+        started_at_ms: {type: integer}
+        finished_at_ms: {type: integer}
+    JobSpec:
+      type: object
+      required: [kind]
+      description: "An experiment definition; see README (kind: static)."
+      properties:
+        kind: {enum: [static]}
