@@ -291,6 +291,35 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
         &point_data,
         &cell_data,
     )?;
+    let stl_path = out.join("deformed_surface.stl");
+    let skin =
+        mammasim::io::surface::Surface::deformed_boundary(&model.mesh, &solution.displacement);
+    std::fs::write(&stl_path, mammasim::io::surface::write_stl_binary(&skin))
+        .with_context(|| format!("writing {}", stl_path.display()))?;
+    let col = |f: &dyn Fn(&mammasim::fe::solver::IterationRecord) -> f64| -> Vec<f64> {
+        report.log.iter().map(f).collect()
+    };
+    let (step, iter, t, res, energy, secs) = (
+        col(&|r| r.step as f64),
+        col(&|r| r.iteration as f64),
+        col(&|r| r.t),
+        col(&|r| r.residual),
+        col(&|r| r.energy),
+        col(&|r| r.seconds),
+    );
+    let log_path = out.join("solver_log.csv");
+    std::fs::write(
+        &log_path,
+        mammasim::io::curves::write_curves_csv(&[
+            ("step", &step),
+            ("iteration", &iter),
+            ("t", &t),
+            ("residual", &res),
+            ("energy", &energy),
+            ("seconds", &secs),
+        ]),
+    )
+    .with_context(|| format!("writing {}", log_path.display()))?;
     println!(
         "converged: {} tets, {} increments, {} Newton iterations, max displacement {:.3} mm, {:.2} s",
         report.tets, report.increments, report.newton_iterations, report.max_displacement_mm, report.wall_s
@@ -301,7 +330,13 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
             l.displacement_mm[0], l.displacement_mm[1], l.displacement_mm[2]
         );
     }
-    println!("wrote {} and {}", result_path.display(), vtu_path.display());
+    println!(
+        "wrote {}, {}, {} and {}",
+        result_path.display(),
+        vtu_path.display(),
+        stl_path.display(),
+        log_path.display()
+    );
     Ok(())
 }
 

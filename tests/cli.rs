@@ -46,6 +46,16 @@ fn run_writes_result_json_and_vtu() {
     assert!(vtu.contains("Name=\"von_mises_kpa\""));
     assert!(vtu.contains("Name=\"cauchy_stress_kpa\""));
     assert!(result["max_von_mises_kpa"].as_f64().unwrap() > 0.0);
+    // the deformed skin as STL, and the solver log as CSV
+    let stl = std::fs::read(out.join("deformed_surface.stl")).unwrap();
+    let skin = mammasim::io::surface::read_stl(&stl).unwrap();
+    assert!(skin.triangles.len() > 100);
+    let log = std::fs::read_to_string(out.join("solver_log.csv")).unwrap();
+    assert!(log.starts_with("step,iteration,t,residual,energy,seconds\n"));
+    assert_eq!(
+        log.lines().count(),
+        1 + result["log"].as_array().unwrap().len()
+    );
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -266,8 +266,8 @@ fn cup_size_is_monotone() {
 }
 
 #[test]
-fn gravity_static_job_converges() {
-    let mesh = torso_phantom(&phantom(20.0));
+fn gravity_static_job_converges_on_the_10_mm_phantom() {
+    let mesh = torso_phantom(&phantom(10.0));
     let breast = Material::new(
         Law::NeoHookean(NeoHookean { c10: 0.54 }),
         bulk_modulus_from_nu(1.08, 0.495),

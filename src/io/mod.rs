@@ -2,6 +2,7 @@
 //! capture (TRC, CSV), and VTU output for ParaView.
 
 pub mod abaqus;
+pub mod curves;
 pub mod gmsh;
 pub mod json_mesh;
 pub mod mesh_file;

@@ -104,6 +104,33 @@ fn show(bytes: &[u8]) -> String {
 }
 
 impl Surface {
+    /// The boundary of a tet mesh moved by nodal displacements (mm), outward oriented;
+    /// vertices are the boundary nodes, renumbered in increasing node order.
+    pub fn deformed_boundary(mesh: &crate::fe::mesh::Mesh, displacement: &[[f64; 3]]) -> Self {
+        let faces = crate::fe::mesh::boundary_faces(mesh);
+        let mut index = vec![usize::MAX; mesh.n_nodes()];
+        let mut nodes: Vec<usize> = faces.iter().flat_map(|f| f.nodes).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let vertices = nodes
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                index[n] = i;
+                let (x, u) = (
+                    mesh.nodes[n],
+                    displacement.get(n).copied().unwrap_or([0.0; 3]),
+                );
+                [x[0] + u[0], x[1] + u[1], x[2] + u[2]]
+            })
+            .collect();
+        let triangles = faces.iter().map(|f| f.nodes.map(|n| index[n])).collect();
+        Self {
+            vertices,
+            triangles,
+        }
+    }
+
     /// Merges vertices closer than `rel_tol` times the bounding-box diagonal (see the module
     /// docs), drops collapsed triangles, and returns the number of vertices removed.
     /// Vertices keep their first-seen order. Non-finite coordinates are only merged when equal.
