@@ -18,6 +18,37 @@ paths:
       responses:
         "200": {description: ready}
         "503": {$ref: "#/components/responses/Problem"}
+  /metrics:
+    get:
+      summary: Prometheus text (jobs by state, queue depth, solve seconds)
+      responses:
+        "200": {description: text/plain; version=0.0.4}
+  /v1/meshes:
+    post:
+      summary: Upload a volume mesh
+      parameters:
+        - {name: format, in: query, schema: {enum: [json, msh, vtu, vtk, inp]}, description: "default: from Content-Type (application/x-gmsh, model/vtu), else json"}
+        - {name: name, in: query, schema: {type: string}}
+      requestBody:
+        required: true
+        content:
+          application/json: {}
+          application/octet-stream: {}
+      responses:
+        "201": {description: "stored; Location names it; body: id, nodes, tets, regions (name, tets, volume_ml), node_sets, facet_sets, landmarks, quality, warnings"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+    get:
+      summary: The tenant's meshes (summaries), newest first
+      responses:
+        "200": {description: "{meshes: [summary]}"}
+  /v1/meshes/{id}:
+    get:
+      summary: Summary of an uploaded mesh
+      parameters: [{$ref: "#/components/parameters/id"}]
+      responses:
+        "200": {description: summary}
+        "404": {$ref: "#/components/responses/Problem"}
   /v1/jobs:
     post:
       summary: Submit an experiment definition

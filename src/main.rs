@@ -6,7 +6,6 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
-use mammasim::fe::mesh::quality;
 use mammasim::fe::mesh::Mesh;
 use mammasim::fe::solver::{Observer, Progress};
 use mammasim::io::json_mesh::read_json_mesh;
@@ -88,65 +87,14 @@ enum MeshCommand {
     Convert { input: PathBuf, output: PathBuf },
 }
 
-#[derive(serde::Serialize)]
-struct MeshInfo {
-    file: String,
-    nodes: usize,
-    tets: usize,
-    regions: Vec<RegionInfo>,
-    node_sets: std::collections::BTreeMap<String, usize>,
-    facet_sets: std::collections::BTreeMap<String, usize>,
-    landmarks: Vec<String>,
-    quality: mammasim::fe::mesh::MeshQuality,
-    warnings: Vec<String>,
-}
-
-#[derive(serde::Serialize)]
-struct RegionInfo {
-    name: String,
-    tets: usize,
-    volume_ml: f64,
-}
-
 fn mesh_info(file: &Path, json: bool) -> Result<()> {
     let mesh = read_mesh_file(file).with_context(|| format!("reading {}", file.display()))?;
-    let warnings = mesh
-        .validate()
-        .map(|w| w.iter().map(|w| w.to_string()).collect())
-        .unwrap_or_default();
-    let info = MeshInfo {
-        file: file.display().to_string(),
-        nodes: mesh.n_nodes(),
-        tets: mesh.n_tets(),
-        regions: mesh
-            .regions
-            .iter()
-            .enumerate()
-            .map(|(r, name)| RegionInfo {
-                name: name.clone(),
-                tets: mesh.tet_region.iter().filter(|&&x| x == r).count(),
-                volume_ml: mesh.region_volume(name) / 1000.0,
-            })
-            .collect(),
-        node_sets: mesh
-            .node_sets
-            .iter()
-            .map(|(k, v)| (k.clone(), v.len()))
-            .collect(),
-        facet_sets: mesh
-            .facet_sets
-            .iter()
-            .map(|(k, v)| (k.clone(), v.len()))
-            .collect(),
-        landmarks: mesh.landmarks.keys().cloned().collect(),
-        quality: quality(&mesh),
-        warnings,
-    };
+    let info = mammasim::fe::mesh::MeshSummary::of(&mesh);
     if json {
         println!("{}", serde_json::to_string_pretty(&info)?);
         return Ok(());
     }
-    println!("{}", info.file);
+    println!("{}", file.display());
     println!("  nodes: {}", info.nodes);
     println!("  tets: {}", info.tets);
     println!("  volume: {:.2} mL", info.quality.volume_mm3 / 1000.0);
@@ -212,6 +160,9 @@ fn load_mesh(source: &MeshSource, spec_dir: &Path) -> Result<Mesh> {
         MeshSource::File { file } => {
             let path = spec_dir.join(file);
             read_mesh_file(&path).with_context(|| format!("/mesh/file: {}", path.display()))?
+        }
+        MeshSource::Uploaded { .. } => {
+            bail!("/mesh/id: uploaded meshes live in the service; give the CLI a file")
         }
         MeshSource::Inline { inline } => {
             read_json_mesh(&inline.to_string()).context("/mesh/inline")?

@@ -11,6 +11,7 @@ async fn server(job_body_limit: usize) -> (Running, String, tempdir::Dir) {
         data_dir: dir.0.clone(),
         workers: 2,
         job_body_limit,
+        upload_body_limit: 4 << 20,
     };
     let running = start(config).await.expect("server starts");
     let base = format!("http://{}", running.addr);
@@ -340,8 +341,152 @@ async fn openapi_and_router_agree() {
         if status == 404 {
             // unknown ids answer 404 with a problem that names the resource, not the route
             let body: Value = r.json().await.unwrap();
-            assert_eq!(body["detail"], "no job with this id", "{m} {p}");
+            let detail = body["detail"].as_str().unwrap_or_default().to_string();
+            assert!(
+                detail == "no job with this id" || detail == "no mesh with this id",
+                "{m} {p}: {detail}"
+            );
         }
     }
+    running.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn upload_meshes_and_run_a_job_on_one() {
+    let (running, base, _dir) = server(64 << 20).await;
+    let client = reqwest::Client::new();
+    let msh = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/box.msh41.msh"
+    ))
+    .unwrap();
+    let r = client
+        .post(format!("{base}/v1/meshes?format=msh&name=box"))
+        .body(msh)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let info: Value = r.json().await.unwrap();
+    assert_eq!(info["nodes"], 263);
+    assert_eq!(info["tets"], 830);
+    assert_eq!(info["name"], "box");
+    let id = info["id"].as_str().unwrap().to_string();
+    let got: Value = client
+        .get(format!("{base}{location}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(got["id"], id.as_str());
+    assert!(got["quality"]["min_dihedral_deg"].as_f64().unwrap() > 5.0);
+
+    // the native JSON format too, and the listing
+    let json_mesh = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/box.msh41.msh"
+    ))
+    .unwrap();
+    let mesh = mammasim::io::gmsh::read_msh(json_mesh.as_bytes()).unwrap();
+    let r = client
+        .post(format!("{base}/v1/meshes"))
+        .header("content-type", "application/json")
+        .body(mammasim::io::json_mesh::write_json_mesh(&mesh))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let list: Value = client
+        .get(format!("{base}/v1/meshes"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(list["meshes"].as_array().unwrap().len(), 2);
+
+    // bad uploads
+    let r = client
+        .post(format!("{base}/v1/meshes?format=msh"))
+        .body("$MeshFormat\n4.1 0 8\n")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(r.headers()["content-type"], "application/problem+json");
+    let r = client
+        .post(format!("{base}/v1/meshes?format=stl"))
+        .body("x")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let r = client
+        .post(format!("{base}/v1/meshes"))
+        .body(vec![b' '; 5 << 20])
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 413);
+
+    // a job on the uploaded mesh
+    let spec = json!({"kind": "static", "mesh": {"id": id},
+        "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495},
+                      "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495}},
+        "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"], "steps": 2});
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let url = format!("{base}{}", r.headers()["location"].to_str().unwrap());
+    wait_status(&client, &url, "succeeded", Duration::from_secs(60)).await;
+    let result: Value = client
+        .get(format!("{url}/result"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(
+        result["landmarks"]["nipple"]["displacement_mm"][1]
+            .as_f64()
+            .unwrap()
+            < 0.0
+    );
+    // an unknown mesh id is a 422 naming /mesh/id
+    let mut bad = spec.clone();
+    bad["mesh"] = json!({"id": "nope"});
+    let p: Value = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&bad)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(p["pointer"], "/mesh/id");
+
+    let metrics = client
+        .get(format!("{base}/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(
+        metrics.contains("mammasim_jobs{status=\"succeeded\"} 1"),
+        "{metrics}"
+    );
+    assert!(metrics.contains("mammasim_queue_depth 0"));
     running.stop().await;
 }

@@ -22,7 +22,7 @@ use tokio_stream::{Stream, StreamExt};
 
 const TERMINAL: [&str; 3] = ["succeeded", "failed", "cancelled"];
 
-fn tenant(_headers: &HeaderMap) -> String {
+pub(crate) fn tenant(_headers: &HeaderMap) -> String {
     String::new()
 }
 
@@ -32,9 +32,8 @@ fn body_hash(body: &[u8]) -> String {
     format!("{:016x}-{}", h.finish(), body.len())
 }
 
-/// Validates a job body completely (spec, mesh, regions, sets) before it is queued.
-fn validate(state: &AppState, body: &[u8]) -> Result<JobSpec, Problem> {
-    let job: JobSpec = serde_json::from_slice(body).map_err(|e| {
+fn parse(body: &[u8]) -> Result<JobSpec, Problem> {
+    serde_json::from_slice(body).map_err(|e| {
         Problem::unprocessable(
             "",
             format!(
@@ -43,12 +42,20 @@ fn validate(state: &AppState, body: &[u8]) -> Result<JobSpec, Problem> {
                 e.column()
             ),
         )
-    })?;
-    let JobSpec::Static(spec) = &job;
+    })
+}
+
+/// Validates a job completely (spec, mesh, regions, sets) before it is queued.
+fn validate(
+    state: &AppState,
+    job: &JobSpec,
+    uploaded: Option<crate::fe::mesh::Mesh>,
+) -> Result<(), Problem> {
+    let JobSpec::Static(spec) = job;
     spec.validate()?;
-    let mesh = resolve_mesh(&spec.mesh, &state.phantom)?;
+    let mesh = resolve_mesh(&spec.mesh, &state.phantom, uploaded)?;
     spec.to_model(mesh)?;
-    Ok(job)
+    Ok(())
 }
 
 pub async fn submit(
@@ -57,11 +64,16 @@ pub async fn submit(
     body: Bytes,
 ) -> Result<Response, Problem> {
     let tenant = tenant(&headers);
+    let job = parse(&body)?;
+    let JobSpec::Static(spec) = &job;
+    let uploaded = match &spec.mesh {
+        crate::jobs::MeshSource::Uploaded { id } => state.store.load_mesh(&tenant, id).await?,
+        _ => None,
+    };
     let job = {
         let state = state.clone();
-        let body = body.clone();
         // the mesh checks can take a moment on a large inline mesh: off the runtime threads
-        tokio::task::spawn_blocking(move || validate(&state, &body))
+        tokio::task::spawn_blocking(move || validate(&state, &job, uploaded).map(|()| job))
             .await
             .map_err(|e| Problem::internal(e.to_string()))??
     };

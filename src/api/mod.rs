@@ -2,6 +2,7 @@
 //! Solves never run on the runtime: jobs go to the store and the worker threads pick them up.
 
 pub mod jobs;
+pub mod meshes;
 pub mod problem;
 
 use crate::jobs::events::EventHub;
@@ -32,6 +33,8 @@ pub struct Config {
     pub workers: usize,
     /// Largest accepted job body (inline meshes), bytes.
     pub job_body_limit: usize,
+    /// Largest accepted mesh upload, bytes.
+    pub upload_body_limit: usize,
 }
 
 impl Default for Config {
@@ -41,6 +44,7 @@ impl Default for Config {
             data_dir: PathBuf::from("data"),
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
             job_body_limit: 64 << 20,
+            upload_body_limit: 256 << 20,
         }
     }
 }
@@ -50,6 +54,10 @@ impl Default for Config {
 pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/healthz"),
     ("get", "/readyz"),
+    ("get", "/metrics"),
+    ("post", "/v1/meshes"),
+    ("get", "/v1/meshes"),
+    ("get", "/v1/meshes/{id}"),
     ("post", "/v1/jobs"),
     ("get", "/v1/jobs"),
     ("get", "/v1/jobs/{id}"),
@@ -62,6 +70,14 @@ pub fn router(state: AppState, config: &Config) -> Router {
     Router::new()
         .route("/healthz", get(|| async { "ok" }))
         .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics))
+        .route(
+            "/v1/meshes",
+            post(meshes::upload)
+                .layer(DefaultBodyLimit::max(config.upload_body_limit))
+                .get(meshes::list),
+        )
+        .route("/v1/meshes/{id}", get(meshes::get))
         .route("/v1/jobs", post(jobs::submit).get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::get))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
@@ -70,6 +86,35 @@ pub fn router(state: AppState, config: &Config) -> Router {
         .layer(DefaultBodyLimit::max(config.job_body_limit))
         .fallback(|| async { problem::Problem::not_found("route") })
         .with_state(state)
+}
+
+/// Prometheus text: jobs by state, queue depth, seconds spent in finished solves.
+async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, problem::Problem> {
+    let counts = state.store.counts().await?;
+    let (seconds, finished) = state.store.solve_seconds().await?;
+    let mut out = String::from("# HELP mammasim_jobs Jobs by state.\n# TYPE mammasim_jobs gauge\n");
+    for status in ["queued", "running", "succeeded", "failed", "cancelled"] {
+        let n = counts.iter().find(|(s, _)| s == status).map_or(0, |c| c.1);
+        out.push_str(&format!("mammasim_jobs{{status=\"{status}\"}} {n}\n"));
+    }
+    let queued = counts
+        .iter()
+        .find(|(s, _)| s == "queued")
+        .map_or(0, |c| c.1);
+    out.push_str("# HELP mammasim_queue_depth Jobs waiting for a worker.\n");
+    out.push_str("# TYPE mammasim_queue_depth gauge\n");
+    out.push_str(&format!("mammasim_queue_depth {queued}\n"));
+    out.push_str("# HELP mammasim_solve_seconds Wall time of finished jobs.\n");
+    out.push_str("# TYPE mammasim_solve_seconds summary\n");
+    out.push_str(&format!("mammasim_solve_seconds_sum {seconds}\n"));
+    out.push_str(&format!("mammasim_solve_seconds_count {finished}\n"));
+    Ok((
+        [(
+            axum::http::header::CONTENT_TYPE,
+            "text/plain; version=0.0.4",
+        )],
+        out,
+    ))
 }
 
 async fn readyz(State(state): State<AppState>) -> impl IntoResponse {

@@ -20,6 +20,8 @@ pub enum MeshSource {
     File { file: String },
     /// `{"inline": {...native JSON mesh...}}`.
     Inline { inline: serde_json::Value },
+    /// `{"id": "..."}`: a mesh uploaded to the service (`POST /v1/meshes`).
+    Uploaded { id: String },
 }
 
 /// A specification error, naming the offending field by its JSON pointer (RFC 6901).

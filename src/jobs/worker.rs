@@ -17,10 +17,17 @@ use tokio::runtime::Handle;
 pub const LEASE_MS: i64 = 30_000;
 const HEARTBEAT: Duration = Duration::from_millis(500);
 
-/// Resolves the mesh of a job for the service: a built-in subject or an inline mesh. Files
-/// on the server's disk are not accepted from clients.
-pub fn resolve_mesh(source: &MeshSource, builtins: &Builtins) -> Result<Mesh, SpecError> {
+/// Resolves the mesh of a job for the service: a built-in subject, an uploaded mesh (loaded
+/// beforehand by the caller into `uploaded`) or an inline mesh. Files on the server's disk
+/// are not accepted from clients.
+pub fn resolve_mesh(
+    source: &MeshSource,
+    builtins: &Builtins,
+    uploaded: Option<Mesh>,
+) -> Result<Mesh, SpecError> {
     match source {
+        MeshSource::Uploaded { id } => uploaded
+            .ok_or_else(|| SpecError::new("/mesh/id", format!("no uploaded mesh with id '{id}'"))),
         MeshSource::Named(n) => builtins.get(n).cloned().ok_or_else(|| {
             SpecError::new(
                 "/mesh",
@@ -195,7 +202,7 @@ fn worker_loop(
             last_beat: Mutex::new(Instant::now()),
             started: Instant::now(),
         };
-        let outcome = run_job(&job.spec, phantom, &obs);
+        let outcome = run_job(&job.spec, &job.tenant, phantom, &obs);
         if obs.lost.load(Ordering::SeqCst) {
             tracing::warn!("lease lost; another worker owns the job now");
             continue;
@@ -236,11 +243,23 @@ fn problem(title: &str, detail: String, pointer: Option<&str>) -> String {
     serde_json::json!({"title": title, "detail": detail, "pointer": pointer}).to_string()
 }
 
-fn run_job(spec: &str, phantom: &Builtins, obs: &JobObserver) -> Result<String, JobFailure> {
+fn run_job(
+    spec: &str,
+    tenant: &str,
+    phantom: &Builtins,
+    obs: &JobObserver,
+) -> Result<String, JobFailure> {
     let job: JobSpec = serde_json::from_str(spec)
         .map_err(|e| JobFailure::Failed(problem("invalid stored spec", e.to_string(), None)))?;
     let JobSpec::Static(spec) = job;
-    let mesh = resolve_mesh(&spec.mesh, phantom)
+    let uploaded = match &spec.mesh {
+        MeshSource::Uploaded { id } => obs
+            .handle
+            .block_on(obs.store.load_mesh(tenant, id))
+            .map_err(|e| JobFailure::Failed(problem("mesh store", e.to_string(), None)))?,
+        _ => None,
+    };
+    let mesh = resolve_mesh(&spec.mesh, phantom, uploaded)
         .map_err(|e| JobFailure::Failed(problem("invalid mesh", e.message, Some(&e.pointer))))?;
     match crate::study::run_static(&spec, mesh, obs) {
         Ok(outcome) => serde_json::to_string(&outcome.report)

@@ -361,6 +361,125 @@ impl Store {
         Ok(r.rows_affected() == 1)
     }
 
+    /// Stores an uploaded mesh (zlib-compressed native JSON) with its info document.
+    pub async fn insert_mesh(
+        &self,
+        tenant: &str,
+        name: Option<&str>,
+        source_format: &str,
+        mesh: &crate::fe::mesh::Mesh,
+        info: &serde_json::Value,
+    ) -> Result<String, StoreError> {
+        use std::io::Write;
+        let id = uuid::Uuid::new_v4().to_string();
+        let json = crate::io::json_mesh::write_json_mesh(mesh);
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+        z.write_all(json.as_bytes())
+            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+        let data = z.finish().map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+        sqlx::query(
+            "INSERT INTO meshes (id, tenant, name, source_format, nodes, tets, info, data, created_at) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(&id)
+        .bind(tenant)
+        .bind(name)
+        .bind(source_format)
+        .bind(mesh.n_nodes() as i64)
+        .bind(mesh.n_tets() as i64)
+        .bind(info.to_string())
+        .bind(data)
+        .bind(now_ms())
+        .execute(&self.pool)
+        .await?;
+        Ok(id)
+    }
+
+    /// Replaces the info document of a stored mesh.
+    pub async fn set_mesh_info(
+        &self,
+        tenant: &str,
+        id: &str,
+        info: &serde_json::Value,
+    ) -> Result<(), StoreError> {
+        sqlx::query("UPDATE meshes SET info = ? WHERE tenant = ? AND id = ?")
+            .bind(info.to_string())
+            .bind(tenant)
+            .bind(id)
+            .execute(&self.pool)
+            .await?;
+        Ok(())
+    }
+
+    /// The info document of a stored mesh.
+    pub async fn mesh_info(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<serde_json::Value>, StoreError> {
+        let r = sqlx::query("SELECT info FROM meshes WHERE tenant = ? AND id = ?")
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(match r {
+            Some(r) => serde_json::from_str(&r.try_get::<String, _>("info")?).ok(),
+            None => None,
+        })
+    }
+
+    /// Info documents of a tenant's meshes, newest first.
+    pub async fn list_meshes(
+        &self,
+        tenant: &str,
+        limit: i64,
+    ) -> Result<Vec<serde_json::Value>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT info FROM meshes WHERE tenant = ? ORDER BY created_at DESC, rowid DESC LIMIT ?",
+        )
+        .bind(tenant)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(rows
+            .iter()
+            .filter_map(|r| r.try_get::<String, _>("info").ok())
+            .filter_map(|s| serde_json::from_str(&s).ok())
+            .collect())
+    }
+
+    /// The stored mesh itself.
+    pub async fn load_mesh(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<crate::fe::mesh::Mesh>, StoreError> {
+        use std::io::Read;
+        let r = sqlx::query("SELECT data FROM meshes WHERE tenant = ? AND id = ?")
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        let Some(r) = r else { return Ok(None) };
+        let data: Vec<u8> = r.try_get("data")?;
+        let mut json = String::new();
+        flate2::read::ZlibDecoder::new(&data[..])
+            .read_to_string(&mut json)
+            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+        Ok(crate::io::json_mesh::read_json_mesh(&json).ok())
+    }
+
+    /// Seconds spent in finished solves, and how many.
+    pub async fn solve_seconds(&self) -> Result<(f64, i64), StoreError> {
+        let r = sqlx::query(
+            "SELECT COALESCE(SUM(finished_at - started_at), 0) AS ms, COUNT(*) AS n FROM jobs \
+             WHERE status IN ('succeeded', 'failed', 'cancelled') AND started_at IS NOT NULL",
+        )
+        .fetch_one(&self.pool)
+        .await?;
+        Ok((r.try_get::<i64, _>("ms")? as f64 / 1000.0, r.try_get("n")?))
+    }
+
     /// Jobs per status (for metrics).
     pub async fn counts(&self) -> Result<Vec<(String, i64)>, StoreError> {
         let rows = sqlx::query("SELECT status, COUNT(*) AS n FROM jobs GROUP BY status")

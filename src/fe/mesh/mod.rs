@@ -10,10 +10,12 @@ pub mod generate;
 pub mod quadratic;
 mod quality;
 pub mod refine;
+mod summary;
 mod validate;
 
 pub use boundary::{boundary_faces, BoundaryFace};
 pub use quality::{quality, MeshQuality};
+pub use summary::{MeshSummary, RegionSummary};
 pub use validate::{MeshError, MeshWarning};
 
 use std::collections::BTreeMap;

@@ -1,0 +1,110 @@
+//! `/v1/meshes`: upload a volume mesh (native JSON, Gmsh .msh, VTK .vtu/.vtk, Abaqus .inp),
+//! read its summary (counts, regions, sets, quality), list them.
+
+use super::jobs::tenant;
+use super::problem::Problem;
+use super::AppState;
+use crate::fe::mesh::{Mesh, MeshSummary};
+use axum::body::Bytes;
+use axum::extract::{Path, Query, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+pub struct UploadQuery {
+    /// json | msh | vtu | vtk | inp (default: from Content-Type, else json)
+    format: Option<String>,
+    name: Option<String>,
+}
+
+fn parse(format: &str, body: &[u8]) -> Result<Mesh, Problem> {
+    let bad = |e: String| Problem::unprocessable("/body", e);
+    match format {
+        "json" => {
+            let text = std::str::from_utf8(body).map_err(|e| bad(format!("not UTF-8: {e}")))?;
+            crate::io::json_mesh::read_json_mesh(text).map_err(|e| bad(e.to_string()))
+        }
+        "msh" => crate::io::gmsh::read_msh(body).map_err(|e| bad(e.to_string())),
+        "vtu" => crate::io::vtk::read_vtu(body)
+            .map(|m| m.mesh)
+            .map_err(|e| bad(e.to_string())),
+        "vtk" => crate::io::vtk::read_legacy_vtk(body)
+            .map(|m| m.mesh)
+            .map_err(|e| bad(e.to_string())),
+        "inp" => {
+            let text = std::str::from_utf8(body).map_err(|e| bad(format!("not UTF-8: {e}")))?;
+            crate::io::abaqus::read_inp(text).map_err(|e| bad(e.to_string()))
+        }
+        other => Err(Problem::unprocessable(
+            "/query/format",
+            format!("unknown mesh format '{other}' (json, msh, vtu, vtk, inp)"),
+        )),
+    }
+}
+
+pub async fn upload(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Query(q): Query<UploadQuery>,
+    body: Bytes,
+) -> Result<Response, Problem> {
+    let format = q.format.clone().unwrap_or_else(|| {
+        match headers
+            .get(header::CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+        {
+            Some(t) if t.contains("gmsh") => "msh".into(),
+            Some(t) if t.contains("vtu") => "vtu".into(),
+            _ => "json".into(),
+        }
+    });
+    let f = format.clone();
+    let (mesh, summary) = tokio::task::spawn_blocking(move || {
+        let mesh = parse(&f, &body)?;
+        let summary = MeshSummary::of(&mesh);
+        Ok::<_, Problem>((mesh, summary))
+    })
+    .await
+    .map_err(|e| Problem::internal(e.to_string()))??;
+    let tenant = tenant(&headers);
+    let mut info = serde_json::to_value(&summary).map_err(|e| Problem::internal(e.to_string()))?;
+    info["name"] = serde_json::json!(q.name);
+    info["source_format"] = serde_json::json!(format);
+    let stored = state
+        .store
+        .insert_mesh(&tenant, q.name.as_deref(), &format, &mesh, &info)
+        .await?;
+    // the id goes into the stored info so that GET returns it
+    info["id"] = serde_json::json!(stored);
+    state.store.set_mesh_info(&tenant, &stored, &info).await?;
+    let location = format!("/v1/meshes/{stored}");
+    Ok((
+        StatusCode::CREATED,
+        [(header::LOCATION, location)],
+        Json(info),
+    )
+        .into_response())
+}
+
+pub async fn get(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+) -> Result<Json<serde_json::Value>, Problem> {
+    state
+        .store
+        .mesh_info(&tenant(&headers), &id)
+        .await?
+        .map(Json)
+        .ok_or_else(|| Problem::not_found("mesh"))
+}
+
+pub async fn list(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+) -> Result<Json<serde_json::Value>, Problem> {
+    let meshes = state.store.list_meshes(&tenant(&headers), 500).await?;
+    Ok(Json(serde_json::json!({ "meshes": meshes })))
+}
