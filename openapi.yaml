@@ -102,6 +102,28 @@ paths:
       responses:
         "200": {description: text/event-stream}
         "404": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/mesh:
+    get:
+      summary: Deformed mesh of a succeeded job (displacement, pressure; region, J, stresses, energy)
+      parameters:
+        - {$ref: "#/components/parameters/id"}
+        - {name: format, in: query, schema: {enum: [vtu, json], default: vtu}}
+        - {name: frame, in: query, schema: {type: integer, default: 0}}
+      responses:
+        "200": {description: model/vtu+xml or application/json}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
+  /v1/jobs/{id}/curves/{name}:
+    get:
+      summary: A named curve of the result (static - residual)
+      parameters:
+        - {$ref: "#/components/parameters/id"}
+        - {name: name, in: path, required: true, schema: {type: string}}
+        - {name: format, in: query, schema: {enum: [json, csv], default: json}}
+      responses:
+        "200": {description: "columns as JSON arrays, or CSV"}
+        "404": {$ref: "#/components/responses/Problem"}
+        "409": {$ref: "#/components/responses/Problem"}
 components:
   parameters:
     id: {name: id, in: path, required: true, schema: {type: string, format: uuid}}

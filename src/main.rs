@@ -10,7 +10,6 @@ use mammasim::fe::mesh::Mesh;
 use mammasim::fe::solver::{Observer, Progress};
 use mammasim::io::json_mesh::read_json_mesh;
 use mammasim::io::mesh_file::{read_mesh_file, write_mesh_file};
-use mammasim::io::vtu::{write_vtu, VtuField};
 use mammasim::jobs::{JobSpec, MeshSource};
 use std::path::{Path, PathBuf};
 
@@ -203,45 +202,21 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     let result_path = out.join("result.json");
     std::fs::write(&result_path, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("writing {}", result_path.display()))?;
-    let flat_u: Vec<f64> = solution.displacement.iter().flatten().copied().collect();
-    let region: Vec<f64> = model.mesh.tet_region.iter().map(|&r| r as f64).collect();
-    let mut point_data = vec![VtuField {
-        name: "displacement",
-        components: 3,
-        values: &flat_u,
-    }];
-    if let Some(p) = &solution.pressure {
-        point_data.push(VtuField {
-            name: "pressure",
-            components: 1,
-            values: p,
-        });
-    }
-    let cauchy: Vec<f64> = fields.cauchy_kpa.iter().flatten().copied().collect();
-    let field = |name, components, values| VtuField {
-        name,
-        components,
-        values,
+    let outcome = mammasim::study::StaticOutcome {
+        report,
+        solution,
+        model,
+        fields,
     };
-    let cell_data = [
-        field("region", 1, &region),
-        field("J", 1, &fields.jacobian),
-        field("von_mises_kpa", 1, &fields.von_mises_kpa),
-        field("cauchy_stress_kpa", 6, &cauchy),
-        field("strain_energy_density_kpa", 1, &fields.strain_energy_kpa),
-    ];
     let vtu_path = out.join("deformed.vtu");
-    let mut file = std::io::BufWriter::new(
-        std::fs::File::create(&vtu_path)
-            .with_context(|| format!("creating {}", vtu_path.display()))?,
-    );
-    write_vtu(
-        &mut file,
-        &model.mesh.nodes,
-        &model.mesh.tets,
-        &point_data,
-        &cell_data,
-    )?;
+    std::fs::write(&vtu_path, mammasim::jobs::output::deformed_vtu(&outcome)?)
+        .with_context(|| format!("writing {}", vtu_path.display()))?;
+    let mammasim::study::StaticOutcome {
+        report,
+        solution,
+        model,
+        ..
+    } = outcome;
     let stl_path = out.join("deformed_surface.stl");
     let skin =
         mammasim::io::surface::Surface::deformed_boundary(&model.mesh, &solution.displacement);

@@ -195,7 +195,7 @@ async fn idempotency_pagination_and_problems() {
     let p: Value = post(unknown_set, None).await.unwrap().json().await.unwrap();
     assert_eq!(p["pointer"], "/fixed/0");
     let huge = "x".repeat(2 << 20);
-    let r = client
+    let r = reqwest::Client::new()
         .post(format!("{base}/v1/jobs"))
         .header("content-type", "application/json")
         .body(huge)

@@ -253,3 +253,117 @@ pub async fn events(
     });
     Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }
+
+#[derive(Deserialize)]
+pub struct MeshQuery {
+    format: Option<String>,
+    frame: Option<usize>,
+}
+
+/// The deformed mesh of a succeeded job as VTU (default, for ParaView) or JSON.
+pub async fn mesh(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path(id): Path<String>,
+    Query(q): Query<MeshQuery>,
+) -> Result<Response, Problem> {
+    if q.frame.is_some_and(|f| f != 0) {
+        return Err(Problem::unprocessable(
+            "/query/frame",
+            "a static job has one frame (0)",
+        ));
+    }
+    let name = match q.format.as_deref().unwrap_or("vtu") {
+        "vtu" => "mesh.vtu",
+        "json" => "mesh.json",
+        other => {
+            return Err(Problem::unprocessable(
+                "/query/format",
+                format!("unknown format '{other}' (json, vtu)"),
+            ))
+        }
+    };
+    let row = find(&state, &headers, &id).await?;
+    match state.store.job_blob(&tenant(&headers), &id, name).await? {
+        Some((content_type, bytes)) => {
+            Ok(([(header::CONTENT_TYPE, content_type)], bytes).into_response())
+        }
+        None => Err(Problem::new(
+            StatusCode::CONFLICT,
+            "no mesh",
+            format!(
+                "the job is {}; its mesh exists once it has succeeded",
+                row.status
+            ),
+        )),
+    }
+}
+
+#[derive(Deserialize)]
+pub struct CurveQuery {
+    format: Option<String>,
+}
+
+/// A named curve of a job's result. Static jobs have `residual` (the Newton log: step,
+/// iteration, t, residual, energy, seconds).
+pub async fn curve(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    Path((id, name)): Path<(String, String)>,
+    Query(q): Query<CurveQuery>,
+) -> Result<Response, Problem> {
+    let row = find(&state, &headers, &id).await?;
+    let Some(result) = row.result.as_deref() else {
+        return Err(Problem::new(
+            StatusCode::CONFLICT,
+            "no result",
+            format!(
+                "the job is {}; curves exist once it has succeeded",
+                row.status
+            ),
+        ));
+    };
+    if name != "residual" {
+        return Err(Problem::new(
+            StatusCode::NOT_FOUND,
+            "not found",
+            format!("no curve '{name}' (this job has: residual)"),
+        ));
+    }
+    let doc: serde_json::Value =
+        serde_json::from_str(result).map_err(|e| Problem::internal(e.to_string()))?;
+    let log = doc["log"].as_array().cloned().unwrap_or_default();
+    let keys = ["step", "iteration", "t", "residual", "energy", "seconds"];
+    let columns: Vec<(&str, Vec<f64>)> = keys
+        .iter()
+        .map(|k| {
+            (
+                *k,
+                log.iter()
+                    .map(|r| r[*k].as_f64().unwrap_or(f64::NAN))
+                    .collect(),
+            )
+        })
+        .collect();
+    match q.format.as_deref().unwrap_or("json") {
+        "json" => {
+            let obj: serde_json::Map<String, serde_json::Value> = columns
+                .iter()
+                .map(|(k, v)| (k.to_string(), serde_json::json!(v)))
+                .collect();
+            Ok(Json(serde_json::Value::Object(obj)).into_response())
+        }
+        "csv" => {
+            let cols: Vec<(&str, &[f64])> = columns.iter().map(|(k, v)| (*k, &v[..])).collect();
+            Ok((
+                [(header::CONTENT_TYPE, "text/csv")],
+                crate::io::curves::write_curves_csv(&cols),
+            )
+                .into_response())
+        }
+        other => Err(Problem::unprocessable(
+            "/query/format",
+            format!("unknown format '{other}' (json, csv)"),
+        )),
+    }
+}

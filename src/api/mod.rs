@@ -64,6 +64,8 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/jobs/{id}/cancel"),
     ("get", "/v1/jobs/{id}/result"),
     ("get", "/v1/jobs/{id}/events"),
+    ("get", "/v1/jobs/{id}/mesh"),
+    ("get", "/v1/jobs/{id}/curves/{name}"),
 ];
 
 pub fn router(state: AppState, config: &Config) -> Router {
@@ -83,6 +85,8 @@ pub fn router(state: AppState, config: &Config) -> Router {
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
         .route("/v1/jobs/{id}/result", get(jobs::result))
         .route("/v1/jobs/{id}/events", get(jobs::events))
+        .route("/v1/jobs/{id}/mesh", get(jobs::mesh))
+        .route("/v1/jobs/{id}/curves/{name}", get(jobs::curve))
         .layer(DefaultBodyLimit::max(config.job_body_limit))
         .fallback(|| async { problem::Problem::not_found("route") })
         .with_state(state)

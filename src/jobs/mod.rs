@@ -4,6 +4,7 @@
 
 pub mod builtin;
 pub mod events;
+pub mod output;
 pub mod spec;
 pub mod static_spec;
 pub mod worker;

@@ -207,10 +207,10 @@ fn worker_loop(
             tracing::warn!("lease lost; another worker owns the job now");
             continue;
         }
-        let (status, result, error) = match outcome {
-            Ok(result) => ("succeeded", Some(result), None),
-            Err(JobFailure::Cancelled) => ("cancelled", None, None),
-            Err(JobFailure::Failed(problem)) => ("failed", None, Some(problem)),
+        let (status, result, error, blobs) = match outcome {
+            Ok((result, blobs)) => ("succeeded", Some(result), None, blobs),
+            Err(JobFailure::Cancelled) => ("cancelled", None, None, vec![]),
+            Err(JobFailure::Failed(problem)) => ("failed", None, Some(problem), vec![]),
         };
         match handle.block_on(store.finish(
             &job.id,
@@ -219,6 +219,7 @@ fn worker_loop(
             status,
             result.as_deref(),
             error.as_deref(),
+            &blobs,
         )) {
             Ok(true) => tracing::info!(status, "finished"),
             Ok(false) => tracing::warn!("lease lost before the result was written"),
@@ -232,6 +233,9 @@ fn worker_loop(
         );
     }
 }
+
+/// A large job output: name, content type, bytes.
+type Blob = (&'static str, &'static str, Vec<u8>);
 
 enum JobFailure {
     Cancelled,
@@ -248,7 +252,7 @@ fn run_job(
     tenant: &str,
     phantom: &Builtins,
     obs: &JobObserver,
-) -> Result<String, JobFailure> {
+) -> Result<(String, Vec<Blob>), JobFailure> {
     let job: JobSpec = serde_json::from_str(spec)
         .map_err(|e| JobFailure::Failed(problem("invalid stored spec", e.to_string(), None)))?;
     let JobSpec::Static(spec) = job;
@@ -262,8 +266,20 @@ fn run_job(
     let mesh = resolve_mesh(&spec.mesh, phantom, uploaded)
         .map_err(|e| JobFailure::Failed(problem("invalid mesh", e.message, Some(&e.pointer))))?;
     match crate::study::run_static(&spec, mesh, obs) {
-        Ok(outcome) => serde_json::to_string(&outcome.report)
-            .map_err(|e| JobFailure::Failed(problem("result encoding", e.to_string(), None))),
+        Ok(outcome) => {
+            let report = serde_json::to_string(&outcome.report)
+                .map_err(|e| JobFailure::Failed(problem("result encoding", e.to_string(), None)))?;
+            let vtu = super::output::deformed_vtu(&outcome)
+                .map_err(|e| JobFailure::Failed(problem("mesh encoding", e.to_string(), None)))?;
+            let json = super::output::deformed_json(&outcome).into_bytes();
+            Ok((
+                report,
+                vec![
+                    ("mesh.vtu", "model/vtu+xml", vtu),
+                    ("mesh.json", "application/json", json),
+                ],
+            ))
+        }
         Err(crate::study::StudyError::Solve(crate::fe::solver::SolveError::Cancelled)) => {
             Err(JobFailure::Cancelled)
         }

@@ -281,8 +281,10 @@ impl Store {
         })
     }
 
-    /// Writes the final status (and result or error) in one fenced statement; false when the
-    /// lease was lost.
+    /// Writes the final status, result or error, and the job's large outputs (`blobs`:
+    /// name, content type, bytes — compressed here) in one transaction fenced on (id, owner,
+    /// attempt); false when the lease was lost (nothing is written then).
+    #[allow(clippy::too_many_arguments)]
     pub async fn finish(
         &self,
         id: &str,
@@ -291,7 +293,10 @@ impl Store {
         status: &str,
         result: Option<&str>,
         error: Option<&str>,
+        blobs: &[(&str, &str, Vec<u8>)],
     ) -> Result<bool, StoreError> {
+        use std::io::Write;
+        let mut tx = self.pool.begin().await?;
         let done = sqlx::query(
             "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
              lease_owner = NULL, lease_expires_at = NULL, \
@@ -306,9 +311,55 @@ impl Store {
         .bind(id)
         .bind(owner)
         .bind(attempt)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
-        Ok(done.rows_affected() == 1)
+        if done.rows_affected() != 1 {
+            tx.rollback().await?;
+            return Ok(false);
+        }
+        for (name, content_type, bytes) in blobs {
+            let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+            z.write_all(bytes)
+                .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+            let data = z.finish().map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+            sqlx::query(
+                "INSERT OR REPLACE INTO job_blobs (job_id, name, content_type, data) VALUES (?, ?, ?, ?)",
+            )
+            .bind(id)
+            .bind(name)
+            .bind(content_type)
+            .bind(data)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(true)
+    }
+
+    /// A stored job output (content type, decompressed bytes).
+    pub async fn job_blob(
+        &self,
+        tenant: &str,
+        id: &str,
+        name: &str,
+    ) -> Result<Option<(String, Vec<u8>)>, StoreError> {
+        use std::io::Read;
+        let r = sqlx::query(
+            "SELECT b.content_type, b.data FROM job_blobs b JOIN jobs j ON j.id = b.job_id \
+             WHERE j.tenant = ? AND b.job_id = ? AND b.name = ?",
+        )
+        .bind(tenant)
+        .bind(id)
+        .bind(name)
+        .fetch_optional(&self.pool)
+        .await?;
+        let Some(r) = r else { return Ok(None) };
+        let data: Vec<u8> = r.try_get("data")?;
+        let mut out = Vec::new();
+        flate2::read::ZlibDecoder::new(&data[..])
+            .read_to_end(&mut out)
+            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+        Ok(Some((r.try_get("content_type")?, out)))
     }
 
     /// Re-queues running jobs whose lease expired (or fails them after `max_attempts`).
