@@ -286,8 +286,10 @@ fn serve(bind: std::net::SocketAddr, data_dir: PathBuf, workers: Option<usize>) 
         let running = mammasim::api::start(config).await?;
         println!("mammasim listening on http://{}", running.addr);
         shutdown_signal().await;
-        tracing::info!("shutting down: finishing running jobs");
-        running.stop().await;
+        tracing::info!("shutting down: running jobs get 30 s to finish, then go back to the queue");
+        running
+            .stop_with_grace(std::time::Duration::from_secs(30))
+            .await;
         Ok(())
     })
 }

@@ -490,3 +490,58 @@ async fn upload_meshes_and_run_a_job_on_one() {
     assert!(metrics.contains("mammasim_queue_depth 0"));
     running.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shutdown_puts_a_running_job_back_in_the_queue() {
+    let dir = tempdir::Dir::new();
+    let config = Config {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: dir.0.clone(),
+        workers: 1,
+        job_body_limit: 1 << 20,
+        upload_body_limit: 1 << 20,
+    };
+    let running = start(config.clone()).await.unwrap();
+    let base = format!("http://{}", running.addr);
+    let client = reqwest::Client::new();
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&phantom_job(400))
+        .send()
+        .await
+        .unwrap();
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    wait_status(
+        &client,
+        &format!("{base}{location}"),
+        "running",
+        Duration::from_secs(20),
+    )
+    .await;
+    let t0 = Instant::now();
+    running.stop_with_grace(Duration::from_millis(200)).await;
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "stopped within the grace period plus one iteration"
+    );
+    // on the next start the job is queued again (and runs)
+    let running = start(config).await.unwrap();
+    let base = format!("http://{}", running.addr);
+    let job: Value = reqwest::Client::new()
+        .get(format!("{base}{location}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(
+        job["status"] == "queued" || job["status"] == "running",
+        "{job}"
+    );
+    assert!(
+        job["attempts"].as_i64().unwrap() <= 1,
+        "a released job does not burn an attempt: {job}"
+    );
+    running.stop().await;
+}

@@ -140,12 +140,18 @@ pub struct Running {
 }
 
 impl Running {
-    /// Stops accepting requests and claiming jobs, and waits for running jobs.
-    pub async fn stop(self) {
+    /// Stops accepting requests and claiming jobs; running jobs get `grace` to finish and are
+    /// then put back in the queue.
+    pub async fn stop_with_grace(self, grace: std::time::Duration) {
         let _ = self.shutdown.send(());
         let _ = self.server.await;
         let pool = self.pool;
-        let _ = tokio::task::spawn_blocking(move || pool.shutdown()).await;
+        let _ = tokio::task::spawn_blocking(move || pool.shutdown(grace)).await;
+    }
+
+    /// `stop_with_grace` with no grace: running jobs go back to the queue at once.
+    pub async fn stop(self) {
+        self.stop_with_grace(std::time::Duration::ZERO).await
     }
 }
 

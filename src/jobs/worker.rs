@@ -48,6 +48,9 @@ pub fn resolve_mesh(
 
 pub struct WorkerPool {
     stop: Arc<AtomicBool>,
+    /// Set when the shutdown grace period is over: running solves stop at their next Newton
+    /// iteration and go back to the queue.
+    abandon: Arc<AtomicBool>,
     threads: Vec<std::thread::JoinHandle<()>>,
 }
 
@@ -59,6 +62,7 @@ struct JobObserver<'a> {
     owner: &'a str,
     attempt: i64,
     cancel: AtomicBool,
+    abandon: &'a AtomicBool,
     lost: AtomicBool,
     last_beat: Mutex<Instant>,
     started: Instant,
@@ -118,7 +122,7 @@ impl Observer for JobObserver<'_> {
         self.events.publish(self.id, event);
     }
     fn cancelled(&self) -> bool {
-        self.cancel.load(Ordering::SeqCst)
+        self.cancel.load(Ordering::SeqCst) || self.abandon.load(Ordering::SeqCst)
     }
 }
 
@@ -138,28 +142,45 @@ impl WorkerPool {
         handle: Handle,
     ) -> Self {
         let stop = Arc::new(AtomicBool::new(false));
+        let abandon = Arc::new(AtomicBool::new(false));
         let threads = (0..n.max(1))
             .map(|k| {
-                let (store, events, phantom, handle, stop) = (
+                let (store, events, phantom, handle, stop, abandon) = (
                     store.clone(),
                     events.clone(),
                     phantom.clone(),
                     handle.clone(),
                     stop.clone(),
+                    abandon.clone(),
                 );
                 let owner = format!("{}-{}-{k}", std::process::id(), uuid::Uuid::new_v4());
                 std::thread::Builder::new()
                     .name(format!("mammasim-worker-{k}"))
-                    .spawn(move || worker_loop(&owner, &store, &events, &phantom, &handle, &stop))
+                    .spawn(move || {
+                        worker_loop(&owner, &store, &events, &phantom, &handle, &stop, &abandon)
+                    })
                     .expect("spawn worker thread")
             })
             .collect();
-        Self { stop, threads }
+        Self {
+            stop,
+            abandon,
+            threads,
+        }
     }
 
-    /// Stops claiming and waits for the running jobs.
-    pub fn shutdown(mut self) {
+    /// Stops claiming, lets running jobs finish for up to `grace`, then stops them at their
+    /// next Newton iteration and puts them back in the queue.
+    pub fn shutdown(mut self, grace: Duration) {
         self.stop.store(true, Ordering::SeqCst);
+        let deadline = Instant::now() + grace;
+        while Instant::now() < deadline && self.threads.iter().any(|t| !t.is_finished()) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if self.threads.iter().any(|t| !t.is_finished()) {
+            tracing::info!("grace period over: re-queueing the running jobs");
+            self.abandon.store(true, Ordering::SeqCst);
+        }
         for t in std::mem::take(&mut self.threads) {
             let _ = t.join();
         }
@@ -173,6 +194,7 @@ fn worker_loop(
     phantom: &Builtins,
     handle: &Handle,
     stop: &AtomicBool,
+    abandon: &AtomicBool,
 ) {
     while !stop.load(Ordering::SeqCst) {
         let job = match handle.block_on(store.claim(owner, LEASE_MS)) {
@@ -198,6 +220,7 @@ fn worker_loop(
             owner,
             attempt: job.attempts,
             cancel: AtomicBool::new(job.cancel_requested),
+            abandon,
             lost: AtomicBool::new(false),
             last_beat: Mutex::new(Instant::now()),
             started: Instant::now(),
@@ -205,6 +228,13 @@ fn worker_loop(
         let outcome = run_job(&job.spec, &job.tenant, phantom, &obs);
         if obs.lost.load(Ordering::SeqCst) {
             tracing::warn!("lease lost; another worker owns the job now");
+            continue;
+        }
+        if abandon.load(Ordering::SeqCst) && matches!(outcome, Err(JobFailure::Cancelled)) {
+            match handle.block_on(store.release(&job.id, owner, job.attempts)) {
+                Ok(_) => tracing::info!("stopped by shutdown; back in the queue"),
+                Err(e) => tracing::error!(error = %e, "could not re-queue"),
+            }
             continue;
         }
         let (status, result, error, blobs) = match outcome {
