@@ -11,10 +11,10 @@
 //! global problem is a function of the corner unknowns alone.
 
 use super::kinematics::{geometric_factor, strain_displacement};
+use super::mixed_point::mixed_point;
 use super::{ElementFailure, ElementOutput, TetGeometry};
-use crate::fe::material::{isochoric_response, volumetric_response, Material};
+use crate::fe::material::Material;
 use crate::fe::quadrature::{BUBBLE_MEAN, TET4_POINTS, TET4_WEIGHTS};
-use crate::fe::tensor::to_voigt;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Local unknowns: 4 nodes x (ux, uy, uz, p), node-major.
@@ -75,19 +75,10 @@ pub fn uncondensed(
         let w = wq * v;
         let gb = bubble_gradient(geom, l);
         let f = f_lin + b * gb.transpose();
-        let j = f.determinant();
-        if j.is_nan() || j <= 0.0 {
-            return Err(ElementFailure::Inverted { jacobian: j });
-        }
-        let c = f.transpose() * f;
         let pq: f64 = (0..4).map(|a| l[a] * p[a]).sum();
-        let iso = isochoric_response(&material.law, &c);
-        let vol = volumetric_response(&c, pq, 0.0);
-        let s = iso.stress + vol.stress;
-        let cc = iso.tangent + vol.tangent;
-        let cinv = c.try_inverse().unwrap_or_else(Matrix3::zeros);
-        let jc = to_voigt(&cinv) * j;
-        out.energy += w * (iso.energy + pq * (j - 1.0) - 0.5 * pq * pq * inv_k);
+        let mp = mixed_point(material, &f, pq)?;
+        let (j, s, cc, jc) = (mp.jacobian, mp.stress, mp.tangent, mp.j_cinv);
+        out.energy += w * mp.energy;
 
         let grads = [geom.grad[0], geom.grad[1], geom.grad[2], geom.grad[3], gb];
         let bm = grads.map(|g| strain_displacement(&f, &g));

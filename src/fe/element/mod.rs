@@ -7,6 +7,7 @@
 mod geometry;
 mod kinematics;
 pub mod mini;
+mod mixed_point;
 pub mod tet10;
 pub mod tet4;
 

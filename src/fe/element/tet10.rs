@@ -8,11 +8,11 @@
 //! `Pi_e(u, p) = int [ W_iso(C_bar) + p (J - 1) - p^2 / (2K) ] dV - int rho g . u dV`.
 
 use super::kinematics::{geometric_factor, strain_displacement};
+use super::mixed_point::mixed_point;
 use super::{ElementFailure, ElementOutput, TetGeometry};
-use crate::fe::material::{isochoric_response, volumetric_response, Material};
+use crate::fe::material::Material;
 use crate::fe::mesh::quadratic::TET10_EDGES;
 use crate::fe::quadrature::{TET4_POINTS, TET4_WEIGHTS};
-use crate::fe::tensor::to_voigt;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Local unknowns: 10 nodes x 3 displacement components (node-major), then 4 pressures.
@@ -54,19 +54,10 @@ pub fn tet10(
         for a in 0..10 {
             f += u[a] * g[a].transpose();
         }
-        let j = f.determinant();
-        if j.is_nan() || j <= 0.0 {
-            return Err(ElementFailure::Inverted { jacobian: j });
-        }
-        let c = f.transpose() * f;
         let pq: f64 = (0..4).map(|c| l[c] * p[c]).sum();
-        let iso = isochoric_response(&material.law, &c);
-        let vol = volumetric_response(&c, pq, 0.0);
-        let s = iso.stress + vol.stress;
-        let cc = iso.tangent + vol.tangent;
-        let cinv = c.try_inverse().unwrap_or_else(Matrix3::zeros);
-        let jc = to_voigt(&cinv) * j;
-        out.energy += w * (iso.energy + pq * (j - 1.0) - 0.5 * pq * pq * inv_k);
+        let mp = mixed_point(material, &f, pq)?;
+        let (j, s, cc, jc) = (mp.jacobian, mp.stress, mp.tangent, mp.j_cinv);
+        out.energy += w * mp.energy;
         let bm: [SMatrix<f64, 6, 3>; 10] = std::array::from_fn(|a| strain_displacement(&f, &g[a]));
         for a in 0..10 {
             out.energy -= w * n[a] * body_force.dot(&u[a]);
