@@ -28,10 +28,13 @@ struct Cli {
 enum Command {
     /// Start the HTTP service (SQLite in the data directory, workers in-process).
     Serve {
-        #[arg(long, default_value = "127.0.0.1:8080")]
-        bind: std::net::SocketAddr,
-        #[arg(long, default_value = "data")]
-        data_dir: PathBuf,
+        /// Configuration file (then MAMMASIM_* environment variables, then these flags).
+        #[arg(long, default_value = "config/default.toml")]
+        config: PathBuf,
+        #[arg(long)]
+        bind: Option<std::net::SocketAddr>,
+        #[arg(long)]
+        data_dir: Option<PathBuf>,
         /// Worker threads (default: the number of cores).
         #[arg(long)]
         workers: Option<usize>,
@@ -266,18 +269,14 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
-fn serve(bind: std::net::SocketAddr, data_dir: PathBuf, workers: Option<usize>) -> Result<()> {
-    if !bind.ip().is_loopback() {
-        bail!("--bind {bind}: API keys are not configured, so only loopback addresses are served");
+fn serve(settings: mammasim::api::config::Settings) -> Result<()> {
+    if settings.api_keys.is_empty() {
+        tracing::warn!(
+            "no api_keys configured: serving loopback only, every client is the anonymous tenant"
+        );
     }
-    let mut config = mammasim::api::Config {
-        bind,
-        data_dir,
-        ..Default::default()
-    };
-    if let Some(n) = workers {
-        config.workers = n;
-    }
+    let config = settings.server_config();
+    let grace = std::time::Duration::from_secs(settings.shutdown_grace_s);
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -286,10 +285,11 @@ fn serve(bind: std::net::SocketAddr, data_dir: PathBuf, workers: Option<usize>) 
         let running = mammasim::api::start(config).await?;
         println!("mammasim listening on http://{}", running.addr);
         shutdown_signal().await;
-        tracing::info!("shutting down: running jobs get 30 s to finish, then go back to the queue");
-        running
-            .stop_with_grace(std::time::Duration::from_secs(30))
-            .await;
+        tracing::info!(
+            grace_s = grace.as_secs(),
+            "shutting down: running jobs get the grace period, then go back to the queue"
+        );
+        running.stop_with_grace(grace).await;
         Ok(())
     })
 }
@@ -313,19 +313,62 @@ async fn shutdown_signal() {
     }
 }
 
+fn mesh_command(command: MeshCommand) -> Result<()> {
+    match command {
+        MeshCommand::Info { file, json } => mesh_info(&file, json),
+        MeshCommand::Convert { input, output } => {
+            let mesh =
+                read_mesh_file(&input).with_context(|| format!("reading {}", input.display()))?;
+            write_mesh_file(&output, &mesh)?;
+            println!(
+                "wrote {} ({} nodes, {} tets)",
+                output.display(),
+                mesh.n_nodes(),
+                mesh.n_tets()
+            );
+            Ok(())
+        }
+    }
+}
+
+fn init_logging(json: bool) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    if json {
+        builder.json().init();
+    } else {
+        builder.init();
+    }
+}
+
 fn main() -> Result<()> {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
-        .with_writer(std::io::stderr)
-        .init();
     let cli = Cli::parse();
     match cli.command {
         Command::Serve {
+            config,
             bind,
             data_dir,
             workers,
-        } => serve(bind, data_dir, workers),
+        } => {
+            let mut settings = mammasim::api::config::Settings::load(&config)?;
+            if let Some(b) = bind {
+                settings.bind = b;
+            }
+            if let Some(d) = data_dir {
+                settings.data_dir = d;
+            }
+            if let Some(w) = workers {
+                settings.workers = w;
+            }
+            settings.check()?;
+            init_logging(settings.log_format == "json");
+            serve(settings)
+        }
         Command::Run { spec, out, threads } => {
+            init_logging(false);
             if let Some(n) = threads {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
@@ -333,21 +376,10 @@ fn main() -> Result<()> {
             }
             run(&spec, &out)
         }
-        Command::Mesh { command } => match command {
-            MeshCommand::Info { file, json } => mesh_info(&file, json),
-            MeshCommand::Convert { input, output } => {
-                let mesh = read_mesh_file(&input)
-                    .with_context(|| format!("reading {}", input.display()))?;
-                write_mesh_file(&output, &mesh)?;
-                println!(
-                    "wrote {} ({} nodes, {} tets)",
-                    output.display(),
-                    mesh.n_nodes(),
-                    mesh.n_tets()
-                );
-                Ok(())
-            }
-        },
+        Command::Mesh { command } => {
+            init_logging(false);
+            mesh_command(command)
+        }
         Command::Phantom {
             out,
             band,

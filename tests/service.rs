@@ -12,6 +12,7 @@ async fn server(job_body_limit: usize) -> (Running, String, tempdir::Dir) {
         workers: 2,
         job_body_limit,
         upload_body_limit: 4 << 20,
+        api_keys: vec![],
     };
     let running = start(config).await.expect("server starts");
     let base = format!("http://{}", running.addr);
@@ -500,6 +501,7 @@ async fn shutdown_puts_a_running_job_back_in_the_queue() {
         workers: 1,
         job_body_limit: 1 << 20,
         upload_body_limit: 1 << 20,
+        api_keys: vec![],
     };
     let running = start(config.clone()).await.unwrap();
     let base = format!("http://{}", running.addr);
@@ -543,5 +545,99 @@ async fn shutdown_puts_a_running_job_back_in_the_queue() {
         job["attempts"].as_i64().unwrap() <= 1,
         "a released job does not burn an attempt: {job}"
     );
+    running.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn api_keys_isolate_tenants() {
+    use mammasim::api::config::ApiKey;
+    let dir = tempdir::Dir::new();
+    let config = Config {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: dir.0.clone(),
+        workers: 1,
+        job_body_limit: 1 << 20,
+        upload_body_limit: 1 << 20,
+        api_keys: vec![
+            ApiKey {
+                key: "key-of-lab-a".into(),
+                tenant: "lab-a".into(),
+            },
+            ApiKey {
+                key: "key-of-lab-b".into(),
+                tenant: "lab-b".into(),
+            },
+        ],
+    };
+    let running = start(config).await.unwrap();
+    let base = format!("http://{}", running.addr);
+    let client = reqwest::Client::new();
+    // no key, or a wrong key: 401
+    let r = client.get(format!("{base}/v1/jobs")).send().await.unwrap();
+    assert_eq!(r.status(), 401);
+    assert_eq!(r.headers()["content-type"], "application/problem+json");
+    let r = client
+        .get(format!("{base}/v1/jobs"))
+        .bearer_auth("key-of-lab-c")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 401);
+    // health needs no key
+    assert_eq!(
+        client
+            .get(format!("{base}/healthz"))
+            .send()
+            .await
+            .unwrap()
+            .status(),
+        200
+    );
+    // lab A's job is invisible to lab B
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .bearer_auth("key-of-lab-a")
+        .json(&tiny_job(1.0))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let a = client
+        .get(format!("{base}{location}"))
+        .bearer_auth("key-of-lab-a")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(a.status(), 200);
+    let b = client
+        .get(format!("{base}{location}"))
+        .bearer_auth("key-of-lab-b")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(b.status(), 404);
+    let list: Value = client
+        .get(format!("{base}/v1/jobs"))
+        .bearer_auth("key-of-lab-b")
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(list["jobs"].as_array().unwrap().is_empty());
+    // the same Idempotency-Key in two tenants makes two jobs
+    let post = |key: &'static str| {
+        client
+            .post(format!("{base}/v1/jobs"))
+            .bearer_auth(key)
+            .header("Idempotency-Key", "same")
+            .json(&tiny_job(2.0))
+            .send()
+    };
+    let ja: Value = post("key-of-lab-a").await.unwrap().json().await.unwrap();
+    let jb: Value = post("key-of-lab-b").await.unwrap().json().await.unwrap();
+    assert_ne!(ja["id"], jb["id"]);
     running.stop().await;
 }

@@ -1,6 +1,7 @@
 //! `/v1/jobs`: submit (with `Idempotency-Key`), read, list with pagination, cancel, result and
 //! progress as server-sent events.
 
+use super::auth::Tenant;
 use super::problem::Problem;
 use super::AppState;
 use crate::jobs::events::JobEvent;
@@ -12,6 +13,7 @@ use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
+use axum::Extension;
 use axum::Json;
 use serde::Deserialize;
 use std::collections::hash_map::DefaultHasher;
@@ -22,8 +24,9 @@ use tokio_stream::{Stream, StreamExt};
 
 const TERMINAL: [&str; 3] = ["succeeded", "failed", "cancelled"];
 
-pub(crate) fn tenant(_headers: &HeaderMap) -> String {
-    String::new()
+/// The tenant the authentication layer attached to the request.
+pub(crate) fn tenant(headers: &Extension<Tenant>) -> String {
+    headers.0 .0.clone()
 }
 
 fn body_hash(body: &[u8]) -> String {
@@ -60,10 +63,11 @@ fn validate(
 
 pub async fn submit(
     State(state): State<AppState>,
+    who: Extension<Tenant>,
     headers: HeaderMap,
     body: Bytes,
 ) -> Result<Response, Problem> {
-    let tenant = tenant(&headers);
+    let tenant = tenant(&who);
     let job = parse(&body)?;
     let JobSpec::Static(spec) = &job;
     let uploaded = match &spec.mesh {
@@ -105,20 +109,20 @@ pub async fn submit(
     Ok((status, [(header::LOCATION, location)], Json(row)).into_response())
 }
 
-async fn find(state: &AppState, headers: &HeaderMap, id: &str) -> Result<JobRow, Problem> {
+async fn find(state: &AppState, who: &Extension<Tenant>, id: &str) -> Result<JobRow, Problem> {
     state
         .store
-        .get_job(&tenant(headers), id)
+        .get_job(&tenant(who), id)
         .await?
         .ok_or_else(|| Problem::not_found("job"))
 }
 
 pub async fn get(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path(id): Path<String>,
 ) -> Result<Json<JobRow>, Problem> {
-    Ok(Json(find(&state, &headers, &id).await?))
+    Ok(Json(find(&state, &who, &id).await?))
 }
 
 #[derive(Deserialize)]
@@ -130,7 +134,7 @@ pub struct ListQuery {
 
 pub async fn list(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Query(q): Query<ListQuery>,
 ) -> Result<Json<serde_json::Value>, Problem> {
     if let Some(s) = &q.status {
@@ -157,7 +161,7 @@ pub async fn list(
     };
     let rows = state
         .store
-        .list_jobs(&tenant(&headers), q.status.as_deref(), size + 1, after)
+        .list_jobs(&tenant(&who), q.status.as_deref(), size + 1, after)
         .await?;
     let more = rows.len() as i64 > size;
     let page: Vec<&JobRow> = rows.iter().take(size as usize).collect();
@@ -173,12 +177,12 @@ pub async fn list(
 
 pub async fn cancel(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
     let row = state
         .store
-        .request_cancel(&tenant(&headers), &id)
+        .request_cancel(&tenant(&who), &id)
         .await?
         .ok_or_else(|| Problem::not_found("job"))?;
     if row.status == "cancelled" {
@@ -194,10 +198,10 @@ pub async fn cancel(
 
 pub async fn result(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path(id): Path<String>,
 ) -> Result<Response, Problem> {
-    let row = find(&state, &headers, &id).await?;
+    let row = find(&state, &who, &id).await?;
     match (row.status.as_str(), row.result) {
         ("succeeded", Some(r)) => {
             Ok(([(header::CONTENT_TYPE, "application/json")], r).into_response())
@@ -213,12 +217,12 @@ pub async fn result(
 /// Progress events, then one `finished` event; a finished job sends only the latter.
 pub async fn events(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path(id): Path<String>,
 ) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, Problem> {
     // subscribe before reading the status so that no final event is missed
     let rx = state.events.subscribe(&id);
-    let row = find(&state, &headers, &id).await?;
+    let row = find(&state, &who, &id).await?;
     let first = TERMINAL
         .contains(&row.status.as_str())
         .then(|| JobEvent::Finished {
@@ -263,7 +267,7 @@ pub struct MeshQuery {
 /// The deformed mesh of a succeeded job as VTU (default, for ParaView) or JSON.
 pub async fn mesh(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path(id): Path<String>,
     Query(q): Query<MeshQuery>,
 ) -> Result<Response, Problem> {
@@ -283,8 +287,8 @@ pub async fn mesh(
             ))
         }
     };
-    let row = find(&state, &headers, &id).await?;
-    match state.store.job_blob(&tenant(&headers), &id, name).await? {
+    let row = find(&state, &who, &id).await?;
+    match state.store.job_blob(&tenant(&who), &id, name).await? {
         Some((content_type, bytes)) => {
             Ok(([(header::CONTENT_TYPE, content_type)], bytes).into_response())
         }
@@ -308,11 +312,11 @@ pub struct CurveQuery {
 /// iteration, t, residual, energy, seconds).
 pub async fn curve(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path((id, name)): Path<(String, String)>,
     Query(q): Query<CurveQuery>,
 ) -> Result<Response, Problem> {
-    let row = find(&state, &headers, &id).await?;
+    let row = find(&state, &who, &id).await?;
     let Some(result) = row.result.as_deref() else {
         return Err(Problem::new(
             StatusCode::CONFLICT,

@@ -1,6 +1,7 @@
 //! `/v1/meshes`: upload a volume mesh (native JSON, Gmsh .msh, VTK .vtu/.vtk, Abaqus .inp),
 //! read its summary (counts, regions, sets, quality), list them.
 
+use super::auth::Tenant;
 use super::jobs::tenant;
 use super::problem::Problem;
 use super::AppState;
@@ -9,6 +10,7 @@ use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
+use axum::Extension;
 use axum::Json;
 use serde::Deserialize;
 
@@ -46,6 +48,7 @@ fn parse(format: &str, body: &[u8]) -> Result<Mesh, Problem> {
 
 pub async fn upload(
     State(state): State<AppState>,
+    who: Extension<Tenant>,
     headers: HeaderMap,
     Query(q): Query<UploadQuery>,
     body: Bytes,
@@ -68,7 +71,7 @@ pub async fn upload(
     })
     .await
     .map_err(|e| Problem::internal(e.to_string()))??;
-    let tenant = tenant(&headers);
+    let tenant = tenant(&who);
     let mut info = serde_json::to_value(&summary).map_err(|e| Problem::internal(e.to_string()))?;
     info["name"] = serde_json::json!(q.name);
     info["source_format"] = serde_json::json!(format);
@@ -90,12 +93,12 @@ pub async fn upload(
 
 pub async fn get(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
     Path(id): Path<String>,
 ) -> Result<Json<serde_json::Value>, Problem> {
     state
         .store
-        .mesh_info(&tenant(&headers), &id)
+        .mesh_info(&tenant(&who), &id)
         .await?
         .map(Json)
         .ok_or_else(|| Problem::not_found("mesh"))
@@ -103,8 +106,8 @@ pub async fn get(
 
 pub async fn list(
     State(state): State<AppState>,
-    headers: HeaderMap,
+    who: Extension<Tenant>,
 ) -> Result<Json<serde_json::Value>, Problem> {
-    let meshes = state.store.list_meshes(&tenant(&headers), 500).await?;
+    let meshes = state.store.list_meshes(&tenant(&who), 500).await?;
     Ok(Json(serde_json::json!({ "meshes": meshes })))
 }

@@ -1,6 +1,8 @@
 //! The HTTP API (axum): routes, request validation, problem+json errors, progress streams.
 //! Solves never run on the runtime: jobs go to the store and the worker threads pick them up.
 
+pub mod auth;
+pub mod config;
 pub mod jobs;
 pub mod meshes;
 pub mod problem;
@@ -19,6 +21,7 @@ use std::sync::Arc;
 
 #[derive(Clone)]
 pub struct AppState {
+    pub keys: Arc<Vec<config::ApiKey>>,
     pub store: Store,
     pub events: Arc<EventHub>,
     /// Built-in subjects, generated once at start.
@@ -35,6 +38,8 @@ pub struct Config {
     pub job_body_limit: usize,
     /// Largest accepted mesh upload, bytes.
     pub upload_body_limit: usize,
+    /// API keys with their tenants; empty: no authentication, one anonymous tenant.
+    pub api_keys: Vec<config::ApiKey>,
 }
 
 impl Default for Config {
@@ -45,6 +50,7 @@ impl Default for Config {
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
             job_body_limit: 64 << 20,
             upload_body_limit: 256 << 20,
+            api_keys: Vec::new(),
         }
     }
 }
@@ -88,6 +94,10 @@ pub fn router(state: AppState, config: &Config) -> Router {
         .route("/v1/jobs/{id}/mesh", get(jobs::mesh))
         .route("/v1/jobs/{id}/curves/{name}", get(jobs::curve))
         .layer(DefaultBodyLimit::max(config.job_body_limit))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::authenticate,
+        ))
         .fallback(|| async { problem::Problem::not_found("route") })
         .with_state(state)
 }
@@ -180,6 +190,7 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
     let phantom = Arc::new(crate::jobs::builtin::Builtins::generate());
     let events = Arc::new(EventHub::default());
     let state = AppState {
+        keys: Arc::new(config.api_keys.clone()),
         store: store.clone(),
         events: events.clone(),
         phantom: phantom.clone(),
