@@ -49,6 +49,28 @@ paths:
       responses:
         "200": {description: summary}
         "404": {$ref: "#/components/responses/Problem"}
+  /v1/traces:
+    post:
+      summary: Upload motion capture (.trc or CSV with time and <marker>_x/_y/_z columns)
+      parameters:
+        - {name: format, in: query, schema: {enum: [trc, csv], default: trc}}
+        - {name: name, in: query, schema: {type: string}}
+      requestBody: {required: true, content: {text/plain: {}}}
+      responses:
+        "201": {description: "stored; body: id, markers, rate_hz, frames, duration_s, gaps"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+    get:
+      summary: The tenant's traces (summaries)
+      responses:
+        "200": {description: "{traces: [summary]}"}
+  /v1/traces/{id}:
+    get:
+      summary: Summary of an uploaded trace
+      parameters: [{$ref: "#/components/parameters/id"}]
+      responses:
+        "200": {description: summary}
+        "404": {$ref: "#/components/responses/Problem"}
   /v1/jobs:
     post:
       summary: Submit an experiment definition

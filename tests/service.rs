@@ -344,7 +344,7 @@ async fn openapi_and_router_agree() {
             let body: Value = r.json().await.unwrap();
             let detail = body["detail"].as_str().unwrap_or_default().to_string();
             assert!(
-                detail == "no job with this id" || detail == "no mesh with this id",
+                detail.starts_with("no ") && detail.ends_with(" with this id"),
                 "{m} {p}: {detail}"
             );
         }
@@ -639,5 +639,50 @@ async fn api_keys_isolate_tenants() {
     let ja: Value = post("key-of-lab-a").await.unwrap().json().await.unwrap();
     let jb: Value = post("key-of-lab-b").await.unwrap().json().await.unwrap();
     assert_ne!(ja["id"], jb["id"]);
+    running.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn upload_a_trace_with_a_gap() {
+    let (running, base, _dir) = server(1 << 20).await;
+    let client = reqwest::Client::new();
+    let csv = "time,nipple_x,nipple_y,nipple_z\n0.0,1,2,3\n0.01,1,2,\n0.02,1,2,3\n";
+    let r = client
+        .post(format!("{base}/v1/traces?format=csv&name=lean"))
+        .body(csv)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let info: Value = r.json().await.unwrap();
+    assert_eq!(info["markers"], json!(["nipple"]));
+    assert_eq!(info["frames"], 3);
+    assert_eq!(info["gaps"][0]["first_frame"], 1);
+    let got: Value = client
+        .get(format!("{base}{location}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(got["id"], info["id"]);
+    let list: Value = client
+        .get(format!("{base}/v1/traces"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(list["traces"].as_array().unwrap().len(), 1);
+    let r = client
+        .post(format!("{base}/v1/traces?format=csv"))
+        .body("garbage")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
     running.stop().await;
 }

@@ -6,6 +6,7 @@ pub mod config;
 pub mod jobs;
 pub mod meshes;
 pub mod problem;
+pub mod traces;
 
 use crate::jobs::events::EventHub;
 use crate::jobs::worker::WorkerPool;
@@ -64,6 +65,9 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/meshes"),
     ("get", "/v1/meshes"),
     ("get", "/v1/meshes/{id}"),
+    ("post", "/v1/traces"),
+    ("get", "/v1/traces"),
+    ("get", "/v1/traces/{id}"),
     ("post", "/v1/jobs"),
     ("get", "/v1/jobs"),
     ("get", "/v1/jobs/{id}"),
@@ -86,6 +90,13 @@ pub fn router(state: AppState, config: &Config) -> Router {
                 .get(meshes::list),
         )
         .route("/v1/meshes/{id}", get(meshes::get))
+        .route(
+            "/v1/traces",
+            post(traces::upload)
+                .layer(DefaultBodyLimit::max(config.upload_body_limit))
+                .get(traces::list),
+        )
+        .route("/v1/traces/{id}", get(traces::get))
         .route("/v1/jobs", post(jobs::submit).get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::get))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))

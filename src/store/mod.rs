@@ -520,6 +520,55 @@ impl Store {
         Ok(crate::io::json_mesh::read_json_mesh(&json).ok())
     }
 
+    /// Stores an uploaded trace (CSV bytes, compressed here) with its info document (which
+    /// must already carry its `id`).
+    pub async fn insert_trace(
+        &self,
+        tenant: &str,
+        id: &str,
+        info: &serde_json::Value,
+        csv: &[u8],
+    ) -> Result<(), StoreError> {
+        use std::io::Write;
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+        z.write_all(csv)
+            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+        let data = z.finish().map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+        sqlx::query(
+            "INSERT INTO traces (id, tenant, info, data, created_at) VALUES (?, ?, ?, ?, ?)",
+        )
+        .bind(id)
+        .bind(tenant)
+        .bind(info.to_string())
+        .bind(data)
+        .bind(now_ms())
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    /// Info documents of a tenant's traces (one, or all newest first).
+    pub async fn trace_infos(
+        &self,
+        tenant: &str,
+        id: Option<&str>,
+    ) -> Result<Vec<serde_json::Value>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT info FROM traces WHERE tenant = ? AND (? IS NULL OR id = ?) \
+             ORDER BY created_at DESC, rowid DESC LIMIT 500",
+        )
+        .bind(tenant)
+        .bind(id)
+        .bind(id)
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(rows
+            .iter()
+            .filter_map(|r| r.try_get::<String, _>("info").ok())
+            .filter_map(|s| serde_json::from_str(&s).ok())
+            .collect())
+    }
+
     /// Seconds spent in finished solves, and how many.
     pub async fn solve_seconds(&self) -> Result<(f64, i64), StoreError> {
         let r = sqlx::query(
