@@ -81,9 +81,13 @@ async fn wait_status(client: &reqwest::Client, url: &str, want: &str, limit: Dur
 async fn submit_follow_events_and_read_the_result() {
     let (running, base, _dir) = server(64 << 20).await;
     let client = reqwest::Client::new();
+    // the built-in torso phantom (generated once at start)
+    let mut spec = phantom_job(2);
+    spec["mesh"] = json!("phantom");
+    spec["landmarks"] = json!(["nipple_left", "nipple_right"]);
     let resp = client
         .post(format!("{base}/v1/jobs"))
-        .json(&phantom_job(2))
+        .json(&spec)
         .send()
         .await
         .unwrap();
@@ -120,12 +124,63 @@ async fn submit_follow_events_and_read_the_result() {
         .await
         .unwrap();
     assert_eq!(result["status"], "converged");
-    assert!(
-        result["landmarks"]["nipple"]["displacement_mm"][1]
-            .as_f64()
-            .unwrap()
-            < -1.0
+    let (l, r) = (
+        &result["landmarks"]["nipple_left"],
+        &result["landmarks"]["nipple_right"],
     );
+    let (ly, ry) = (
+        l["displacement_mm"][1].as_f64().unwrap(),
+        r["displacement_mm"][1].as_f64().unwrap(),
+    );
+    assert!(ly < -1.0 && (ly - ry).abs() < 1e-6, "{ly} {ry}");
+    // the deformed mesh as VTU and JSON, and the residual curve as JSON and CSV
+    let vtu = client
+        .get(format!("{base}{location}/mesh?format=vtu"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(vtu.status(), 200);
+    let vtu = vtu.text().await.unwrap();
+    assert!(vtu.contains("<VTKFile type=\"UnstructuredGrid\"") && vtu.contains("von_mises_kpa"));
+    let m: Value = client
+        .get(format!("{base}{location}/mesh?format=json"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(
+        m["displacement_mm"].as_array().unwrap().len(),
+        m["nodes"].as_array().unwrap().len()
+    );
+    let c: Value = client
+        .get(format!("{base}{location}/curves/residual"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(
+        c["residual"].as_array().unwrap().len(),
+        result["log"].as_array().unwrap().len()
+    );
+    let csv = client
+        .get(format!("{base}{location}/curves/residual?format=csv"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(csv.starts_with("step,iteration,t,residual,energy,seconds\n"));
+    let r = client
+        .get(format!("{base}{location}/curves/lean_angle"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 404);
     running.stop().await;
 }
 

@@ -109,6 +109,7 @@ pub fn router(state: AppState, config: &Config) -> Router {
             state.clone(),
             auth::authenticate,
         ))
+        .layer(axum::middleware::from_fn(request_span))
         .fallback(|| async { problem::Problem::not_found("route") })
         .with_state(state)
 }
@@ -140,6 +141,33 @@ async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, pro
         )],
         out,
     ))
+}
+
+/// One tracing span per request (method, path, request id); the status and duration are
+/// logged when it ends.
+async fn request_span(
+    req: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    use tracing::Instrument;
+    let span = tracing::info_span!(
+        "request",
+        id = %uuid::Uuid::new_v4(),
+        method = %req.method(),
+        path = %req.uri().path()
+    );
+    async move {
+        let t0 = std::time::Instant::now();
+        let resp = next.run(req).await;
+        tracing::info!(
+            status = resp.status().as_u16(),
+            ms = t0.elapsed().as_millis() as u64,
+            "done"
+        );
+        resp
+    }
+    .instrument(span)
+    .await
 }
 
 async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
