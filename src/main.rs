@@ -195,31 +195,15 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     let observer = Bar(bar);
     let result = mammasim::study::run_static(&spec, mesh, &observer);
     observer.0.finish_and_clear();
-    let mammasim::study::StaticOutcome {
-        report,
-        solution,
-        model,
-        fields,
-    } = result?;
+    let outcome = result?;
+    let (report, solution, model) = (&outcome.report, &outcome.solution, &outcome.model);
 
     let result_path = out.join("result.json");
-    std::fs::write(&result_path, serde_json::to_string_pretty(&report)?)
+    std::fs::write(&result_path, serde_json::to_string_pretty(report)?)
         .with_context(|| format!("writing {}", result_path.display()))?;
-    let outcome = mammasim::study::StaticOutcome {
-        report,
-        solution,
-        model,
-        fields,
-    };
     let vtu_path = out.join("deformed.vtu");
     std::fs::write(&vtu_path, mammasim::jobs::output::deformed_vtu(&outcome)?)
         .with_context(|| format!("writing {}", vtu_path.display()))?;
-    let mammasim::study::StaticOutcome {
-        report,
-        solution,
-        model,
-        ..
-    } = outcome;
     let stl_path = out.join("deformed_surface.stl");
     let skin =
         mammasim::io::surface::Surface::deformed_boundary(&model.mesh, &solution.displacement);

@@ -71,15 +71,18 @@ pub async fn submit(
     let job = parse(&body)?;
     let JobSpec::Static(spec) = &job;
     let uploaded = match &spec.mesh {
-        crate::jobs::MeshSource::Uploaded { id } => state.store.load_mesh(&tenant, id).await?,
+        crate::jobs::MeshSource::Uploaded { id } => state.store.load_mesh_data(&tenant, id).await?,
         _ => None,
     };
     let job = {
         let state = state.clone();
         // the mesh checks can take a moment on a large inline mesh: off the runtime threads
-        tokio::task::spawn_blocking(move || validate(&state, &job, uploaded).map(|()| job))
-            .await
-            .map_err(|e| Problem::internal(e.to_string()))??
+        tokio::task::spawn_blocking(move || {
+            let uploaded = uploaded.as_deref().and_then(crate::store::decode_mesh);
+            validate(&state, &job, uploaded).map(|()| job)
+        })
+        .await
+        .map_err(|e| Problem::internal(e.to_string()))??
     };
     let key = headers
         .get("idempotency-key")

@@ -64,10 +64,13 @@ pub async fn upload(
         }
     });
     let f = format.clone();
-    let (mesh, summary) = tokio::task::spawn_blocking(move || {
+    // parsing, quality statistics and compression are CPU work: off the runtime threads
+    let (counts, summary, data) = tokio::task::spawn_blocking(move || {
         let mesh = parse(&f, &body)?;
         let summary = MeshSummary::of(&mesh);
-        Ok::<_, Problem>((mesh, summary))
+        let data =
+            crate::store::encode_mesh(&mesh).map_err(|e| Problem::internal(e.to_string()))?;
+        Ok::<_, Problem>(((mesh.n_nodes(), mesh.n_tets()), summary, data))
     })
     .await
     .map_err(|e| Problem::internal(e.to_string()))??;
@@ -77,7 +80,7 @@ pub async fn upload(
     info["source_format"] = serde_json::json!(format);
     let stored = state
         .store
-        .insert_mesh(&tenant, q.name.as_deref(), &format, &mesh, &info)
+        .insert_mesh(&tenant, q.name.as_deref(), &format, counts, &info, &data)
         .await?;
     // the id goes into the stored info so that GET returns it
     info["id"] = serde_json::json!(stored);

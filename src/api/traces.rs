@@ -42,26 +42,34 @@ pub async fn upload(
     body: Bytes,
 ) -> Result<Response, Problem> {
     let format = q.format.unwrap_or_else(|| "trc".into());
-    let trace = match format.as_str() {
-        "trc" => read_trc(&body),
-        "csv" => read_trace_csv(&body),
-        other => {
-            return Err(Problem::unprocessable(
-                "/query/format",
-                format!("unknown trace format '{other}' (trc, csv)"),
-            ))
-        }
+    if !["trc", "csv"].contains(&format.as_str()) {
+        return Err(Problem::unprocessable(
+            "/query/format",
+            format!("unknown trace format '{format}' (trc, csv)"),
+        ));
     }
-    .map_err(|e| Problem::unprocessable("/body", e.to_string()))?;
+    // parsing and compression are CPU work: off the runtime threads
+    let f = format.clone();
+    let (mut info, data) = tokio::task::spawn_blocking(move || {
+        let trace = if f == "csv" {
+            read_trace_csv(&body)
+        } else {
+            read_trc(&body)
+        }
+        .map_err(|e| Problem::unprocessable("/body", e.to_string()))?;
+        let data = crate::store::deflate(write_trace_csv(&trace).as_bytes())
+            .map_err(|e| Problem::internal(e.to_string()))?;
+        Ok::<_, Problem>((summary(&trace), data))
+    })
+    .await
+    .map_err(|e| Problem::internal(e.to_string()))??;
     let id = uuid::Uuid::new_v4().to_string();
-    let mut info = summary(&trace);
     info["id"] = serde_json::json!(id);
     info["name"] = serde_json::json!(q.name);
     info["source_format"] = serde_json::json!(format);
-    let csv = write_trace_csv(&trace);
     state
         .store
-        .insert_trace(&tenant(&who), &id, &info, csv.as_bytes())
+        .insert_trace(&tenant(&who), &id, &info, &data)
         .await?;
     Ok((
         StatusCode::CREATED,

@@ -289,8 +289,10 @@ fn run_job(
     let uploaded = match &spec.mesh {
         MeshSource::Uploaded { id } => obs
             .handle
-            .block_on(obs.store.load_mesh(tenant, id))
-            .map_err(|e| JobFailure::Failed(problem("mesh store", e.to_string(), None)))?,
+            .block_on(obs.store.load_mesh_data(tenant, id))
+            .map_err(|e| JobFailure::Failed(problem("mesh store", e.to_string(), None)))?
+            .as_deref()
+            .and_then(crate::store::decode_mesh),
         _ => None,
     };
     let mesh = resolve_mesh(&spec.mesh, phantom, uploaded)

@@ -21,6 +21,38 @@ pub enum StoreError {
     IdempotencyConflict,
 }
 
+/// zlib-compresses a large stored value (meshes, traces, job outputs). CPU work: call it off
+/// the async runtime.
+pub fn deflate(bytes: &[u8]) -> std::io::Result<Vec<u8>> {
+    use std::io::Write;
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+    z.write_all(bytes)?;
+    z.finish()
+}
+
+/// The inverse of [`deflate`].
+pub fn inflate(bytes: &[u8]) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::ZlibDecoder::new(bytes).read_to_end(&mut out)?;
+    Ok(out)
+}
+
+/// A stored mesh from its compressed native JSON (see [`Store::insert_mesh`]).
+pub fn decode_mesh(data: &[u8]) -> Option<crate::fe::mesh::Mesh> {
+    let json = String::from_utf8(inflate(data).ok()?).ok()?;
+    crate::io::json_mesh::read_json_mesh(&json).ok()
+}
+
+/// The compressed native JSON of a mesh, as [`Store::insert_mesh`] stores it.
+pub fn encode_mesh(mesh: &crate::fe::mesh::Mesh) -> std::io::Result<Vec<u8>> {
+    deflate(crate::io::json_mesh::write_json_mesh(mesh).as_bytes())
+}
+
+fn io_err(e: std::io::Error) -> StoreError {
+    StoreError::Db(sqlx::Error::Io(e))
+}
+
 pub fn now_ms() -> i64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -295,7 +327,6 @@ impl Store {
         error: Option<&str>,
         blobs: &[(&str, &str, Vec<u8>)],
     ) -> Result<bool, StoreError> {
-        use std::io::Write;
         let mut tx = self.pool.begin().await?;
         let done = sqlx::query(
             "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
@@ -318,10 +349,7 @@ impl Store {
             return Ok(false);
         }
         for (name, content_type, bytes) in blobs {
-            let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
-            z.write_all(bytes)
-                .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
-            let data = z.finish().map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
+            let data = deflate(bytes).map_err(io_err)?;
             sqlx::query(
                 "INSERT OR REPLACE INTO job_blobs (job_id, name, content_type, data) VALUES (?, ?, ?, ?)",
             )
@@ -343,7 +371,6 @@ impl Store {
         id: &str,
         name: &str,
     ) -> Result<Option<(String, Vec<u8>)>, StoreError> {
-        use std::io::Read;
         let r = sqlx::query(
             "SELECT b.content_type, b.data FROM job_blobs b JOIN jobs j ON j.id = b.job_id \
              WHERE j.tenant = ? AND b.job_id = ? AND b.name = ?",
@@ -355,11 +382,10 @@ impl Store {
         .await?;
         let Some(r) = r else { return Ok(None) };
         let data: Vec<u8> = r.try_get("data")?;
-        let mut out = Vec::new();
-        flate2::read::ZlibDecoder::new(&data[..])
-            .read_to_end(&mut out)
-            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
-        Ok(Some((r.try_get("content_type")?, out)))
+        Ok(Some((
+            r.try_get("content_type")?,
+            inflate(&data).map_err(io_err)?,
+        )))
     }
 
     /// Re-queues running jobs whose lease expired (or fails them after `max_attempts`).
@@ -412,22 +438,18 @@ impl Store {
         Ok(r.rows_affected() == 1)
     }
 
-    /// Stores an uploaded mesh (zlib-compressed native JSON) with its info document.
+    /// Stores an uploaded mesh: its node and tet counts, info document and `data` from
+    /// [`encode_mesh`] (compressed by the caller, off the runtime).
     pub async fn insert_mesh(
         &self,
         tenant: &str,
         name: Option<&str>,
         source_format: &str,
-        mesh: &crate::fe::mesh::Mesh,
+        (nodes, tets): (usize, usize),
         info: &serde_json::Value,
+        data: &[u8],
     ) -> Result<String, StoreError> {
-        use std::io::Write;
         let id = uuid::Uuid::new_v4().to_string();
-        let json = crate::io::json_mesh::write_json_mesh(mesh);
-        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
-        z.write_all(json.as_bytes())
-            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
-        let data = z.finish().map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
         sqlx::query(
             "INSERT INTO meshes (id, tenant, name, source_format, nodes, tets, info, data, created_at) \
              VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -436,8 +458,8 @@ impl Store {
         .bind(tenant)
         .bind(name)
         .bind(source_format)
-        .bind(mesh.n_nodes() as i64)
-        .bind(mesh.n_tets() as i64)
+        .bind(nodes as i64)
+        .bind(tets as i64)
         .bind(info.to_string())
         .bind(data)
         .bind(now_ms())
@@ -499,41 +521,32 @@ impl Store {
             .collect())
     }
 
-    /// The stored mesh itself.
-    pub async fn load_mesh(
+    /// The stored mesh as saved (decode it with [`decode_mesh`], off the runtime).
+    pub async fn load_mesh_data(
         &self,
         tenant: &str,
         id: &str,
-    ) -> Result<Option<crate::fe::mesh::Mesh>, StoreError> {
-        use std::io::Read;
+    ) -> Result<Option<Vec<u8>>, StoreError> {
         let r = sqlx::query("SELECT data FROM meshes WHERE tenant = ? AND id = ?")
             .bind(tenant)
             .bind(id)
             .fetch_optional(&self.pool)
             .await?;
-        let Some(r) = r else { return Ok(None) };
-        let data: Vec<u8> = r.try_get("data")?;
-        let mut json = String::new();
-        flate2::read::ZlibDecoder::new(&data[..])
-            .read_to_string(&mut json)
-            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
-        Ok(crate::io::json_mesh::read_json_mesh(&json).ok())
+        Ok(match r {
+            Some(r) => Some(r.try_get("data")?),
+            None => None,
+        })
     }
 
-    /// Stores an uploaded trace (CSV bytes, compressed here) with its info document (which
-    /// must already carry its `id`).
+    /// Stores an uploaded trace (`data`: its CSV from [`deflate`]) with its info document
+    /// (which must already carry its `id`).
     pub async fn insert_trace(
         &self,
         tenant: &str,
         id: &str,
         info: &serde_json::Value,
-        csv: &[u8],
+        data: &[u8],
     ) -> Result<(), StoreError> {
-        use std::io::Write;
-        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
-        z.write_all(csv)
-            .map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
-        let data = z.finish().map_err(|e| StoreError::Db(sqlx::Error::Io(e)))?;
         sqlx::query(
             "INSERT INTO traces (id, tenant, info, data, created_at) VALUES (?, ?, ?, ?, ?)",
         )

@@ -1,5 +1,5 @@
 use super::*;
-use crate::fe::tensor::{from_voigt, to_voigt, VOIGT};
+use crate::fe::tensor::{from_voigt, VOIGT};
 use nalgebra::Matrix3;
 
 fn mooney() -> Material {
@@ -234,7 +234,6 @@ fn volumetric_pressure_closed_form() {
     let j = s * s * s;
     assert!((sig[(0, 0)] - m.bulk_modulus * (j - 1.0)).abs() < 1e-10 * m.bulk_modulus);
     assert!(sig[(0, 1)].abs() < 1e-12);
-    let _ = to_voigt(&sig);
 }
 
 #[test]
