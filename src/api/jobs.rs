@@ -232,6 +232,10 @@ pub async fn events(
             status: row.status.clone(),
         });
     let done = first.is_some();
+    if done {
+        // nothing more will be published: do not keep a channel for this late subscriber
+        state.events.forget(&id);
+    }
     let head = tokio_stream::iter(first.map(Ok::<_, Infallible>));
     let live = BroadcastStream::new(rx)
         .filter_map(|e| e.ok())

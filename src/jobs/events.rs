@@ -42,6 +42,15 @@ impl EventHub {
         self.sender(id).subscribe()
     }
 
+    /// Drops the channel of a job that has already finished (a late subscriber's).
+    pub fn forget(&self, id: &str) {
+        let mut map = match self.channels.lock() {
+            Ok(m) => m,
+            Err(p) => p.into_inner(),
+        };
+        map.remove(id);
+    }
+
     pub fn publish(&self, id: &str, event: JobEvent) {
         let finished = matches!(event, JobEvent::Finished { .. });
         let _ = self.sender(id).send(event);
