@@ -3,10 +3,12 @@
 
 pub mod assembly;
 pub mod dofs;
+pub mod dynamics;
 pub mod element;
 pub mod linear;
 pub mod load_curve;
 pub mod loads;
+pub mod mass;
 pub mod material;
 pub mod mesh;
 pub mod model;
@@ -16,6 +18,7 @@ pub mod quadrature;
 pub mod solver;
 pub mod system;
 pub mod tensor;
+pub mod time_series;
 pub mod units;
 
 pub use model::{Constraint, Formulation, Model, Pressure, Traction};

@@ -115,6 +115,9 @@ pub struct StaticSolution {
     pub factorization: Factorization,
     pub ordering: Option<super::linear::OrderingReport>,
     pub timings: Timings,
+    /// The converged unknowns: displacements `3 n + k`, then pressures (a warm start).
+    #[serde(skip)]
+    pub state: Vec<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -146,6 +149,18 @@ pub fn solve_static(
     opts: &StaticOptions,
     observer: &dyn Observer,
 ) -> Result<StaticSolution, SolveError> {
+    solve_static_from(model, opts, None, observer)
+}
+
+/// [`solve_static`] with Newton started from `initial` (all unknowns, displacements then
+/// pressures) instead of zero: with a guess close to the solution, `opts.steps = 1` reaches
+/// the full load in one increment (cut-backs still apply).
+pub fn solve_static_from(
+    model: &Model,
+    opts: &StaticOptions,
+    initial: Option<&[f64]>,
+    observer: &dyn Observer,
+) -> Result<StaticSolution, SolveError> {
     let start = Instant::now();
     let mut sys = System::new(model)?;
     let kind = match (model.formulation, sys.is_symmetric()) {
@@ -155,7 +170,10 @@ pub fn solve_static(
     };
     let mut linear = SparseSolver::new(kind).with_positions(sys.equation_positions());
     let n_dofs = sys.dofs.n_dofs;
-    let mut x = vec![0.0; n_dofs];
+    let mut x = match initial {
+        Some(x0) if x0.len() == n_dofs => x0.to_vec(),
+        _ => vec![0.0; n_dofs],
+    };
     let mut state = sys.initial_state();
     let mut ctx = Newton {
         residual: vec![0.0; n_dofs],
@@ -291,6 +309,7 @@ pub fn solve_static(
         factorization: linear.used(),
         ordering: linear.ordering.clone(),
         timings: ctx.timings,
+        state: x,
     })
 }
 
