@@ -114,7 +114,7 @@ paths:
       summary: The result document of a succeeded job
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
-        "200": {description: "result (for static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log, ...)"}
+        "200": {description: "result (static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log; dynamic: motion, times_s, theta_deg, nipple_distance_mm, dl_fem_pct, nipples or walking; calibrate: experiment, gssm_steps, static_evaluations, refinement, best_alpha, best_materials, timings, warnings)"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/events:
@@ -137,7 +137,7 @@ paths:
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/curves/{name}:
     get:
-      summary: A named curve of the result (static - residual)
+      summary: A named curve of the result (static - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves), JSON columns or CSV
       parameters:
         - {$ref: "#/components/parameters/id"}
         - {name: name, in: path, required: true, schema: {type: string}}
@@ -178,6 +178,6 @@ components:
     JobSpec:
       type: object
       required: [kind]
-      description: "An experiment definition; see README (kind: static)."
+      description: "An experiment definition; see README and examples/ (kind: static, dynamic, calibrate)."
       properties:
-        kind: {enum: [static]}
+        kind: {enum: [static, dynamic, calibrate]}

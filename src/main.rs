@@ -181,10 +181,9 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
             spec_path.display()
         )
     })?;
-    let JobSpec::Static(spec) = job;
-    spec.validate()?;
+    job.validate()?;
     let dir = spec_path.parent().unwrap_or(Path::new("."));
-    let mesh = load_mesh(&spec.mesh, dir)?;
+    let mesh = load_mesh(job.mesh(), dir)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
     let bar = ProgressBar::new(1000);
@@ -193,6 +192,10 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let observer = Bar(bar);
+    let spec = match job {
+        JobSpec::Static(spec) => spec,
+        other => return run_lean(&other, mesh, dir, out, observer),
+    };
     let result = mammasim::study::run_static(&spec, mesh, &observer);
     observer.0.finish_and_clear();
     let outcome = result?;
@@ -250,6 +253,55 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
         stl_path.display(),
         log_path.display()
     );
+    Ok(())
+}
+
+/// `run` for the `dynamic` and `calibrate` kinds: result.json plus the curve files.
+fn run_lean(job: &JobSpec, mesh: Mesh, dir: &Path, out: &Path, observer: Bar) -> Result<()> {
+    use mammasim::jobs::lean_spec::{MarkerTrace, TraceSource};
+    use mammasim::jobs::SpecError;
+    let loader = |source: &TraceSource| -> std::result::Result<MarkerTrace, SpecError> {
+        match source {
+            TraceSource::File { file } => {
+                let path = dir.join(file);
+                let t = mammasim::io::trace::read_trace_file(&path)
+                    .map_err(|e| SpecError::new("/trace/file", e.to_string()))?;
+                Ok(MarkerTrace::from_io(&t))
+            }
+            _ => Err(SpecError::new(
+                "/trace/id",
+                "uploaded traces live in the service; give the CLI a file",
+            )),
+        }
+    };
+    let result = match job {
+        JobSpec::Dynamic(d) => mammasim::jobs::lean_jobs::run_dynamic(d, mesh, &loader, &observer),
+        JobSpec::Calibrate(c) => {
+            mammasim::jobs::lean_jobs::run_calibrate(c, mesh, &loader, &observer)
+        }
+        JobSpec::Static(_) => bail!("internal: static job routed to run_lean"),
+    };
+    observer.0.finish_and_clear();
+    let (report, blobs) = result?;
+    let result_path = out.join("result.json");
+    std::fs::write(&result_path, serde_json::to_string_pretty(&report)?)
+        .with_context(|| format!("writing {}", result_path.display()))?;
+    let mut written = vec![result_path.display().to_string()];
+    for (name, _, bytes) in blobs {
+        let p = out.join(name);
+        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+        written.push(p.display().to_string());
+    }
+    if let Some(best) = report.get("best_alpha") {
+        println!("calibrated: alpha = {best}");
+        if let Some(t) = report.pointer("/timings/total_s") {
+            println!("  wall time {t} s");
+        }
+    }
+    if let Some(steps) = report.get("steps") {
+        println!("dynamic: {steps} time steps");
+    }
+    println!("wrote {}", written.join(", "));
     Ok(())
 }
 

@@ -741,3 +741,141 @@ async fn upload_a_trace_with_a_gap() {
     assert_eq!(r.status(), 422);
     running.stop().await;
 }
+
+/// A rigid forward lean of the coarse phantom (markers LPSIS, RPSIS, T7 and both nipples
+/// rotating with the torso about L1) as a CSV trace.
+fn rigid_lean_csv(seconds: f64, rate: f64, theta_end_deg: f64) -> String {
+    let mesh = mammasim::jobs::builtin::builtin_mesh("phantom_coarse").unwrap();
+    let names = ["LPSIS", "RPSIS", "T7", "nipple_left", "nipple_right"];
+    let points: Vec<[f64; 3]> = names
+        .iter()
+        .map(|n| {
+            mesh.landmark(n)
+                .unwrap_or_else(|| mesh.nodes[mesh.node_sets[*n][0]])
+        })
+        .collect();
+    let c: [f64; 3] = std::array::from_fn(|k| 0.5 * (points[0][k] + points[1][k]));
+    let mut csv = String::from("time");
+    for n in names {
+        csv.push_str(&format!(",{n}_x,{n}_y,{n}_z"));
+    }
+    csv.push('\n');
+    let frames = (seconds * rate) as usize;
+    for i in 0..=frames {
+        let t = i as f64 / rate;
+        let s = (t / seconds).min(1.0);
+        let phi = theta_end_deg.to_radians() * (1.0 - (std::f64::consts::PI * s).cos()) / 2.0;
+        csv.push_str(&format!("{t}"));
+        for p in &points {
+            let (y, z) = (p[1] - c[1], p[2] - c[2]);
+            let (yr, zr) = (y * phi.cos() - z * phi.sin(), y * phi.sin() + z * phi.cos());
+            csv.push_str(&format!(",{},{},{}", p[0], c[1] + yr, c[2] + zr));
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_dynamic_lean_job_on_an_uploaded_trace() {
+    let (running, base, _dir) = server(8 << 20).await;
+    let client = reqwest::Client::new();
+    let r = client
+        .post(format!("{base}/v1/traces?format=csv&name=lean"))
+        .body(rigid_lean_csv(1.0, 50.0, 20.0))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let info: Value = r.json().await.unwrap();
+    let id = info["id"].as_str().unwrap().to_string();
+    let materials = json!({
+        "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
+                   "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
+        "chestwall": {"model": "mooney_rivlin", "c10_kpa": 5.0, "c01_kpa": 5.0, "nu": 0.495}});
+    let mut spec = json!({"kind": "dynamic",
+        "subject": {"mesh": "phantom_coarse", "materials": materials},
+        "alpha": 7.25,
+        "motion": {"lean": {"trace": {"id": id}}},
+        "unload": {"method": "inverse_gravity"},
+        "dynamics": {"dt_s": 0.04}});
+    // a marker the trace does not have, an unknown trace, a bad damping ratio: 422 naming
+    // the field, before anything is queued
+    spec["motion"]["lean"]["markers"] = json!({"T7": "MidBack"});
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/motion/lean/markers/T7", "{p}");
+    spec["motion"]["lean"]["markers"] = json!({});
+    spec["motion"]["lean"]["trace"] = json!({"id": "nope"});
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/motion/lean/trace/id", "{p}");
+    spec["motion"]["lean"]["trace"] = json!({"id": id});
+    spec["dynamics"]["damping_ratio"] = json!(-1);
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/dynamics/damping_ratio", "{p}");
+    spec["dynamics"]["damping_ratio"] = json!(0.2);
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let job = wait_status(
+        &client,
+        &format!("{base}{location}"),
+        "succeeded",
+        Duration::from_secs(300),
+    )
+    .await;
+    assert_eq!(job["kind"], "dynamic");
+    let result: Value = client
+        .get(format!("{base}{location}/result"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(result["motion"], "lean");
+    let dl = result["dl_fem_pct"].as_array().unwrap();
+    assert_eq!(dl.len(), 51);
+    // leaning forward brings the nipples together (seed 000 §4.1)
+    assert!(
+        dl.last().unwrap().as_f64().unwrap() < -0.5,
+        "{:?}",
+        dl.last()
+    );
+    let curve: Value = client
+        .get(format!("{base}{location}/curves/nipple_distance"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(curve["theta_deg"].as_array().unwrap().len(), 51);
+    assert_eq!(curve["dl_fem_pct"], result["dl_fem_pct"]);
+    running.stop().await;
+}

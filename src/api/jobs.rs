@@ -54,10 +54,19 @@ fn validate(
     job: &JobSpec,
     uploaded: Option<crate::fe::mesh::Mesh>,
 ) -> Result<(), Problem> {
-    let JobSpec::Static(spec) = job;
-    spec.validate()?;
-    let mesh = resolve_mesh(&spec.mesh, &state.phantom, uploaded)?;
-    spec.to_model(mesh)?;
+    job.validate()?;
+    let mesh = resolve_mesh(job.mesh(), &state.phantom, uploaded)?;
+    match job {
+        JobSpec::Static(spec) => {
+            spec.to_model(mesh)?;
+        }
+        JobSpec::Dynamic(d) => {
+            d.subject.to_subject(mesh)?;
+        }
+        JobSpec::Calibrate(c) => {
+            c.subject.to_subject(mesh)?;
+        }
+    }
     Ok(())
 }
 
@@ -69,8 +78,40 @@ pub async fn submit(
 ) -> Result<Response, Problem> {
     let tenant = tenant(&who);
     let job = parse(&body)?;
-    let JobSpec::Static(spec) = &job;
-    let uploaded = match &spec.mesh {
+    for used in job.trace_sources() {
+        let pointer = &used.pointer;
+        match used.source {
+            crate::jobs::lean_spec::TraceSource::Uploaded { id } => {
+                let info = state.store.trace_infos(&tenant, Some(id)).await?;
+                let Some(info) = info.first() else {
+                    return Err(Problem::unprocessable(
+                        &format!("{pointer}/id"),
+                        format!("no uploaded trace '{id}'"),
+                    ));
+                };
+                let markers: Vec<&str> = info["markers"]
+                    .as_array()
+                    .map(|a| a.iter().filter_map(|m| m.as_str()).collect())
+                    .unwrap_or_default();
+                for (role, name) in &used.needs {
+                    if !markers.contains(&name.as_str()) {
+                        return Err(Problem::unprocessable(
+                            role,
+                            format!("trace '{id}' has no marker '{name}' (markers: {markers:?})"),
+                        ));
+                    }
+                }
+            }
+            crate::jobs::lean_spec::TraceSource::File { .. } => {
+                return Err(Problem::unprocessable(
+                    pointer,
+                    "the service reads uploaded ({\"id\"}), inline or synthetic traces; files are for the CLI",
+                ));
+            }
+            _ => {}
+        }
+    }
+    let uploaded = match job.mesh() {
         crate::jobs::MeshSource::Uploaded { id } => state.store.load_mesh_data(&tenant, id).await?,
         _ => None,
     };
@@ -89,9 +130,7 @@ pub async fn submit(
         .and_then(|v| v.to_str().ok())
         .map(str::to_string);
     let spec = serde_json::to_string(&job).map_err(|e| Problem::internal(e.to_string()))?;
-    let kind = match job {
-        JobSpec::Static(_) => "static",
-    };
+    let kind = job.kind();
     let (row, created) = state
         .store
         .insert_job(NewJob {
@@ -335,11 +374,45 @@ pub async fn curve(
         ));
     };
     if name != "residual" {
-        return Err(Problem::new(
-            StatusCode::NOT_FOUND,
-            "not found",
-            format!("no curve '{name}' (this job has: residual)"),
-        ));
+        // dynamic and calibrate jobs keep their curves as CSV files named in `curves`
+        let doc: serde_json::Value =
+            serde_json::from_str(result).map_err(|e| Problem::internal(e.to_string()))?;
+        let known: Vec<String> = doc["curves"]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|v| v.as_str().map(String::from))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let blob = if known.contains(&name) {
+            state
+                .store
+                .job_blob(&tenant(&who), &id, &format!("{name}.csv"))
+                .await?
+        } else {
+            None
+        };
+        let Some((_, bytes)) = blob else {
+            let has = if known.is_empty() {
+                "residual".to_string()
+            } else {
+                known.join(", ")
+            };
+            return Err(Problem::new(
+                StatusCode::NOT_FOUND,
+                "not found",
+                format!("no curve '{name}' (this job has: {has})"),
+            ));
+        };
+        return match q.format.as_deref().unwrap_or("json") {
+            "csv" => Ok(([(header::CONTENT_TYPE, "text/csv")], bytes).into_response()),
+            "json" => Ok(Json(csv_columns(&String::from_utf8_lossy(&bytes))).into_response()),
+            other => Err(Problem::unprocessable(
+                "/query/format",
+                format!("unknown format '{other}' (json, csv)"),
+            )),
+        };
     }
     let doc: serde_json::Value =
         serde_json::from_str(result).map_err(|e| Problem::internal(e.to_string()))?;
@@ -377,4 +450,27 @@ pub async fn curve(
             format!("unknown format '{other}' (json, csv)"),
         )),
     }
+}
+
+/// A CSV of numeric columns as a JSON object of arrays.
+fn csv_columns(text: &str) -> serde_json::Value {
+    let mut lines = text.lines();
+    let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let mut cols: Vec<Vec<serde_json::Value>> = vec![Vec::new(); names.len()];
+    for line in lines {
+        for (c, v) in cols.iter_mut().zip(line.split(',')) {
+            c.push(
+                v.trim()
+                    .parse::<f64>()
+                    .map_or(serde_json::Value::Null, |x| serde_json::json!(x)),
+            );
+        }
+    }
+    serde_json::Value::Object(
+        names
+            .iter()
+            .zip(cols)
+            .map(|(n, c)| (n.to_string(), serde_json::Value::Array(c)))
+            .collect(),
+    )
 }

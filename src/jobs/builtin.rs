@@ -1,16 +1,23 @@
 //! Built-in subjects a job may name instead of a mesh: `"phantom"` (the torso with two breasts
-//! of issue 3, 80C, ptosis 0.3, 20 mm edges) and `"breast_on_slab"` (the one-breast test body
-//! of the FE verification tests).
+//! of issue 3, 80C, ptosis 0.3, 20 mm edges), `"phantom_coarse"` (the same body at 40 mm with
+//! 4 cells per breast-patch side, 2 880 tets: for quick trials and twin experiments) and
+//! `"breast_on_slab"` (the one-breast test body of the FE verification tests).
 
 use crate::fe::mesh::generate::{breast_on_slab, TorsoPhantom};
 use crate::fe::mesh::Mesh;
 
-pub const NAMES: [&str; 2] = ["phantom", "breast_on_slab"];
+pub const NAMES: [&str; 3] = ["phantom", "phantom_coarse", "breast_on_slab"];
 
 /// The built-in mesh of that name.
 pub fn builtin_mesh(name: &str) -> Option<Mesh> {
     match name {
         "phantom" => TorsoPhantom::default().mesh().ok(),
+        "phantom_coarse" => TorsoPhantom {
+            edge_mm: 40.0,
+            ..Default::default()
+        }
+        .coarse_mesh(4)
+        .ok(),
         "breast_on_slab" => Some(breast_on_slab(&Default::default())),
         _ => None,
     }

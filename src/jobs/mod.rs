@@ -4,6 +4,8 @@
 
 pub mod builtin;
 pub mod events;
+pub mod lean_jobs;
+pub mod lean_spec;
 pub mod output;
 pub mod spec;
 pub mod static_spec;

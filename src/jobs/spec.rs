@@ -1,13 +1,46 @@
 //! The tagged job specification and its shared pieces.
 
+use super::lean_spec::{CalibrateSpec, DynamicSpec};
 use super::static_spec::StaticSpec;
 use serde::{Deserialize, Serialize};
 
-/// A job, tagged by `"kind"`.
+/// A job, tagged by `"kind"`. (Parsed once per job; the size difference of the variants
+/// does not matter.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(clippy::large_enum_variant)]
 pub enum JobSpec {
     Static(StaticSpec),
+    Dynamic(DynamicSpec),
+    Calibrate(CalibrateSpec),
+}
+
+impl JobSpec {
+    /// The mesh the job runs on.
+    pub fn mesh(&self) -> &MeshSource {
+        match self {
+            JobSpec::Static(s) => &s.mesh,
+            JobSpec::Dynamic(d) => &d.subject.mesh,
+            JobSpec::Calibrate(c) => &c.subject.mesh,
+        }
+    }
+
+    /// Checks everything that does not need the mesh.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        match self {
+            JobSpec::Static(s) => s.validate(),
+            JobSpec::Dynamic(d) => d.validate(),
+            JobSpec::Calibrate(c) => c.validate(),
+        }
+    }
+
+    pub fn kind(&self) -> &'static str {
+        match self {
+            JobSpec::Static(_) => "static",
+            JobSpec::Dynamic(_) => "dynamic",
+            JobSpec::Calibrate(_) => "calibrate",
+        }
+    }
 }
 
 /// Where the mesh of a job comes from.

@@ -546,6 +546,7 @@ mod tests {
     fn spec(json: &str) -> StaticSpec {
         match serde_json::from_str::<JobSpec>(json).unwrap() {
             JobSpec::Static(s) => s,
+            other => panic!("not a static spec: {}", other.kind()),
         }
     }
 

@@ -285,8 +285,7 @@ fn run_job(
 ) -> Result<(String, Vec<Blob>), JobFailure> {
     let job: JobSpec = serde_json::from_str(spec)
         .map_err(|e| JobFailure::Failed(problem("invalid stored spec", e.to_string(), None)))?;
-    let JobSpec::Static(spec) = job;
-    let uploaded = match &spec.mesh {
+    let uploaded = match job.mesh() {
         MeshSource::Uploaded { id } => obs
             .handle
             .block_on(obs.store.load_mesh_data(tenant, id))
@@ -295,8 +294,12 @@ fn run_job(
             .and_then(crate::store::decode_mesh),
         _ => None,
     };
-    let mesh = resolve_mesh(&spec.mesh, phantom, uploaded)
+    let mesh = resolve_mesh(job.mesh(), phantom, uploaded)
         .map_err(|e| JobFailure::Failed(problem("invalid mesh", e.message, Some(&e.pointer))))?;
+    let spec = match job {
+        JobSpec::Static(spec) => spec,
+        other => return run_lean_job(&other, mesh, tenant, obs),
+    };
     match crate::study::run_static(&spec, mesh, obs) {
         Ok(outcome) => {
             let report = serde_json::to_string(&outcome.report)
@@ -315,6 +318,53 @@ fn run_job(
         Err(crate::study::StudyError::Solve(crate::fe::solver::SolveError::Cancelled)) => {
             Err(JobFailure::Cancelled)
         }
+        Err(e) => Err(JobFailure::Failed(problem(
+            "solve failed",
+            e.to_string(),
+            None,
+        ))),
+    }
+}
+
+/// Runs a `dynamic` or `calibrate` job; uploaded traces come from the store.
+fn run_lean_job(
+    job: &JobSpec,
+    mesh: Mesh,
+    tenant: &str,
+    obs: &JobObserver,
+) -> Result<(String, Vec<Blob>), JobFailure> {
+    use super::lean_spec::{trace_from_stored, MarkerTrace, TraceSource};
+    let loader = |source: &TraceSource| -> Result<MarkerTrace, SpecError> {
+        match source {
+            TraceSource::Uploaded { id } => {
+                let data = obs
+                    .handle
+                    .block_on(obs.store.load_trace_data(tenant, id))
+                    .map_err(|e| SpecError::new("/trace/id", e.to_string()))?
+                    .ok_or_else(|| SpecError::new("/trace/id", format!("no trace '{id}'")))?;
+                trace_from_stored(&data).map_err(|e| SpecError::new("/trace/id", e))
+            }
+            _ => Err(SpecError::new(
+                "/trace",
+                "the service reads uploaded traces ({\"id\"}), inline or synthetic ones; files are for the CLI",
+            )),
+        }
+    };
+    let result = match job {
+        JobSpec::Dynamic(d) => super::lean_jobs::run_dynamic(d, mesh, &loader, obs),
+        JobSpec::Calibrate(c) => super::lean_jobs::run_calibrate(c, mesh, &loader, obs),
+        JobSpec::Static(_) => Err(super::lean_jobs::JobError::Study(
+            "internal: static job routed to the lean runner".into(),
+        )),
+    };
+    match result {
+        Ok((report, blobs)) => Ok((report.to_string(), blobs)),
+        Err(super::lean_jobs::JobError::Cancelled) => Err(JobFailure::Cancelled),
+        Err(super::lean_jobs::JobError::Spec(e)) => Err(JobFailure::Failed(problem(
+            "invalid job",
+            e.message.clone(),
+            Some(&e.pointer),
+        ))),
         Err(e) => Err(JobFailure::Failed(problem(
             "solve failed",
             e.to_string(),

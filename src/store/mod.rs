@@ -560,6 +560,23 @@ impl Store {
         Ok(())
     }
 
+    /// The stored (deflated CSV) data of a tenant's trace.
+    pub async fn load_trace_data(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<Vec<u8>>, StoreError> {
+        let r = sqlx::query("SELECT data FROM traces WHERE tenant = ? AND id = ?")
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(match r {
+            Some(r) => Some(r.try_get("data")?),
+            None => None,
+        })
+    }
+
     /// Info documents of a tenant's traces (one, or all newest first).
     pub async fn trace_infos(
         &self,

@@ -1,6 +1,13 @@
 //! The workflows of the papers, built only on `fe/`: plain structs in, plain structs out.
 
+pub mod calibrate;
 pub mod landmarks;
+pub mod lean;
+pub mod search;
 pub mod static_posture;
+pub mod trace_processing;
+pub mod twin;
+pub mod unloaded;
+pub mod walking;
 
 pub use static_posture::{run_static, StaticOutcome, StaticReport, StudyError};

@@ -107,6 +107,25 @@ impl Material {
         self.law.initial_shear_modulus()
     }
 
+    /// Every stiffness coefficient (the law's and the bulk modulus) times `factor`: the
+    /// compensation factor of seed 000 is `scaled(1 / alpha)`. Poisson's ratio and the
+    /// density are unchanged.
+    pub fn scaled(&self, factor: f64) -> Self {
+        let law = match self.law {
+            Law::NeoHookean(m) => Law::NeoHookean(NeoHookean {
+                c10: m.c10 * factor,
+            }),
+            Law::MooneyRivlin(m) => Law::MooneyRivlin(MooneyRivlin {
+                c10: m.c10 * factor,
+                c01: m.c01 * factor,
+                c11: m.c11 * factor,
+                c20: m.c20 * factor,
+                c02: m.c02 * factor,
+            }),
+        };
+        Self::new(law, self.bulk_modulus * factor, self.density_kg_m3)
+    }
+
     /// Initial Poisson's ratio implied by mu and K.
     pub fn poisson_ratio(&self) -> f64 {
         let mu = self.initial_shear_modulus();

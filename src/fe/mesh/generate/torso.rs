@@ -158,7 +158,15 @@ impl TorsoPhantom {
     /// The mesh, or the validation error.
     pub fn mesh(&self) -> Result<Mesh, PhantomError> {
         let g = self.geometry()?;
-        Ok(build(&g, self.edge_mm))
+        Ok(build(&g, self.edge_mm, M_MIN))
+    }
+
+    /// A deliberately coarse mesh for fast tests and twin experiments: at most
+    /// `rim_cells` (>= 4, even) cells along each side of the breast patch instead of the
+    /// usual minimum of 10, so the breast volume misses by a few percent (faceting).
+    pub fn coarse_mesh(&self, rim_cells: usize) -> Result<Mesh, PhantomError> {
+        let g = self.geometry()?;
+        Ok(build(&g, self.edge_mm, rim_cells.max(4) & !1))
     }
 }
 
@@ -452,7 +460,7 @@ struct Counts {
     nt: usize,
 }
 
-fn counts(g: &TorsoGeometry, e: f64) -> Counts {
+fn counts(g: &TorsoGeometry, e: f64, m_min: usize) -> Counts {
     let r = g.base_radius;
     let core = CORE;
     // Patch half-size: leave a medial strip of at least 0.6 e or none.
@@ -470,7 +478,11 @@ fn counts(g: &TorsoGeometry, e: f64) -> Counts {
         .min(g.arc_extent - g.breast_arc - 0.25 * r);
     // Cells per patch side: the patch side (the coarsest spacing of the O-grid) at most
     // 1.25 e, and at least M_MIN.
-    let m = (2 * (patch / (1.25 * e)).ceil() as usize).max(M_MIN);
+    let m = if m_min < M_MIN {
+        m_min
+    } else {
+        (2 * (patch / (1.25 * e)).ceil() as usize).max(m_min)
+    };
     let tangential = 0.5 * PI * r / m as f64;
     let n1 = (((1.0 - core) * r / tangential).round() as usize).max(1);
     let ring2 = 0.5 * ((patch - r) + (patch - r / 2f64.sqrt()) * 2f64.sqrt());
@@ -537,8 +549,8 @@ fn half_ball(
     blocks
 }
 
-fn build(g: &TorsoGeometry, e: f64) -> Mesh {
-    let c = counts(g, e);
+fn build(g: &TorsoGeometry, e: f64, m_min: usize) -> Mesh {
+    let c = counts(g, e, m_min);
     let (r, big_s, t) = (g.base_radius, g.arc_extent, g.thickness);
     let (sc, yc, pp) = (g.breast_arc, g.breast_y, c.patch);
     let (m, n1, n2, nt) = (c.m, c.n1, c.n2, c.nt);

@@ -1,0 +1,288 @@
+//! The calibration of seed 000 end to end on a coarse two-breast phantom: exact unloading,
+//! a twin experiment (a synthetic lean trace generated at alpha* = 7.25 with 0.5 mm marker
+//! noise, recovered by the static golden-section stage and the dynamic fixed-step stage) and
+//! a walking twin.
+
+use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin};
+use mammasim::fe::mesh::generate::TorsoPhantom;
+use mammasim::fe::solver::Silent;
+use mammasim::fe::{Formulation, StaticOptions};
+use mammasim::study::calibrate::{calibrate, CalibrationSettings};
+use mammasim::study::lean::{DynamicsSettings, Subject};
+use mammasim::study::trace_processing::process_lean;
+use mammasim::study::twin::{synthetic_lean, Gaussian, LeanProfile, TorsoMarkers};
+use mammasim::study::unloaded::{UnloadMethod, UnloadOptions};
+use mammasim::study::walking::{simulate_walking, WalkingTrace};
+
+/// Seed 000 Table 1: the breast's initial Mooney–Rivlin set and the soft-tissue layer.
+fn subject() -> Subject {
+    let mesh = TorsoPhantom {
+        edge_mm: 40.0,
+        ..Default::default()
+    }
+    .coarse_mesh(4)
+    .unwrap();
+    let mr = MooneyRivlin {
+        c10: 0.3,
+        c01: 0.31,
+        c11: 2.25,
+        c20: 4.72,
+        c02: 3.8,
+    };
+    let breast = Material::new(
+        Law::MooneyRivlin(mr),
+        bulk_modulus_from_nu(2.0 * (0.3 + 0.31), 0.495),
+        1000.0,
+    );
+    let layer = MooneyRivlin {
+        c10: 5.0,
+        c01: 5.0,
+        c11: 0.0,
+        c20: 0.0,
+        c02: 0.0,
+    };
+    let chest = Material::new(
+        Law::MooneyRivlin(layer),
+        bulk_modulus_from_nu(20.0, 0.495),
+        1000.0,
+    );
+    Subject::from_mesh(mesh, breast, chest, Formulation::Mini).unwrap()
+}
+
+fn torso_markers(s: &Subject) -> TorsoMarkers {
+    let m = &s.model.mesh;
+    TorsoMarkers {
+        lpsis: m.landmark("LPSIS").unwrap(),
+        rpsis: m.landmark("RPSIS").unwrap(),
+        t7: m.landmark("T7").unwrap(),
+    }
+}
+
+fn solver() -> StaticOptions {
+    StaticOptions {
+        steps: 4,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn exact_unloading_reproduces_the_scan() {
+    let s = subject();
+    for alpha in [1.0, 7.25] {
+        let p = s
+            .prepare(alpha, &UnloadOptions::default(), &solver(), &Silent)
+            .unwrap();
+        let r = &p.unload;
+        println!(
+            "alpha {alpha}: unloading moves nodes up to {:.2} mm; re-loaded mismatch: inverse \
+             gravity {:.3} mm, exact {:.4} mm after {} iterations {:?}; the two unloaded \
+             shapes differ by {:.3} mm",
+            r.max_unloading_mm,
+            r.inverse_gravity_mismatch_mm.unwrap(),
+            r.exact_mismatch_mm.unwrap(),
+            r.exact_iterations,
+            r.history_mm,
+            r.difference_mm.unwrap()
+        );
+        // Independent check: load the unloaded shape and compare with the scan.
+        let mut m = p.model.clone();
+        m.gravity_m_s2 = [0.0, -9.81, 0.0];
+        let sol = mammasim::fe::solve_static(&m, &solver(), &Silent).unwrap();
+        let err = m
+            .mesh
+            .nodes
+            .iter()
+            .zip(&sol.displacement)
+            .zip(&s.model.mesh.nodes)
+            .map(|((x, u), xs)| {
+                (0..3)
+                    .map(|k| (x[k] + u[k] - xs[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        println!("  independent re-load: max nodal error {err:.4} mm");
+        assert!(err < 0.05, "exact unloading misses the scan by {err} mm");
+        assert!(r.inverse_gravity_mismatch_mm.unwrap() > 10.0 * err);
+        assert!(r.max_unloading_mm > 1.0);
+    }
+    // The approximation alone is reported when asked for.
+    let p = s
+        .prepare(
+            7.25,
+            &UnloadOptions {
+                method: UnloadMethod::InverseGravity,
+                ..Default::default()
+            },
+            &solver(),
+            &Silent,
+        )
+        .unwrap();
+    assert!(p.unload.exact_mismatch_mm.is_none());
+    assert!(p.unload.inverse_gravity_mismatch_mm.unwrap() > 0.05);
+}
+
+#[test]
+fn twin_experiment_recovers_the_true_compensation_factor() {
+    let s = subject();
+    let settings = CalibrationSettings::default();
+    let t = std::time::Instant::now();
+    let trace = synthetic_lean(
+        &s,
+        &torso_markers(&s),
+        7.25,
+        &LeanProfile::default(),
+        0.5,
+        2026,
+        &settings.unload,
+        &settings.dynamics,
+        &solver(),
+        &Silent,
+    )
+    .unwrap();
+    println!(
+        "synthetic trace: {} frames in {:.1} s",
+        trace.times.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let lean = process_lean(&trace.times, &trace.markers, settings.filter_window).unwrap();
+    // The processed angle follows the profile (noise 0.5 mm on markers ~290 mm apart).
+    let profile = LeanProfile::default();
+    let angle_err = lean
+        .times
+        .iter()
+        .zip(&lean.theta_deg)
+        .map(|(t, th)| (th - profile.theta_deg(*t)).abs())
+        .fold(0.0, f64::max);
+    println!("filtered lean angle within {angle_err:.3} deg of the truth");
+    assert!(angle_err < 0.3);
+    let report = calibrate(&s, &lean, &settings, &solver(), &Silent).unwrap();
+    println!("Table 2 (static golden section):");
+    for st in &report.gssm_steps {
+        println!(
+            "  {} a {:.2} b {:.2} alpha1 {:?} alpha2 {:?} width {:.2}",
+            st.step, st.a, st.b, st.alpha1, st.alpha2, st.width
+        );
+    }
+    for e in &report.static_evaluations {
+        println!(
+            "  static alpha {:.3}: dL_fem {:.4}% (exp {:.4}%) f {:+.4}",
+            e.alpha, e.dl_fem_pct, report.experiment.dl_exp_static_pct, e.objective
+        );
+    }
+    println!(
+        "Table 3 (dynamic refinement over {:?}):",
+        report.refinement_interval
+    );
+    for e in &report.refinement {
+        println!(
+            "  alpha {:.2}: RMSE Eq.19 {:.4}% / root-mean-square {:.3}% ({} points, {} excluded), {:.1} s",
+            e.alpha,
+            e.rmse.eq19_pct,
+            e.rmse.root_mean_square_pct,
+            e.rmse.points_used,
+            e.rmse.points_excluded,
+            e.wall_s
+        );
+    }
+    println!(
+        "best alpha {} from the {}; timings {:?}; warnings {:?}",
+        report.best_alpha, report.best_from, report.timings, report.warnings
+    );
+    assert_eq!(report.experiment.grid_deg.len(), 432);
+    assert!(report.gssm_steps.last().unwrap().width <= 2.0);
+    assert!(
+        (report.best_alpha - 7.25).abs() <= 0.25 + 1e-9,
+        "recovered alpha {} (true 7.25)",
+        report.best_alpha
+    );
+    let m = &report.best_materials[0];
+    assert!((m.c10_kpa - 0.3 / report.best_alpha).abs() < 1e-12);
+}
+
+#[test]
+fn walking_twin_per_direction_rmse() {
+    let s = subject();
+    let prep = s
+        .prepare(7.25, &UnloadOptions::default(), &solver(), &Silent)
+        .unwrap();
+    // Clavicle during slow treadmill walking (2.5 km/h): vertical bounce at the step
+    // frequency, lateral sway at half of it, a little fore-aft motion.
+    let times: Vec<f64> = (0..=200).map(|i| i as f64 * 0.01).collect();
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let clavicle: Vec<[f64; 3]> = times
+        .iter()
+        .map(|&t| {
+            [
+                8.0 * (two_pi * 0.8 * t).sin(),
+                12.0 * (1.0 - (two_pi * 1.6 * t).cos()),
+                3.0 * (two_pi * 1.6 * t).sin(),
+            ]
+        })
+        .collect();
+    let dynamics = DynamicsSettings {
+        dt_s: 0.01,
+        drive_knot_s: 0.05,
+        ..Default::default()
+    };
+    let truth = simulate_walking(
+        &s,
+        &prep,
+        &WalkingTrace {
+            times: times.clone(),
+            clavicle_mm: clavicle.clone(),
+            nipple: None,
+        },
+        5,
+        &dynamics,
+        &Silent,
+    )
+    .unwrap();
+    // The measured nipple: truth + 0.5 mm noise.
+    let mut g = Gaussian::new(11);
+    let nipple: Vec<[f64; 3]> = truth
+        .nipple_fem_displacement_mm
+        .iter()
+        .map(|u| std::array::from_fn(|k| 100.0 + u[k] + 0.5 * g.sample()))
+        .collect();
+    let trace = WalkingTrace {
+        times,
+        clavicle_mm: clavicle,
+        nipple: Some((1, nipple)),
+    };
+    let right = simulate_walking(&s, &prep, &trace, 5, &dynamics, &Silent).unwrap();
+    let stiff = s
+        .prepare(1.0, &UnloadOptions::default(), &solver(), &Silent)
+        .unwrap();
+    let wrong = simulate_walking(&s, &stiff, &trace, 5, &dynamics, &Silent).unwrap();
+    let (r, w) = (right.rmse.unwrap(), wrong.rmse.unwrap());
+    let range = |k: usize| {
+        let v: Vec<f64> = truth
+            .nipple_fem_displacement_mm
+            .iter()
+            .map(|u| u[k])
+            .collect();
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    println!(
+        "nipple range x {:.1} y {:.1} mm; RMSE with alpha 7.25: x {:.2}% y {:.2}% z {:.2}%; \
+         with alpha 1 (the ex-vivo set): x {:.2}% y {:.2}%; {} steps in {:.1} s",
+        range(0),
+        range(1),
+        r.x_pct,
+        r.y_pct,
+        r.z_pct,
+        w.x_pct,
+        w.y_pct,
+        right.steps,
+        right.wall_s
+    );
+    // The nipple moves more than the clavicle in y (the breast bounces on the torso).
+    assert!(range(1) > 24.0);
+    assert!(r.x_pct < 3.0 && r.y_pct < 3.0, "{r:?}");
+    assert!(
+        w.x_pct.max(w.y_pct) > 1.5 * r.x_pct.max(r.y_pct),
+        "the ex-vivo (stiffer) breast is not worse: {w:?} vs {r:?}"
+    );
+    assert_eq!(right.nipple_fem_displacement_mm.len(), 201);
+}
