@@ -125,13 +125,25 @@ fn exact_unloading_reproduces_the_scan() {
 #[test]
 fn twin_experiment_recovers_the_true_compensation_factor() {
     let s = subject();
-    let settings = CalibrationSettings::default();
+    // The paper's settings, with a 40 ms time step to keep the test short.
+    let settings = CalibrationSettings {
+        dynamics: DynamicsSettings {
+            dt_s: 0.04,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    // Standing at 1.5 degrees so that the noisy trace covers the paper's grid from 1.87.
+    let profile = LeanProfile {
+        theta_start_deg: 1.5,
+        ..Default::default()
+    };
     let t = std::time::Instant::now();
     let trace = synthetic_lean(
         &s,
         &torso_markers(&s),
         7.25,
-        &LeanProfile::default(),
+        &profile,
         0.5,
         2026,
         &settings.unload,
@@ -147,7 +159,6 @@ fn twin_experiment_recovers_the_true_compensation_factor() {
     );
     let lean = process_lean(&trace.times, &trace.markers, settings.filter_window).unwrap();
     // The processed angle follows the profile (noise 0.5 mm on markers ~290 mm apart).
-    let profile = LeanProfile::default();
     let angle_err = lean
         .times
         .iter()

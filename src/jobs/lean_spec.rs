@@ -462,6 +462,18 @@ pub fn validate_dynamics(pointer: &str, d: &DynamicsSettings) -> Result<(), Spec
             "need 0 < f1 < f2 (Hz)",
         ));
     }
+    if !(d.residual_tol > 0.0 && d.residual_tol < 1e-2) {
+        return Err(SpecError::new(
+            format!("{pointer}/residual_tol"),
+            "must be in (0, 0.01)",
+        ));
+    }
+    if !(d.drive_knot_s >= 0.0 && d.drive_knot_s <= 1.0) {
+        return Err(SpecError::new(
+            format!("{pointer}/drive_knot_s"),
+            "must be in [0, 1] s",
+        ));
+    }
     if !(d.gamma >= 0.5 && d.gamma < 1.0 && d.beta >= 0.25 * (0.5 + d.gamma).powi(2) - 1e-12) {
         return Err(SpecError::new(
             format!("{pointer}/gamma"),

@@ -257,10 +257,13 @@ fn experiment<'a>(
     let dl_grid = resample_on_angle(th, &lean.dl_pct, &grid)?;
     let max_abs = dl_grid.iter().map(|v| v.abs()).fold(0.0, f64::max);
     let end = grid[grid.len() - 1];
+    // the upright posture: the mean angle over the standing frames that define L0
+    let standing = lean.standing_frames.clamp(1, th.len());
+    let upright = th[..standing].iter().sum::<f64>() / standing as f64;
     Ok(Experiment {
         lean,
         dl_static: dl_grid[dl_grid.len() - 1],
-        static_angles: [th[0], end],
+        static_angles: [upright, end],
         grid,
         dl_grid,
         phase_end,

@@ -74,6 +74,9 @@ pub struct DynamicsSettings {
     /// the filtered samples are averaged over each knot interval, so that marker noise does
     /// not reach the torso acceleration (a second derivative) amplified by 1/dt^2.
     pub drive_knot_s: f64,
+    /// Newton tolerance: force residual relative to the weight (1e-6 moves a nipple by
+    /// less than 1e-4 mm).
+    pub residual_tol: f64,
 }
 
 impl Default for DynamicsSettings {
@@ -85,14 +88,15 @@ impl Default for DynamicsSettings {
             beta: 0.25,
             gamma: 0.5,
             drive_knot_s: 0.1,
+            residual_tol: 1e-6,
         }
     }
 }
 
 /// The drive `values(times)` as a natural cubic spline through knot averages: knots every
 /// `spacing` seconds (at least the two ends), each the mean of the samples within half a
-/// spacing of it (the end knots keep the end samples). With `spacing <= 0` every sample is a
-/// knot.
+/// spacing of it (one-sided at the ends, so a noisy first sample does not jerk the torso at
+/// the start). With `spacing <= 0` every sample is a knot.
 pub fn drive_spline(
     times: &[f64],
     values: &[f64],
@@ -109,23 +113,18 @@ pub fn drive_spline(
     let mut kv = Vec::with_capacity(k + 1);
     for i in 0..=k {
         let tk = t0 + i as f64 * h;
-        let v = if i == 0 {
-            values[0]
-        } else if i == k {
-            values[n - 1]
-        } else {
-            let (mut sum, mut cnt) = (0.0, 0usize);
-            for (t, v) in times.iter().zip(values) {
-                if (t - tk).abs() <= 0.5 * h {
-                    sum += v;
-                    cnt += 1;
-                }
+        // the end knots average the half window inside the record
+        let (mut sum, mut cnt) = (0.0, 0usize);
+        for (t, v) in times.iter().zip(values) {
+            if (t - tk).abs() <= 0.5 * h {
+                sum += v;
+                cnt += 1;
             }
-            if cnt == 0 {
-                continue;
-            }
-            sum / cnt as f64
-        };
+        }
+        if cnt == 0 {
+            continue;
+        }
+        let v = sum / cnt as f64;
         kt.push(tk);
         kv.push(v);
     }
@@ -147,6 +146,7 @@ impl DynamicsSettings {
             gamma: self.gamma,
             rayleigh_mass: am,
             rayleigh_stiffness: bk,
+            residual_tol: self.residual_tol,
             ..Default::default()
         }
     }
@@ -336,14 +336,16 @@ impl Subject {
         let spline = drive_spline(times, &phi, settings.drive_knot_s)
             .map_err(|e| LeanError::History(e.to_string()))?;
         let (t0, t1) = (times[0], times[times.len() - 1]);
+        // start in equilibrium at the pose the drive starts from
+        let phi0 = spline.eval(t0).0;
         let (x_body, _) = self.posture(
             prepared,
-            theta_deg[0],
+            phi0.to_degrees() + self.scan_angle_deg,
             solver,
             Some(&prepared.scan_state),
             observer,
         )?;
-        let x_lab = self.to_lab(&prepared.model, &x_body, phi[0]);
+        let x_lab = self.to_lab(&prepared.model, &x_body, phi0);
         let mut m = prepared.model.clone();
         m.gravity_m_s2 = [0.0, -G, 0.0];
         let motion = RigidBaseMotion::rotation(
