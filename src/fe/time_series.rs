@@ -87,10 +87,10 @@ impl CubicSpline {
     /// `(y, dy/dt, d2y/dt2)` at `t`.
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         let n = self.t.len();
-        if t <= self.t[0] {
+        if t < self.t[0] {
             return (self.y[0], 0.0, 0.0);
         }
-        if t >= self.t[n - 1] {
+        if t > self.t[n - 1] {
             return (self.y[n - 1], 0.0, 0.0);
         }
         let i = match self
@@ -98,7 +98,7 @@ impl CubicSpline {
             .binary_search_by(|p| p.partial_cmp(&t).unwrap_or(std::cmp::Ordering::Less))
         {
             Ok(i) => i.min(n - 2),
-            Err(i) => i - 1,
+            Err(i) => i.saturating_sub(1).min(n - 2),
         };
         let h = self.t[i + 1] - self.t[i];
         let a = (self.t[i + 1] - t) / h;
