@@ -158,8 +158,13 @@ pub fn simulate_walking(
         })
         .collect();
     let exp = trace.nipple.as_ref().map(|(_, p)| {
+        // the initial position: the mean of the first M frames (a single noisy frame would
+        // offset the whole measured curve)
+        let m = filter_window.clamp(1, p.len());
+        let origin: [f64; 3] =
+            std::array::from_fn(|k| p[..m].iter().map(|q| q[k]).sum::<f64>() / m as f64);
         let comp = |k: usize| -> Vec<f64> {
-            let raw: Vec<f64> = p.iter().map(|q| q[k] - p[0][k]).collect();
+            let raw: Vec<f64> = p.iter().map(|q| q[k] - origin[k]).collect();
             moving_average_centred(&raw, filter_window)
         };
         let (x, y, z) = (comp(0), comp(1), comp(2));
