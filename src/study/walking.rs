@@ -158,11 +158,7 @@ pub fn simulate_walking(
         })
         .collect();
     let exp = trace.nipple.as_ref().map(|(_, p)| {
-        // the initial position: the mean of the first M frames (a single noisy frame would
-        // offset the whole measured curve)
-        let m = filter_window.clamp(1, p.len());
-        let origin: [f64; 3] =
-            std::array::from_fn(|k| p[..m].iter().map(|q| q[k]).sum::<f64>() / m as f64);
+        let origin = p[0];
         let comp = |k: usize| -> Vec<f64> {
             let raw: Vec<f64> = p.iter().map(|q| q[k] - origin[k]).collect();
             moving_average_centred(&raw, filter_window)
@@ -170,12 +166,21 @@ pub fn simulate_walking(
         let (x, y, z) = (comp(0), comp(1), comp(2));
         (0..n).map(|i| [x[i], y[i], z[i]]).collect::<Vec<_>>()
     });
+    // The measured displacement's origin is one noisy frame (the marker's true initial
+    // position is unknown), so the comparison removes the mean offset between the curves
+    // before the RMSE: it measures the motion, not where the marker sat at frame 0.
     let rmse = exp.as_ref().map(|e| {
         let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<_>>();
+        let direction = |k: usize| {
+            let (ek, fk) = (col(e, k), col(&fem, k));
+            let offset = ek.iter().zip(&fk).map(|(a, b)| a - b).sum::<f64>() / n as f64;
+            let aligned: Vec<f64> = ek.iter().map(|a| a - offset).collect();
+            rmse_pct_of_range(&aligned, &fk)
+        };
         DirectionRmse {
-            x_pct: rmse_pct_of_range(&col(e, 0), &col(&fem, 0)),
-            y_pct: rmse_pct_of_range(&col(e, 1), &col(&fem, 1)),
-            z_pct: rmse_pct_of_range(&col(e, 2), &col(&fem, 2)),
+            x_pct: direction(0),
+            y_pct: direction(1),
+            z_pct: direction(2),
         }
     });
     Ok(WalkingReport {
