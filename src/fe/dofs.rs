@@ -118,6 +118,23 @@ impl DofMap {
         })
     }
 
+    /// Norms of the free part of a residual over all unknowns: (force over the displacement
+    /// equations, volumetric over the pressure equations).
+    pub fn free_norms(&self, r: &[f64]) -> (f64, f64) {
+        let mut f = 0.0;
+        let mut v = 0.0;
+        for (d, &q) in self.eq.iter().enumerate() {
+            if q != NONE {
+                if self.is_displacement_eq[q as usize] {
+                    f += r[d] * r[d];
+                } else {
+                    v += r[d] * r[d];
+                }
+            }
+        }
+        (f.sqrt(), v.sqrt())
+    }
+
     /// Global unknown of pressure number `q`.
     #[inline]
     pub fn pressure_dof(&self, q: usize) -> usize {

@@ -356,7 +356,7 @@ pub fn solve_dynamic(
         let zero = vec![0.0; n_dofs];
         let mut st = sys.initial_state();
         let _ = sys.evaluate(&zero, &mut st, 1.0, &mut residual, None);
-        free_norm(&dofs.eq, disp_eq, &residual).0
+        dofs.free_norms(&residual).0
     };
     let volume_ref = 1e-3 * mesh.volume() / (dofs.pressure_node.len().max(1) as f64).sqrt();
 
@@ -471,22 +471,6 @@ pub fn solve_dynamic(
     })
 }
 
-/// Norms of the free residual: (force, volumetric).
-fn free_norm(eq: &[u32], disp_eq: &[bool], r: &[f64]) -> (f64, f64) {
-    let mut f = 0.0;
-    let mut v = 0.0;
-    for (d, &q) in eq.iter().enumerate() {
-        if q != NONE {
-            if disp_eq[q as usize] {
-                f += r[d] * r[d];
-            } else {
-                v += r[d] * r[d];
-            }
-        }
-    }
-    (f.sqrt(), v.sqrt())
-}
-
 #[derive(Debug, thiserror::Error)]
 enum StepError {
     #[error("element {0} inverted")]
@@ -541,7 +525,6 @@ impl StepContext {
         let (x, v, a) = new;
         let dofs = &sys.dofs;
         let eq = dofs.eq.clone();
-        let disp_eq = dofs.is_displacement_eq.clone();
         let nn = sys.model.mesh.n_nodes();
         let nd = 3 * nn;
         let (beta, gamma) = (opts.beta, opts.gamma);
@@ -648,7 +631,7 @@ impl StepContext {
                     residual[i] += bk * kw[eq[i] as usize];
                 }
             }
-            let (f, vol) = free_norm(&eq, &disp_eq, residual);
+            let (f, vol) = sys.dofs.free_norms(residual);
             let inertia = (0..nd)
                 .filter(|&i| eq[i] != NONE)
                 .map(|i| ma[i] * ma[i])

@@ -330,18 +330,7 @@ struct Newton {
 impl Newton {
     /// Norms of the free residual: (force, volumetric).
     fn norms(&self, sys: &System, r: &[f64]) -> (f64, f64) {
-        let mut f = 0.0;
-        let mut v = 0.0;
-        for (d, &q) in sys.dofs.eq.iter().enumerate() {
-            if q != super::dofs::NONE {
-                if sys.dofs.is_displacement_eq[q as usize] {
-                    f += r[d] * r[d];
-                } else {
-                    v += r[d] * r[d];
-                }
-            }
-        }
-        (f.sqrt(), v.sqrt())
+        sys.dofs.free_norms(r)
     }
 
     fn eval_into_trial(

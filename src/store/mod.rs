@@ -527,7 +527,22 @@ impl Store {
         tenant: &str,
         id: &str,
     ) -> Result<Option<Vec<u8>>, StoreError> {
-        let r = sqlx::query("SELECT data FROM meshes WHERE tenant = ? AND id = ?")
+        self.data_of(
+            "SELECT data FROM meshes WHERE tenant = ? AND id = ?",
+            tenant,
+            id,
+        )
+        .await
+    }
+
+    /// The `data` column of one tenant's row (`sql` selects it by tenant and id).
+    async fn data_of(
+        &self,
+        sql: &'static str,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<Vec<u8>>, StoreError> {
+        let r = sqlx::query(sql)
             .bind(tenant)
             .bind(id)
             .fetch_optional(&self.pool)
@@ -566,15 +581,12 @@ impl Store {
         tenant: &str,
         id: &str,
     ) -> Result<Option<Vec<u8>>, StoreError> {
-        let r = sqlx::query("SELECT data FROM traces WHERE tenant = ? AND id = ?")
-            .bind(tenant)
-            .bind(id)
-            .fetch_optional(&self.pool)
-            .await?;
-        Ok(match r {
-            Some(r) => Some(r.try_get("data")?),
-            None => None,
-        })
+        self.data_of(
+            "SELECT data FROM traces WHERE tenant = ? AND id = ?",
+            tenant,
+            id,
+        )
+        .await
     }
 
     /// Info documents of a tenant's traces (one, or all newest first).
