@@ -481,7 +481,9 @@ async fn upload_meshes_and_run_a_job_on_one() {
         .await
         .unwrap();
     assert_eq!(r.status(), 422);
-    let r = client
+    // The server answers 413 before reading the whole body and closes that connection; a
+    // client of its own keeps the shared pool from reusing the closed connection.
+    let r = reqwest::Client::new()
         .post(format!("{base}/v1/meshes"))
         .body(vec![b' '; 5 << 20])
         .send()

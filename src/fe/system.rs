@@ -3,7 +3,8 @@
 
 use super::assembly::Assembler;
 use super::dofs::DofMap;
-use super::element::{mini::mini, tet10::tet10, tet4::tet4, ElementFailure, TetGeometry};
+use super::element::mini::{mini_linearized, BubbleState};
+use super::element::{tet10::tet10, tet4::tet4, ElementFailure, TetGeometry};
 use super::loads::{dead_traction, dead_traction6, follower_pressure, follower_pressure6};
 use super::model::{Formulation, Model};
 use super::units::body_force_mn_per_mm3;
@@ -45,12 +46,12 @@ pub struct System<'m> {
     traction_facets6: Vec<Vec<[usize; 6]>>,
 }
 
-/// Per-element state carried between evaluations (bubble displacements of the mixed
-/// element; their values are warm starts, the converged bubble is a function of the corner
-/// unknowns).
+/// Per-element state carried between evaluations: the bubble of each mixed element and the
+/// linearization of its equation at the last evaluation (static condensation inside the
+/// global Newton iteration; see [`mini_linearized`]).
 #[derive(Debug, Clone)]
 pub struct ElementState {
-    pub bubbles: Vec<Vector3<f64>>,
+    pub bubbles: Vec<BubbleState>,
 }
 
 impl<'m> System<'m> {
@@ -164,7 +165,7 @@ impl<'m> System<'m> {
             Formulation::Mini => self.model.mesh.n_tets(),
         };
         ElementState {
-            bubbles: vec![Vector3::zeros(); n],
+            bubbles: vec![BubbleState::default(); n],
         }
     }
 
@@ -235,7 +236,7 @@ impl<'m> System<'m> {
                         let u = tet.map(disp);
                         let p = tp[e].map(|q| x[dofs.pressure_dof(q)]);
                         let r = mesh.tet_region[e];
-                        mini(&geometry[e], &u, &p, b, &model.materials[r], &body[r], out)
+                        mini_linearized(&geometry[e], &u, &p, b, &model.materials[r], &body[r], out)
                     },
                     residual,
                     values.as_deref_mut(),

@@ -9,6 +9,14 @@
 //! local Newton solve (warm-started from its last value), and the condensed tangent
 //! `K* = K_aa - K_ab K_bb^-1 K_ba` is the exact derivative of the condensed residual, so the
 //! global problem is a function of the corner unknowns alone.
+//!
+//! The global solvers use [`mini_linearized`] instead: the bubble is an element-local unknown
+//! of the full `(a, b)` Newton iteration, eliminated by static condensation. Each evaluation
+//! first moves the bubble by the increment that the last linearization implies for the change
+//! of the corner unknowns, `db = -K_bb^-1 (r_b + K_ba da)` (the bubble row of the full Newton
+//! system), then evaluates once and condenses with `r* = r_a - K_ab K_bb^-1 r_b`. That is
+//! Newton's method on the uncondensed system, so it converges as fast, while each element
+//! costs one evaluation instead of the two or three of a local solve to round-off.
 
 use super::kinematics::{geometric_factor, strain_displacement};
 use super::mixed_point::mixed_point;
@@ -186,6 +194,86 @@ pub fn mini(
     } else {
         Err(ElementFailure::Condensation)
     }
+}
+
+/// The bubble of one element and the linearization of its equation at the last evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct BubbleState {
+    /// Bubble displacement, mm.
+    pub bubble: Vector3<f64>,
+    /// Corner unknowns at the last evaluation.
+    corners: SVector<f64, 16>,
+    /// `K_bb^-1 r_b` at the last evaluation.
+    kinv_rb: Vector3<f64>,
+    /// `K_bb^-1 K_ba` at the last evaluation.
+    kinv_kba: SMatrix<f64, 3, 16>,
+    /// False until the first evaluation (and after a failed one).
+    linearized: bool,
+}
+
+impl Default for BubbleState {
+    fn default() -> Self {
+        Self {
+            bubble: Vector3::zeros(),
+            corners: SVector::zeros(),
+            kinv_rb: Vector3::zeros(),
+            kinv_kba: SMatrix::zeros(),
+            linearized: false,
+        }
+    }
+}
+
+fn corner_vector(u: &[Vector3<f64>; 4], p: &[f64; 4]) -> SVector<f64, 16> {
+    SVector::from_fn(|i, _| {
+        if i % 4 == 3 {
+            p[i / 4]
+        } else {
+            u[i / 4][i % 4]
+        }
+    })
+}
+
+/// The condensed element for the global Newton iteration: the bubble follows the linearized
+/// update of the last evaluation and is evaluated once (see the module docs). The first
+/// evaluation, and any evaluation at which the predicted bubble fails (an inverted quadrature
+/// point), falls back to the local solve of [`mini`].
+pub fn mini_linearized(
+    geom: &TetGeometry,
+    u: &[Vector3<f64>; 4],
+    p: &[f64; 4],
+    state: &mut BubbleState,
+    material: &Material,
+    body_force: &Vector3<f64>,
+    out: &mut ElementOutput<NDOF>,
+) -> Result<(), ElementFailure> {
+    let corners = corner_vector(u, p);
+    let mut evaluated = None;
+    if state.linearized {
+        let da = corners - state.corners;
+        let predicted = state.bubble - state.kinv_rb - state.kinv_kba * da;
+        if let Ok(e) = uncondensed(geom, u, p, &predicted, material, body_force) {
+            if let Some(kinv) = e.k_bb.try_inverse() {
+                state.bubble = predicted;
+                evaluated = Some((e, kinv));
+            }
+        }
+    }
+    let (e, kinv) = match evaluated {
+        Some(ek) => ek,
+        None => {
+            state.linearized = false;
+            mini(geom, u, p, &mut state.bubble, material, body_force, out)?;
+            let e = uncondensed(geom, u, p, &state.bubble, material, body_force)?;
+            let kinv = e.k_bb.try_inverse().ok_or(ElementFailure::Condensation)?;
+            (e, kinv)
+        }
+    };
+    condense(&e, &kinv, out);
+    state.corners = corners;
+    state.kinv_rb = kinv * e.r_b;
+    state.kinv_kba = kinv * e.k_ab.transpose();
+    state.linearized = true;
+    Ok(())
 }
 
 #[inline]

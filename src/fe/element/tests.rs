@@ -277,3 +277,53 @@ fn tet10_shape_functions_partition_unity_and_reproduce_quadratics() {
     let gs: Vector3<f64> = grad.iter().sum();
     assert!(gs.norm() < 1e-13);
 }
+
+/// The linearized bubble update is Newton's method on the uncondensed element: after a change
+/// `da` of the corner unknowns the predicted bubble is off by O(|da|^2), and the condensed
+/// residual, stationary in the bubble, by O(|da|^4) (halving `da` divides the gap by 16);
+/// repeated evaluations at the same corners converge to the exact condensed element.
+#[test]
+fn mini_linearized_bubble_is_newton_on_the_uncondensed_element() {
+    use super::mini::{mini_linearized, BubbleState};
+    let g = geometry();
+    for m in materials() {
+        let u0 = displacements();
+        let p0 = [0.05, -0.02, 0.11, 0.07];
+        let gap = |scale: f64| {
+            let mut st = BubbleState::default();
+            let mut o = ElementOutput::<16>::zeros();
+            mini_linearized(&g, &u0, &p0, &mut st, &m, &BODY, &mut o).unwrap();
+            let mut u = u0;
+            u[1] += Vector3::new(0.3, -0.2, 0.25) * scale;
+            u[3] += Vector3::new(-0.1, 0.15, 0.2) * scale;
+            let p = p0.map(|v| v + 0.02 * scale);
+            let mut exact = ElementOutput::<16>::zeros();
+            let mut b = Vector3::zeros();
+            mini(&g, &u, &p, &mut b, &m, &BODY, &mut exact).unwrap();
+            mini_linearized(&g, &u, &p, &mut st, &m, &BODY, &mut o).unwrap();
+            let first = (o.residual - exact.residual).norm();
+            for _ in 0..4 {
+                mini_linearized(&g, &u, &p, &mut st, &m, &BODY, &mut o).unwrap();
+            }
+            let last = (o.residual - exact.residual).norm();
+            let kgap = (o.tangent - exact.tangent).abs().max();
+            (
+                first,
+                last,
+                kgap,
+                exact.residual.norm(),
+                exact.tangent.abs().max(),
+            )
+        };
+        let (g1, l1, k1, rs, ks) = gap(1.0);
+        let (g2, _, _, _, _) = gap(0.5);
+        assert!(g1 > 1e-13 * rs, "the first evaluation is not exact: {g1}");
+        let order = (g1 / g2).log2();
+        assert!(order > 3.5, "fourth order in da: exponent {order}");
+        assert!(
+            l1 < 1e-10 * rs,
+            "converged to the exact residual: {l1} vs {rs}"
+        );
+        assert!(k1 < 1e-9 * ks, "converged to the exact tangent: {k1}");
+    }
+}
