@@ -137,7 +137,7 @@ paths:
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/curves/{name}:
     get:
-      summary: A named curve of the result (static - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves), JSON columns or CSV
+      summary: A named curve of the result (static - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves, trajectories), JSON columns or CSV
       parameters:
         - {$ref: "#/components/parameters/id"}
         - {name: name, in: path, required: true, schema: {type: string}}

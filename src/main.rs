@@ -69,10 +69,33 @@ enum Command {
         #[arg(long)]
         cells: Option<usize>,
     },
-    /// Inspect or convert meshes (.json, .msh, .vtu, .vtk, .inp).
+    /// Inspect, convert or compare meshes (.json, .msh, .vtu, .vtk, .inp; NiftySim .xml read).
     Mesh {
         #[command(subcommand)]
         command: MeshCommand,
+    },
+    /// Turn another solver's model into a mammasim experiment definition.
+    Import {
+        #[command(subcommand)]
+        command: ImportCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum ImportCommand {
+    /// A NiftySim XML model (nodes, tets, NH materials, fixed DOFs, gravity, contact plates)
+    /// as a `static` experiment with rigid plates.
+    Niftysim {
+        model: PathBuf,
+        #[arg(long, short = 'o', default_value = "niftysim_compression.json")]
+        out: PathBuf,
+        /// The mesh path to write into the spec (relative to the spec's folder); default: the
+        /// model file's absolute path.
+        #[arg(long)]
+        mesh_path: Option<String>,
+        /// Initial load increments (adaptive afterwards).
+        #[arg(long, default_value_t = 20)]
+        steps: usize,
     },
 }
 
@@ -87,6 +110,100 @@ enum MeshCommand {
     },
     /// Convert between formats (chosen by the extensions).
     Convert { input: PathBuf, output: PathBuf },
+    /// RMS and largest nodal distance between a result (a `deformed.vtu` with its
+    /// `displacement` point array, or any mesh) and a reference mesh with the same nodes.
+    Compare {
+        result: PathBuf,
+        reference: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Node positions of a mesh file, displaced by its `displacement` point array if it has one.
+fn current_positions(path: &Path) -> Result<Vec<[f64; 3]>> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if ext == "vtu" || ext == "vtk" {
+        let v = mammasim::io::vtk::read_vtk_file(path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let mut nodes = v.mesh.nodes.clone();
+        if let Some((_, 3, u)) = v
+            .point_data
+            .iter()
+            .find(|(n, c, _)| n == "displacement" && *c == 3)
+        {
+            for (i, p) in nodes.iter_mut().enumerate() {
+                for (k, pk) in p.iter_mut().enumerate() {
+                    *pk += u.get(3 * i + k).copied().unwrap_or(0.0);
+                }
+            }
+        }
+        return Ok(nodes);
+    }
+    Ok(read_mesh_file(path)
+        .with_context(|| format!("reading {}", path.display()))?
+        .nodes)
+}
+
+fn mesh_compare(result: &Path, reference: &Path, json: bool) -> Result<()> {
+    let a = current_positions(result)?;
+    let b = current_positions(reference)?;
+    if a.len() != b.len() {
+        bail!(
+            "{} has {} nodes, {} has {}: not the same mesh",
+            result.display(),
+            a.len(),
+            reference.display(),
+            b.len()
+        );
+    }
+    let d = mammasim::study::compression::nodal_distance(&a, &b);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&d)?);
+    } else {
+        println!(
+            "{} nodes: RMS distance {:.3} mm, largest {:.3} mm at node {} ({:?})",
+            a.len(),
+            d.rms_mm,
+            d.max_mm,
+            d.max_node,
+            b[d.max_node]
+        );
+    }
+    Ok(())
+}
+
+fn import_niftysim(
+    model: &Path,
+    out: &Path,
+    mesh_path: Option<String>,
+    steps: usize,
+) -> Result<()> {
+    let m = mammasim::io::niftysim::read_niftysim_file(model)?;
+    let mesh_path = match mesh_path {
+        Some(p) => p,
+        None => std::fs::canonicalize(model)
+            .with_context(|| format!("resolving {}", model.display()))?
+            .display()
+            .to_string(),
+    };
+    let spec = mammasim::jobs::niftysim_import::static_spec_from_niftysim(&m, &mesh_path, steps)?;
+    let job = JobSpec::Static(spec);
+    std::fs::write(out, serde_json::to_string_pretty(&job)? + "\n")
+        .with_context(|| format!("writing {}", out.display()))?;
+    println!(
+        "wrote {}: {} nodes, {} tets, {} materials, {} plates",
+        out.display(),
+        m.nodes.len(),
+        m.tets.len(),
+        m.element_sets.len(),
+        m.plates.len()
+    );
+    Ok(())
 }
 
 fn mesh_info(file: &Path, json: bool) -> Result<()> {
@@ -352,6 +469,11 @@ async fn shutdown_signal() {
 fn mesh_command(command: MeshCommand) -> Result<()> {
     match command {
         MeshCommand::Info { file, json } => mesh_info(&file, json),
+        MeshCommand::Compare {
+            result,
+            reference,
+            json,
+        } => mesh_compare(&result, &reference, json),
         MeshCommand::Convert { input, output } => {
             let mesh =
                 read_mesh_file(&input).with_context(|| format!("reading {}", input.display()))?;
@@ -415,6 +537,17 @@ fn main() -> Result<()> {
         Command::Mesh { command } => {
             init_logging(false);
             mesh_command(command)
+        }
+        Command::Import { command } => {
+            init_logging(false);
+            match command {
+                ImportCommand::Niftysim {
+                    model,
+                    out,
+                    mesh_path,
+                    steps,
+                } => import_niftysim(&model, &out, mesh_path, steps),
+            }
         }
         Command::Phantom {
             out,

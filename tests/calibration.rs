@@ -4,24 +4,31 @@
 //! a walking twin.
 
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin};
-use mammasim::fe::mesh::generate::TorsoPhantom;
+use mammasim::fe::mesh::generate::{twin_breasts_on_slab, BreastOnSlab, TorsoPhantom};
 use mammasim::fe::solver::Silent;
 use mammasim::fe::{Formulation, StaticOptions};
-use mammasim::study::calibrate::{calibrate, CalibrationSettings};
+use mammasim::study::calibrate::{alpha_uncertainty, calibrate, CalibrationSettings};
 use mammasim::study::lean::{DynamicsSettings, Subject};
 use mammasim::study::trace_processing::process_lean;
+use mammasim::study::trace_processing::LeanMarkers;
 use mammasim::study::twin::{synthetic_lean, Gaussian, LeanProfile, TorsoMarkers};
+use mammasim::study::uncertainty::Objective;
 use mammasim::study::unloaded::{UnloadMethod, UnloadOptions};
 use mammasim::study::walking::{simulate_walking, WalkingTrace};
 
-/// Seed 000 Table 1: the breast's initial Mooney–Rivlin set and the soft-tissue layer.
 fn subject() -> Subject {
-    let mesh = TorsoPhantom {
-        edge_mm: 40.0,
-        ..Default::default()
-    }
-    .coarse_mesh(4)
-    .unwrap();
+    subject_on(
+        TorsoPhantom {
+            edge_mm: 40.0,
+            ..Default::default()
+        }
+        .coarse_mesh(4)
+        .unwrap(),
+    )
+}
+
+/// Seed 000 Table 1: the breast's initial Mooney–Rivlin set and the soft-tissue layer.
+fn subject_on(mesh: mammasim::fe::mesh::Mesh) -> Subject {
     let mr = MooneyRivlin {
         c10: 0.3,
         c01: 0.31,
@@ -298,4 +305,176 @@ fn walking_twin_per_direction_rmse() {
         "the ex-vivo (stiffer) breast is not worse: {w:?} vs {r:?}"
     );
     assert_eq!(right.nipple_fem_displacement_mm.len(), 201);
+}
+
+/// The twin's settings for the uncertainty tests: the refinement interval given (so the static
+/// stage is skipped), a 40 ms step.
+fn refinement_settings() -> CalibrationSettings {
+    CalibrationSettings {
+        refinement_interval: Some([6.25, 8.25]),
+        dynamics: DynamicsSettings {
+            dt_s: 0.04,
+            drive_knot_s: 0.25,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+/// The noise-free twin trace at alpha* = 7.25 (standing at 1.5 degrees, 45-degree lean in 3 s).
+fn clean_twin(s: &Subject, settings: &CalibrationSettings) -> (Vec<f64>, LeanMarkers) {
+    let profile = LeanProfile {
+        theta_start_deg: 1.5,
+        ..Default::default()
+    };
+    let t = synthetic_lean(
+        s,
+        &torso_markers(s),
+        7.25,
+        &profile,
+        0.0,
+        0,
+        &settings.unload,
+        &settings.dynamics,
+        &solver(),
+        &Silent,
+    )
+    .unwrap();
+    (t.times, t.markers)
+}
+
+/// One noise realisation (0.5 mm per marker coordinate and frame) of the clean trace.
+fn noisy(markers: &LeanMarkers, seed: u64) -> LeanMarkers {
+    let mut g = Gaussian::new(seed);
+    let mut add = |track: &[Option<[f64; 3]>]| -> Vec<Option<[f64; 3]>> {
+        track
+            .iter()
+            .map(|p| p.map(|p| std::array::from_fn(|k| p[k] + 0.5 * g.sample())))
+            .collect()
+    };
+    LeanMarkers {
+        lpsis: add(&markers.lpsis),
+        rpsis: add(&markers.rpsis),
+        t7: add(&markers.t7),
+        nipple_left: add(&markers.nipple_left),
+        nipple_right: add(&markers.nipple_right),
+    }
+}
+
+/// Issue 7 on the coarse twin: the calibration reports the noise it sees, a bootstrap interval
+/// per objective, and the 3D-trajectory interval is narrower than the nipple-distance one.
+/// Coverage: 20 further independent noise draws of the same lean, each re-assessed by the
+/// same code on the first draw's simulations (the drive's own noise changes the simulated
+/// curves far less than the nipple noise changes the measured ones); the 95% interval must
+/// contain alpha* = 7.25 in at least 18 of the 20 under each objective.
+#[test]
+fn alpha_interval_of_the_twin_and_its_coverage() {
+    let s = subject();
+    let settings = refinement_settings();
+    let (times, clean) = clean_twin(&s, &settings);
+    let lean = process_lean(&times, &noisy(&clean, 2026), settings.filter_window).unwrap();
+    let report = calibrate(&s, &lean, &settings, &solver(), &Silent).unwrap();
+    println!(
+        "noise: sigma {:.3} mm (second differences), standing {:?} mm",
+        report.noise.sigma_mm, report.noise.standing_sigma_mm
+    );
+    assert!((report.noise.sigma_mm - 0.5).abs() < 0.05);
+    assert!(report.gssm_steps.is_empty(), "static stage skipped");
+    println!(
+        "drive noise: {} re-driven simulations, RMS change dL % / trajectories mm {:?} ({:.1} s)",
+        report.drive_effects.len(),
+        report.drive_effect_rms,
+        report.timings.drive_noise_s
+    );
+    assert_eq!(report.drive_effects.len(), 4);
+    for e in &report.refinement {
+        println!(
+            "  alpha {:.2}: Eq.19 {:.4}%  trajectories {:.4} mm  ({:.1} s)",
+            e.alpha, e.rmse.eq19_pct, e.trajectory_rms_mm, e.wall_s
+        );
+    }
+    let by = |o: Objective| {
+        report
+            .uncertainty_by_objective
+            .iter()
+            .find(|u| u.objective == o)
+            .unwrap()
+            .clone()
+    };
+    let (dl, tr) = (by(Objective::NippleDistance), by(Objective::Trajectories));
+    for u in [&dl, &tr] {
+        println!(
+            "{:?}: alpha_hat {:.3}, 95% [{:.3}, {:.3}] (width {:.3}), std {:.3}, sensitivity {:.4} {}/alpha, curve noise {:.4} {}, floor {:.4}, identifiable {} {:?}",
+            u.objective, u.alpha_hat, u.interval[0], u.interval[1], u.interval[1] - u.interval[0],
+            u.std, u.sensitivity_per_alpha, u.unit, u.curve_noise, u.unit, u.objective_noise_floor,
+            u.identifiable, u.reason
+        );
+    }
+    assert_eq!(report.identifiable, Some(dl.identifiable));
+    let width = |u: &mammasim::study::uncertainty::Uncertainty| u.interval[1] - u.interval[0];
+    assert!(
+        width(&tr) < width(&dl),
+        "trajectories {} vs nipple distance {}",
+        width(&tr),
+        width(&dl)
+    );
+    let mut covered = [0usize; 2];
+    let draws = 20;
+    for d in 0..draws {
+        let lean_d = process_lean(&times, &noisy(&clean, 100 + d), settings.filter_window).unwrap();
+        let (_, us) = alpha_uncertainty(
+            &lean_d,
+            &settings,
+            &report.refinement,
+            &report.drive_effects,
+        )
+        .unwrap();
+        for (i, o) in Objective::ALL.iter().enumerate() {
+            let u = us.iter().find(|u| u.objective == *o).unwrap();
+            if u.interval[0] <= 7.25 && 7.25 <= u.interval[1] {
+                covered[i] += 1;
+            }
+            println!(
+                "  draw {d} {:?}: alpha_hat {:.3} [{:.3}, {:.3}]",
+                o, u.alpha_hat, u.interval[0], u.interval[1]
+            );
+        }
+    }
+    println!(
+        "coverage of alpha* = 7.25 over {draws} draws: nipple distance {}, trajectories {}",
+        covered[0], covered[1]
+    );
+    assert!(covered[0] >= 18 && covered[1] >= 18, "{covered:?}");
+}
+
+/// A symmetric phantom whose breasts point straight forward (two domes on a flat slab): a
+/// forward lean barely changes the nipple distance, so the calibration on it must say that
+/// alpha is not identifiable from it.
+#[test]
+fn forward_pointing_phantom_is_not_identifiable_from_nipple_distance() {
+    let s = subject_on(twin_breasts_on_slab(&BreastOnSlab {
+        n: 8,
+        n_breast: 4,
+        ..Default::default()
+    }));
+    let settings = refinement_settings();
+    let (times, clean) = clean_twin(&s, &settings);
+    let lean = process_lean(&times, &noisy(&clean, 7), settings.filter_window).unwrap();
+    let report = calibrate(&s, &lean, &settings, &solver(), &Silent).unwrap();
+    for u in &report.uncertainty_by_objective {
+        println!(
+            "{:?}: alpha_hat {:.3}, 95% [{:.3}, {:.3}], sensitivity {:.5} {}/alpha vs curve noise {:.4}, identifiable {} {:?}",
+            u.objective, u.alpha_hat, u.interval[0], u.interval[1], u.sensitivity_per_alpha, u.unit,
+            u.curve_noise, u.identifiable, u.reason
+        );
+    }
+    println!(
+        "dL_exp at the end of the lean: {:.3}%",
+        report.experiment.dl_exp_static_pct
+    );
+    assert_eq!(report.identifiable, Some(false));
+    assert!(report
+        .warnings
+        .iter()
+        .any(|w| w.contains("not identifiable")));
 }

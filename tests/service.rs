@@ -881,3 +881,88 @@ async fn a_dynamic_lean_job_on_an_uploaded_trace() {
     assert_eq!(curve["dl_fem_pct"], result["dl_fem_pct"]);
     running.stop().await;
 }
+
+/// A `calibrate` job through the service: out-of-range uncertainty settings are a 422 naming
+/// the field; the result says how well alpha is known (noise, interval per objective,
+/// `identifiable`) and serves the body-frame trajectories as a curve.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_calibrate_job_reports_how_well_alpha_is_known() {
+    let (running, base, _dir) = server(8 << 20).await;
+    let client = reqwest::Client::new();
+    let materials = json!({
+        "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
+                   "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
+        "chestwall": {"model": "mooney_rivlin", "c10_kpa": 5.0, "c01_kpa": 5.0, "nu": 0.495}});
+    let mut spec = json!({"kind": "calibrate",
+        "subject": {"mesh": "phantom_coarse", "materials": materials},
+        "trace": {"synthetic": {"alpha": 7.25, "noise_mm": 0.5, "seed": 3}},
+        "settings": {"refinement_interval": [6.75, 7.75], "refinement_step": 0.5,
+                     "objective": "trajectories",
+                     "unload": {"method": "inverse_gravity"},
+                     "dynamics": {"dt_s": 0.05, "drive_knot_s": 0.25},
+                     "uncertainty": {"draws": 40, "drive_draws": 1, "confidence": 1.5}}});
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/settings/uncertainty/confidence", "{p}");
+    spec["settings"]["uncertainty"]["confidence"] = json!(0.9);
+    let r = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    wait_status(
+        &client,
+        &format!("{base}{location}"),
+        "succeeded",
+        Duration::from_secs(600),
+    )
+    .await;
+    let result: Value = client
+        .get(format!("{base}{location}/result"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(result["objective"], "trajectories");
+    assert_eq!(result["refinement"].as_array().unwrap().len(), 3);
+    let sigma = result["noise"]["sigma_mm"].as_f64().unwrap();
+    assert!((sigma - 0.5).abs() < 0.05, "{sigma}");
+    let u = &result["uncertainty"];
+    assert_eq!(u["objective"], "trajectories");
+    assert_eq!(u["confidence"], 0.9);
+    let (lo, hi) = (
+        u["interval"][0].as_f64().unwrap(),
+        u["interval"][1].as_f64().unwrap(),
+    );
+    assert!(6.75 <= lo && lo <= hi && hi <= 7.75, "{u}");
+    assert_eq!(result["identifiable"], u["identifiable"]);
+    assert_eq!(
+        result["uncertainty_by_objective"].as_array().unwrap().len(),
+        2
+    );
+    let curve = client
+        .get(format!("{base}{location}/curves/trajectories?format=csv"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(
+        curve.starts_with("t_s,exp_left_x_mm"),
+        "{}",
+        &curve[..80.min(curve.len())]
+    );
+    running.stop().await;
+}

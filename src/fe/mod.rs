@@ -2,9 +2,11 @@
 //! synchronous: no I/O, no async, no database.
 
 pub mod assembly;
+pub mod contact;
 pub mod dofs;
 pub mod dynamics;
 pub mod element;
+pub mod embedding;
 pub mod linear;
 pub mod load_curve;
 pub mod loads;
@@ -21,5 +23,5 @@ pub mod tensor;
 pub mod time_series;
 pub mod units;
 
-pub use model::{Constraint, Formulation, Model, Pressure, Traction};
+pub use model::{Constraint, Formulation, Model, Pressure, RigidPlate, Traction};
 pub use solver::{solve_static, StaticOptions, StaticSolution};

@@ -1,6 +1,7 @@
 //! The boundary-value problem handed to the solver: a validated mesh, one material per
 //! region, the element formulation, constraints and loads.
 
+pub use super::contact::RigidPlate;
 use super::load_curve::LoadCurve;
 use super::material::Material;
 use super::mesh::Mesh;
@@ -71,6 +72,8 @@ pub struct Model {
     pub constraints: Vec<Constraint>,
     pub pressures: Vec<Pressure>,
     pub tractions: Vec<Traction>,
+    /// Frictionless rigid plates acting on their slave (vertex) nodes by penalty.
+    pub plates: Vec<RigidPlate>,
 }
 
 impl Model {
@@ -84,6 +87,7 @@ impl Model {
             constraints: Vec::new(),
             pressures: Vec::new(),
             tractions: Vec::new(),
+            plates: Vec::new(),
         }
     }
 

@@ -186,6 +186,37 @@ impl<'m> System<'m> {
         out
     }
 
+    /// Adds the penalty response of every rigid plate at its slave (vertex) nodes; returns
+    /// the penalty energy.
+    fn plate_contact(
+        &self,
+        x: &[f64],
+        t: f64,
+        residual: &mut [f64],
+        mut values: Option<&mut [f64]>,
+    ) -> f64 {
+        let mut energy = 0.0;
+        let nodes = &self.model.mesh.nodes;
+        for plate in &self.model.plates {
+            for &n in &plate.nodes {
+                let Some(x0) = nodes.get(n) else { continue };
+                let cur =
+                    Vector3::new(x0[0] + x[3 * n], x0[1] + x[3 * n + 1], x0[2] + x[3 * n + 2]);
+                if let Some(c) = plate.node_response(&cur, t) {
+                    energy += c.energy;
+                    for i in 0..3 {
+                        residual[3 * n + i] += c.residual[i];
+                    }
+                    if let Some(v) = values.as_deref_mut() {
+                        let g = [3 * n, 3 * n + 1, 3 * n + 2];
+                        self.assembler.add_block(&self.dofs, &g, &c.tangent, v);
+                    }
+                }
+            }
+        }
+        energy
+    }
+
     /// True when the tangent is symmetric (no follower pressure).
     pub fn is_symmetric(&self) -> bool {
         self.model.pressures.is_empty()
@@ -262,6 +293,7 @@ impl<'m> System<'m> {
                 )?
             }
         };
+        energy += self.plate_contact(x, t, residual, values.as_deref_mut());
         if self.dofs.quadratic.is_some() {
             let pos = &self.positions;
             for (load, facets) in model.pressures.iter().zip(&self.pressure_facets6) {

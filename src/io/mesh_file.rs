@@ -1,12 +1,13 @@
 //! Reading and writing a volume mesh by file extension: `.json` (native), `.msh` (Gmsh),
-//! `.vtu` / `.vtk` (VTK), `.inp` (Abaqus).
+//! `.vtu` / `.vtk` (VTK), `.inp` (Abaqus); `.xml` (a NiftySim model, read only: its nodes,
+//! tets, element sets as regions and constraint/plate node sets).
 
 use crate::fe::mesh::Mesh;
 use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
 pub enum MeshFileError {
-    #[error("{0}: unknown mesh format (use .json, .msh, .vtu, .vtk or .inp)")]
+    #[error("{0}: unknown mesh format (use .json, .msh, .vtu, .vtk, .inp or a NiftySim .xml)")]
     UnknownFormat(String),
     #[error(transparent)]
     Json(#[from] super::json_mesh::JsonMeshError),
@@ -16,6 +17,8 @@ pub enum MeshFileError {
     Vtk(#[from] super::vtk::VtkError),
     #[error(transparent)]
     Abaqus(#[from] super::abaqus::InpError),
+    #[error(transparent)]
+    NiftySim(#[from] super::niftysim::NiftySimError),
     #[error("{path}: {source}")]
     Io {
         path: String,
@@ -37,6 +40,7 @@ pub fn read_mesh_file(path: &Path) -> Result<Mesh, MeshFileError> {
         "msh" => Ok(super::gmsh::read_msh_file(path)?),
         "vtu" | "vtk" => Ok(super::vtk::read_vtk_file(path)?.mesh),
         "inp" => Ok(super::abaqus::read_inp_file(path)?),
+        "xml" => Ok(super::niftysim::read_niftysim_file(path)?.to_mesh()?),
         _ => Err(MeshFileError::UnknownFormat(path.display().to_string())),
     }
 }

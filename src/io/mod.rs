@@ -6,6 +6,7 @@ pub mod curves;
 pub mod gmsh;
 pub mod json_mesh;
 pub mod mesh_file;
+pub mod niftysim;
 pub mod surface;
 pub mod trace;
 pub mod vtk;

@@ -1446,12 +1446,14 @@ mod legacy {
 // XML .vtu
 // ---------------------------------------------------------------------------------------------
 
-mod xml {
+/// The small XML parser (elements, attributes, text; no DTD), shared with
+/// [`crate::io::niftysim`].
+pub(crate) mod xml {
     use super::*;
 
     /// An element: name, attributes (entities decoded), children (arena ids), text ranges.
     #[derive(Debug)]
-    pub(super) struct Elem {
+    pub(crate) struct Elem {
         pub name: String,
         pub attrs: Vec<(String, String)>,
         pub children: Vec<usize>,
@@ -1471,7 +1473,7 @@ mod xml {
 
     /// A parsed document: the arena (index 0 is the root element when present) and, when an
     /// `<AppendedData>` element was found, its encoding attribute and the offset just after `_`.
-    pub(super) struct Doc {
+    pub(crate) struct Doc {
         pub elems: Vec<Elem>,
         pub roots: Vec<usize>,
         pub appended: Option<(String, usize, usize)>,
@@ -1550,7 +1552,7 @@ mod xml {
         c.is_ascii_alphanumeric() || matches!(c, b'_' | b':' | b'-' | b'.') || c >= 0x80
     }
 
-    pub(super) fn parse(b: &[u8]) -> Result<Doc, VtkErrorKind> {
+    pub(crate) fn parse(b: &[u8]) -> Result<Doc, VtkErrorKind> {
         let mut elems: Vec<Elem> = Vec::new();
         let mut roots = Vec::new();
         let mut stack: Vec<usize> = Vec::new();

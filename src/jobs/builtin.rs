@@ -1,12 +1,19 @@
 //! Built-in subjects a job may name instead of a mesh: `"phantom"` (the torso with two breasts
 //! of issue 3, 80C, ptosis 0.3, 20 mm edges), `"phantom_coarse"` (the same body at 40 mm with
 //! 4 cells per breast-patch side, 2 880 tets: for quick trials and twin experiments) and
-//! `"breast_on_slab"` (the one-breast test body of the FE verification tests).
+//! `"breast_on_slab"` (the one-breast test body of the FE verification tests) and
+//! `"twin_breasts_on_slab"` (two forward-pointing breasts on a flat slab, 5 376 tets: the body on
+//! which a lean cannot identify the material from nipple distance).
 
-use crate::fe::mesh::generate::{breast_on_slab, TorsoPhantom};
+use crate::fe::mesh::generate::{breast_on_slab, twin_breasts_on_slab, BreastOnSlab, TorsoPhantom};
 use crate::fe::mesh::Mesh;
 
-pub const NAMES: [&str; 3] = ["phantom", "phantom_coarse", "breast_on_slab"];
+pub const NAMES: [&str; 4] = [
+    "phantom",
+    "phantom_coarse",
+    "breast_on_slab",
+    "twin_breasts_on_slab",
+];
 
 /// The built-in mesh of that name.
 pub fn builtin_mesh(name: &str) -> Option<Mesh> {
@@ -19,6 +26,11 @@ pub fn builtin_mesh(name: &str) -> Option<Mesh> {
         .coarse_mesh(4)
         .ok(),
         "breast_on_slab" => Some(breast_on_slab(&Default::default())),
+        "twin_breasts_on_slab" => Some(twin_breasts_on_slab(&BreastOnSlab {
+            n: 8,
+            n_breast: 4,
+            ..Default::default()
+        })),
         _ => None,
     }
 }

@@ -13,6 +13,7 @@ use crate::study::calibrate::{calibrate, CalibrationError};
 use crate::study::lean::{LeanError, Subject};
 use crate::study::trace_processing::{nipple_distance_change_pct, process_lean};
 use crate::study::twin::{synthetic_lean, TorsoMarkers};
+use crate::study::uncertainty::Objective;
 use crate::study::unloaded::UnloadError;
 use crate::study::walking::simulate_walking;
 use std::collections::BTreeMap;
@@ -285,6 +286,7 @@ fn lean_motion(
             "newton_iterations": h.newton_iterations,
             "factorizations": h.factorizations,
             "solve_s": h.wall_s,
+            "timings": h.timings,
         }),
         csv,
     ))
@@ -325,6 +327,24 @@ pub fn run_calibrate(
         .iter()
         .map(|e| e.rmse.root_mean_square_pct)
         .collect();
+    let traj: Vec<f64> = report
+        .refinement
+        .iter()
+        .map(|e| e.trajectory_rms_mm)
+        .collect();
+    // the noise floor of each objective: what an exact model scores against noisy data
+    let floor = |o: Objective| -> Vec<f64> {
+        let v = report
+            .uncertainty_by_objective
+            .iter()
+            .find(|u| u.objective == o)
+            .map_or(f64::NAN, |u| u.objective_noise_floor);
+        vec![v; alphas.len()]
+    };
+    let (f_dl, f_tr) = (
+        floor(Objective::NippleDistance),
+        floor(Objective::Trajectories),
+    );
     blobs.push((
         "rmse.csv",
         "text/csv",
@@ -332,6 +352,9 @@ pub fn run_calibrate(
             ("alpha", &alphas),
             ("rmse_eq19_pct", &eq19),
             ("rmse_rms_pct", &rms),
+            ("eq19_noise_floor_pct", &f_dl),
+            ("trajectory_rms_mm", &traj),
+            ("trajectory_noise_floor_mm", &f_tr),
         ])
         .into_bytes(),
     ));
@@ -352,6 +375,37 @@ pub fn run_calibrate(
         "text/csv",
         write_curves_csv(&cols).into_bytes(),
     ));
+    // Body-frame nipple trajectories: measured and at the best alpha.
+    if let Some(best) = report
+        .refinement
+        .iter()
+        .find(|e| (e.alpha - report.best_alpha).abs() < 1e-12)
+    {
+        const AXES: [&str; 6] = [
+            "left_x", "left_y", "left_z", "right_x", "right_y", "right_z",
+        ];
+        let col = |rows: &[[f64; 6]], k: usize| -> Vec<f64> { rows.iter().map(|r| r[k]).collect() };
+        let mut data: Vec<(String, Vec<f64>)> =
+            vec![("t_s".into(), report.experiment.lean_times_s.clone())];
+        for (k, a) in AXES.iter().enumerate() {
+            data.push((
+                format!("exp_{a}_mm"),
+                col(&report.experiment.nipple_body_mm, k),
+            ));
+        }
+        for (k, a) in AXES.iter().enumerate() {
+            data.push((format!("fem_{a}_mm"), col(&best.body_mm, k)));
+        }
+        let refs: Vec<(&str, &[f64])> = data
+            .iter()
+            .map(|(n, v)| (n.as_str(), v.as_slice()))
+            .collect();
+        blobs.push((
+            "trajectories.csv",
+            "text/csv",
+            write_curves_csv(&refs).into_bytes(),
+        ));
+    }
     let mut value = serde_json::to_value(&report).map_err(|e| JobError::Study(e.to_string()))?;
     if let Some(w) = &spec.walking {
         let t = resolve(
@@ -386,7 +440,10 @@ pub fn run_calibrate(
     }
     if let Some(obj) = value.as_object_mut() {
         obj.insert("kind".into(), serde_json::json!("calibrate"));
-        obj.insert("curves".into(), serde_json::json!(["rmse", "dl_curves"]));
+        obj.insert(
+            "curves".into(),
+            serde_json::json!(["rmse", "dl_curves", "trajectories"]),
+        );
     }
     Ok((value, blobs))
 }

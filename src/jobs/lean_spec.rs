@@ -189,6 +189,7 @@ impl SubjectSpec {
                 nipples,
                 lean_center_mm: l1,
                 scan_angle_deg: lean_angle_deg(lpsis, rpsis, t7),
+                torso_axes: crate::study::body_frame::torso_axes(lpsis, rpsis, t7),
             },
             warnings,
         ))
@@ -618,6 +619,24 @@ impl CalibrateSpec {
         }
         if s.parallel == 0 || s.parallel > 64 {
             return Err(SpecError::new("/settings/parallel", "must be in 1..=64"));
+        }
+        if s.uncertainty.draws > 10_000 {
+            return Err(SpecError::new(
+                "/settings/uncertainty/draws",
+                "must be at most 10000",
+            ));
+        }
+        if s.uncertainty.drive_draws > 64 {
+            return Err(SpecError::new(
+                "/settings/uncertainty/drive_draws",
+                "must be at most 64",
+            ));
+        }
+        if !(s.uncertainty.confidence > 0.0 && s.uncertainty.confidence < 1.0) {
+            return Err(SpecError::new(
+                "/settings/uncertainty/confidence",
+                "must be in (0, 1)",
+            ));
         }
         validate_dynamics("/settings/dynamics", &s.dynamics)?;
         if let Some(w) = &self.walking {

@@ -6,6 +6,7 @@ pub mod builtin;
 pub mod events;
 pub mod lean_jobs;
 pub mod lean_spec;
+pub mod niftysim_import;
 pub mod output;
 pub mod spec;
 pub mod static_spec;

@@ -39,6 +39,9 @@ pub struct StaticSpec {
     pub pressures: Vec<SurfaceLoadSpec>,
     #[serde(default)]
     pub tractions: Vec<TractionSpec>,
+    /// Frictionless rigid plates (compression paddles) acting on node sets.
+    #[serde(default)]
+    pub plates: Vec<PlateSpec>,
     /// Landmarks to report: one-node sets or named points of the mesh.
     #[serde(default)]
     pub landmarks: Vec<String>,
@@ -116,7 +119,16 @@ fn default_density() -> f64 {
 #[serde(untagged)]
 pub enum FixedSpec {
     Set(String),
-    Components { set: String, components: Vec<Axis> },
+    Components {
+        set: String,
+        components: Vec<Axis>,
+    },
+    /// Nodes by index (0-based), e.g. the minimal supports that remove rigid-body modes.
+    Nodes {
+        name: String,
+        nodes: Vec<usize>,
+        components: Vec<Axis>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -164,6 +176,25 @@ pub struct TractionSpec {
     pub traction_kpa: [f64; 3],
     #[serde(default)]
     pub curve: Option<LoadCurve>,
+}
+
+/// A rigid plate: the plane through `point_mm` with `normal` pointing towards the body, moved
+/// by `travel_mm` along its load curve (default: a ramp), touching the nodes of `nodes`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateSpec {
+    pub name: String,
+    /// Node set the plate may touch (e.g. the skin).
+    pub nodes: String,
+    pub point_mm: [f64; 3],
+    pub normal: [f64; 3],
+    pub travel_mm: [f64; 3],
+    #[serde(default)]
+    pub curve: Option<LoadCurve>,
+    /// Penalty per node, mN/mm (default `100 mu_max h`, `h` the mean edge length of the
+    /// mesh: a penetration of about h/100 under a nodal force mu h^2).
+    #[serde(default)]
+    pub penalty_mn_per_mm: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -478,8 +509,38 @@ impl StaticSpec {
                         format!("/fixed/{i}/set"),
                     )
                 }
+                FixedSpec::Nodes {
+                    name, components, ..
+                } => {
+                    if components.is_empty() {
+                        return Err(SpecError::new(
+                            format!("/fixed/{i}/components"),
+                            "no components",
+                        ));
+                    }
+                    (
+                        name.clone(),
+                        component_mask(components),
+                        format!("/fixed/{i}"),
+                    )
+                }
             };
-            let mut c = Constraint::fixed(&name, set(ptr, &name)?);
+            let nodes = match f {
+                FixedSpec::Nodes { nodes, .. } => {
+                    if let Some(&bad) = nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
+                        return Err(SpecError::new(
+                            format!("/fixed/{i}/nodes"),
+                            format!(
+                                "node {bad} does not exist (the mesh has {} nodes)",
+                                mesh.n_nodes()
+                            ),
+                        ));
+                    }
+                    nodes.clone()
+                }
+                _ => set(ptr, &name)?,
+            };
+            let mut c = Constraint::fixed(&name, nodes);
             c.components = mask;
             constraints.push(c);
         }
@@ -520,6 +581,40 @@ impl StaticSpec {
                 curve: curve(&format!("/tractions/{i}/curve"), &t.curve)?,
             });
         }
+        let mut plates = Vec::new();
+        if !self.plates.is_empty() {
+            let mu_max = materials
+                .iter()
+                .map(|m| m.initial_shear_modulus())
+                .fold(0.0, f64::max);
+            let h = mesh.mean_edge_length();
+            for (i, p) in self.plates.iter().enumerate() {
+                let ptr = |f: &str| format!("/plates/{i}/{f}");
+                for k in 0..3 {
+                    finite(&format!("{}/{k}", ptr("point_mm")), p.point_mm[k])?;
+                    finite(&format!("{}/{k}", ptr("normal")), p.normal[k])?;
+                    finite(&format!("{}/{k}", ptr("travel_mm")), p.travel_mm[k])?;
+                }
+                let len = p.normal.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if len < 1e-12 {
+                    return Err(SpecError::new(ptr("normal"), "the normal is zero"));
+                }
+                let penalty = match p.penalty_mn_per_mm {
+                    Some(k) if k.is_finite() && k > 0.0 => k,
+                    Some(_) => return Err(SpecError::new(ptr("penalty_mn_per_mm"), "must be > 0")),
+                    None => crate::fe::contact::auto_penalty(mu_max, h, 100.0),
+                };
+                plates.push(crate::fe::RigidPlate {
+                    name: p.name.clone(),
+                    nodes: set(ptr("nodes"), &p.nodes)?,
+                    point_mm: p.point_mm,
+                    normal: p.normal.map(|v| v / len),
+                    travel_mm: p.travel_mm,
+                    curve: curve(&ptr("curve"), &p.curve)?,
+                    penalty_mn_per_mm: penalty,
+                });
+            }
+        }
         for (i, l) in self.landmarks.iter().enumerate() {
             if mesh.landmark(l).is_none() {
                 return Err(SpecError::new(
@@ -533,6 +628,7 @@ impl StaticSpec {
         model.constraints = constraints;
         model.pressures = pressures;
         model.tractions = tractions;
+        model.plates = plates;
         Ok((model, warnings))
     }
 }

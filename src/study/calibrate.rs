@@ -10,19 +10,33 @@
 //!    history; the relative RMSE of dL over the angle grid, Eq. 19 as written and as the
 //!    usual root mean square, both reported; the smallest (Eq. 19) wins.
 //!
+//! 3. **Uncertainty** ([`super::uncertainty`]): for the paper's objective and for the 3D
+//!    nipple trajectories, the sensitivity of the fitted curve to alpha, the marker noise of
+//!    the trace, a bootstrap confidence interval and an `identifiable` flag. The objective
+//!    that picks `best_alpha` is `settings.objective`.
+//!
+//! When `refinement_interval` is given the static stage is skipped: its only job is to find
+//! that interval.
+//!
 //! Every evaluation is a pure function of the subject, the experiment, the settings and
 //! `alpha`, and the points a stage needs at once (two at the start of the golden section,
 //! all of the fixed-step stage) are evaluated concurrently when `parallel > 1`; a job
 //! queue can fan the same points out to workers.
 
+use super::body_frame::{measured_nipple_displacements, simulated_nipple_displacements};
 use super::lean::{DynamicsSettings, LeanError, Prepared, Subject};
 use super::search::{
     fixed_step_points, outward_bracket, Brent, Evaluation, GoldenSection, GssStep, SearchError,
     PAPER_RATIO,
 };
+use super::trace_processing::process_lean;
 use super::trace_processing::{
     nipple_distance_change_pct, relative_rmse, resample_on_angle, AngleGrid, ProcessedLean,
     RelativeRmse, TraceProcessingError,
+};
+use super::uncertainty::{
+    assess, estimate_noise, objective_value, Curves, Forward, NoiseEstimate, Objective,
+    Uncertainty, UncertaintySettings,
 };
 use super::unloaded::{UnloadOptions, UnloadReport};
 use crate::fe::material::Law;
@@ -69,6 +83,10 @@ pub struct CalibrationSettings {
     pub dynamics: DynamicsSettings,
     /// Evaluations of one stage run concurrently (threads), at most this many.
     pub parallel: usize,
+    /// What the fixed-step stage minimises.
+    pub objective: Objective,
+    /// Bootstrap of the confidence interval of alpha.
+    pub uncertainty: UncertaintySettings,
 }
 
 impl Default for CalibrationSettings {
@@ -87,6 +105,8 @@ impl Default for CalibrationSettings {
             unload: UnloadOptions::default(),
             dynamics: DynamicsSettings::default(),
             parallel: 1,
+            objective: Objective::NippleDistance,
+            uncertainty: UncertaintySettings::default(),
         }
     }
 }
@@ -118,6 +138,10 @@ pub struct ExperimentSummary {
     pub dl_exp_static_pct: f64,
     /// Time span of the lean phase driven in the dynamic stage, s.
     pub lean_phase_s: [f64; 2],
+    /// Frame times of the lean phase, s, and both nipples' measured body-frame displacement
+    /// (left x, y, z, right x, y, z; mm) at them.
+    pub lean_times_s: Vec<f64>,
+    pub nipple_body_mm: Vec<[f64; 6]>,
 }
 
 /// One static evaluation (a row behind Table 2).
@@ -138,6 +162,14 @@ pub struct StaticEvaluation {
 pub struct DynamicEvaluation {
     pub alpha: f64,
     pub rmse: RelativeRmse,
+    /// RMS over the frames of the lean of both nipples' 3D body-frame displacement error, mm.
+    pub trajectory_rms_mm: f64,
+    /// Body-frame displacement of both nipples per frame of the lean, mm.
+    #[serde(skip)]
+    pub body_mm: Vec<[f64; 6]>,
+    /// The unloaded subject at this alpha (reused by the drive-noise simulations).
+    #[serde(skip)]
+    pub prepared: Option<Prepared>,
     /// dL_fem on the angle grid, percent.
     pub dl_fem_pct: Vec<f64>,
     pub steps: usize,
@@ -162,6 +194,8 @@ pub struct CalibratedMaterial {
 pub struct CalibrationTimings {
     pub static_stage_s: f64,
     pub dynamic_stage_s: f64,
+    /// The extra simulations of the drive-noise estimate.
+    pub drive_noise_s: f64,
     pub total_s: f64,
 }
 
@@ -181,6 +215,24 @@ pub struct CalibrationReport {
     /// The stage that chose `best_alpha`.
     pub best_from: &'static str,
     pub best_materials: Vec<CalibratedMaterial>,
+    /// The objective that chose `best_alpha`.
+    pub objective: Objective,
+    /// Marker noise estimated from the trace.
+    pub noise: NoiseEstimate,
+    /// The uncertainty of alpha under the chosen objective (none without a refinement of at
+    /// least three points).
+    pub uncertainty: Option<Uncertainty>,
+    /// False when the interval is wider than the refinement step or reaches the ends of the
+    /// refined range.
+    pub identifiable: Option<bool>,
+    /// The uncertainty under every objective, from the same simulations.
+    pub uncertainty_by_objective: Vec<Uncertainty>,
+    /// Change of the simulated curves at `best_alpha` under re-noised drives (one per drive
+    /// draw), for re-assessing other trials with [`alpha_uncertainty`].
+    #[serde(skip)]
+    pub drive_effects: Vec<Curves>,
+    /// RMS of each drive effect on dL (percent) and on the trajectories (mm).
+    pub drive_effect_rms: Vec<[f64; 2]>,
     pub timings: CalibrationTimings,
     pub warnings: Vec<String>,
 }
@@ -195,6 +247,21 @@ struct Experiment<'a> {
     static_angles: [f64; 2],
     dl_static: f64,
     exclude_below: f64,
+    /// The measured curves the fixed-step stage compares against.
+    measured: Curves,
+}
+
+/// The curves of a processed trial on `grid` over frames `0..=phase_end`.
+fn measured_curves(
+    lean: &ProcessedLean,
+    grid: &[f64],
+    phase_end: usize,
+) -> Result<Curves, TraceProcessingError> {
+    let dl_grid = resample_on_angle(&lean.theta_deg, &lean.dl_pct, grid)?;
+    let mut body =
+        measured_nipple_displacements(&lean.tracks, lean.filter_window, lean.standing_frames);
+    body.truncate(phase_end + 1);
+    Ok(Curves { dl_grid, body })
 }
 
 fn experiment<'a>(
@@ -254,7 +321,8 @@ fn experiment<'a>(
             grid.len()
         ));
     }
-    let dl_grid = resample_on_angle(th, &lean.dl_pct, &grid)?;
+    let measured = measured_curves(lean, &grid, phase_end)?;
+    let dl_grid = measured.dl_grid.clone();
     let max_abs = dl_grid.iter().map(|v| v.abs()).fold(0.0, f64::max);
     let end = grid[grid.len() - 1];
     // the upright posture: the mean angle over the standing frames that define L0
@@ -268,6 +336,7 @@ fn experiment<'a>(
         dl_grid,
         phase_end,
         exclude_below: settings.exclude_below_fraction * max_abs,
+        measured,
     })
 }
 
@@ -364,6 +433,98 @@ fn evaluate_static(
     ))
 }
 
+/// The dynamic lean of `prepared` driven by `theta` (degrees at `times`) and the curves the
+/// objectives compare: dL on the grid (resampled on `grid_theta`, the measured angle) and the
+/// body-frame trajectories.
+#[allow(clippy::too_many_arguments)]
+fn simulate_curves(
+    subject: &Subject,
+    prepared: &Prepared,
+    exp: &Experiment,
+    times: &[f64],
+    theta: &[f64],
+    grid_theta: &[f64],
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    observer: &dyn Observer,
+) -> Result<(Curves, super::lean::LeanHistory), CalibrationError> {
+    let history =
+        subject.dynamic_lean(prepared, times, theta, &settings.dynamics, solver, observer)?;
+    let l0 = history.nipples[0].distance_mm;
+    let dl: Vec<f64> = times
+        .iter()
+        .map(|&t| nipple_distance_change_pct(history.at(t).distance_mm, l0))
+        .collect();
+    let dl_grid = resample_on_angle(grid_theta, &dl, &exp.grid)?;
+    let body = simulated_nipple_displacements(subject, &history, times);
+    Ok((Curves { dl_grid, body }, history))
+}
+
+/// Adds noise of `sigma` (mm) to every coordinate of the given tracks.
+fn perturb(tracks: &mut [&mut Vec<[f64; 3]>], sigma: f64, g: &mut super::twin::Gaussian) {
+    for track in tracks.iter_mut() {
+        for p in track.iter_mut() {
+            for v in p.iter_mut() {
+                *v += sigma * g.sample();
+            }
+        }
+    }
+}
+
+/// The effect of drive noise on the simulated curves: the lean at `alpha` re-driven by angles
+/// from torso markers with fresh noise of the trace's own size, minus the curves of the
+/// measured drive (`reference`).
+#[allow(clippy::too_many_arguments)]
+fn drive_effects(
+    subject: &Subject,
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    prepared: &Prepared,
+    reference: &Curves,
+    sigma: f64,
+    share: &Share,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Curves>, CalibrationError> {
+    let count = settings.uncertainty.drive_draws;
+    if count == 0 || sigma <= 0.0 {
+        return Ok(Vec::new());
+    }
+    let lean = exp.lean;
+    let n = exp.phase_end + 1;
+    let seeds: Vec<f64> = (0..count).map(|j| j as f64).collect();
+    let one = |j: f64| -> Result<Curves, CalibrationError> {
+        let seed = settings.uncertainty.seed ^ (0x9e37_79b9 + j as u64);
+        let mut g = super::twin::Gaussian::new(seed);
+        let mut t = lean.tracks.clone();
+        perturb(&mut [&mut t.lpsis, &mut t.rpsis, &mut t.t7], sigma, &mut g);
+        let p = process_lean(&lean.times, &t.to_markers(), lean.filter_window)?;
+        let (c, _) = simulate_curves(
+            subject,
+            prepared,
+            exp,
+            &lean.times[..n],
+            &p.theta_deg[..n],
+            &lean.theta_deg[..n],
+            settings,
+            solver,
+            share,
+        )?;
+        Ok(c.minus(reference))
+    };
+    // a draw that fails (a solver failure on a re-noised drive) is left out, not fatal
+    let mut out = Vec::new();
+    for j in seeds {
+        let r = one(j);
+        share.finish_one();
+        match r {
+            Ok(c) => out.push(c),
+            Err(e) => warnings.push(format!("drive-noise simulation {j} left out: {e}")),
+        }
+    }
+    Ok(out)
+}
+
 /// The dynamic RMSE at `alpha` (Eq. 19).
 fn evaluate_dynamic(
     subject: &Subject,
@@ -378,21 +539,12 @@ fn evaluate_dynamic(
     let n = exp.phase_end + 1;
     let times = &exp.lean.times[..n];
     let theta = &exp.lean.theta_deg[..n];
-    let history = subject.dynamic_lean(
-        &prepared,
-        times,
-        theta,
-        &settings.dynamics,
-        solver,
-        observer,
+    let (fem, history) = simulate_curves(
+        subject, &prepared, exp, times, theta, theta, settings, solver, observer,
     )?;
-    let l0 = history.nipples[0].distance_mm;
-    let dl: Vec<f64> = times
-        .iter()
-        .map(|&t| nipple_distance_change_pct(history.at(t).distance_mm, l0))
-        .collect();
-    let dl_grid = resample_on_angle(theta, &dl, &exp.grid)?;
+    let dl_grid = fem.dl_grid.clone();
     let rmse = relative_rmse(&exp.dl_grid, &dl_grid, exp.exclude_below)?;
+    let trajectory_rms_mm = objective_value(Objective::Trajectories, &exp.measured, &fem, 0.0);
     tracing::info!(
         alpha,
         eq19 = rmse.eq19_pct,
@@ -402,11 +554,14 @@ fn evaluate_dynamic(
     Ok(DynamicEvaluation {
         alpha,
         rmse,
+        trajectory_rms_mm,
+        body_mm: fem.body,
         dl_fem_pct: dl_grid,
         steps: history.steps,
         newton_iterations: history.newton_iterations,
-        unload: prepared.unload,
+        unload: prepared.unload.clone(),
         wall_s: t0.elapsed().as_secs_f64(),
+        prepared: Some(prepared),
     })
 }
 
@@ -434,10 +589,89 @@ fn materials_at(subject: &Subject, alpha: f64) -> Vec<CalibratedMaterial> {
         .collect()
 }
 
+fn rms_of(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
 /// Expected number of golden-section evaluations: two plus one per step.
 fn golden_evaluations(width: f64, eps: f64, ratio: f64) -> usize {
     let steps = ((eps / width).ln() / ratio.ln()).ceil().max(0.0) as usize;
     steps + 1
+}
+
+/// The uncertainty of alpha under every objective, from the fixed-step evaluations
+/// `refinement` (at least three) against the trial `lean`: the marker noise of the trial and,
+/// per objective, a bootstrap interval ([`super::uncertainty::assess`]). `calibrate` calls it
+/// on its own evaluations; called with the evaluations of another trial of the same motion,
+/// it re-assesses a new noise realisation without new simulations.
+pub fn alpha_uncertainty(
+    lean: &ProcessedLean,
+    settings: &CalibrationSettings,
+    refinement: &[DynamicEvaluation],
+    drive: &[Curves],
+) -> Result<(NoiseEstimate, Vec<Uncertainty>), CalibrationError> {
+    let exp = experiment(lean, settings, &mut Vec::new())?;
+    let named = lean.tracks.named();
+    let noise = estimate_noise(&named, lean.standing_frames);
+    let alphas: Vec<f64> = refinement.iter().map(|e| e.alpha).collect();
+    let curves: Vec<Curves> = refinement
+        .iter()
+        .map(|e| Curves {
+            dl_grid: e.dl_fem_pct.clone(),
+            body: e.body_mm.clone(),
+        })
+        .collect();
+    let mut uncertainty_by_objective = Vec::new();
+    if refinement.len() >= 3 && settings.uncertainty.draws > 0 {
+        let forward = Forward {
+            alphas: &alphas,
+            curves: &curves,
+        };
+        let sigma = noise.sigma_mm;
+        for objective in Objective::ALL {
+            let mut b = 0usize;
+            let mut draw = |g: &mut super::twin::Gaussian| -> Option<Curves> {
+                let mut t = lean.tracks.clone();
+                perturb(
+                    &mut [
+                        &mut t.lpsis,
+                        &mut t.rpsis,
+                        &mut t.t7,
+                        &mut t.nipple_left,
+                        &mut t.nipple_right,
+                    ],
+                    sigma,
+                    g,
+                );
+                let perturbed =
+                    process_lean(&lean.times, &t.to_markers(), lean.filter_window).ok()?;
+                let c = measured_curves(&perturbed, &exp.grid, exp.phase_end).ok()?;
+                if c.body.len() != exp.measured.body.len() {
+                    return None;
+                }
+                let mut noise = c.minus(&exp.measured);
+                // The drive's noise moves the simulated curves by `d`: as if the data moved
+                // by -d against the unperturbed simulations.
+                if !drive.is_empty() {
+                    noise = noise.minus(&drive[b % drive.len()]);
+                    b += 1;
+                }
+                Some(noise)
+            };
+            if let Some(u) = assess(
+                objective,
+                &forward,
+                &exp.measured,
+                settings.exclude_below_fraction,
+                settings.refinement_step,
+                &settings.uncertainty,
+                &mut draw,
+            ) {
+                uncertainty_by_objective.push(u);
+            }
+        }
+    }
+    Ok((noise, uncertainty_by_objective))
 }
 
 /// Calibrates `subject` on the processed lean trace.
@@ -451,22 +685,29 @@ pub fn calibrate(
     let start = Instant::now();
     let mut warnings = Vec::new();
     let exp = experiment(lean, settings, &mut warnings)?;
-    if exp.dl_static.abs() < 1e-9 {
+    let skip_static = settings.refinement_interval.is_some() && !settings.static_only;
+    if !skip_static && exp.dl_static.abs() < 1e-9 {
         return Err(CalibrationError::Invalid(
             "the nipple distance does not change between the initial and end postures of the trace; Eq. 6 is undefined".into(),
         ));
     }
     let [a, b] = settings.interval;
-    let n_static = golden_evaluations(b - a, settings.epsilon, settings.ratio);
+    let n_static = if skip_static {
+        0
+    } else {
+        golden_evaluations(b - a, settings.epsilon, settings.ratio)
+    };
     let n_dynamic = if settings.static_only {
         0
+    } else if let Some([ra, rb]) = settings.refinement_interval {
+        ((rb - ra) / settings.refinement_step).round() as usize + 1
     } else {
         ((b - a).min(4.0 * settings.epsilon) / settings.refinement_step) as usize + 1
     };
     let share = Share {
         inner: observer,
         done: Mutex::new(0.0),
-        total: (n_static + n_dynamic).max(1) as f64,
+        total: (n_static + n_dynamic + settings.uncertainty.drive_draws).max(1) as f64,
     };
     // Static stage.
     let static_evals: Mutex<Vec<StaticEvaluation>> = Mutex::new(Vec::new());
@@ -480,6 +721,10 @@ pub fn calibrate(
         Ok(v)
     };
     let (gssm_steps, static_interval, static_best) = match settings.method {
+        _ if skip_static => {
+            let [ra, rb] = settings.refinement_interval.unwrap_or([a, b]);
+            (Vec::new(), [ra, rb], 0.5 * (ra + rb))
+        }
         SearchMethod::GoldenSection => {
             let mut gs = GoldenSection::with_ratio(a, b, settings.epsilon, settings.ratio)?;
             while !gs.is_done() {
@@ -539,9 +784,13 @@ pub fn calibrate(
         refinement = evaluate_all(&points, settings.parallel, &eval_dynamic)?;
     }
     let dynamic_stage_s = t_dyn.elapsed().as_secs_f64();
+    let score = |e: &DynamicEvaluation| match settings.objective {
+        Objective::NippleDistance => e.rmse.eq19_pct,
+        Objective::Trajectories => e.trajectory_rms_mm,
+    };
     let (best_alpha, best_from) = match refinement
         .iter()
-        .min_by(|p, q| p.rmse.eq19_pct.total_cmp(&q.rmse.eq19_pct))
+        .min_by(|p, q| score(p).total_cmp(&score(q)))
     {
         Some(e) => (e.alpha, "dynamic refinement"),
         None => (static_best, "static search"),
@@ -551,6 +800,50 @@ pub fn calibrate(
         if (best_alpha - first.alpha).abs() < 1e-12 || (best_alpha - last.alpha).abs() < 1e-12 {
             warnings.push(format!(
                 "the best alpha {best_alpha} lies on the edge of the refinement interval; the optimum may be outside it"
+            ));
+        }
+    }
+    // Drive noise: re-simulate the best alpha with re-noised torso markers.
+    let sigma = estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm;
+    let t_drive = Instant::now();
+    let drive = match refinement.iter().find(|e| e.alpha == best_alpha) {
+        Some(best) if refinement.len() >= 3 && settings.uncertainty.draws > 0 => {
+            let reference = Curves {
+                dl_grid: best.dl_fem_pct.clone(),
+                body: best.body_mm.clone(),
+            };
+            match &best.prepared {
+                Some(prepared) => drive_effects(
+                    subject,
+                    &exp,
+                    settings,
+                    solver,
+                    prepared,
+                    &reference,
+                    sigma,
+                    &share,
+                    &mut warnings,
+                )?,
+                None => Vec::new(),
+            }
+        }
+        _ => Vec::new(),
+    };
+    // the unloaded subjects are not needed any more
+    for e in refinement.iter_mut() {
+        e.prepared = None;
+    }
+    let drive_noise_s = t_drive.elapsed().as_secs_f64();
+    let (noise, uncertainty_by_objective) = alpha_uncertainty(lean, settings, &refinement, &drive)?;
+    let uncertainty = uncertainty_by_objective
+        .iter()
+        .find(|u| u.objective == settings.objective)
+        .cloned();
+    if let Some(u) = &uncertainty {
+        if let Some(r) = &u.reason {
+            warnings.push(format!(
+                "alpha is not identifiable from the {} objective: {r}",
+                u.objective.name()
             ));
         }
     }
@@ -565,6 +858,8 @@ pub fn calibrate(
             static_angles_deg: exp.static_angles,
             dl_exp_static_pct: exp.dl_static,
             lean_phase_s: [lean.times[0], lean.times[exp.phase_end]],
+            lean_times_s: lean.times[..=exp.phase_end].to_vec(),
+            nipple_body_mm: exp.measured.body.clone(),
         },
         method: settings.method,
         gssm_steps,
@@ -576,9 +871,23 @@ pub fn calibrate(
         best_alpha,
         best_from,
         best_materials: materials_at(subject, best_alpha),
+        objective: settings.objective,
+        noise,
+        identifiable: uncertainty.as_ref().map(|u| u.identifiable),
+        uncertainty,
+        uncertainty_by_objective,
+        drive_effect_rms: drive
+            .iter()
+            .map(|d| {
+                let flat: Vec<f64> = d.body.iter().flatten().copied().collect();
+                [rms_of(&d.dl_grid), rms_of(&flat)]
+            })
+            .collect(),
+        drive_effects: drive,
         timings: CalibrationTimings {
             static_stage_s,
             dynamic_stage_s,
+            drive_noise_s,
             total_s: start.elapsed().as_secs_f64(),
         },
         warnings,

@@ -43,6 +43,9 @@ pub struct Subject {
     pub lean_center_mm: [f64; 3],
     /// Back-line angle of the scan posture (Eqs. 3–4 on the scan's landmarks), degrees.
     pub scan_angle_deg: f64,
+    /// Body axes of the scan posture from its torso landmarks
+    /// ([`super::body_frame::torso_axes`]).
+    pub torso_axes: nalgebra::Matrix3<f64>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -221,6 +224,7 @@ impl Subject {
             nipples,
             lean_center_mm: l1,
             scan_angle_deg,
+            torso_axes: super::body_frame::torso_axes(lpsis, rpsis, t7),
         })
     }
 
@@ -336,6 +340,7 @@ impl Subject {
         let spline = drive_spline(times, &phi, settings.drive_knot_s)
             .map_err(|e| LeanError::History(e.to_string()))?;
         let (t0, t1) = (times[0], times[times.len() - 1]);
+        let drive = spline.clone();
         // start in equilibrium at the pose the drive starts from
         let phi0 = spline.eval(t0).0;
         let (x_body, _) = self.posture(
@@ -367,12 +372,16 @@ impl Subject {
         let sol = solve_dynamic(&m, &motion, &initial, &settings.options(t0, t1), &recorder)?;
         let samples = recorder.samples.into_inner().unwrap_or_default();
         Ok(LeanHistory {
+            phi_rad: samples.iter().map(|s| drive.eval(s.0).0).collect(),
             times: samples.iter().map(|s| s.0).collect(),
             nipples: samples.iter().map(|s| s.1).collect(),
             steps: sol.steps,
             newton_iterations: sol.newton_iterations,
             factorizations: sol.factorizations,
             wall_s: sol.timings.total_s,
+            timings: sol.timings,
+            drive,
+            center_mm: self.lean_center_mm,
         })
     }
 }
@@ -381,16 +390,56 @@ impl Subject {
 #[derive(Debug, Clone, Serialize)]
 pub struct LeanHistory {
     pub times: Vec<f64>,
+    /// Torso rotation of the drive at each sample, rad.
+    pub phi_rad: Vec<f64>,
     pub nipples: Vec<NippleState>,
     pub steps: usize,
     pub newton_iterations: usize,
     pub factorizations: usize,
     pub wall_s: f64,
+    /// Where the solve's time went (assembly, factorization, triangular solves).
+    pub timings: crate::fe::solver::Timings,
+    /// The drive (torso rotation about the lean axis through `center_mm`, rad) and its centre.
+    #[serde(skip)]
+    pub drive: CubicSpline,
+    pub center_mm: [f64; 3],
 }
 
 impl LeanHistory {
-    /// Linear interpolation of the nipple state at `t` (clamped to the covered range).
+    /// The nipple state at `t` (clamped to the covered range): linear in time in the frame
+    /// that turns with the torso, then turned by the drive's rotation at `t`. Interpolating
+    /// the laboratory positions instead would cut the chord of the nipples' arc about the lean
+    /// axis (about 0.03 mm between 40 ms samples of a 3 s lean), a systematic error.
     pub fn at(&self, t: f64) -> NippleState {
+        let n = self.times.len();
+        if n < 2 || self.phi_rad.len() != n {
+            return self.at_lab(t);
+        }
+        let t = t.clamp(self.times[0], self.times[n - 1]);
+        let i = (self.times.partition_point(|&x| x <= t).max(1) - 1).min(n - 2);
+        let (ta, tb) = (self.times[i], self.times[i + 1]);
+        let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
+        let c = Vector3::from(self.center_mm);
+        let body = |p: [f64; 3], phi: f64| {
+            rotation_about(Vector3::x(), phi).transpose() * (Vector3::from(p) - c)
+        };
+        let turn = rotation_about(Vector3::x(), self.drive.eval(t).0);
+        let lab = |k: usize, side: fn(&NippleState) -> [f64; 3]| -> [f64; 3] {
+            let a = body(side(&self.nipples[k]), self.phi_rad[k]);
+            let b = body(side(&self.nipples[k + 1]), self.phi_rad[k + 1]);
+            (c + turn * (a + w * (b - a))).into()
+        };
+        let l = lab(i, |s| s.left_mm);
+        let r = lab(i, |s| s.right_mm);
+        NippleState {
+            left_mm: l,
+            right_mm: r,
+            distance_mm: nipple_distance(l, r),
+        }
+    }
+
+    /// Linear interpolation of the laboratory positions at `t` (clamped to the covered range).
+    pub fn at_lab(&self, t: f64) -> NippleState {
         let n = self.times.len();
         if n == 0 {
             return NippleState {

@@ -1,12 +1,15 @@
 //! The workflows of the papers, built only on `fe/`: plain structs in, plain structs out.
 
+pub mod body_frame;
 pub mod calibrate;
+pub mod compression;
 pub mod landmarks;
 pub mod lean;
 pub mod search;
 pub mod static_posture;
 pub mod trace_processing;
 pub mod twin;
+pub mod uncertainty;
 pub mod unloaded;
 pub mod walking;
 

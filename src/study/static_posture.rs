@@ -47,6 +47,10 @@ pub struct StaticReport {
     pub tets: usize,
     /// Reaction force (mN) on each constrained set.
     pub reactions_mn: BTreeMap<String, [f64; 3]>,
+    /// Each rigid plate: force on the body, nodes in contact, deepest penetration.
+    pub plates: Vec<super::compression::PlateReport>,
+    /// Smallest element volume ratio J (at the centroids); > 0 means nothing inverted.
+    pub min_jacobian: f64,
     pub warnings: Vec<String>,
     pub log: Vec<crate::fe::solver::IterationRecord>,
 }
@@ -97,6 +101,12 @@ pub fn run_static(
         .fold(0.0, f64::max);
     let fields = element_fields(&model, &sol.displacement, sol.element_pressure.as_deref());
     let max_von_mises_kpa = fields.von_mises_kpa.iter().copied().fold(0.0, f64::max);
+    let min_jacobian = fields
+        .jacobian
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let plates = super::compression::plate_reports(&model, &sol.displacement);
     let mut reactions_mn = BTreeMap::new();
     for (c, r) in model.constraints.iter().zip(&sol.reactions_mn) {
         let e = reactions_mn.entry(c.name.clone()).or_insert([0.0; 3]);
@@ -124,6 +134,8 @@ pub fn run_static(
         nodes: mesh.n_nodes(),
         tets: mesh.n_tets(),
         reactions_mn,
+        plates,
+        min_jacobian,
         warnings,
         log: sol.log.clone(),
     };

@@ -309,6 +309,41 @@ pub struct LeanMarkers {
     pub nipple_right: Vec<Option<[f64; 3]>>,
 }
 
+/// The five marker trajectories of a lean trial after gap filling (laboratory frame, mm).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LeanTracks {
+    pub lpsis: Vec<[f64; 3]>,
+    pub rpsis: Vec<[f64; 3]>,
+    pub t7: Vec<[f64; 3]>,
+    pub nipple_left: Vec<[f64; 3]>,
+    pub nipple_right: Vec<[f64; 3]>,
+}
+
+impl LeanTracks {
+    /// The tracks as complete marker lists (every frame present), for re-processing.
+    pub fn to_markers(&self) -> LeanMarkers {
+        let some = |v: &[[f64; 3]]| v.iter().map(|p| Some(*p)).collect();
+        LeanMarkers {
+            lpsis: some(&self.lpsis),
+            rpsis: some(&self.rpsis),
+            t7: some(&self.t7),
+            nipple_left: some(&self.nipple_left),
+            nipple_right: some(&self.nipple_right),
+        }
+    }
+
+    /// The five tracks, named.
+    pub fn named(&self) -> [(&'static str, &[[f64; 3]]); 5] {
+        [
+            ("LPSIS", &self.lpsis),
+            ("RPSIS", &self.rpsis),
+            ("T7", &self.t7),
+            ("nipple_left", &self.nipple_left),
+            ("nipple_right", &self.nipple_right),
+        ]
+    }
+}
+
 /// The processed lean trial (output of [`process_lean`]); all vectors have one entry per
 /// frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -334,6 +369,11 @@ pub struct ProcessedLean {
     pub dl_pct: Vec<f64>,
     /// Number of marker-frames filled by interpolation (summed over the five markers).
     pub gaps_filled: usize,
+    /// Moving-average window used (M of Eq. 18).
+    pub filter_window: usize,
+    /// The gap-filled, unfiltered marker tracks.
+    #[serde(skip)]
+    pub tracks: LeanTracks,
 }
 
 /// Fills interior gaps of at most [`MAX_GAP_FRAMES`] frames by linear interpolation in time
@@ -495,6 +535,14 @@ pub fn process_lean(times: &[f64], markers: &LeanMarkers, m: usize) -> Result<Pr
         standing_frames,
         dl_pct,
         gaps_filled: g1 + g2 + g3 + g4 + g5,
+        filter_window: m,
+        tracks: LeanTracks {
+            lpsis,
+            rpsis,
+            t7,
+            nipple_left: nl,
+            nipple_right: nr,
+        },
     })
 }
 

@@ -124,7 +124,14 @@ pub fn synthetic_lean(
     let prepared = subject.prepare(alpha, unload, solver, observer)?;
     let times = profile.times();
     let theta: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
-    let history = subject.dynamic_lean(&prepared, &times, &theta, dynamics, solver, observer)?;
+    // The truth is driven by the profile itself (every sample a knot), not by the knot
+    // averages a calibration uses on measured angles: the twin's torso is exact, and the
+    // calibration's smoothing of its drive is part of what the twin tests.
+    let exact = DynamicsSettings {
+        drive_knot_s: 0.0,
+        ..dynamics.clone()
+    };
+    let history = subject.dynamic_lean(&prepared, &times, &theta, &exact, solver, observer)?;
     let mut rng = Gaussian::new(seed);
     let mut noisy = |p: [f64; 3]| -> Option<[f64; 3]> {
         Some(std::array::from_fn(|k| p[k] + noise_mm * rng.sample()))
@@ -138,8 +145,10 @@ pub fn synthetic_lean(
         nipple_right: Vec::new(),
     };
     let mut true_distance_mm = Vec::new();
-    for (&t, &th) in times.iter().zip(&theta) {
-        let r = rotation_about(Vector3::x(), (th - subject.scan_angle_deg).to_radians());
+    for &t in &times {
+        // The torso where the model's torso was (the spline through the profile's samples),
+        // so that markers and nipples share one torso.
+        let r = rotation_about(Vector3::x(), history.drive.eval(t).0);
         let rigid = |p: [f64; 3]| -> [f64; 3] { (c + r * (Vector3::from(p) - c)).into() };
         let nip = history.at(t);
         markers.lpsis.push(noisy(rigid(torso.lpsis)));

@@ -199,6 +199,26 @@ pub fn quality(mesh: &Mesh) -> MeshQuality {
     }
 }
 
+impl crate::fe::mesh::Mesh {
+    /// Mean length of the tet edges (each edge counted once per tet), mm; 0 for no tets.
+    pub fn mean_edge_length(&self) -> f64 {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for t in &self.tets {
+            for (a, b) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+                let (p, q) = (self.nodes[t[a]], self.nodes[t[b]]);
+                sum +=
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+                count += 1;
+            }
+        }
+        if count == 0 {
+            0.0
+        } else {
+            sum / count as f64
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::boundary::tests::cube_mesh;

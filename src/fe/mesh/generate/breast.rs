@@ -70,21 +70,23 @@ impl BreastOnSlab {
     }
 }
 
-pub fn breast_on_slab(p: &BreastOnSlab) -> Mesh {
-    let n = p.n + p.n % 2;
-    let xy = |u: f64, v: f64| {
-        (
-            (2.0 * u - 1.0) * p.half_width,
-            (2.0 * v - 1.0) * p.half_height,
-        )
-    };
-    let slab = structured_block(n, n, p.n_slab, |u, v, w| {
+/// The slab (`chestwall`) under a breast layer of height `top(x, y)` (`breast`), on an
+/// `nx` x `ny` grid of the footprint `|x| <= half_x`, `|y| <= p.half_height`.
+fn slab_and_breast(
+    p: &BreastOnSlab,
+    nx: usize,
+    ny: usize,
+    half_x: f64,
+    top: impl Fn(f64, f64) -> f64,
+) -> Mesh {
+    let xy = |u: f64, v: f64| ((2.0 * u - 1.0) * half_x, (2.0 * v - 1.0) * p.half_height);
+    let slab = structured_block(nx, ny, p.n_slab, |u, v, w| {
         let (x, y) = xy(u, v);
         [x, y, -p.thickness * (1.0 - w)]
     });
-    let breast = structured_block(n, n, p.n_breast, |u, v, w| {
+    let breast = structured_block(nx, ny, p.n_breast, |u, v, w| {
         let (x, y) = xy(u, v);
-        [x, y, w * p.dome(x, y)]
+        [x, y, w * top(x, y)]
     });
     let n_slab_tets = slab.1.len();
     let mut mesh = merge_blocks(vec![slab, breast], 1e-6);
@@ -92,6 +94,12 @@ pub fn breast_on_slab(p: &BreastOnSlab) -> Mesh {
     mesh.tet_region = (0..mesh.n_tets())
         .map(|e| if e < n_slab_tets { 1 } else { 0 })
         .collect();
+    mesh
+}
+
+pub fn breast_on_slab(p: &BreastOnSlab) -> Mesh {
+    let n = p.n + p.n % 2;
+    let mut mesh = slab_and_breast(p, n, n, p.half_width, |x, y| p.dome(x, y));
     let posterior = nodes_where(&mesh, |q| (q[2] + p.thickness).abs() < 1e-9);
     let nipple = nodes_where(&mesh, |q| {
         q[0].abs() < 1e-9 && q[1].abs() < 1e-9 && (q[2] - p.h - p.skin).abs() < 1e-9
@@ -101,9 +109,64 @@ pub fn breast_on_slab(p: &BreastOnSlab) -> Mesh {
     mesh
 }
 
+/// Two breasts on one flat slab: the footprint of [`breast_on_slab`] twice side by side
+/// (`x` in `[-2 W, 2 W]`, `2n` cells across), a dome centred at `x = +W` (left breast) and its
+/// mirror image at `x = -W`, both pointing straight forward (+z). By symmetry a lean about x
+/// moves each nipple only in y and z, so the nipple distance hardly changes: the phantom on
+/// which a calibration from nipple distance cannot determine the material. Node sets
+/// `posterior`, `nipple_left`, `nipple_right`; landmarks `LPSIS`, `RPSIS`, `T7` on a vertical
+/// back line 100 mm behind the slab (L1, their midpoint, 300 mm below the nipples).
+pub fn twin_breasts_on_slab(p: &BreastOnSlab) -> Mesh {
+    let n = p.n + p.n % 2;
+    let w = p.half_width;
+    let dome2 = |x: f64, y: f64| p.dome(x - w, y) + p.dome(x + w, y) - p.skin;
+    let mut mesh = slab_and_breast(p, 2 * n, n, 2.0 * w, dome2);
+    let apex = |sx: f64| {
+        nodes_where(&mesh, |q| {
+            (q[0] - sx * w).abs() < 1e-9 && q[1].abs() < 1e-9 && (q[2] - p.h - p.skin).abs() < 1e-9
+        })
+    };
+    let (left, right) = (apex(1.0), apex(-1.0));
+    let posterior = nodes_where(&mesh, |q| (q[2] + p.thickness).abs() < 1e-9);
+    mesh.node_sets.insert("posterior".into(), posterior);
+    mesh.node_sets.insert("nipple_left".into(), left);
+    mesh.node_sets.insert("nipple_right".into(), right);
+    let back = -p.thickness - 100.0;
+    for (name, q) in [
+        ("LPSIS", [60.0, -300.0, back]),
+        ("RPSIS", [-60.0, -300.0, back]),
+        ("T7", [0.0, 150.0, back]),
+    ] {
+        mesh.landmarks.insert(name.into(), q);
+    }
+    mesh
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn twin_breasts_are_mirror_images_with_one_apex_each() {
+        let m = twin_breasts_on_slab(&BreastOnSlab::default());
+        m.validate().unwrap();
+        let l = &m.node_sets["nipple_left"];
+        let r = &m.node_sets["nipple_right"];
+        assert_eq!((l.len(), r.len()), (1, 1));
+        let (pl, pr) = (m.nodes[l[0]], m.nodes[r[0]]);
+        assert_eq!(pl, [80.0, 0.0, 64.0]);
+        assert_eq!(pr, [-80.0, 0.0, 64.0]);
+        // the node cloud is symmetric about x = 0
+        let mut a: Vec<[i64; 3]> = m
+            .nodes
+            .iter()
+            .map(|p| p.map(|c| (c * 1e6).round() as i64))
+            .collect();
+        let mut b: Vec<[i64; 3]> = a.iter().map(|p| [-p[0], p[1], p[2]]).collect();
+        a.sort();
+        b.sort();
+        assert_eq!(a, b);
+    }
 
     #[test]
     fn phantom_is_valid_with_the_expected_volumes() {

@@ -8,7 +8,7 @@ mod cook;
 mod sphere;
 mod torso;
 
-pub use breast::{breast_on_slab, BreastOnSlab};
+pub use breast::{breast_on_slab, twin_breasts_on_slab, BreastOnSlab};
 pub use cook::cooks_membrane;
 pub use sphere::sphere_shell_octant;
 pub use torso::{torso_phantom, PhantomError, TorsoGeometry, TorsoPhantom, CUP_VOLUMES_ML};

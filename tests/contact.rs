@@ -1,0 +1,117 @@
+//! Rigid-plate contact against a closed form: a block on a frictionless support compressed by
+//! a frictionless plate deforms homogeneously (uniaxial stress), so the plate force must equal
+//! the nominal stress of the material in uniaxial compression times the area, at the stretch
+//! the block actually reached.
+
+use mammasim::fe::contact::auto_penalty;
+use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
+use mammasim::fe::mesh::generate::{box_mesh, nodes_where};
+use mammasim::fe::solver::Silent;
+use mammasim::fe::{solve_static, Constraint, Formulation, Model, RigidPlate, StaticOptions};
+use nalgebra::Vector3;
+
+const C10: f64 = 1.0;
+const SIDE: f64 = 20.0;
+
+fn roller(name: &str, nodes: Vec<usize>, k: usize) -> Constraint {
+    let mut components = [false; 3];
+    components[k] = true;
+    Constraint {
+        name: name.into(),
+        nodes,
+        components,
+        displacement_mm: [0.0; 3],
+        curve: Default::default(),
+    }
+}
+
+/// `W = C10 (I1bar - 3) + K/2 (J - 1)^2` in uniaxial stress: the lateral stretch that makes
+/// the lateral stress vanish (bisection on dW/dlt), then the nominal stress dW/dlambda (kPa).
+fn uniaxial_nominal_stress(lambda: f64, k: f64) -> f64 {
+    let dw_dlt = |lt: f64| {
+        let j = lambda * lt * lt;
+        let s = lambda * lambda + 2.0 * lt * lt;
+        let di1 =
+            j.powf(-2.0 / 3.0) * 4.0 * lt - 2.0 / 3.0 * j.powf(-5.0 / 3.0) * 2.0 * lambda * lt * s;
+        C10 * di1 + k * (j - 1.0) * 2.0 * lambda * lt
+    };
+    let (mut a, mut b) = (0.5, 2.0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if dw_dlt(a) * dw_dlt(m) <= 0.0 {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    let lt = 0.5 * (a + b);
+    let j = lambda * lt * lt;
+    let s = lambda * lambda + 2.0 * lt * lt;
+    C10 * (j.powf(-2.0 / 3.0) * 2.0 * lambda - 2.0 / 3.0 * j.powf(-5.0 / 3.0) * lt * lt * s)
+        + k * (j - 1.0) * lt * lt
+}
+
+#[test]
+fn plate_compression_of_a_block_matches_uniaxial_stress() {
+    for formulation in [Formulation::Mini, Formulation::Tet4] {
+        let mesh = box_mesh(SIDE, SIDE, SIDE, [3, 3, 3]);
+        let k_bulk = bulk_modulus_from_nu(2.0 * C10, 0.45);
+        let mat = Material::new(Law::NeoHookean(NeoHookean { c10: C10 }), k_bulk, 1000.0);
+        let on = |k: usize, v: f64| nodes_where(&mesh, move |p| (p[k] - v).abs() < 1e-9);
+        let (x0, y0, z0, top) = (on(0, 0.0), on(1, 0.0), on(2, 0.0), on(2, SIDE));
+        let mut m = Model::new(mesh.clone(), vec![mat], formulation);
+        m.constraints.push(roller("x0", x0, 0));
+        m.constraints.push(roller("y0", y0, 1));
+        m.constraints.push(roller("z0", z0, 2));
+        let penalty = auto_penalty(C10 * 2.0, SIDE / 3.0, 1000.0);
+        m.plates.push(RigidPlate {
+            name: "paddle".into(),
+            nodes: top.clone(),
+            point_mm: [0.0, 0.0, SIDE],
+            normal: [0.0, 0.0, -1.0],
+            travel_mm: [0.0, 0.0, -6.0],
+            curve: Default::default(),
+            penalty_mn_per_mm: penalty,
+        });
+        let sol = solve_static(
+            &m,
+            &StaticOptions {
+                steps: 4,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .unwrap();
+        let positions: Vec<Vector3<f64>> = mesh
+            .nodes
+            .iter()
+            .zip(&sol.displacement)
+            .map(|(x, u)| Vector3::new(x[0] + u[0], x[1] + u[1], x[2] + u[2]))
+            .collect();
+        let (force, count, depth) = m.plates[0].reaction(&positions, 1.0);
+        let top_z: Vec<f64> = top.iter().map(|&n| positions[n][2]).collect();
+        let lambda = top_z.iter().sum::<f64>() / top_z.len() as f64 / SIDE;
+        let spread = top_z
+            .iter()
+            .fold(0.0f64, |a, z| a.max((z - lambda * SIDE).abs()));
+        let expected = uniaxial_nominal_stress(lambda, k_bulk) * SIDE * SIDE;
+        println!(
+            "{formulation:?}: lambda {lambda:.6} (plate at {:.4}), {count} nodes in contact, \
+             penetration {depth:.2e} mm, force {:.4} mN vs closed form {expected:.4} mN",
+            (SIDE - 6.0) / SIDE,
+            force[2]
+        );
+        assert_eq!(count, top.len(), "every top node touches the plate");
+        // corner and edge nodes carry less force, so they penetrate less: the top is flat to
+        // within the penetration
+        assert!(spread <= depth + 1e-12, "the top stays flat: {spread}");
+        assert!(depth < 0.01 && depth > 0.0, "penetration {depth}");
+        assert!(force[0].abs() < 1e-6 * expected.abs() && force[1].abs() < 1e-6 * expected.abs());
+        assert!(
+            ((force[2] - expected) / expected).abs() < 1e-3,
+            "{} vs {expected}",
+            force[2]
+        );
+        assert!(expected < 0.0, "compression pushes on the body along -z");
+    }
+}
