@@ -589,10 +589,6 @@ fn materials_at(subject: &Subject, alpha: f64) -> Vec<CalibratedMaterial> {
         .collect()
 }
 
-fn rms_of(v: &[f64]) -> f64 {
-    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
-}
-
 /// Expected number of golden-section evaluations: two plus one per step.
 fn golden_evaluations(width: f64, eps: f64, ratio: f64) -> usize {
     let steps = ((eps / width).ln() / ratio.ln()).ceil().max(0.0) as usize;
@@ -880,7 +876,10 @@ pub fn calibrate(
             .iter()
             .map(|d| {
                 let flat: Vec<f64> = d.body.iter().flatten().copied().collect();
-                [rms_of(&d.dl_grid), rms_of(&flat)]
+                [
+                    super::uncertainty::rms(&d.dl_grid),
+                    super::uncertainty::rms(&flat),
+                ]
             })
             .collect(),
         drive_effects: drive,

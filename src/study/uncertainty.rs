@@ -113,7 +113,8 @@ impl Curves {
     }
 }
 
-fn rms(v: &[f64]) -> f64 {
+/// Root mean square of `v` (0 for none).
+pub fn rms(v: &[f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }
