@@ -8,7 +8,7 @@ use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::{box_mesh, nodes_where};
 use mammasim::fe::solver::Silent;
 use mammasim::fe::{solve_static, Constraint, Formulation, Model, RigidPlate, StaticOptions};
-use nalgebra::Vector3;
+use mammasim::study::compression::deformed_positions;
 
 const C10: f64 = 1.0;
 const SIDE: f64 = 20.0;
@@ -82,12 +82,7 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
             &Silent,
         )
         .unwrap();
-        let positions: Vec<Vector3<f64>> = mesh
-            .nodes
-            .iter()
-            .zip(&sol.displacement)
-            .map(|(x, u)| Vector3::new(x[0] + u[0], x[1] + u[1], x[2] + u[2]))
-            .collect();
+        let positions = deformed_positions(&mesh.nodes, &sol.displacement);
         let (force, count, depth) = m.plates[0].reaction(&positions, 1.0);
         let top_z: Vec<f64> = top.iter().map(|&n| positions[n][2]).collect();
         let lambda = top_z.iter().sum::<f64>() / top_z.len() as f64 / SIDE;

@@ -64,15 +64,18 @@ pub fn nodal_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> NodalDistance {
     }
 }
 
-/// What every plate of `model` does at the end of the load path, for nodal `displacement`.
-pub fn plate_reports(model: &Model, displacement: &[[f64; 3]]) -> Vec<PlateReport> {
-    let positions: Vec<Vector3<f64>> = model
-        .mesh
-        .nodes
+/// Current node positions: reference `nodes` plus nodal `displacement`, mm.
+pub fn deformed_positions(nodes: &[[f64; 3]], displacement: &[[f64; 3]]) -> Vec<Vector3<f64>> {
+    nodes
         .iter()
         .zip(displacement)
-        .map(|(x, u)| Vector3::new(x[0] + u[0], x[1] + u[1], x[2] + u[2]))
-        .collect();
+        .map(|(x, u)| Vector3::from(*x) + Vector3::from(*u))
+        .collect()
+}
+
+/// What every plate of `model` does at the end of the load path, for nodal `displacement`.
+pub fn plate_reports(model: &Model, displacement: &[[f64; 3]]) -> Vec<PlateReport> {
+    let positions = deformed_positions(&model.mesh.nodes, displacement);
     model
         .plates
         .iter()
