@@ -4,6 +4,47 @@ use mammasim::api::{start, Config, Running};
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
 
+/// Posts `bytes` of body on a raw connection and returns the response's status.
+///
+/// The server answers 413 and closes the connection without reading the rest of the
+/// body; an HTTP client that writes the whole body first sees a broken pipe instead
+/// of the answer (curl reads it). So the body is written by its own task, whose write
+/// errors are expected, while this one reads the status line.
+async fn oversize_post_status(base: &str, path: &str, bytes: usize) -> u16 {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let addr = base.trim_start_matches("http://").to_string();
+    let stream = tokio::net::TcpStream::connect(&addr).await.unwrap();
+    let (mut read, mut write) = stream.into_split();
+    let head = format!(
+        "POST {path} HTTP/1.1\r\nhost: {addr}\r\ncontent-type: application/json\r\n\
+         content-length: {bytes}\r\nconnection: close\r\n\r\n"
+    );
+    let writer = tokio::spawn(async move {
+        write.write_all(head.as_bytes()).await?;
+        let chunk = vec![b'x'; 64 << 10];
+        let mut sent = 0;
+        while sent < bytes {
+            let n = chunk.len().min(bytes - sent);
+            write.write_all(&chunk[..n]).await?;
+            sent += n;
+        }
+        Ok::<_, std::io::Error>(())
+    });
+    let mut answer = Vec::new();
+    let mut buf = [0u8; 1024];
+    while !answer.windows(4).any(|w| w == b"\r\n\r\n") {
+        let n = tokio::time::timeout(Duration::from_secs(20), read.read(&mut buf))
+            .await
+            .expect("the server answers an oversize body")
+            .unwrap();
+        assert!(n > 0, "connection closed before a status line");
+        answer.extend_from_slice(&buf[..n]);
+    }
+    writer.abort();
+    let text = String::from_utf8_lossy(&answer);
+    text.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
 async fn server(job_body_limit: usize) -> (Running, String, tempdir::Dir) {
     let dir = tempdir::Dir::new();
     let config = Config {
@@ -250,15 +291,7 @@ async fn idempotency_pagination_and_problems() {
     unknown_set["fixed"] = json!(["back"]);
     let p: Value = post(unknown_set, None).await.unwrap().json().await.unwrap();
     assert_eq!(p["pointer"], "/fixed/0");
-    let huge = "x".repeat(2 << 20);
-    let r = reqwest::Client::new()
-        .post(format!("{base}/v1/jobs"))
-        .header("content-type", "application/json")
-        .body(huge)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 413);
+    assert_eq!(oversize_post_status(&base, "/v1/jobs", 2 << 20).await, 413);
     let r = client
         .get(format!("{base}/v1/jobs?status=done"))
         .send()
@@ -481,15 +514,10 @@ async fn upload_meshes_and_run_a_job_on_one() {
         .await
         .unwrap();
     assert_eq!(r.status(), 422);
-    // The server answers 413 before reading the whole body and closes that connection; a
-    // client of its own keeps the shared pool from reusing the closed connection.
-    let r = reqwest::Client::new()
-        .post(format!("{base}/v1/meshes"))
-        .body(vec![b' '; 5 << 20])
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 413);
+    assert_eq!(
+        oversize_post_status(&base, "/v1/meshes", 5 << 20).await,
+        413
+    );
 
     // a job on the uploaded mesh
     let spec = json!({"kind": "static", "mesh": {"id": id},
