@@ -311,6 +311,7 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     let observer = Bar(bar);
     let spec = match job {
         JobSpec::Static(spec) => spec,
+        JobSpec::Compression(c) => return run_compression(&c, mesh, dir, out, observer),
         other => return run_lean(&other, mesh, dir, out, observer),
     };
     let result = mammasim::study::run_static(&spec, mesh, &observer);
@@ -373,6 +374,71 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// `run` for the `compression` kind: result.json, the deformed breast and the lesion.
+fn run_compression(
+    spec: &mammasim::jobs::compression_spec::CompressionSpec,
+    mesh: Mesh,
+    dir: &Path,
+    out: &Path,
+    observer: Bar,
+) -> Result<()> {
+    use mammasim::jobs::{MeshSource, SpecError};
+    let load = |source: &MeshSource, pointer: &str| -> std::result::Result<Mesh, SpecError> {
+        load_mesh(source, dir).map_err(|e| SpecError::new(pointer, format!("{e:#}")))
+    };
+    let surface = |file: &str, pointer: &str| {
+        mammasim::io::surface::read_surface_file(&dir.join(file))
+            .map_err(|e| SpecError::new(pointer, e.to_string()))
+    };
+    let inputs = mammasim::jobs::compression_job::load_inputs(spec, &load, &surface)?;
+    let result =
+        mammasim::study::lesion_compression::run_compression(spec, mesh, &inputs, &observer);
+    observer.0.finish_and_clear();
+    let outcome = result?;
+    let result_path = out.join("result.json");
+    std::fs::write(&result_path, serde_json::to_string_pretty(&outcome.report)?)
+        .with_context(|| format!("writing {}", result_path.display()))?;
+    let mut written = vec![result_path.display().to_string()];
+    for (name, _, bytes) in mammasim::jobs::compression_job::outputs(&outcome)? {
+        let name = if name == "mesh.vtu" {
+            "deformed.vtu"
+        } else {
+            name
+        };
+        let path = out.join(name);
+        std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        written.push(path.display().to_string());
+    }
+    let r = &outcome.report;
+    let l = &r.lesion;
+    println!(
+        "converged: lesion model {}, {} tets ({} for the lesion), {} increments, {:.1} s",
+        r.lesion_model, r.total_elements, r.lesion_elements, r.solve.increments, r.solve.wall_s
+    );
+    println!(
+        "  lesion centroid [{:.2}, {:.2}, {:.2}] -> [{:.2}, {:.2}, {:.2}] mm, travel {:.2} mm",
+        l.centroid_before_mm[0],
+        l.centroid_before_mm[1],
+        l.centroid_before_mm[2],
+        l.centroid_after_mm[0],
+        l.centroid_after_mm[1],
+        l.centroid_after_mm[2],
+        l.displacement_magnitude_mm
+    );
+    if let Some(e) = &r.centroid_error {
+        println!("  centroid error {:.2} mm", e.magnitude_mm);
+    }
+    if let Some(f) = &r.target_fit {
+        println!(
+            "  target surface RMS {:.3} mm (max {:.3})",
+            f.rms_mm, f.max_mm
+        );
+    }
+    println!("  smallest J {:.3}", r.solve.min_jacobian);
+    println!("wrote {}", written.join(", "));
+    Ok(())
+}
+
 /// `run` for the `dynamic` and `calibrate` kinds: result.json plus the curve files.
 fn run_lean(job: &JobSpec, mesh: Mesh, dir: &Path, out: &Path, observer: Bar) -> Result<()> {
     use mammasim::jobs::lean_spec::{MarkerTrace, TraceSource};
@@ -396,7 +462,9 @@ fn run_lean(job: &JobSpec, mesh: Mesh, dir: &Path, out: &Path, observer: Bar) ->
         JobSpec::Calibrate(c) => {
             mammasim::jobs::lean_jobs::run_calibrate(c, mesh, &loader, &observer)
         }
-        JobSpec::Static(_) => bail!("internal: static job routed to run_lean"),
+        JobSpec::Static(_) | JobSpec::Compression(_) => {
+            bail!("internal: static job routed to run_lean")
+        }
     };
     observer.0.finish_and_clear();
     let (report, blobs) = result?;

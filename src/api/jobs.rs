@@ -6,7 +6,7 @@ use super::problem::Problem;
 use super::AppState;
 use crate::jobs::events::JobEvent;
 use crate::jobs::worker::resolve_mesh;
-use crate::jobs::JobSpec;
+use crate::jobs::{JobSpec, MeshSource, SpecError};
 use crate::store::{JobRow, NewJob};
 use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
@@ -53,10 +53,40 @@ fn validate(
     state: &AppState,
     job: &JobSpec,
     uploaded: Option<crate::fe::mesh::Mesh>,
+    lesion_uploaded: Option<crate::fe::mesh::Mesh>,
 ) -> Result<(), Problem> {
     job.validate()?;
     let mesh = resolve_mesh(job.mesh(), &state.phantom, uploaded)?;
     match job {
+        JobSpec::Compression(c) => {
+            // the lesion mesh (uploaded ones were fetched by the caller) and the inline target
+            // surface build the model; the observed lesion is read only by the worker
+            let load = |source: &MeshSource, pointer: &str| match source {
+                MeshSource::Uploaded { id } if pointer == "/lesion/mesh" => {
+                    lesion_uploaded.clone().ok_or_else(|| {
+                        SpecError::new(
+                            format!("{pointer}/id"),
+                            format!("no uploaded mesh with id '{id}'"),
+                        )
+                    })
+                }
+                MeshSource::Uploaded { .. } => Ok(crate::fe::mesh::Mesh::default()),
+                other => resolve_mesh(other, &state.phantom, None)
+                    .map_err(|e| SpecError::new(pointer, e.message)),
+            };
+            let no_files = |_: &str, pointer: &str| {
+                Err(SpecError::new(
+                    pointer,
+                    "the service does not read files from its own disk: give the surface inline",
+                ))
+            };
+            let inputs = crate::jobs::compression_job::load_inputs(c, &load, &no_files)?;
+            match crate::study::lesion_compression::compression_model(c, mesh, &inputs) {
+                Ok(_) => {}
+                Err(crate::study::StudyError::Spec(e)) => return Err(e.into()),
+                Err(e) => return Err(Problem::unprocessable("", e.to_string())),
+            }
+        }
         JobSpec::Static(spec) => {
             spec.to_model(mesh)?;
         }
@@ -115,12 +145,25 @@ pub async fn submit(
         crate::jobs::MeshSource::Uploaded { id } => state.store.load_mesh_data(&tenant, id).await?,
         _ => None,
     };
+    let lesion_uploaded = match &job {
+        JobSpec::Compression(c) => match &c.lesion {
+            crate::jobs::compression_spec::LesionSpec::Embedded {
+                mesh: MeshSource::Uploaded { id },
+                ..
+            } => state.store.load_mesh_data(&tenant, id).await?,
+            _ => None,
+        },
+        _ => None,
+    };
     let job = {
         let state = state.clone();
         // the mesh checks can take a moment on a large inline mesh: off the runtime threads
         tokio::task::spawn_blocking(move || {
             let uploaded = uploaded.as_deref().and_then(crate::store::decode_mesh);
-            validate(&state, &job, uploaded).map(|()| job)
+            let lesion = lesion_uploaded
+                .as_deref()
+                .and_then(crate::store::decode_mesh);
+            validate(&state, &job, uploaded, lesion).map(|()| job)
         })
         .await
         .map_err(|e| Problem::internal(e.to_string()))??

@@ -20,16 +20,70 @@ pub struct Assembler {
     /// constrained), column-major per element: `scatter[e][j * ndof + i]`.
     scatter: Vec<u32>,
     ndof: usize,
+    /// The same for the embedded elements.
+    embedded_scatter: Vec<u32>,
+    embedded_ndof: usize,
+}
+
+/// Value position of every local `(i, j)` pair of every element (`NONE` when constrained).
+fn scatter_map<const N: usize>(dofs: &DofMap, pattern: &Pattern, lists: &[[usize; N]]) -> Vec<u32> {
+    lists
+        .par_iter()
+        .flat_map_iter(|ed| {
+            let mut local = vec![NONE; N * N];
+            for j in 0..N {
+                let cj = dofs.eq[ed[j]];
+                if cj == NONE {
+                    continue;
+                }
+                let (lo, hi) = (
+                    pattern.col_ptr[cj as usize],
+                    pattern.col_ptr[cj as usize + 1],
+                );
+                let col = &pattern.row_idx[lo..hi];
+                for i in 0..N {
+                    let ri = dofs.eq[ed[i]];
+                    if ri == NONE {
+                        continue;
+                    }
+                    if let Ok(pos) = col.binary_search(&(ri as usize)) {
+                        local[j * N + i] = (lo + pos) as u32;
+                    }
+                }
+            }
+            local
+        })
+        .collect()
 }
 
 impl Assembler {
     /// Builds the pattern from the local unknown lists of all elements.
     pub fn new<const N: usize>(dofs: &DofMap, element_dofs: &[[usize; N]]) -> Self {
+        Self::with_embedded::<N, 1>(dofs, element_dofs, &[])
+    }
+
+    /// [`Assembler::new`] with a second family of `M`-unknown elements (embedded elements
+    /// acting on the host nodes they are tied to) in the same pattern; their contributions are
+    /// added with [`Assembler::add_embedded`]. A list may repeat an unknown (padding).
+    pub fn with_embedded<const N: usize, const M: usize>(
+        dofs: &DofMap,
+        element_dofs: &[[usize; N]],
+        embedded_dofs: &[[usize; M]],
+    ) -> Self {
         let n = dofs.n_eq;
+        let n_main = element_dofs.len();
+        let list = |e: usize| -> &[usize] {
+            if e < n_main {
+                &element_dofs[e]
+            } else {
+                &embedded_dofs[e - n_main]
+            }
+        };
+        let n_all = n_main + embedded_dofs.len();
         // equation -> elements touching it (CSR)
         let mut count = vec![0usize; n + 1];
-        for ed in element_dofs {
-            for &d in ed {
+        for e in 0..n_all {
+            for &d in list(e) {
                 let q = dofs.eq[d];
                 if q != NONE {
                     count[q as usize + 1] += 1;
@@ -41,8 +95,8 @@ impl Assembler {
         }
         let mut fill = count.clone();
         let mut elems = vec![0usize; count[n]];
-        for (e, ed) in element_dofs.iter().enumerate() {
-            for &d in ed {
+        for e in 0..n_all {
+            for &d in list(e) {
                 let q = dofs.eq[d];
                 if q != NONE {
                     elems[fill[q as usize]] = e;
@@ -55,7 +109,7 @@ impl Assembler {
             .map(|j| {
                 let mut rows = Vec::with_capacity(64);
                 for &e in &elems[count[j]..count[j + 1]] {
-                    for &d in &element_dofs[e] {
+                    for &d in list(e) {
                         let q = dofs.eq[d];
                         if q != NONE {
                             rows.push(q as usize);
@@ -80,37 +134,40 @@ impl Assembler {
             col_ptr,
             row_idx,
         };
-        let scatter = element_dofs
-            .par_iter()
-            .flat_map_iter(|ed| {
-                let mut local = vec![NONE; N * N];
-                for j in 0..N {
-                    let cj = dofs.eq[ed[j]];
-                    if cj == NONE {
-                        continue;
-                    }
-                    let (lo, hi) = (
-                        pattern.col_ptr[cj as usize],
-                        pattern.col_ptr[cj as usize + 1],
-                    );
-                    let col = &pattern.row_idx[lo..hi];
-                    for i in 0..N {
-                        let ri = dofs.eq[ed[i]];
-                        if ri == NONE {
-                            continue;
-                        }
-                        if let Ok(pos) = col.binary_search(&(ri as usize)) {
-                            local[j * N + i] = (lo + pos) as u32;
-                        }
-                    }
-                }
-                local
-            })
-            .collect();
+        let scatter = scatter_map(dofs, &pattern, element_dofs);
+        let embedded_scatter = scatter_map(dofs, &pattern, embedded_dofs);
         Self {
             pattern,
             scatter,
             ndof: N,
+            embedded_scatter,
+            embedded_ndof: M,
+        }
+    }
+
+    /// Adds embedded element `e`'s residual (over all unknowns `ed`) and tangent.
+    pub fn add_embedded<const M: usize>(
+        &self,
+        e: usize,
+        ed: &[usize; M],
+        out: &ElementOutput<M>,
+        residual: &mut [f64],
+        values: Option<&mut [f64]>,
+    ) {
+        debug_assert_eq!(M, self.embedded_ndof);
+        for a in 0..M {
+            residual[ed[a]] += out.residual[a];
+        }
+        if let Some(v) = values {
+            let map = &self.embedded_scatter[e * M * M..(e + 1) * M * M];
+            for j in 0..M {
+                for i in 0..M {
+                    let pos = map[j * M + i];
+                    if pos != NONE {
+                        v[pos as usize] += out.tangent[(i, j)];
+                    }
+                }
+            }
         }
     }
 

@@ -249,6 +249,12 @@ impl SparseSolver {
         Ok(())
     }
 
+    /// Applies the last factorization's inverse to `rhs` in place, without the accuracy check
+    /// and refinement of [`SparseSolver::solve`]: the preconditioner of a lagged tangent.
+    pub fn apply_inverse(&self, rhs: &mut [f64]) {
+        self.solve_raw(rhs)
+    }
+
     fn solve_raw(&self, rhs: &mut [f64]) {
         let n = rhs.len();
         let mat = MatMut::from_column_major_slice_mut(rhs, n, 1);

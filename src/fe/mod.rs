@@ -7,6 +7,7 @@ pub mod dofs;
 pub mod dynamics;
 pub mod element;
 pub mod embedding;
+pub mod krylov;
 pub mod linear;
 pub mod load_curve;
 pub mod loads;

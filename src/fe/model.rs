@@ -74,6 +74,20 @@ pub struct Model {
     pub tractions: Vec<Traction>,
     /// Frictionless rigid plates acting on their slave (vertex) nodes by penalty.
     pub plates: Vec<RigidPlate>,
+    /// Independent tet meshes tied into the host mesh (embedded-element method).
+    pub embedded: Vec<EmbeddedBody>,
+}
+
+/// A tet mesh that overlaps the host mesh and is tied to it: every node follows the host's
+/// displacement at its reference position (the embedded lesion of seed 002, model 4). Its
+/// material replaces the host's in the overlap (see [`super::element::embedded`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EmbeddedBody {
+    pub name: String,
+    /// Reference node positions, mm; every node must lie inside the host mesh.
+    pub nodes: Vec<[f64; 3]>,
+    pub tets: Vec<[usize; 4]>,
+    pub material: Material,
 }
 
 impl Model {
@@ -88,6 +102,7 @@ impl Model {
             pressures: Vec::new(),
             tractions: Vec::new(),
             plates: Vec::new(),
+            embedded: Vec::new(),
         }
     }
 

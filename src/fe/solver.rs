@@ -2,8 +2,14 @@
 //! cut-back, full Newton–Raphson with the consistent tangent and a line search, convergence on
 //! the relative force residual and the relative energy norm (and the volumetric residual of
 //! the mixed element).
+//!
+//! On large systems the Newton correction is solved by GMRES preconditioned with the last
+//! factorization of the tangent ([`TangentUpdate::Lagged`]): the iterates are those of full
+//! Newton (to the linear tolerance) while most iterations cost a few triangular solves
+//! instead of a numeric factorization.
 
 use super::element::ElementFailure;
+use super::krylov::Gmres;
 use super::linear::{Factorization, LinearError, SparseSolver};
 use super::model::{Formulation, Model};
 use super::system::{ElementState, SetupError, System};
@@ -26,7 +32,36 @@ pub struct StaticOptions {
     pub line_search: bool,
     /// Residual norm past which an increment is considered diverging (relative to its first).
     pub divergence_ratio: f64,
+    /// How the tangent's factorization is kept between iterations.
+    pub tangent: TangentUpdate,
 }
+
+/// When the tangent is factorized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TangentUpdate {
+    /// `Full` below [`LAGGED_FROM_EQUATIONS`] free unknowns, `Lagged` from there on.
+    Auto,
+    /// Factorize the current tangent at every iteration.
+    Full,
+    /// Solve the current tangent by GMRES preconditioned with the last factorization;
+    /// factorize again when GMRES needs more than [`KRYLOV_REFRESH`] iterations or fails.
+    Lagged,
+}
+
+/// Systems from this size on use the lagged tangent under [`TangentUpdate::Auto`]: below
+/// it a factorization costs little more than a few triangular solves.
+pub const LAGGED_FROM_EQUATIONS: usize = 20_000;
+/// GMRES iterations past which the next correction refactorizes (its preconditioner has
+/// gone stale).
+pub const KRYLOV_REFRESH: usize = 5;
+/// GMRES iterations before giving up on the old factor for this correction: one triangular
+/// solve costs about a tenth of a factorization on the breast meshes.
+const KRYLOV_MAX: usize = 8;
+/// Bounds of the forcing term (the linear solve's relative residual) of the inexact Newton
+/// iteration under the lagged tangent (Eisenstat & Walker 1996, choice 2).
+const FORCING_MAX: f64 = 0.1;
+const FORCING_MIN: f64 = 1e-8;
 
 impl Default for StaticOptions {
     fn default() -> Self {
@@ -39,6 +74,7 @@ impl Default for StaticOptions {
             energy_tol: 1e-14,
             line_search: true,
             divergence_ratio: 1e8,
+            tangent: TangentUpdate::Auto,
         }
     }
 }
@@ -93,8 +129,13 @@ impl Observer for Silent {}
 pub struct Timings {
     pub assembly_s: f64,
     pub factorization_s: f64,
+    /// Triangular solves, and GMRES under the lagged tangent.
     pub solve_s: f64,
     pub total_s: f64,
+    /// Numeric factorizations.
+    pub factorizations: usize,
+    /// GMRES iterations (matrix products) under the lagged tangent.
+    pub krylov_iterations: usize,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -107,6 +148,8 @@ pub struct StaticSolution {
     pub element_pressure: Option<Vec<f64>>,
     /// Reaction force (mN) summed over each constraint's node set, in model order.
     pub reactions_mn: Vec<[f64; 3]>,
+    /// Displacement of the nodes of each embedded body (model order), mm.
+    pub embedded_displacement: Vec<Vec<[f64; 3]>>,
     pub log: Vec<IterationRecord>,
     pub increments: usize,
     pub cutbacks: usize,
@@ -170,6 +213,11 @@ pub fn solve_static_from(
     };
     let mut linear = SparseSolver::new(kind).with_positions(sys.equation_positions());
     let n_dofs = sys.dofs.n_dofs;
+    let lagged = match opts.tangent {
+        TangentUpdate::Full => false,
+        TangentUpdate::Lagged => true,
+        TangentUpdate::Auto => sys.dofs.n_eq >= LAGGED_FROM_EQUATIONS,
+    };
     let mut x = match initial {
         Some(x0) if x0.len() == n_dofs => x0.to_vec(),
         _ => vec![0.0; n_dofs],
@@ -188,6 +236,10 @@ pub fn solve_static_from(
         volume_ref: 1e-3 * model.mesh.volume()
             / (sys.dofs.pressure_node.len().max(1) as f64).sqrt(),
         last_iterations: 0,
+        gmres: lagged.then(|| Gmres::new(sys.dofs.n_eq, KRYLOV_MAX)),
+        factorized: false,
+        last_krylov: 0,
+        lag_in_increment: true,
     };
 
     let dt_max = opts
@@ -226,7 +278,17 @@ pub fn solve_static_from(
                 if iters <= 6 {
                     dt = (dt * 1.5).min(dt_max);
                 }
-                tracing::debug!(t, iters, "increment converged");
+                tracing::debug!(
+                    t,
+                    iters,
+                    seconds = ctx.start.elapsed().as_secs_f64(),
+                    assembly_s = ctx.timings.assembly_s,
+                    factorization_s = ctx.timings.factorization_s,
+                    solve_s = ctx.timings.solve_s,
+                    factorizations = ctx.timings.factorizations,
+                    krylov = ctx.timings.krylov_iterations,
+                    "increment converged"
+                );
             }
             Err(fail) => {
                 let dt_failed = t_new - t;
@@ -301,6 +363,7 @@ pub fn solve_static_from(
         pressure,
         element_pressure,
         reactions_mn,
+        embedded_displacement: sys.embedded_displacements(&x),
         log: ctx.log,
         increments,
         cutbacks,
@@ -325,6 +388,14 @@ struct Newton {
     start: Instant,
     volume_ref: f64,
     last_iterations: usize,
+    /// The workspace of the lagged tangent's GMRES (`None` under the full tangent).
+    gmres: Option<Gmres>,
+    /// Whether `linear` holds a factorization to precondition with.
+    factorized: bool,
+    /// GMRES iterations of the last lagged correction.
+    last_krylov: usize,
+    /// Cleared when GMRES fails within an increment: the rest of it factorizes.
+    lag_in_increment: bool,
 }
 
 impl Newton {
@@ -397,6 +468,9 @@ impl Newton {
         let mut eta_used = 1.0;
         let n_eq = sys.dofs.n_eq;
         let mut du = vec![0.0; n_eq];
+        self.lag_in_increment = true;
+        let mut forcing = FORCING_MAX;
+        let mut prev_rel = 1.0;
         for it in 0..=opts.max_iterations {
             if observer.cancelled() {
                 return Err(StepFailure::Cancelled);
@@ -446,17 +520,18 @@ impl Newton {
                     self.rhs[q as usize] = -self.residual[d];
                 }
             }
-            let t0 = Instant::now();
-            linear
-                .factorize(&sys.assembler.pattern, &self.values)
-                .map_err(StepFailure::Linear)?;
-            self.timings.factorization_s += t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            du.copy_from_slice(&self.rhs);
-            linear
-                .solve(&sys.assembler.pattern, &mut du)
-                .map_err(StepFailure::Linear)?;
-            self.timings.solve_s += t0.elapsed().as_secs_f64();
+            if it > 0 {
+                // Eisenstat–Walker choice 2, safeguarded against a sudden drop
+                let ew = 0.9 * (rel / prev_rel).powi(2);
+                let floor = 0.9 * forcing * forcing;
+                forcing = if floor > 0.1 { ew.max(floor) } else { ew };
+                // no sharper than the tolerance still to be gained needs
+                forcing = forcing
+                    .max(0.5 * opts.residual_tol / rel.max(1e-300))
+                    .clamp(FORCING_MIN, FORCING_MAX);
+            }
+            prev_rel = rel;
+            self.correction(sys, linear, &mut du, forcing)?;
             let s0 = self.directional(sys, &du, &self.residual);
             let e = s0.abs();
             if it == 0 {
@@ -533,6 +608,62 @@ impl Newton {
         }
         self.last_iterations = opts.max_iterations;
         Err(StepFailure::NoConvergence(history))
+    }
+
+    /// The Newton correction `K du = rhs` on the current tangent `self.values`; under the
+    /// lagged tangent to the relative residual `forcing`.
+    fn correction(
+        &mut self,
+        sys: &System,
+        linear: &mut SparseSolver,
+        du: &mut [f64],
+        forcing: f64,
+    ) -> Result<(), StepFailure> {
+        let pattern = &sys.assembler.pattern;
+        if let Some(gmres) = self
+            .gmres
+            .as_mut()
+            .filter(|_| self.factorized && self.lag_in_increment)
+        {
+            if self.last_krylov <= KRYLOV_REFRESH {
+                let t0 = Instant::now();
+                let values = &self.values;
+                let precondition: &SparseSolver = linear;
+                let out = gmres.solve(
+                    |v, out| pattern.matvec(values, v, out),
+                    |v| precondition.apply_inverse(v),
+                    &self.rhs,
+                    du,
+                    forcing,
+                    KRYLOV_MAX,
+                );
+                self.timings.solve_s += t0.elapsed().as_secs_f64();
+                self.timings.krylov_iterations += out.iterations;
+                self.last_krylov = out.iterations;
+                if out.converged {
+                    return Ok(());
+                }
+                // the tangent is changing fast (contact): full Newton for this increment
+                self.lag_in_increment = false;
+                tracing::debug!(
+                    ?out,
+                    "lagged tangent: GMRES did not converge; refactorizing"
+                );
+            }
+        }
+        let t0 = Instant::now();
+        linear
+            .factorize(pattern, &self.values)
+            .map_err(StepFailure::Linear)?;
+        self.timings.factorization_s += t0.elapsed().as_secs_f64();
+        self.timings.factorizations += 1;
+        self.factorized = true;
+        self.last_krylov = 0;
+        let t0 = Instant::now();
+        du.copy_from_slice(&self.rhs);
+        linear.solve(pattern, du).map_err(StepFailure::Linear)?;
+        self.timings.solve_s += t0.elapsed().as_secs_f64();
+        Ok(())
     }
 
     fn last_iterations_reset(&mut self) {

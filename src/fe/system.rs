@@ -3,8 +3,11 @@
 
 use super::assembly::Assembler;
 use super::dofs::DofMap;
+use super::element::embedded::{self, embedded_tet, EmbeddedTet};
 use super::element::mini::{mini_linearized, BubbleState};
+use super::element::ElementOutput;
 use super::element::{tet10::tet10, tet4::tet4, ElementFailure, TetGeometry};
+use super::embedding::{embed_points, Embedded, HostIndex, DEFAULT_TOL};
 use super::loads::{dead_traction, dead_traction6, follower_pressure, follower_pressure6};
 use super::model::{Formulation, Model};
 use super::units::body_force_mn_per_mm3;
@@ -20,6 +23,8 @@ pub enum SetupError {
     NoUnknowns,
     #[error("facet {facet} of surface load '{set}' is not a face of the mesh")]
     UnknownFacet { set: String, facet: usize },
+    #[error("embedded body '{body}': {message}")]
+    Embedding { body: String, message: String },
 }
 
 /// Per-element local unknown lists for either formulation.
@@ -44,8 +49,71 @@ pub struct System<'m> {
     /// For quadratic elements: 6-node triangles of every pressure and traction facet set.
     pressure_facets6: Vec<Vec<[usize; 6]>>,
     traction_facets6: Vec<Vec<[usize; 6]>>,
+    embedded: EmbeddedSystem,
 }
 
+/// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
+/// their nodes sits in the host.
+#[derive(Debug, Default)]
+struct EmbeddedSystem {
+    tets: Vec<EmbeddedTet>,
+    dofs: Vec<[usize; embedded::NDOF]>,
+    /// Per embedded tet: its body and the host region whose law it replaces.
+    body: Vec<usize>,
+    host_region: Vec<usize>,
+    /// Per body: the host tet and barycentric coordinates of each node.
+    nodes: Vec<Vec<Embedded>>,
+    out: Box<ElementOutput<{ embedded::NDOF }>>,
+}
+
+impl EmbeddedSystem {
+    fn new(model: &Model) -> Result<Self, SetupError> {
+        let mut sys = Self::default();
+        if model.embedded.is_empty() {
+            return Ok(sys);
+        }
+        let mesh = &model.mesh;
+        let fail = |body: &str, message: String| SetupError::Embedding {
+            body: body.to_string(),
+            message,
+        };
+        if model.formulation == Formulation::Tet10 {
+            return Err(fail(
+                &model.embedded[0].name,
+                "an embedded body needs a linear host element (tet4 or mini)".into(),
+            ));
+        }
+        let index = HostIndex::from_mesh(mesh).map_err(|e| fail("host", e.to_string()))?;
+        for (b, body) in model.embedded.iter().enumerate() {
+            let located = embed_points(&index, &body.nodes, DEFAULT_TOL)
+                .map_err(|e| fail(&body.name, e.to_string()))?;
+            for (e, tet) in body.tets.iter().enumerate() {
+                if tet.iter().any(|&n| n >= body.nodes.len()) {
+                    return Err(fail(&body.name, format!("tet {e} names a missing node")));
+                }
+                let geom = TetGeometry::new(tet.map(|n| body.nodes[n]))
+                    .filter(|g| g.volume > 0.0)
+                    .ok_or_else(|| {
+                        fail(&body.name, format!("tet {e} is degenerate or inverted"))
+                    })?;
+                let ties = tet.map(|n| (mesh.tets[located[n].tet], located[n].bary));
+                let et = EmbeddedTet::new(&geom, ties);
+                // the law replaced is that of the host tet holding the tet's centroid
+                let c = (0..3).map(|k| tet.iter().map(|&n| body.nodes[n][k]).sum::<f64>() / 4.0);
+                let c: Vec<f64> = c.collect();
+                let host = index
+                    .locate([c[0], c[1], c[2]], DEFAULT_TOL)
+                    .map_or(located[tet[0]].tet, |h| h.tet);
+                sys.dofs.push(et.dofs());
+                sys.tets.push(et);
+                sys.body.push(b);
+                sys.host_region.push(mesh.tet_region[host]);
+            }
+            sys.nodes.push(located);
+        }
+        Ok(sys)
+    }
+}
 /// Per-element state carried between evaluations: the bubble of each mixed element and the
 /// linearization of its equation at the last evaluation (static condensation inside the
 /// global Newton iteration; see [`mini_linearized`]).
@@ -75,10 +143,12 @@ impl<'m> System<'m> {
         if dofs.n_eq == 0 {
             return Err(SetupError::NoUnknowns);
         }
+        let embedded = EmbeddedSystem::new(model)?;
+        let ext = &embedded.dofs;
         let (element_dofs, assembler) = match model.formulation {
             Formulation::Tet4 => {
                 let ed: Vec<[usize; 12]> = mesh.tets.iter().map(|t| dofs.tet4_dofs(t)).collect();
-                let a = Assembler::new(&dofs, &ed);
+                let a = Assembler::with_embedded(&dofs, &ed, ext);
                 (ElementDofs::Tet4(ed), a)
             }
             Formulation::Mini => {
@@ -88,7 +158,7 @@ impl<'m> System<'m> {
                     .enumerate()
                     .map(|(e, t)| dofs.mini_dofs(e, t))
                     .collect();
-                let a = Assembler::new(&dofs, &ed);
+                let a = Assembler::with_embedded(&dofs, &ed, ext);
                 (ElementDofs::Mini(ed), a)
             }
             Formulation::Tet10 => {
@@ -156,7 +226,49 @@ impl<'m> System<'m> {
             positions,
             pressure_facets6,
             traction_facets6,
+            embedded,
         })
+    }
+
+    /// Displacement of every node of every embedded body (in model order), interpolated from
+    /// the host displacements in `x`.
+    pub fn embedded_displacements(&self, x: &[f64]) -> Vec<Vec<[f64; 3]>> {
+        let tets = &self.model.mesh.tets;
+        let disp: Vec<[f64; 3]> = (0..self.model.mesh.n_nodes())
+            .map(|n| [x[3 * n], x[3 * n + 1], x[3 * n + 2]])
+            .collect();
+        self.embedded
+            .nodes
+            .iter()
+            .map(|nodes| nodes.iter().map(|e| e.interpolate(tets, &disp)).collect())
+            .collect()
+    }
+
+    /// Adds the embedded tets' residual and tangent; returns their energy or the first
+    /// failing one (numbered after the host tets).
+    fn embedded_contribution(
+        &mut self,
+        x: &[f64],
+        residual: &mut [f64],
+        mut values: Option<&mut [f64]>,
+    ) -> Result<f64, (usize, ElementFailure)> {
+        let model = self.model;
+        let n_host = model.mesh.n_tets();
+        let es = &mut self.embedded;
+        let mut energy = 0.0;
+        for (e, et) in es.tets.iter().enumerate() {
+            let u = std::array::from_fn(|m| {
+                let n = et.hosts[m];
+                Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2])
+            });
+            let lesion = &model.embedded[es.body[e]].material;
+            let host = &model.materials[es.host_region[e]];
+            embedded_tet(et, &u, lesion, host, &mut es.out).map_err(|f| (n_host + e, f))?;
+            energy += es.out.energy;
+            self.assembler
+                .add_embedded(e, &es.dofs[e], &es.out, residual, values.as_deref_mut());
+        }
+        Ok(energy)
     }
 
     pub fn initial_state(&self) -> ElementState {
@@ -293,6 +405,7 @@ impl<'m> System<'m> {
                 )?
             }
         };
+        energy += self.embedded_contribution(x, residual, values.as_deref_mut())?;
         energy += self.plate_contact(x, t, residual, values.as_deref_mut());
         if self.dofs.quadratic.is_some() {
             let pos = &self.positions;

@@ -678,7 +678,7 @@ impl super::spec::JobSpec {
             needs,
         };
         match self {
-            super::spec::JobSpec::Static(_) => Vec::new(),
+            super::spec::JobSpec::Static(_) | super::spec::JobSpec::Compression(_) => Vec::new(),
             super::spec::JobSpec::Dynamic(d) => match &d.motion {
                 MotionSpec::Lean { trace, markers } => vec![use_(
                     "/motion/lean/trace",

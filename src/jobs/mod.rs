@@ -3,6 +3,8 @@
 //! runs them for the service, and the event fan-out for progress streams.
 
 pub mod builtin;
+pub mod compression_job;
+pub mod compression_spec;
 pub mod events;
 pub mod lean_jobs;
 pub mod lean_spec;

@@ -1,5 +1,6 @@
 //! The tagged job specification and its shared pieces.
 
+use super::compression_spec::CompressionSpec;
 use super::lean_spec::{CalibrateSpec, DynamicSpec};
 use super::static_spec::StaticSpec;
 use serde::{Deserialize, Serialize};
@@ -13,6 +14,7 @@ pub enum JobSpec {
     Static(StaticSpec),
     Dynamic(DynamicSpec),
     Calibrate(CalibrateSpec),
+    Compression(CompressionSpec),
 }
 
 impl JobSpec {
@@ -22,6 +24,7 @@ impl JobSpec {
             JobSpec::Static(s) => &s.mesh,
             JobSpec::Dynamic(d) => &d.subject.mesh,
             JobSpec::Calibrate(c) => &c.subject.mesh,
+            JobSpec::Compression(c) => &c.breast.mesh,
         }
     }
 
@@ -31,6 +34,7 @@ impl JobSpec {
             JobSpec::Static(s) => s.validate(),
             JobSpec::Dynamic(d) => d.validate(),
             JobSpec::Calibrate(c) => c.validate(),
+            JobSpec::Compression(c) => c.validate(),
         }
     }
 
@@ -39,6 +43,7 @@ impl JobSpec {
             JobSpec::Static(_) => "static",
             JobSpec::Dynamic(_) => "dynamic",
             JobSpec::Calibrate(_) => "calibrate",
+            JobSpec::Compression(_) => "compression",
         }
     }
 }

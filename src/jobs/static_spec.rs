@@ -16,6 +16,7 @@ use crate::fe::material::{
     NeoHookean,
 };
 use crate::fe::mesh::Mesh;
+use crate::fe::solver::TangentUpdate;
 use crate::fe::{Constraint, Formulation, Model, Pressure, StaticOptions, Traction};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -211,6 +212,14 @@ pub struct SolverSpec {
     /// Largest load increment as a fraction of the load path (default `1 / steps`).
     #[serde(default)]
     pub max_increment: Option<f64>,
+    /// `auto` (default), `full` (factorize every iteration) or `lagged` (GMRES on the
+    /// current tangent preconditioned by the last factorization).
+    #[serde(default = "d_tangent")]
+    pub tangent: TangentUpdate,
+}
+
+fn d_tangent() -> TangentUpdate {
+    TangentUpdate::Auto
 }
 
 fn d_max_iter() -> usize {
@@ -234,6 +243,7 @@ impl Default for SolverSpec {
             energy_tol: d_etol(),
             line_search: true,
             max_increment: None,
+            tangent: TangentUpdate::Auto,
         }
     }
 }
@@ -397,6 +407,7 @@ impl StaticSpec {
             residual_tol: self.solver.residual_tol,
             energy_tol: self.solver.energy_tol,
             line_search: self.solver.line_search,
+            tangent: self.solver.tangent,
             ..Default::default()
         }
     }

@@ -298,6 +298,7 @@ fn run_job(
         .map_err(|e| JobFailure::Failed(problem("invalid mesh", e.message, Some(&e.pointer))))?;
     let spec = match job {
         JobSpec::Static(spec) => spec,
+        JobSpec::Compression(c) => return run_compression_job(&c, mesh, tenant, phantom, obs),
         other => return run_lean_job(&other, mesh, tenant, obs),
     };
     match crate::study::run_static(&spec, mesh, obs) {
@@ -318,6 +319,64 @@ fn run_job(
         Err(crate::study::StudyError::Solve(crate::fe::solver::SolveError::Cancelled)) => {
             Err(JobFailure::Cancelled)
         }
+        Err(e) => Err(JobFailure::Failed(problem(
+            "solve failed",
+            e.to_string(),
+            None,
+        ))),
+    }
+}
+
+/// Runs a `compression` job; its lesion and observed meshes may be uploaded, built-in or
+/// inline, its target surface inline.
+fn run_compression_job(
+    spec: &super::compression_spec::CompressionSpec,
+    mesh: Mesh,
+    tenant: &str,
+    phantom: &Builtins,
+    obs: &JobObserver,
+) -> Result<(String, Vec<Blob>), JobFailure> {
+    let load_mesh = |source: &MeshSource, pointer: &str| -> Result<Mesh, SpecError> {
+        let uploaded = match source {
+            MeshSource::Uploaded { id } => obs
+                .handle
+                .block_on(obs.store.load_mesh_data(tenant, id))
+                .map_err(|e| SpecError::new(pointer, e.to_string()))?
+                .as_deref()
+                .and_then(crate::store::decode_mesh),
+            _ => None,
+        };
+        resolve_mesh(source, phantom, uploaded)
+            .map_err(|e| super::compression_spec::nested(pointer, SpecError::new("", e.message)))
+    };
+    let no_files = |_: &str, pointer: &str| -> Result<crate::io::surface::Surface, SpecError> {
+        Err(SpecError::new(
+            pointer,
+            "the service does not read files from its own disk: give the surface inline",
+        ))
+    };
+    let invalid = |e: SpecError| {
+        JobFailure::Failed(problem("invalid job", e.message.clone(), Some(&e.pointer)))
+    };
+    let inputs =
+        super::compression_job::load_inputs(spec, &load_mesh, &no_files).map_err(invalid)?;
+    match crate::study::lesion_compression::run_compression(spec, mesh, &inputs, obs) {
+        Ok(outcome) => {
+            let report = serde_json::to_string(&outcome.report)
+                .map_err(|e| JobFailure::Failed(problem("result encoding", e.to_string(), None)))?;
+            let blobs = super::compression_job::outputs(&outcome)
+                .map_err(|e| JobFailure::Failed(problem("mesh encoding", e.to_string(), None)))?;
+            Ok((report, blobs))
+        }
+        Err(crate::study::StudyError::Solve(crate::fe::solver::SolveError::Cancelled)) => {
+            Err(JobFailure::Cancelled)
+        }
+        Err(crate::study::StudyError::Spec(e)) => Err(invalid(e)),
+        Err(e @ crate::study::StudyError::OverBudget { .. }) => Err(JobFailure::Failed(problem(
+            "over budget",
+            e.to_string(),
+            Some("/budget_minutes"),
+        ))),
         Err(e) => Err(JobFailure::Failed(problem(
             "solve failed",
             e.to_string(),
@@ -353,7 +412,7 @@ fn run_lean_job(
     let result = match job {
         JobSpec::Dynamic(d) => super::lean_jobs::run_dynamic(d, mesh, &loader, obs),
         JobSpec::Calibrate(c) => super::lean_jobs::run_calibrate(c, mesh, &loader, obs),
-        JobSpec::Static(_) => Err(super::lean_jobs::JobError::Study(
+        JobSpec::Static(_) | JobSpec::Compression(_) => Err(super::lean_jobs::JobError::Study(
             "internal: static job routed to the lean runner".into(),
         )),
     };

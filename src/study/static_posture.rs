@@ -17,6 +17,15 @@ pub enum StudyError {
     Spec(#[from] SpecError),
     #[error(transparent)]
     Solve(#[from] SolveError),
+    #[error(
+        "the solve passed its budget of {budget_minutes} min at t = {t_reached:.3} of the load \
+         path ({increments} increments converged) and was stopped"
+    )]
+    OverBudget {
+        budget_minutes: f64,
+        t_reached: f64,
+        increments: usize,
+    },
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -71,7 +80,19 @@ pub fn run_static(
     observer: &dyn Observer,
 ) -> Result<StaticOutcome, StudyError> {
     let start = Instant::now();
-    let (model, mut warnings) = spec.to_model(mesh)?;
+    let (model, warnings) = spec.to_model(mesh)?;
+    run_static_model(spec, model, warnings, start, observer)
+}
+
+/// [`run_static`] on a model already built from `spec` (and possibly extended: a lesion, a
+/// target surface); `start` is when the job began.
+pub fn run_static_model(
+    spec: &StaticSpec,
+    model: crate::fe::Model,
+    mut warnings: Vec<String>,
+    start: Instant,
+    observer: &dyn Observer,
+) -> Result<StaticOutcome, StudyError> {
     if let Ok(w) = model.mesh.validate() {
         warnings.extend(w.iter().map(|w| w.to_string()));
     }

@@ -70,6 +70,13 @@ impl BreastOnSlab {
     }
 }
 
+/// `n` equal cells over `[lo, hi]`: the `n + 1` grid lines.
+pub(super) fn uniform_lines(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..=n)
+        .map(|i| lo + (hi - lo) * i as f64 / n as f64)
+        .collect()
+}
+
 /// The slab (`chestwall`) under a breast layer of height `top(x, y)` (`breast`), on an
 /// `nx` x `ny` grid of the footprint `|x| <= half_x`, `|y| <= p.half_height`.
 fn slab_and_breast(
@@ -79,14 +86,29 @@ fn slab_and_breast(
     half_x: f64,
     top: impl Fn(f64, f64) -> f64,
 ) -> Mesh {
-    let xy = |u: f64, v: f64| ((2.0 * u - 1.0) * half_x, (2.0 * v - 1.0) * p.half_height);
+    let xs = uniform_lines(-half_x, half_x, nx);
+    let ys = uniform_lines(-p.half_height, p.half_height, ny);
+    let ws = uniform_lines(0.0, 1.0, p.n_breast);
+    slab_and_breast_on_lines(p, &xs, &ys, &ws, top)
+}
+
+/// [`slab_and_breast`] on given grid lines: `xs`, `ys` over the footprint and `ws` in
+/// `[0, 1]` through the breast layer (`z = w top(x, y)`).
+pub(super) fn slab_and_breast_on_lines(
+    p: &BreastOnSlab,
+    xs: &[f64],
+    ys: &[f64],
+    ws: &[f64],
+    top: impl Fn(f64, f64) -> f64,
+) -> Mesh {
+    let (nx, ny, nw) = (xs.len() - 1, ys.len() - 1, ws.len() - 1);
+    let at = |lines: &[f64], u: f64| lines[(u * (lines.len() - 1) as f64).round() as usize];
     let slab = structured_block(nx, ny, p.n_slab, |u, v, w| {
-        let (x, y) = xy(u, v);
-        [x, y, -p.thickness * (1.0 - w)]
+        [at(xs, u), at(ys, v), -p.thickness * (1.0 - w)]
     });
-    let breast = structured_block(nx, ny, p.n_breast, |u, v, w| {
-        let (x, y) = xy(u, v);
-        [x, y, w * top(x, y)]
+    let breast = structured_block(nx, ny, nw, |u, v, w| {
+        let (x, y) = (at(xs, u), at(ys, v));
+        [x, y, at(ws, w) * top(x, y)]
     });
     let n_slab_tets = slab.1.len();
     let mut mesh = merge_blocks(vec![slab, breast], 1e-6);

@@ -5,11 +5,15 @@
 
 mod breast;
 mod cook;
+mod lesion;
 mod sphere;
 mod torso;
 
 pub use breast::{breast_on_slab, twin_breasts_on_slab, BreastOnSlab};
 pub use cook::cooks_membrane;
+pub use lesion::{
+    conformal_lesion_phantom, graded_lines, lesion_host_phantom, lesion_mesh, LesionPhantom,
+};
 pub use sphere::sphere_shell_octant;
 pub use torso::{torso_phantom, PhantomError, TorsoGeometry, TorsoPhantom, CUP_VOLUMES_ML};
 

@@ -1,0 +1,184 @@
+//! The `compression` experiment (seed 002): where a lesion seen in the diagnostic MRI (breast
+//! hanging freely) lies when the breast is compressed for an MRI-guided biopsy.
+//!
+//! ```json
+//! {"kind": "compression",
+//!  "breast": {"mesh": "lesion_phantom", "materials": {...}, "fixed": ["posterior"],
+//!             "plates": [...], "steps": 20},
+//!  "lesion": {"model": "embedded", "mesh": {"file": "lesion.json"},
+//!             "material": {"model": "neo_hookean", "c10_kpa": 4.2, "nu": 0.495}},
+//!  "target_surface": {"surface": {"file": "compressed.stl"}},
+//!  "observed": {"centroid_mm": [68.7, 218.0, 40.1]},
+//!  "budget_minutes": 30}
+//! ```
+//!
+//! `breast` is a `static` job without its `kind`: the breast mesh, its materials, the fixed
+//! chest wall, gravity, the plates, load steps and solver settings. `lesion` is one of the four
+//! lesion models of seed 002's Table 1:
+//!
+//! | `model` | the lesion is | fields |
+//! |---|---|---|
+//! | `specific_elements` | the breast tets whose centroid lies in a sphere, given the lesion's material | `center_mm`, `radius_mm`, `material` |
+//! | `single_node` | one tracked point (no stiffness of its own) | `center_mm` |
+//! | `conformal` | a region of the breast mesh (its material in `breast.materials`) | `region` |
+//! | `embedded` | an independent tet mesh tied into the breast mesh | `mesh`, `material` |
+//!
+//! Loading: the breast's `plates` (compression and immobilization plates with their travel),
+//! and/or `target_surface`, a registered compressed breast surface: each breast surface node
+//! (all boundary nodes, or the set `nodes`, minus fixed nodes) is moved to its closest point on
+//! it along the load ramp (seed 002 Fig. 8).
+
+use super::spec::{MeshSource, SpecError};
+use super::static_spec::{MaterialSpec, StaticSpec};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompressionSpec {
+    pub breast: StaticSpec,
+    pub lesion: LesionSpec,
+    #[serde(default)]
+    pub target_surface: Option<TargetSurfaceSpec>,
+    #[serde(default)]
+    pub observed: Option<ObservedLesion>,
+    /// Wall-clock budget of the solve, minutes (seed 002: a clinical planner's 30).
+    #[serde(default = "default_budget")]
+    pub budget_minutes: f64,
+}
+
+fn default_budget() -> f64 {
+    30.0
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LesionSpec {
+    SpecificElements {
+        center_mm: [f64; 3],
+        radius_mm: f64,
+        material: MaterialSpec,
+    },
+    SingleNode {
+        center_mm: [f64; 3],
+    },
+    Conformal {
+        region: String,
+    },
+    Embedded {
+        mesh: MeshSource,
+        material: MaterialSpec,
+    },
+}
+
+impl LesionSpec {
+    pub fn model_name(&self) -> &'static str {
+        match self {
+            LesionSpec::SpecificElements { .. } => "specific_elements",
+            LesionSpec::SingleNode { .. } => "single_node",
+            LesionSpec::Conformal { .. } => "conformal",
+            LesionSpec::Embedded { .. } => "embedded",
+        }
+    }
+}
+
+/// A surface given by file (STL, OBJ; CLI only) or inline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SurfaceSource {
+    File {
+        file: String,
+    },
+    Inline {
+        vertices: Vec<[f64; 3]>,
+        triangles: Vec<[usize; 3]>,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSurfaceSpec {
+    pub surface: SurfaceSource,
+    /// Node set of the breast surface that follows the target (default: every boundary node
+    /// that is not fixed).
+    #[serde(default)]
+    pub nodes: Option<String>,
+}
+
+/// The lesion as seen in the biopsy (compressed) image, for the errors of Table 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObservedLesion {
+    #[serde(default)]
+    pub centroid_mm: Option<[f64; 3]>,
+    /// The segmented compressed lesion as a tet mesh, for the surface overlap and Dice.
+    #[serde(default)]
+    pub mesh: Option<MeshSource>,
+}
+
+fn finite3(pointer: &str, v: &[f64; 3]) -> Result<(), SpecError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(SpecError::new(
+                format!("{pointer}/{i}"),
+                "must be a finite number",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Prefixes a nested spec error's pointer with the field it sits in.
+pub fn nested(prefix: &str, e: SpecError) -> SpecError {
+    SpecError::new(format!("{prefix}{}", e.pointer), e.message)
+}
+
+impl CompressionSpec {
+    /// Checks everything that does not need the meshes.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        self.breast.validate().map_err(|e| nested("/breast", e))?;
+        if !(self.budget_minutes.is_finite() && self.budget_minutes > 0.0) {
+            return Err(SpecError::new(
+                "/budget_minutes",
+                "the budget must be a positive number of minutes",
+            ));
+        }
+        match &self.lesion {
+            LesionSpec::SpecificElements {
+                center_mm,
+                radius_mm,
+                material,
+            } => {
+                finite3("/lesion/center_mm", center_mm)?;
+                if !(radius_mm.is_finite() && *radius_mm > 0.0) {
+                    return Err(SpecError::new(
+                        "/lesion/radius_mm",
+                        "the lesion radius must be positive",
+                    ));
+                }
+                material.to_material("/lesion/material")?;
+            }
+            LesionSpec::SingleNode { center_mm } => finite3("/lesion/center_mm", center_mm)?,
+            LesionSpec::Conformal { region } => {
+                if !self.breast.materials.contains_key(region) {
+                    return Err(SpecError::new(
+                        "/lesion/region",
+                        format!("region '{region}' has no material in /breast/materials"),
+                    ));
+                }
+            }
+            LesionSpec::Embedded { material, .. } => {
+                material.to_material("/lesion/material")?;
+            }
+        }
+        if let Some(c) = self.observed.as_ref().and_then(|o| o.centroid_mm.as_ref()) {
+            finite3("/observed/centroid_mm", c)?;
+        }
+        if self.breast.plates.is_empty() && self.target_surface.is_none() {
+            return Err(SpecError::new(
+                "/breast/plates",
+                "a compression needs plates or a target_surface",
+            ));
+        }
+        Ok(())
+    }
+}
