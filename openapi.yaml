@@ -114,7 +114,7 @@ paths:
       summary: The result document of a succeeded job
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
-        "200": {description: "result (static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log; dynamic: motion, times_s, theta_deg, nipple_distance_mm, dl_fem_pct, nipples or walking; calibrate: experiment, gssm_steps, static_evaluations, refinement, best_alpha, best_materials, timings, warnings)"}
+        "200": {description: "result (static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log; dynamic: motion, times_s, theta_deg, nipple_distance_mm, dl_fem_pct, nipples or walking; calibrate: experiment, gssm_steps, static_evaluations, refinement, best_alpha, best_materials, timings, warnings; compression: lesion_model, lesion (centroids, travel, volume, area), lesion_elements, total_elements, centroid_error, overlap, target_fit, budget_minutes, estimate, solve)"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/events:
@@ -129,10 +129,11 @@ paths:
       summary: Deformed mesh of a succeeded job (displacement, pressure; region, J, stresses, energy)
       parameters:
         - {$ref: "#/components/parameters/id"}
-        - {name: format, in: query, schema: {enum: [vtu, json], default: vtu}}
+        - {name: format, in: query, schema: {enum: [vtu, json, stl], default: vtu}}
         - {name: frame, in: query, schema: {type: integer, default: 0}}
+        - {name: part, in: query, description: "breast, or the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl)", schema: {enum: [breast, lesion], default: breast}}
       responses:
-        "200": {description: model/vtu+xml or application/json}
+        "200": {description: model/vtu+xml, application/json or model/stl}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/curves/{name}:
@@ -178,6 +179,6 @@ components:
     JobSpec:
       type: object
       required: [kind]
-      description: "An experiment definition; see README and examples/ (kind: static, dynamic, calibrate)."
+      description: "An experiment definition; see README and examples/ (kind: static, dynamic, calibrate, compression)."
       properties:
-        kind: {enum: [static, dynamic, calibrate]}
+        kind: {enum: [static, dynamic, calibrate, compression]}

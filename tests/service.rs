@@ -281,6 +281,22 @@ async fn idempotency_pagination_and_problems() {
         .unwrap();
     assert_eq!(r.status(), 404);
     assert_eq!(r.headers()["content-type"], "application/problem+json");
+    // a compression job whose estimate exceeds its budget is refused before it is queued
+    let over_budget = json!({"kind": "compression",
+        "breast": {"mesh": "lesion_phantom",
+            "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 1.1, "nu": 0.495},
+                          "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495},
+                          "lesion": {"model": "neo_hookean", "c10_kpa": 4.2, "nu": 0.495}},
+            "fixed": ["posterior"],
+            "plates": [{"name": "compression", "nodes": "breast_surface_nodes",
+                        "point_mm": [60, 0, 0], "normal": [-1, 0, 0], "travel_mm": [-46, 0, 0]}]},
+        "lesion": {"model": "conformal", "region": "lesion"},
+        "budget_minutes": 0.01});
+    let r = post(over_budget, None).await.unwrap();
+    assert_eq!(r.status(), 422);
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["pointer"], "/budget_minutes");
+    assert!(p["detail"].as_str().unwrap().contains("estimated"), "{p}");
     let mut bad = phantom_job(2);
     bad["materials"]["breast"]["nu"] = json!(0.7);
     let r = post(bad, None).await.unwrap();

@@ -351,9 +351,12 @@ pub async fn events(
 pub struct MeshQuery {
     format: Option<String>,
     frame: Option<usize>,
+    /// `breast` (default) or, for a compression job, `lesion`.
+    part: Option<String>,
 }
 
-/// The deformed mesh of a succeeded job as VTU (default, for ParaView) or JSON.
+/// The deformed mesh of a succeeded job as VTU (default, for ParaView) or JSON; with
+/// `part=lesion` the lesion of a compression job (VTU, JSON surface, or STL).
 pub async fn mesh(
     State(state): State<AppState>,
     who: Extension<Tenant>,
@@ -366,13 +369,29 @@ pub async fn mesh(
             "a static job has one frame (0)",
         ));
     }
-    let name = match q.format.as_deref().unwrap_or("vtu") {
-        "vtu" => "mesh.vtu",
-        "json" => "mesh.json",
+    let lesion = match q.part.as_deref().unwrap_or("breast") {
+        "breast" => false,
+        "lesion" => true,
         other => {
             return Err(Problem::unprocessable(
+                "/query/part",
+                format!("unknown part '{other}' (breast, lesion)"),
+            ))
+        }
+    };
+    let name = match (q.format.as_deref().unwrap_or("vtu"), lesion) {
+        ("vtu", false) => "mesh.vtu",
+        ("json", false) => "mesh.json",
+        ("vtu", true) => "lesion.vtu",
+        ("json", true) => "lesion.json",
+        ("stl", true) => "lesion.stl",
+        (other, _) => {
+            return Err(Problem::unprocessable(
                 "/query/format",
-                format!("unknown format '{other}' (json, vtu)"),
+                format!(
+                    "unknown format '{other}' (json, vtu{})",
+                    if lesion { ", stl" } else { "" }
+                ),
             ))
         }
     };

@@ -98,8 +98,8 @@ pub enum SurfaceSource {
 #[serde(deny_unknown_fields)]
 pub struct TargetSurfaceSpec {
     pub surface: SurfaceSource,
-    /// Node set of the breast surface that follows the target (default: every boundary node
-    /// that is not fixed).
+    /// Node set whose surface nodes follow the target (default: every boundary node); fixed
+    /// nodes and nodes inside the body are left out.
     #[serde(default)]
     pub nodes: Option<String>,
 }

@@ -195,9 +195,14 @@ fn build(
                 .to_vec(),
             None => model.mesh.boundary_node_ids(),
         };
+        // only surface nodes can lie on a surface
+        let mut on_boundary = vec![false; model.mesh.n_nodes()];
+        for n in model.mesh.boundary_node_ids() {
+            on_boundary[n] = true;
+        }
         target_nodes = candidates
             .into_iter()
-            .filter(|&n| !constrained[n])
+            .filter(|&n| on_boundary[n] && !constrained[n])
             .collect();
         let moves = closest_point_displacements(&model.mesh.nodes, &target_nodes, &target);
         model
@@ -215,7 +220,7 @@ fn build(
             "/budget_minutes",
             format!(
                 "the solve is estimated at {:.1} min ({} equations, {} tets, {} steps), over \
-                 the budget of {:.1} min: coarsen the mesh, use fewer steps or raise the budget",
+                 the budget of {} min: coarsen the mesh, use fewer steps or raise the budget",
                 cost.minutes, equations, tets, spec.breast.steps, spec.budget_minutes
             ),
         )));

@@ -33,8 +33,13 @@ pub struct LesionPhantom {
 impl Default for LesionPhantom {
     fn default() -> Self {
         Self {
-            breast: BreastOnSlab::default(),
-            center: [20.0, 5.0, 30.0],
+            // the host: about 11 mm cells, 10.6k tets (seed 002's breast mesh had 10,915)
+            breast: BreastOnSlab {
+                n: 14,
+                n_breast: 7,
+                ..Default::default()
+            },
+            center: [0.0, 5.0, 25.0],
             size: 10.0,
             cells: 4,
             growth: 1.5,

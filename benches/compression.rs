@@ -1,0 +1,109 @@
+//! Benchmark: the `compression` job of seed 002 (embedded 10 mm lesion, 46 + 15 mm of plate
+//! travel, MINI, 20 load steps) on the lesion phantom's host at three sizes; the middle one
+//! is the paper's size (10,584 + 1,296 = 11,880 tets; seed 002: 12,477). Each size runs in its
+//! own process so that its peak resident memory (VmHWM) is its own.
+//!
+//! `cargo bench --bench compression` prints a markdown table; `-- --sizes 12k` runs one size.
+
+use mammasim::fe::mesh::generate::{lesion_host_phantom, lesion_mesh, BreastOnSlab, LesionPhantom};
+use mammasim::fe::solver::Silent;
+use mammasim::jobs::compression_spec::CompressionSpec;
+use mammasim::study::lesion_compression::{run_compression, CompressionInputs};
+use serde_json::json;
+use std::process::Command;
+
+/// (label, cells across, breast layers)
+const SIZES: [(&str, usize, usize); 3] = [("5k", 10, 5), ("12k", 14, 7), ("30k", 20, 10)];
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn run_one(label: &str) {
+    let Some(&(_, n, nb)) = SIZES.iter().find(|s| s.0 == label) else {
+        eprintln!("unknown size {label}");
+        std::process::exit(2);
+    };
+    let p = LesionPhantom {
+        breast: BreastOnSlab {
+            n,
+            n_breast: nb,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let m = |c10: f64| json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495});
+    let spec: CompressionSpec = serde_json::from_value(json!({
+        "breast": {"mesh": "lesion_phantom_host",
+            "materials": {"breast": m(1.1), "chestwall": m(5.0)}, "fixed": ["posterior"],
+            "plates": [
+                {"name": "compression", "nodes": "breast_surface_nodes", "point_mm": [60, 0, 0],
+                 "normal": [-1, 0, 0], "travel_mm": [-46, 0, 0]},
+                {"name": "immobilization", "nodes": "breast_surface_nodes",
+                 "point_mm": [-60, 0, 0], "normal": [1, 0, 0], "travel_mm": [15, 0, 0]}],
+            "steps": 20, "solver": {"residual_tol": 1e-6}},
+        "lesion": {"model": "embedded", "mesh": "lesion_phantom_lesion", "material": m(4.2)},
+        "budget_minutes": 60
+    }))
+    .expect("bench spec");
+    let inputs = CompressionInputs {
+        lesion_mesh: Some(lesion_mesh(&p, 6)),
+        ..Default::default()
+    };
+    let t0 = std::time::Instant::now();
+    let o = run_compression(&spec, lesion_host_phantom(&p), &inputs, &Silent)
+        .expect("benchmark solve converges");
+    let wall = t0.elapsed().as_secs_f64();
+    let r = &o.report;
+    let t = &r.solve.timings;
+    println!(
+        "| {label} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.2} | {:.2} | {:.1} |",
+        r.total_elements,
+        r.solve.equations,
+        r.solve.increments,
+        r.solve.newton_iterations,
+        wall,
+        t.assembly_s,
+        t.factorization_s,
+        t.solve_s,
+        peak_rss_mb(),
+        r.lesion.displacement_magnitude_mm,
+        r.solve.min_jacobian,
+        60.0 * r.estimate.minutes,
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--one") {
+        run_one(&args[i + 1]);
+        return;
+    }
+    let sizes: Vec<String> = match args.iter().position(|a| a == "--sizes") {
+        Some(i) => args[i + 1].split(',').map(str::to_string).collect(),
+        None => SIZES.iter().map(|s| s.0.to_string()).collect(),
+    };
+    println!(
+        "| size | tets (host + lesion) | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | lesion travel mm | smallest J | estimate s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let exe = std::env::current_exe().expect("own path");
+    for label in sizes {
+        let out = Command::new(&exe)
+            .args(["--one", &label])
+            .output()
+            .expect("child runs");
+        print!("{}", String::from_utf8_lossy(&out.stdout));
+        if !out.status.success() {
+            eprintln!("{}", String::from_utf8_lossy(&out.stderr));
+        }
+    }
+}

@@ -1,0 +1,285 @@
+//! The `compression` job on the lesion phantom (seed 002): the four lesion models of Table 1
+//! under 61 mm of plate travel, the closest-point loading onto a target surface, the budget.
+
+use mammasim::fe::mesh::boundary_faces;
+use mammasim::fe::mesh::generate::{
+    conformal_lesion_phantom, lesion_host_phantom, lesion_mesh, BreastOnSlab, LesionPhantom,
+};
+use mammasim::fe::mesh::Mesh;
+use mammasim::fe::solver::Silent;
+use mammasim::io::surface::Surface;
+use mammasim::jobs::compression_spec::CompressionSpec;
+use mammasim::study::lesion_compression::{
+    compression_model, run_compression, CompressionInputs, CompressionReport,
+};
+use mammasim::study::target_surface::TargetSurface;
+use mammasim::study::StudyError;
+use serde_json::{json, Value};
+
+fn material(c10: f64) -> Value {
+    json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495})
+}
+
+/// The plates of seed 002: 46 mm of compression and 15 mm of immobilization travel.
+fn spec(lesion: Value, with_lesion_region: bool) -> CompressionSpec {
+    spec_scaled(lesion, with_lesion_region, 1.0)
+}
+
+/// [`spec`] with the plate travel scaled by `scale`.
+fn spec_scaled(lesion: Value, with_lesion_region: bool, scale: f64) -> CompressionSpec {
+    let mut materials = json!({"breast": material(1.1), "chestwall": material(5.0)});
+    if with_lesion_region {
+        materials["lesion"] = material(4.2);
+    }
+    serde_json::from_value(json!({
+        "breast": {
+            "mesh": "lesion_phantom", "materials": materials, "fixed": ["posterior"],
+            "plates": [
+                {"name": "compression", "nodes": "breast_surface_nodes", "point_mm": [60, 0, 0],
+                 "normal": [-1, 0, 0], "travel_mm": [-46.0 * scale, 0, 0]},
+                {"name": "immobilization", "nodes": "breast_surface_nodes",
+                 "point_mm": [-60, 0, 0], "normal": [1, 0, 0], "travel_mm": [15.0 * scale, 0, 0]}],
+            "steps": 20, "solver": {"residual_tol": 1e-6}},
+        "lesion": lesion,
+    }))
+    .expect("a valid compression spec")
+}
+
+fn solve(spec: &CompressionSpec, mesh: Mesh, inputs: &CompressionInputs) -> CompressionReport {
+    let r = run_compression(spec, mesh, inputs, &Silent)
+        .expect("compression converges")
+        .report;
+    assert!(
+        r.solve.min_jacobian > 0.0,
+        "{}: no inverted element (smallest J {})",
+        r.lesion_model,
+        r.solve.min_jacobian
+    );
+    let travel: f64 = r.solve.plates.iter().map(|p| p.travel_mm[0].abs()).sum();
+    assert!((travel - 61.0).abs() < 1e-9, "61 mm of plate travel");
+    r
+}
+
+#[test]
+fn table_1_the_four_lesion_models_under_61_mm_of_compression() {
+    let p = LesionPhantom::default();
+    let centre = json!(p.center);
+    let host = lesion_host_phantom(&p);
+    let none = CompressionInputs::default();
+    let conformal = solve(
+        &spec(json!({"model": "conformal", "region": "lesion"}), true),
+        conformal_lesion_phantom(&p),
+        &none,
+    );
+    let embedded = solve(
+        &spec(
+            json!({"model": "embedded", "mesh": "lesion_phantom_lesion", "material": material(4.2)}),
+            false,
+        ),
+        host.clone(),
+        &CompressionInputs {
+            lesion_mesh: Some(lesion_mesh(&p, 6)),
+            ..Default::default()
+        },
+    );
+    // the sphere of the lesion's volume (10 mm cube: r = 6.2 mm)
+    let elements = solve(
+        &spec(
+            json!({"model": "specific_elements", "center_mm": centre, "radius_mm": 6.2,
+                   "material": material(4.2)}),
+            false,
+        ),
+        host.clone(),
+        &none,
+    );
+    let node = solve(
+        &spec(json!({"model": "single_node", "center_mm": centre}), false),
+        host,
+        &none,
+    );
+    println!("model              | tets   | lesion tets | centroid after (mm)        | travel (mm) | wall (s)");
+    for r in [&elements, &node, &conformal, &embedded] {
+        let c = r.lesion.centroid_after_mm;
+        println!(
+            "{:<18} | {:>6} | {:>11} | [{:7.2}, {:7.2}, {:7.2}] | {:11.2} | {:8.1}",
+            r.lesion_model,
+            r.total_elements,
+            r.lesion_elements,
+            c[0],
+            c[1],
+            c[2],
+            r.lesion.displacement_magnitude_mm,
+            r.solve.wall_s
+        );
+    }
+    let gap = |a: &CompressionReport, b: &CompressionReport| {
+        let (x, y) = (a.lesion.centroid_after_mm, b.lesion.centroid_after_mm);
+        ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()
+    };
+    let d = gap(&embedded, &conformal);
+    println!("embedded vs conformal: {d:.3} mm");
+    assert!(
+        conformal.lesion.displacement_magnitude_mm > 5.0,
+        "the lesion moves under the plates"
+    );
+    assert!(d < 0.5, "embedded and conformal centroids agree ({d} mm)");
+    assert!(
+        (embedded.total_elements as f64) < 0.6 * conformal.total_elements as f64,
+        "the embedded model needs markedly fewer elements ({} vs {})",
+        embedded.total_elements,
+        conformal.total_elements
+    );
+    // the lesion is about the same body in both models
+    let (v3, v4) = (
+        conformal.lesion.volume_before_mm3,
+        embedded.lesion.volume_before_mm3,
+    );
+    assert!((v3 - v4).abs() < 0.01 * v3, "{v3} vs {v4}");
+}
+
+#[test]
+fn closest_point_loading_reproduces_the_target_surface() {
+    // the target: a compressed breast surface from another mesh (the lesion phantom's host,
+    // 11 mm cells), solved with plates closing by 30.5 mm; the loaded mesh is the same body
+    // at 16 mm
+    let p = LesionPhantom::default();
+    let target_run = run_compression(
+        &spec_scaled(
+            json!({"model": "single_node", "center_mm": p.center}),
+            false,
+            0.5,
+        ),
+        lesion_host_phantom(&p),
+        &CompressionInputs::default(),
+        &Silent,
+    )
+    .expect("target solve");
+    let o = &target_run.outcome;
+    let target = Surface::deformed_boundary(&o.model.mesh, &o.solution.displacement);
+
+    // the breast in front of the chest follows the target; the skin layer over the slab and
+    // the slab's sides are left free, as the plates left them
+    let coarse = LesionPhantom {
+        breast: BreastOnSlab::default(),
+        ..p
+    };
+    let mesh = lesion_host_phantom(&coarse);
+    let mut s: Value = json!({
+        "breast": {
+            "mesh": "lesion_phantom_host",
+            "materials": {"breast": material(1.1), "chestwall": material(5.0)},
+            "fixed": ["posterior"], "steps": 10},
+        "lesion": {"model": "single_node", "center_mm": p.center},
+        "target_surface": {"surface": {"vertices": target.vertices, "triangles": target.triangles},
+                           "nodes": "breast_surface_nodes"},
+    });
+    s["breast"]["solver"] = json!({"residual_tol": 1e-6});
+    let spec: CompressionSpec = serde_json::from_value(s).unwrap();
+    let inputs = CompressionInputs {
+        target: Some(target.clone()),
+        ..Default::default()
+    };
+    let run =
+        run_compression(&spec, mesh, &inputs, &Silent).expect("closest-point loading converges");
+    let r = &run.report;
+    let fit = r.target_fit.expect("a target fit");
+    // between the nodes: the deformed surface triangles of the loaded nodes, sampled at their
+    // centroids, against the target (the nodes themselves sit on it by construction)
+    let m = &run.outcome.model.mesh;
+    let u = &run.outcome.solution.displacement;
+    let front = &m.node_sets["breast_surface_nodes"];
+    let index = TargetSurface::new(&target).unwrap();
+    let (mut sum, mut count, mut worst) = (0.0, 0usize, 0.0f64);
+    for f in boundary_faces(m) {
+        if f.nodes.iter().all(|n| front.contains(n)) {
+            let c: [f64; 3] = std::array::from_fn(|k| {
+                f.nodes
+                    .iter()
+                    .map(|&n| m.nodes[n][k] + u[n][k])
+                    .sum::<f64>()
+                    / 3.0
+            });
+            let d = index.closest_point(c).distance_mm;
+            sum += d * d;
+            count += 1;
+            worst = worst.max(d);
+        }
+    }
+    let facet_rms = (sum / count as f64).sqrt();
+    println!(
+        "closest-point loading: {} surface nodes, RMS {:.4} mm (max {:.4}); {count} facet \
+         centroids RMS {facet_rms:.3} mm (max {worst:.3}); smallest J {:.3}",
+        fit.n, fit.rms_mm, fit.max_mm, r.solve.min_jacobian
+    );
+    assert!(fit.n > 40 && count > 40);
+    assert!(fit.rms_mm < 0.5, "RMS {} mm", fit.rms_mm);
+    // the facets of the 16 mm mesh are chords of the 11 mm mesh's curved surface: their
+    // centroids sit inside it by about the sagitta l^2 / (8 R), 1-3 mm for l = 16 mm where the
+    // plates bent the skin to R = 10-30 mm (measured RMS 1.6 mm); a node that missed its
+    // target would show at the nodes (checked above) and move the lesion (below)
+    assert!(facet_rms < 0.5 * 16.0, "facet RMS {facet_rms} mm");
+    assert!(r.solve.min_jacobian > 0.0);
+    // the lesion moved the way the plates moved it (within the meshes' difference)
+    let a = target_run.report.lesion.centroid_after_mm;
+    let b = r.lesion.centroid_after_mm;
+    let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    println!("lesion point: plates {a:?}, target surface {b:?}, {d:.2} mm apart");
+    assert!(d < 1.0, "{d} mm");
+}
+
+#[test]
+fn a_spec_over_its_budget_is_refused_before_any_solve() {
+    let p = LesionPhantom::default();
+    let mut s = spec(json!({"model": "conformal", "region": "lesion"}), true);
+    s.budget_minutes = 0.01;
+    match compression_model(
+        &s,
+        conformal_lesion_phantom(&p),
+        &CompressionInputs::default(),
+    ) {
+        Err(StudyError::Spec(e)) => {
+            assert_eq!(e.pointer, "/budget_minutes");
+            assert!(e.message.contains("estimated"), "{}", e.message);
+            println!("{}", e.message);
+        }
+        other => panic!("expected a budget refusal, got {:?}", other.map(|m| m.2)),
+    }
+    s.budget_minutes = 30.0;
+    let (_, _, estimate) = compression_model(
+        &s,
+        conformal_lesion_phantom(&p),
+        &CompressionInputs::default(),
+    )
+    .expect("within 30 minutes");
+    assert!(estimate.minutes > 0.01 && estimate.minutes < 30.0);
+}
+
+#[test]
+fn a_lesion_outside_the_breast_is_refused_with_its_field() {
+    let p = LesionPhantom::default();
+    let s = spec(
+        json!({"model": "single_node", "center_mm": [0, 0, 200]}),
+        false,
+    );
+    match compression_model(&s, lesion_host_phantom(&p), &CompressionInputs::default()) {
+        Err(StudyError::Spec(e)) => {
+            assert_eq!(e.pointer, "/lesion/center_mm");
+            println!("{}", e.message);
+        }
+        other => panic!("expected a refusal, got {:?}", other.map(|m| m.2)),
+    }
+    let mut lesion = lesion_mesh(&p, 2);
+    lesion.nodes.iter_mut().for_each(|x| x[2] += 100.0);
+    let s = spec(
+        json!({"model": "embedded", "mesh": "lesion_phantom_lesion", "material": material(4.2)}),
+        false,
+    );
+    let inputs = CompressionInputs {
+        lesion_mesh: Some(lesion),
+        ..Default::default()
+    };
+    match compression_model(&s, lesion_host_phantom(&p), &inputs) {
+        Err(StudyError::Spec(e)) => assert_eq!(e.pointer, "/lesion/mesh"),
+        other => panic!("expected a refusal, got {:?}", other.map(|m| m.2)),
+    }
+}
