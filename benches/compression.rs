@@ -10,22 +10,11 @@ use mammasim::fe::solver::Silent;
 use mammasim::jobs::compression_spec::CompressionSpec;
 use mammasim::study::lesion_compression::{run_compression, CompressionInputs};
 use serde_json::json;
-use std::process::Command;
+mod common;
+use common::peak_rss_mb;
 
 /// (label, cells across, breast layers)
 const SIZES: [(&str, usize, usize); 3] = [("5k", 10, 5), ("12k", 14, 7), ("30k", 20, 10)];
-
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
 
 fn run_one(label: &str) {
     let Some(&(_, n, nb)) = SIZES.iter().find(|s| s.0 == label) else {
@@ -82,28 +71,10 @@ fn run_one(label: &str) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(i) = args.iter().position(|a| a == "--one") {
-        run_one(&args[i + 1]);
-        return;
-    }
-    let sizes: Vec<String> = match args.iter().position(|a| a == "--sizes") {
-        Some(i) => args[i + 1].split(',').map(str::to_string).collect(),
-        None => SIZES.iter().map(|s| s.0.to_string()).collect(),
-    };
-    println!(
-        "| size | tets (host + lesion) | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | lesion travel mm | smallest J | estimate s |"
+    let labels: Vec<&str> = SIZES.iter().map(|s| s.0).collect();
+    common::run_sizes(
+        &labels,
+        "| size | tets (host + lesion) | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | lesion travel mm | smallest J | estimate s |",
+        run_one,
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let exe = std::env::current_exe().expect("own path");
-    for label in sizes {
-        let out = Command::new(&exe)
-            .args(["--one", &label])
-            .output()
-            .expect("child runs");
-        print!("{}", String::from_utf8_lossy(&out.stdout));
-        if !out.status.success() {
-            eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-        }
-    }
 }

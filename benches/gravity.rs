@@ -10,23 +10,12 @@ use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
 use mammasim::fe::solver::Silent;
 use mammasim::fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
-use std::process::Command;
+mod common;
+use common::peak_rss_mb;
 
 /// (label, cells across, slab layers, breast layers)
 const SIZES: [(&str, usize, usize, usize); 3] =
     [("5k", 10, 2, 6), ("20k", 16, 3, 10), ("80k", 26, 5, 15)];
-
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
 
 fn run_one(label: &str) {
     let Some(&(_, n, ns, nb)) = SIZES.iter().find(|s| s.0 == label) else {
@@ -97,28 +86,10 @@ fn run_one(label: &str) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(i) = args.iter().position(|a| a == "--one") {
-        run_one(&args[i + 1]);
-        return;
-    }
-    let sizes: Vec<String> = match args.iter().position(|a| a == "--sizes") {
-        Some(i) => args[i + 1].split(',').map(str::to_string).collect(),
-        None => SIZES.iter().map(|s| s.0.to_string()).collect(),
-    };
-    println!(
-        "| size | tets | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | nipple mm | ordering (factor nnz) |"
+    let labels: Vec<&str> = SIZES.iter().map(|s| s.0).collect();
+    common::run_sizes(
+        &labels,
+        "| size | tets | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | nipple mm | ordering (factor nnz) |",
+        run_one,
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let exe = std::env::current_exe().expect("own path");
-    for label in sizes {
-        let out = Command::new(&exe)
-            .args(["--one", &label])
-            .output()
-            .expect("child runs");
-        print!("{}", String::from_utf8_lossy(&out.stdout));
-        if !out.status.success() {
-            eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-        }
-    }
 }
