@@ -25,6 +25,19 @@ pub struct Assembler {
     embedded_ndof: usize,
 }
 
+/// Adds an element tangent into the global values through its scatter map.
+#[inline]
+fn scatter_tangent<const N: usize>(map: &[u32], out: &ElementOutput<N>, values: &mut [f64]) {
+    for j in 0..N {
+        for i in 0..N {
+            let pos = map[j * N + i];
+            if pos != NONE {
+                values[pos as usize] += out.tangent[(i, j)];
+            }
+        }
+    }
+}
+
 /// Value position of every local `(i, j)` pair of every element (`NONE` when constrained).
 fn scatter_map<const N: usize>(dofs: &DofMap, pattern: &Pattern, lists: &[[usize; N]]) -> Vec<u32> {
     lists
@@ -159,15 +172,7 @@ impl Assembler {
             residual[ed[a]] += out.residual[a];
         }
         if let Some(v) = values {
-            let map = &self.embedded_scatter[e * M * M..(e + 1) * M * M];
-            for j in 0..M {
-                for i in 0..M {
-                    let pos = map[j * M + i];
-                    if pos != NONE {
-                        v[pos as usize] += out.tangent[(i, j)];
-                    }
-                }
-            }
+            scatter_tangent(&self.embedded_scatter[e * M * M..(e + 1) * M * M], out, v);
         }
     }
 
@@ -212,15 +217,7 @@ impl Assembler {
                     residual[ed[a]] += out.residual[a];
                 }
                 if let Some(v) = values.as_deref_mut() {
-                    let map = &self.scatter[e * N * N..(e + 1) * N * N];
-                    for j in 0..N {
-                        for i in 0..N {
-                            let pos = map[j * N + i];
-                            if pos != NONE {
-                                v[pos as usize] += out.tangent[(i, j)];
-                            }
-                        }
-                    }
+                    scatter_tangent(&self.scatter[e * N * N..(e + 1) * N * N], out, v);
                 }
             }
             start = end;

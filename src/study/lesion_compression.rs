@@ -10,7 +10,7 @@ use super::static_posture::{run_static_model, StaticOutcome, StudyError};
 use super::target_surface::{
     closest_point_displacements, surface_distance, to_constraints, SurfaceFit, TargetSurface,
 };
-use crate::fe::embedding::{embed_points, HostIndex, DEFAULT_TOL};
+use crate::fe::embedding::{embed_points, Embedded, HostIndex, DEFAULT_TOL};
 use crate::fe::load_curve::LoadCurve;
 use crate::fe::mesh::Mesh;
 use crate::fe::model::EmbeddedBody;
@@ -67,8 +67,16 @@ pub struct CompressionOutcome {
 /// How the lesion is represented in the model.
 enum Tracked {
     Region(usize),
-    Point([f64; 3]),
+    /// The point and where it sits in the breast mesh.
+    Point([f64; 3], Embedded),
     Embedded(usize),
+}
+
+/// What the model build finds out that the report needs again.
+struct Prepared {
+    tracked: Tracked,
+    /// The indexed target surface and the nodes loaded onto it.
+    target: Option<(TargetSurface, Vec<usize>)>,
 }
 
 fn lesion_error(pointer: &str, e: impl std::fmt::Display) -> StudyError {
@@ -85,17 +93,19 @@ pub fn compression_model(
     Ok((model, warnings, estimate))
 }
 
-#[allow(clippy::type_complexity)]
 fn build(
     spec: &CompressionSpec,
     breast: Mesh,
     inputs: &CompressionInputs,
-) -> Result<(Model, Vec<String>, (Tracked, Vec<usize>), CostEstimate), StudyError> {
+) -> Result<(Model, Vec<String>, Prepared, CostEstimate), StudyError> {
     spec.validate()?;
     let (mut model, warnings) = spec
         .breast
         .to_model(breast)
         .map_err(|e| nested("/breast", e))?;
+    // lesion points outside the breast: a clear 422 before anything is solved (the lesion
+    // models change regions and add bodies, never the breast's geometry)
+    let index = HostIndex::from_mesh(&model.mesh).map_err(|e| lesion_error("/breast/mesh", e))?;
     let tracked = match &spec.lesion {
         LesionSpec::SpecificElements {
             center_mm,
@@ -131,7 +141,11 @@ fn build(
             model.materials.push(mat);
             Tracked::Region(region)
         }
-        LesionSpec::SingleNode { center_mm } => Tracked::Point(*center_mm),
+        LesionSpec::SingleNode { center_mm } => {
+            let at = embed_points(&index, &[*center_mm], DEFAULT_TOL)
+                .map_err(|e| lesion_error("/lesion/center_mm", e))?;
+            Tracked::Point(*center_mm, at[0])
+        }
         LesionSpec::Conformal { region } => {
             let r = model
                 .mesh
@@ -160,21 +174,12 @@ fn build(
             Tracked::Embedded(0)
         }
     };
-    // lesion nodes outside the breast: a clear 422 before anything is solved
-    let index = HostIndex::from_mesh(&model.mesh).map_err(|e| lesion_error("/breast/mesh", e))?;
-    match &tracked {
-        Tracked::Point(p) => {
-            embed_points(&index, &[*p], DEFAULT_TOL)
-                .map_err(|e| lesion_error("/lesion/center_mm", e))?;
-        }
-        Tracked::Embedded(b) => {
-            embed_points(&index, &model.embedded[*b].nodes, DEFAULT_TOL)
-                .map_err(|e| lesion_error("/lesion/mesh", e))?;
-        }
-        Tracked::Region(_) => {}
+    if let Tracked::Embedded(b) = &tracked {
+        embed_points(&index, &model.embedded[*b].nodes, DEFAULT_TOL)
+            .map_err(|e| lesion_error("/lesion/mesh", e))?;
     }
     // closest-point loading onto the target surface
-    let mut target_nodes = Vec::new();
+    let mut target_loading = None;
     if let Some(t) = &spec.target_surface {
         let surface = inputs.target.as_ref().ok_or_else(|| {
             lesion_error("/target_surface/surface", "the target surface is missing")
@@ -200,7 +205,7 @@ fn build(
         for n in model.mesh.boundary_node_ids() {
             on_boundary[n] = true;
         }
-        target_nodes = candidates
+        let target_nodes: Vec<usize> = candidates
             .into_iter()
             .filter(|&n| on_boundary[n] && !constrained[n])
             .collect();
@@ -208,6 +213,7 @@ fn build(
         model
             .constraints
             .extend(to_constraints(&moves, LoadCurve::ramp()));
+        target_loading = Some((target, target_nodes));
     }
     let equations = {
         let dofs = crate::fe::dofs::DofMap::new(&model);
@@ -225,7 +231,11 @@ fn build(
             ),
         )));
     }
-    Ok((model, warnings, (tracked, target_nodes), cost))
+    let prepared = Prepared {
+        tracked,
+        target: target_loading,
+    };
+    Ok((model, warnings, prepared, cost))
 }
 
 /// Stops the solve at the budget and keeps the last converged increment.
@@ -267,7 +277,7 @@ pub fn run_compression(
     observer: &dyn Observer,
 ) -> Result<CompressionOutcome, StudyError> {
     let start = Instant::now();
-    let (model, warnings, (tracked, target_nodes), cost) = build(spec, breast, inputs)?;
+    let (model, warnings, prepared, cost) = build(spec, breast, inputs)?;
     let span = tracing::info_span!("compression", lesion = spec.lesion.model_name());
     let _guard = span.enter();
     let budgeted = Budgeted {
@@ -291,7 +301,7 @@ pub fn run_compression(
     };
     let model = &outcome.model;
     let u = &outcome.solution.displacement;
-    let (lesion, before, after, lesion_elements) = match tracked {
+    let (lesion, before, after, lesion_elements) = match prepared.tracked {
         Tracked::Region(r) => {
             let before = LesionGeometry::from_region(&model.mesh, r)
                 .map_err(|e| lesion_error("/lesion", e))?;
@@ -311,12 +321,8 @@ pub fn run_compression(
             let n = before.tets.len();
             (lesion_report(&before, &after), Some(before), Some(after), n)
         }
-        Tracked::Point(p) => {
-            let index =
-                HostIndex::from_mesh(&model.mesh).map_err(|e| lesion_error("/breast/mesh", e))?;
-            let e = embed_points(&index, &[p], DEFAULT_TOL)
-                .map_err(|e| lesion_error("/lesion/center_mm", e))?;
-            let d = e[0].interpolate(&model.mesh.tets, u);
+        Tracked::Point(p, at) => {
+            let d = at.interpolate(&model.mesh.tets, u);
             let after = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
             let report = LesionReport {
                 centroid_before_mm: p,
@@ -346,21 +352,14 @@ pub fn run_compression(
         }
         _ => None,
     };
-    let target_fit = match (&spec.target_surface, &inputs.target) {
-        (Some(_), Some(surface)) => {
-            let target = TargetSurface::new(surface)
-                .map_err(|e| lesion_error("/target_surface/surface", e))?;
-            let deformed: Vec<[f64; 3]> =
-                super::compression::deformed_positions(&model.mesh.nodes, u)
-                    .iter()
-                    .map(|x| [x[0], x[1], x[2]])
-                    .collect();
-            Some(surface_distance(&deformed, &target_nodes, &target))
-        }
-        _ => None,
-    };
-    let total_elements =
-        model.mesh.n_tets() + model.embedded.iter().map(|b| b.tets.len()).sum::<usize>();
+    let target_fit = prepared.target.as_ref().map(|(target, nodes)| {
+        let deformed: Vec<[f64; 3]> = super::compression::deformed_positions(&model.mesh.nodes, u)
+            .iter()
+            .map(|x| [x[0], x[1], x[2]])
+            .collect();
+        surface_distance(&deformed, nodes, target)
+    });
+    let total_elements = cost.tets;
     let report = CompressionReport {
         lesion_model: spec.lesion.model_name(),
         lesion,
