@@ -114,7 +114,7 @@ paths:
       summary: The result document of a succeeded job
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
-        "200": {description: "result (static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log; dynamic: motion, times_s, theta_deg, nipple_distance_mm, dl_fem_pct, nipples or walking; calibrate: experiment, gssm_steps, static_evaluations, refinement, best_alpha, best_materials, timings, warnings; compression: lesion_model, lesion (centroids, travel, volume, area), lesion_elements, total_elements, centroid_error, overlap, target_fit, budget_minutes, estimate, solve)"}
+        "200": {description: "result (static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log; dynamic: motion, times_s, theta_deg, nipple_distance_mm, dl_fem_pct, nipples or walking; calibrate: experiment, gssm_steps, static_evaluations, refinement, best_alpha, best_materials, timings, warnings; compression: lesion_model, lesion (centroids, travel, volume, area), lesion_elements, total_elements, centroid_error, overlap, target_fit, reference (rms_mm, max_mm, max_node, rms_axis_mm, mean_offset_mm: nodal distance to a peer solver's compressed mesh given as spec.reference.mesh), budget_minutes, estimate, solve)"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/events:

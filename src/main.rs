@@ -84,7 +84,7 @@ enum Command {
 #[derive(Subcommand)]
 enum ImportCommand {
     /// A NiftySim XML model (nodes, tets, NH materials, fixed DOFs, gravity, contact plates)
-    /// as a `static` experiment with rigid plates.
+    /// as a `compression` job with two rigid plates (a tracked point at the centroid).
     Niftysim {
         model: PathBuf,
         #[arg(long, short = 'o', default_value = "niftysim_compression.json")]
@@ -96,6 +96,10 @@ enum ImportCommand {
         /// Initial load increments (adaptive afterwards).
         #[arg(long, default_value_t = 20)]
         steps: usize,
+        /// The peer's compressed mesh (same nodes) to report the nodal distance to, as the
+        /// spec should name it (e.g. volmesh3_compressed.vtk).
+        #[arg(long)]
+        reference: Option<String>,
     },
 }
 
@@ -182,6 +186,7 @@ fn import_niftysim(
     out: &Path,
     mesh_path: Option<String>,
     steps: usize,
+    reference: Option<String>,
 ) -> Result<()> {
     let m = mammasim::io::niftysim::read_niftysim_file(model)?;
     let mesh_path = match mesh_path {
@@ -191,8 +196,13 @@ fn import_niftysim(
             .display()
             .to_string(),
     };
-    let spec = mammasim::jobs::niftysim_import::static_spec_from_niftysim(&m, &mesh_path, steps)?;
-    let job = JobSpec::Static(spec);
+    let spec = mammasim::jobs::niftysim_import::compression_spec_from_niftysim(
+        &m,
+        &mesh_path,
+        reference.as_deref(),
+        steps,
+    )?;
+    let job = JobSpec::Compression(spec);
     std::fs::write(out, serde_json::to_string_pretty(&job)? + "\n")
         .with_context(|| format!("writing {}", out.display()))?;
     println!(
@@ -614,7 +624,8 @@ fn main() -> Result<()> {
                     out,
                     mesh_path,
                     steps,
-                } => import_niftysim(&model, &out, mesh_path, steps),
+                    reference,
+                } => import_niftysim(&model, &out, mesh_path, steps, reference),
             }
         }
         Command::Phantom {

@@ -110,3 +110,81 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
         assert!(expected < 0.0, "compression pushes on the body along -z");
     }
 }
+
+/// The public NiftySim breast's situation on a block: nothing but two frictionless plates
+/// holds it along the squeeze axis (z), and nothing at all along x, where only the mass centre
+/// is held (as an explicit dynamic solver holds it). With the incremental stabilization the
+/// solve must still land on the unstabilized equilibrium: the plate force of uniaxial stress,
+/// the two plates' forces equal and opposite, the mass centre not moved in x and the lateral
+/// expansion symmetric about it. (Without the settling increment, the springs of the last
+/// increment would carry part of the plate force: springs of 1.3 mN/mm on the 16 nodes of
+/// each face that moved 1.5 mm in the last increment, about 3 % of it.)
+#[test]
+fn stabilized_squeeze_between_two_plates_settles_on_the_equilibrium() {
+    use mammasim::fe::mass_centre::{lumped_masses, mass_centre_displacement, pin_node};
+    for formulation in [Formulation::Tet4, Formulation::Mini] {
+        let mesh = box_mesh(SIDE, SIDE, SIDE, [3, 3, 3]);
+        let k_bulk = bulk_modulus_from_nu(2.0 * C10, 0.45);
+        let mat = Material::new(Law::NeoHookean(NeoHookean { c10: C10 }), k_bulk, 1000.0);
+        let on = |k: usize, v: f64| nodes_where(&mesh, move |p| (p[k] - v).abs() < 1e-9);
+        let (y0, bottom, top, x0, x1) =
+            (on(1, 0.0), on(2, 0.0), on(2, SIDE), on(0, 0.0), on(0, SIDE));
+        let mut m = Model::new(mesh.clone(), vec![mat], formulation);
+        m.constraints.push(roller("y0", y0, 1));
+        m.mass_centre_held = [true, false, false];
+        let pin = pin_node(&m);
+        m.constraints.push(roller("mass_centre_pin", vec![pin], 0));
+        let penalty = auto_penalty(C10 * 2.0, SIDE / 3.0, 1000.0);
+        let plate = |name: &str, nodes: Vec<usize>, z: f64, n: f64, travel: f64| RigidPlate {
+            name: name.into(),
+            nodes,
+            point_mm: [0.0, 0.0, z],
+            normal: [0.0, 0.0, n],
+            travel_mm: [0.0, 0.0, travel],
+            curve: Default::default(),
+            penalty_mn_per_mm: penalty,
+        };
+        m.plates.push(plate("lower", bottom, 0.0, 1.0, 2.0));
+        m.plates.push(plate("upper", top.clone(), SIDE, -1.0, -4.0));
+        let sol = solve_static(
+            &m,
+            &StaticOptions {
+                steps: 4,
+                stabilization: 0.1,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .unwrap();
+        let positions = deformed_positions(&mesh.nodes, &sol.displacement);
+        let (upper, _, _) = m.plates[1].reaction(&positions, 1.0);
+        let (lower, _, _) = m.plates[0].reaction(&positions, 1.0);
+        let top_z = top.iter().map(|&n| positions[n][2]).sum::<f64>() / top.len() as f64;
+        let bottom_z = m.plates[0]
+            .nodes
+            .iter()
+            .map(|&n| positions[n][2])
+            .sum::<f64>()
+            / m.plates[0].nodes.len() as f64;
+        let lambda = (top_z - bottom_z) / SIDE;
+        let expected = uniaxial_nominal_stress(lambda, k_bulk) * SIDE * SIDE;
+        let u: Vec<f64> = sol.displacement.iter().flatten().copied().collect();
+        let c = mass_centre_displacement(&lumped_masses(&m), &u);
+        let mean_x = |set: &[usize]| {
+            set.iter().map(|&n| sol.displacement[n][0]).sum::<f64>() / set.len() as f64
+        };
+        let (left, right) = (mean_x(&x0), mean_x(&x1));
+        println!(
+            "{formulation:?}: lambda {lambda:.5}, upper {:.4} lower {:.4} closed form \
+             {expected:.4} mN; mass centre x {:.2e}; lateral {left:.5} / {right:.5} mm; \
+             {} increments",
+            upper[2], lower[2], c[0], sol.increments
+        );
+        assert!(lambda < 0.75, "the plates squeezed the block: {lambda}");
+        assert!(((upper[2] - expected) / expected).abs() < 2e-3);
+        assert!(((lower[2] + expected) / expected).abs() < 2e-3);
+        assert!(c[0].abs() < 1e-9, "mass centre moved by {} mm", c[0]);
+        // symmetric to the penalty's unevenness (edge and corner nodes penetrate less)
+        assert!(left < -0.5 && (left + right).abs() < 1e-4 * left.abs());
+    }
+}

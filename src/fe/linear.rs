@@ -1,7 +1,8 @@
 //! Sparse direct solves with `faer`: one symbolic analysis (AMD ordering, elimination tree,
 //! supernodes) per sparsity pattern, reused by every numeric factorization of a solve.
 //!
-//! * `Cholesky` (LL^T) for symmetric positive definite tangents (displacement elements).
+//! * `Cholesky` (LL^T) for symmetric positive definite tangents (displacement elements); an
+//!   indefinite one (an iterate far from equilibrium) is retried as `Ldlt` on the same analysis.
 //! * `Ldlt` (LDL^T without pivoting) for the symmetric quasi-definite saddle-point tangents of
 //!   the mixed element (`[K_uu K_up; K_pu -M/K]` with `K_uu` SPD and a negative definite
 //!   pressure block factor stably in any symmetric ordering, Vanderbei 1995).
@@ -129,13 +130,27 @@ impl SparseSolver {
         self.values.extend_from_slice(values);
         match self.kind {
             Factorization::Lu => self.factorize_lu(pattern, values),
-            k => match self.factorize_symmetric(pattern, values, k) {
-                Ok(()) => Ok(()),
-                Err(_) => {
+            k => {
+                let mut result = self.factorize_symmetric(pattern, values, k);
+                if result.is_err() && k == Factorization::Cholesky {
+                    // An indefinite tangent (an iterate far from equilibrium, geometric
+                    // softening under compression): LDL^T on the same symbolic analysis costs
+                    // as much as LL^T, LU several times more. `solve` checks its accuracy.
+                    // Later factorizations go to LDL^T directly: a failed LL^T is wasted work,
+                    // and the tangents of one solve stay alike.
                     self.fallbacks += 1;
-                    self.factorize_lu(pattern, values)
+                    self.kind = Factorization::Ldlt;
+                    result = self.factorize_symmetric(pattern, values, Factorization::Ldlt);
                 }
-            },
+                match result {
+                    Ok(()) => Ok(()),
+                    Err(e) => {
+                        tracing::debug!(%e, "symmetric factorization failed; LU instead");
+                        self.fallbacks += 1;
+                        self.factorize_lu(pattern, values)
+                    }
+                }
+            }
         }
     }
 

@@ -12,6 +12,7 @@ pub mod linear;
 pub mod load_curve;
 pub mod loads;
 pub mod mass;
+pub mod mass_centre;
 pub mod material;
 pub mod mesh;
 pub mod model;

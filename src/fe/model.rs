@@ -76,6 +76,9 @@ pub struct Model {
     pub plates: Vec<RigidPlate>,
     /// Independent tet meshes tied into the host mesh (embedded-element method).
     pub embedded: Vec<EmbeddedBody>,
+    /// Axes along which the mass centre stays in place (a translation only inertia holds;
+    /// see [`super::mass_centre`]). A constraint pins one node along them during the solve.
+    pub mass_centre_held: [bool; 3],
 }
 
 /// A tet mesh that overlaps the host mesh and is tied to it: every node follows the host's
@@ -103,6 +106,7 @@ impl Model {
             tractions: Vec::new(),
             plates: Vec::new(),
             embedded: Vec::new(),
+            mass_centre_held: [false; 3],
         }
     }
 

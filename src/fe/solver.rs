@@ -34,6 +34,14 @@ pub struct StaticOptions {
     pub divergence_ratio: f64,
     /// How the tangent's factorization is kept between iterations.
     pub tangent: TangentUpdate,
+    /// Incremental stabilization: each node is tied to its last converged position by a
+    /// spring `stabilization * mu_max * h` (mN/mm, `h` the mean edge length), which holds
+    /// modes that only contact holds once the contact has grown. `0` is off. A final
+    /// settling increment at full load removes it (see [`solve_static_from`]).
+    pub stabilization: f64,
+    /// Start each increment from the last one extrapolated linearly in the load (a secant
+    /// predictor) instead of from the last converged state.
+    pub predictor: bool,
 }
 
 /// When the tangent is factorized.
@@ -75,6 +83,8 @@ impl Default for StaticOptions {
             line_search: true,
             divergence_ratio: 1e8,
             tangent: TangentUpdate::Auto,
+            stabilization: 0.0,
+            predictor: false,
         }
     }
 }
@@ -158,6 +168,12 @@ pub struct StaticSolution {
     pub factorization: Factorization,
     pub ordering: Option<super::linear::OrderingReport>,
     pub timings: Timings,
+    /// The stabilization springs left on at the end, as a fraction of
+    /// [`StaticOptions::stabilization`] (0: fully settled), and the residual the state has
+    /// without them, relative to a load increment's: when the spring-free settling does not
+    /// converge, the last settled state is kept and this says how far from equilibrium.
+    pub stabilization_left: f64,
+    pub unstabilized_residual: f64,
     /// The converged unknowns: displacements `3 n + k`, then pressures (a warm start).
     #[serde(skip)]
     pub state: Vec<f64>,
@@ -240,7 +256,19 @@ pub fn solve_static_from(
         factorized: false,
         last_krylov: 0,
         lag_in_increment: true,
+        scale: None,
+        predicted: false,
+        stabilizer: None,
     };
+    if opts.stabilization > 0.0 {
+        let mu = model
+            .materials
+            .iter()
+            .map(|m| m.initial_shear_modulus())
+            .fold(0.0, f64::max);
+        let k = opts.stabilization * mu * model.mesh.mean_edge_length();
+        ctx.stabilizer = Some(Stabilizer::new(&sys, k, n_dofs));
+    }
 
     let dt_max = opts
         .max_increment
@@ -252,10 +280,26 @@ pub fn solve_static_from(
     let mut cutbacks = 0;
     let mut newton_iterations = 0;
     let mut attempt = 0;
+    // The last converged increment, for the predictor: (state before it, its length).
+    let mut previous: Option<(Vec<f64>, f64)> = None;
+    let mut predict = opts.predictor;
     while t < 1.0 - 1e-12 {
         let t_new = if t + dt > 1.0 - 1e-9 { 1.0 } else { t + dt };
         attempt += 1;
         let mut x_trial = x.clone();
+        // Predictor: extrapolate the last increment's change linearly in the load (a secant
+        // start, so contact fronts and large strains start near where they will be). Dropped
+        // for the retry after a failed increment.
+        if let Some(st) = ctx.stabilizer.as_mut() {
+            st.x_ref.copy_from_slice(&x);
+        }
+        ctx.predicted = predict && previous.is_some();
+        if let (true, Some((x_before, dt_before))) = (predict, previous.as_ref()) {
+            let ratio = (t_new - t) / dt_before;
+            for ((xt, &xc), &xb) in x_trial.iter_mut().zip(&x).zip(x_before) {
+                *xt += ratio * (xc - xb);
+            }
+        }
         let mut state_trial = state.clone();
         match ctx.increment(
             &mut sys,
@@ -270,7 +314,8 @@ pub fn solve_static_from(
         ) {
             Ok(iters) => {
                 newton_iterations += iters;
-                x = x_trial;
+                previous = Some((std::mem::replace(&mut x, x_trial), t_new - t));
+                predict = opts.predictor;
                 state = state_trial;
                 t = t_new;
                 increments += 1;
@@ -312,11 +357,109 @@ pub fn solve_static_from(
                 }
                 cutbacks += 1;
                 dt = dt_failed * 0.5;
+                predict = false;
                 tracing::debug!(t = t_new, dt, "increment failed; cutting back");
             }
         }
     }
 
+    // Settle: the stabilized equilibrium carries the springs' forces `k (x - x_ref)` of the
+    // last increment; drop them (gradually if a direct drop does not converge).
+    let mut stabilization_left = 0.0;
+    let mut unstabilized_residual = 0.0;
+    if let Some(k0) = ctx.stabilizer.as_ref().map(|s| s.k) {
+        // tolerances of the settling: relative to the residual of a full-size increment
+        ctx.scale = ctx
+            .scale
+            .map(|(s, dt)| (s * dt_max / dt.max(1e-300), dt_max));
+        let mut factors = vec![0.0];
+        let mut done = false;
+        let mut settled_any = false;
+        let mut last_settled = 1.0;
+        let mut last_failure = None;
+        let mut i = 0;
+        while i < factors.len() {
+            let f = factors[i];
+            i += 1;
+            if let Some(st) = ctx.stabilizer.as_mut() {
+                st.k = k0 * f;
+                st.x_ref.copy_from_slice(&x);
+            }
+            ctx.predicted = false;
+            attempt += 1;
+            let mut x_trial = x.clone();
+            let mut state_trial = state.clone();
+            match ctx.increment(
+                &mut sys,
+                &mut linear,
+                &mut x_trial,
+                &mut state_trial,
+                1.0,
+                attempt,
+                1.0,
+                opts,
+                observer,
+            ) {
+                Ok(iters) => {
+                    newton_iterations += iters;
+                    increments += 1;
+                    x = x_trial;
+                    state = state_trial;
+                    tracing::debug!(factor = f, iters, "stabilization settled");
+                    settled_any = true;
+                    last_settled = f;
+                    if f == 0.0 {
+                        done = true;
+                        break;
+                    }
+                }
+                Err(StepFailure::Cancelled) => return Err(SolveError::Cancelled),
+                Err(fail) => {
+                    newton_iterations += ctx.last_iterations;
+                    cutbacks += 1;
+                    tracing::debug!(factor = f, "settling failed");
+                    // springs a tenth as stiff, then none; past that the state with the
+                    // weak springs is kept (below)
+                    if factors.len() == 1 {
+                        factors.extend([0.1, 0.0]);
+                    }
+                    last_failure = Some(fail);
+                }
+            }
+        }
+        if !done && settled_any {
+            // The springs that are left: measure the residual without them and keep the state.
+            stabilization_left = last_settled;
+            if let Some(st) = ctx.stabilizer.as_mut() {
+                st.k = 0.0;
+            }
+            let _ = sys.evaluate(&x, &mut state, 1.0, &mut ctx.residual, None);
+            let (f, _) = ctx.norms(&sys, &ctx.residual);
+            unstabilized_residual = f / ctx.scale.map_or(1.0, |(s, _)| s.max(1e-300));
+            tracing::warn!(
+                stabilization_left,
+                unstabilized_residual,
+                "the spring-free settling did not converge; keeping the settled state"
+            );
+            done = true;
+        }
+        if !done {
+            return Err(match last_failure {
+                Some(StepFailure::Inversion(element)) => {
+                    SolveError::ElementInversion { element, t: 1.0 }
+                }
+                Some(StepFailure::Linear(e)) => SolveError::Linear(e),
+                Some(StepFailure::NoConvergence(history)) => SolveError::NonConvergence {
+                    t: 1.0,
+                    dt: 0.0,
+                    history,
+                },
+                _ => SolveError::Cancelled,
+            });
+        }
+    }
+    // A translation only inertia holds: put the mass centre back (the pin carries no load).
+    super::mass_centre::hold_mass_centre(model, &mut x);
     // Reactions and outputs at the converged state.
     let _ = sys.evaluate(&x, &mut state, 1.0, &mut ctx.residual, None);
     let reactions_mn = model
@@ -372,6 +515,8 @@ pub fn solve_static_from(
         factorization: linear.used(),
         ordering: linear.ordering.clone(),
         timings: ctx.timings,
+        stabilization_left,
+        unstabilized_residual,
         state: x,
     })
 }
@@ -396,6 +541,55 @@ struct Newton {
     last_krylov: usize,
     /// Cleared when GMRES fails within an increment: the rest of it factorizes.
     lag_in_increment: bool,
+    /// First residual of the last unpredicted increment and that increment's length.
+    scale: Option<(f64, f64)>,
+    /// Whether this increment starts from the predictor.
+    predicted: bool,
+    /// Incremental stabilization, when on.
+    stabilizer: Option<Stabilizer>,
+}
+
+/// The springs of [`StaticOptions::stabilization`]: residual `k (x - x_ref)` and tangent
+/// `k I` on every free displacement unknown.
+struct Stabilizer {
+    /// Spring per node and direction, mN/mm.
+    k: f64,
+    /// Position of each equation's diagonal in the tangent values.
+    diagonal: Vec<usize>,
+    /// The last converged state.
+    x_ref: Vec<f64>,
+    /// Displacement unknowns (`3 * nodes`); pressures and bubbles are left alone.
+    n_displacement: usize,
+}
+
+impl Stabilizer {
+    fn new(sys: &System, k: f64, n_dofs: usize) -> Self {
+        let p = &sys.assembler.pattern;
+        let diagonal = (0..p.n)
+            .map(|q| {
+                let rows = &p.row_idx[p.col_ptr[q]..p.col_ptr[q + 1]];
+                p.col_ptr[q] + rows.binary_search(&q).unwrap_or(0)
+            })
+            .collect();
+        Self {
+            k,
+            diagonal,
+            x_ref: vec![0.0; n_dofs],
+            n_displacement: 3 * sys.model.mesh.n_nodes(),
+        }
+    }
+
+    fn apply(&self, eq: &[u32], x: &[f64], residual: &mut [f64], values: &mut [f64]) {
+        if self.k == 0.0 {
+            return;
+        }
+        for (d, &q) in eq.iter().enumerate().take(self.n_displacement) {
+            if q != super::dofs::NONE {
+                residual[d] += self.k * (x[d] - self.x_ref[d]);
+                values[self.diagonal[q as usize]] += self.k;
+            }
+        }
+    }
 }
 
 impl Newton {
@@ -418,6 +612,14 @@ impl Newton {
             &mut self.trial_residual,
             Some(&mut self.trial_values),
         );
+        if let (Ok(_), Some(st)) = (&res, &self.stabilizer) {
+            st.apply(
+                &sys.dofs.eq,
+                &self.trial_x,
+                &mut self.trial_residual,
+                &mut self.trial_values,
+            );
+        }
         self.timings.assembly_s += t0.elapsed().as_secs_f64();
         match res {
             Ok(_) => Ok(()),
@@ -461,7 +663,18 @@ impl Newton {
         std::mem::swap(&mut self.residual, &mut self.trial_residual);
         std::mem::swap(&mut self.values, &mut self.trial_values);
         let (f0, _) = self.norms(sys, &self.residual);
-        let force_scale = f0.max(1e-300);
+        // Tolerances are relative to the residual a plain (unpredicted) start would have: a
+        // predicted start begins closer, which must not tighten the absolute tolerance.
+        let force_scale = match self.scale {
+            Some((scale, dt)) if self.predicted && dt > 0.0 => f0.max(scale * (t - t_prev) / dt),
+            // a settling increment at fixed load: the scale of the load increments
+            Some((scale, _)) if t <= t_prev => f0.max(scale),
+            _ => f0,
+        }
+        .max(1e-300);
+        if !self.predicted && t > t_prev {
+            self.scale = Some((f0, t - t_prev));
+        }
         let mut history = vec![1.0];
         let mut energy0 = f64::NAN;
         let mut energy_rel = f64::INFINITY;
@@ -471,6 +684,7 @@ impl Newton {
         self.lag_in_increment = true;
         let mut forcing = FORCING_MAX;
         let mut prev_rel = 1.0;
+        let mut best_rel = f64::INFINITY;
         for it in 0..=opts.max_iterations {
             if observer.cancelled() {
                 return Err(StepFailure::Cancelled);
@@ -497,9 +711,25 @@ impl Newton {
                 residual: rel,
                 fraction: t_prev,
             });
+            tracing::trace!(
+                t,
+                it,
+                rel,
+                energy_rel,
+                eta = eta_used,
+                seconds = self.start.elapsed().as_secs_f64(),
+                "newton iteration"
+            );
             if !rel.is_finite() || rel > opts.divergence_ratio {
                 return Err(StepFailure::NoConvergence(history));
             }
+            // Lost: far above the best iterate and above the start. A smaller increment is
+            // cheaper than the remaining iterations (which rarely recover from here).
+            if it >= 3 && rel > 1.0 && rel > 10.0 * best_rel {
+                self.last_iterations = it;
+                return Err(StepFailure::NoConvergence(history));
+            }
+            best_rel = best_rel.min(rel);
             let volume_ok = v <= opts.residual_tol * self.volume_ref;
             let converged = (f0 == 0.0 && volume_ok)
                 || (it > 0
@@ -554,6 +784,7 @@ impl Newton {
                 let mut st = state.clone();
                 match self.eval_into_trial(sys, &mut st, t) {
                     Err(e) => {
+                        tracing::trace!(element = e, eta, "line search: element inverted");
                         inverted = Some(e);
                         eta *= 0.5;
                         continue;

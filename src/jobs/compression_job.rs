@@ -40,10 +40,15 @@ pub fn load_inputs(
         }),
         None => None,
     };
+    let reference_mesh = match &spec.reference {
+        Some(r) => Some(mesh(&r.mesh, "/reference/mesh")?),
+        None => None,
+    };
     Ok(CompressionInputs {
         lesion_mesh,
         observed_mesh,
         target,
+        reference_mesh,
     })
 }
 

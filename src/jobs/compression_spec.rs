@@ -44,6 +44,18 @@ pub struct CompressionSpec {
     /// Wall-clock budget of the solve, minutes (seed 002: a clinical planner's 30).
     #[serde(default = "default_budget")]
     pub budget_minutes: f64,
+    /// Another answer for the same breast mesh, node for node (a peer solver's compressed
+    /// mesh, e.g. NiftySim's): the report gives the RMS and largest nodal distance to it.
+    #[serde(default)]
+    pub reference: Option<ReferenceSpec>,
+}
+
+/// `{"mesh": {"file": "volmesh3_compressed.vtk"}}`: the compressed breast in the breast
+/// mesh's node order (its node positions are the compressed ones).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    pub mesh: MeshSource,
 }
 
 fn default_budget() -> f64 {

@@ -7,11 +7,14 @@
 //! NiftySim solves the explicit dynamics of the loading and takes its end state as
 //! quasi-static; mammasim solves the static problem along the same ramp. A static problem
 //! needs its rigid-body modes held: where the model leaves some free (the breast of the
-//! public case is fixed only in z at the chest wall, so it can slide in x and turn about z),
-//! the fewest supports that remove them are added (two fixed nodes, far apart, held in x) and
-//! named `stabilize_x`; their reactions in the result should be near zero.
+//! public case is fixed only in z at the chest wall; plates normal to y hold y and the turn
+//! about z, and nothing holds x), the mass centre is held along the free axis, as NiftySim's
+//! dynamics holds it (`{"mass_centre": ["x"]}`, see [`crate::fe::mass_centre`]).
 
-use super::static_spec::{Axis, ElementChoice, FixedSpec, MaterialSpec, PlateSpec, StaticSpec};
+use super::compression_spec::{CompressionSpec, LesionSpec, ReferenceSpec};
+use super::static_spec::{
+    Axis, ElementChoice, FixedSpec, MaterialSpec, PlateSpec, SolverSpec, StaticSpec,
+};
 use crate::io::niftysim::{ConstraintKind, NiftyMaterial, NiftySimModel};
 use std::collections::BTreeMap;
 
@@ -98,23 +101,20 @@ pub fn static_spec_from_niftysim(
     if fixed.is_empty() {
         return Err(ImportError::NothingFixed);
     }
-    // Rigid modes left by fixing a single component on a flat patch (the public case: z at
-    // the chest wall): hold x at the two fixed nodes farthest apart in y, which removes the x
-    // translation and the rotation about z. (Only this layout is handled; others keep their
-    // own constraints.)
-    let fixed_nodes: Vec<usize> = model.fixed_dofs().iter().map(|&(n, _)| n).collect();
-    if held == [false, false, true] && fixed_nodes.len() >= 2 {
-        let by_y = |a: &&usize, b: &&usize| model.nodes[**a][1].total_cmp(&model.nodes[**b][1]);
-        if let (Some(&lo), Some(&hi)) = (
-            fixed_nodes.iter().min_by(by_y),
-            fixed_nodes.iter().max_by(by_y),
-        ) {
-            fixed.push(FixedSpec::Nodes {
-                name: "stabilize_x".into(),
-                nodes: vec![lo, hi],
-                components: vec![Axis::X],
-            });
-        }
+    // Fixing a single component on a flat patch (the public case: z at the chest wall)
+    // leaves the translation along the other two axes to the plates and to inertia. Plates
+    // normal to y hold y (and the turn about z); x is held by nothing but the mass, which
+    // NiftySim's dynamics keeps in place, so the static solve holds the mass centre in x.
+    if held == [false, false, true]
+        && model
+            .plates
+            .iter()
+            .all(|p| p.normal()[0].abs() < 1e-9 && p.normal()[1].abs() > 1e-9)
+        && gravity[0] == 0.0
+    {
+        fixed.push(FixedSpec::MassCentre {
+            mass_centre: vec![Axis::X],
+        });
     }
     let centroid: [f64; 3] = {
         let n = model.nodes.len().max(1) as f64;
@@ -144,7 +144,14 @@ pub fn static_spec_from_niftysim(
         mesh: super::MeshSource::File {
             file: mesh_file.to_string(),
         },
-        element: ElementChoice::Default,
+        // NiftySim's `T4` is the constant-strain tet: the same element, so that the two
+        // answers differ by the solvers and not by the discretization (both lock alike at
+        // K/mu = 500; see the note in examples/README.md).
+        element: if model.element_type == "T4" {
+            ElementChoice::Tet4
+        } else {
+            ElementChoice::Default
+        },
         materials,
         gravity_m_s2: gravity,
         fixed,
@@ -154,9 +161,52 @@ pub fn static_spec_from_niftysim(
         plates,
         landmarks: Vec::new(),
         steps,
-        solver: Default::default(),
+        solver: SolverSpec {
+            // the breast is held in y by the plates alone, which first touch it at a point
+            stabilization: 0.01,
+            predictor: true,
+            max_increment: Some(0.1),
+            // NiftySim's explicit answer is settled to about this (its kinetic energy is not
+            // zero at the end); tighter costs iterations without changing the shape
+            residual_tol: 1e-6,
+            ..Default::default()
+        },
     };
     Ok(spec)
+}
+
+/// The NiftySim model as a `compression` job: the static breast of
+/// [`static_spec_from_niftysim`] with a tracked point at its centroid (the data carry no
+/// lesion; seed 002's single-node model) and, when given, the peer's compressed mesh as the
+/// `reference` to report the nodal distance to.
+pub fn compression_spec_from_niftysim(
+    model: &NiftySimModel,
+    mesh_file: &str,
+    reference_file: Option<&str>,
+    steps: usize,
+) -> Result<CompressionSpec, ImportError> {
+    let breast = static_spec_from_niftysim(model, mesh_file, steps)?;
+    let n = model.nodes.len().max(1) as f64;
+    let mut centroid = [0.0; 3];
+    for p in &model.nodes {
+        for k in 0..3 {
+            centroid[k] += p[k] / n;
+        }
+    }
+    Ok(CompressionSpec {
+        breast,
+        lesion: LesionSpec::SingleNode {
+            center_mm: centroid,
+        },
+        target_surface: None,
+        observed: None,
+        budget_minutes: 30.0,
+        reference: reference_file.map(|f| ReferenceSpec {
+            mesh: super::MeshSource::File {
+                file: f.to_string(),
+            },
+        }),
+    })
 }
 
 #[cfg(test)]
@@ -191,13 +241,13 @@ mod tests {
         assert!((spec.gravity_m_s2[1] - 4.905).abs() < 1e-12);
         assert_eq!(spec.plates.len(), 2);
         let (model, _) = spec.to_model(m.to_mesh().unwrap()).unwrap();
-        // z fixed at 1171 chest-wall nodes, plus x at two of them
+        // z fixed at 1171 chest-wall nodes; x held at the mass centre by one pinned node
         assert_eq!(model.constraints[0].nodes.len(), 1171);
         assert_eq!(model.constraints[0].components, [false, false, true]);
+        assert_eq!(model.mass_centre_held, [true, false, false]);
+        assert_eq!(model.constraints[1].name, "mass_centre_pin");
+        assert_eq!(model.constraints[1].nodes.len(), 1);
         assert_eq!(model.constraints[1].components, [true, false, false]);
-        for &n in &model.constraints[1].nodes {
-            assert!(model.constraints[0].nodes.contains(&n));
-        }
         // each plate's normal points from the plate to every node
         for p in &model.plates {
             let n = p.unit_normal();
@@ -212,5 +262,21 @@ mod tests {
         }
         let travel: f64 = model.plates.iter().map(|p| p.travel_mm[1].abs()).sum();
         assert!((travel - 61.638).abs() < 1e-9);
+        // NiftySim's T4 is mammasim's tet4
+        assert_eq!(model.formulation, crate::fe::Formulation::Tet4);
+        assert!(spec.solver.stabilization > 0.0);
+        // as a compression job: the centroid tracked, the peer's answer as the reference
+        let job = compression_spec_from_niftysim(&m, CASE, Some("compressed.vtk"), 20).unwrap();
+        job.validate().unwrap();
+        let LesionSpec::SingleNode { center_mm } = job.lesion else {
+            panic!("a tracked point expected")
+        };
+        assert!(center_mm[1] > 39.95 && center_mm[1] < 166.66);
+        assert_eq!(
+            job.reference.map(|r| r.mesh),
+            Some(crate::jobs::MeshSource::File {
+                file: "compressed.vtk".into()
+            })
+        );
     }
 }

@@ -130,6 +130,14 @@ pub enum FixedSpec {
         nodes: Vec<usize>,
         components: Vec<Axis>,
     },
+    /// `{"mass_centre": ["x"]}`: hold the body's mass centre in place along these axes, the
+    /// translation that nothing but inertia holds in the dynamic problem (a breast fixed
+    /// only in z at the chest wall between plates normal to y slides freely in x). One node
+    /// is pinned during the solve and the converged body translated back; valid only when
+    /// nothing else acts along the axis (checked). See [`crate::fe::mass_centre`].
+    MassCentre {
+        mass_centre: Vec<Axis>,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -216,6 +224,15 @@ pub struct SolverSpec {
     /// current tangent preconditioned by the last factorization).
     #[serde(default = "d_tangent")]
     pub tangent: TangentUpdate,
+    /// Incremental stabilization (default 0, off): a spring of `stabilization * mu * h` per
+    /// node to its position at the last converged increment, for bodies that only contact
+    /// holds at first (a breast between plates that touch it at a point). Removed by a final
+    /// settling increment, so the answer is the unstabilized equilibrium.
+    #[serde(default)]
+    pub stabilization: f64,
+    /// Start each increment from the last one extrapolated (default off).
+    #[serde(default)]
+    pub predictor: bool,
 }
 
 fn d_tangent() -> TangentUpdate {
@@ -244,6 +261,8 @@ impl Default for SolverSpec {
             line_search: true,
             max_increment: None,
             tangent: TangentUpdate::Auto,
+            stabilization: 0.0,
+            predictor: false,
         }
     }
 }
@@ -408,12 +427,20 @@ impl StaticSpec {
             energy_tol: self.solver.energy_tol,
             line_search: self.solver.line_search,
             tangent: self.solver.tangent,
+            stabilization: self.solver.stabilization,
+            predictor: self.solver.predictor,
             ..Default::default()
         }
     }
 
     /// Checks everything that does not need the mesh.
     pub fn validate(&self) -> Result<(), SpecError> {
+        if !(0.0..=1.0).contains(&self.solver.stabilization) {
+            return Err(SpecError::new(
+                "/solver/stabilization",
+                "must be in 0..=1 (a fraction of the element stiffness mu h)",
+            ));
+        }
         if self.steps == 0 || self.steps > 10_000 {
             return Err(SpecError::new("/steps", "steps must be in 1..=10000"));
         }
@@ -504,8 +531,21 @@ impl StaticSpec {
             })
         };
         let mut constraints = Vec::new();
+        let mut mass_centre: Option<(usize, [bool; 3])> = None;
         for (i, f) in self.fixed.iter().enumerate() {
             let (name, mask, ptr) = match f {
+                FixedSpec::MassCentre { mass_centre: axes } => {
+                    if axes.is_empty() {
+                        return Err(SpecError::new(format!("/fixed/{i}/mass_centre"), "no axes"));
+                    }
+                    let held = mass_centre.map_or([false; 3], |(_, m)| m);
+                    let mut mask = component_mask(axes);
+                    for k in 0..3 {
+                        mask[k] |= held[k];
+                    }
+                    mass_centre = Some((i, mask));
+                    continue;
+                }
                 FixedSpec::Set(s) => (s.clone(), [true; 3], format!("/fixed/{i}")),
                 FixedSpec::Components { set, components } => {
                     if components.is_empty() {
@@ -537,6 +577,7 @@ impl StaticSpec {
                 }
             };
             let nodes = match f {
+                FixedSpec::MassCentre { .. } => continue,
                 FixedSpec::Nodes { nodes, .. } => {
                     if let Some(&bad) = nodes.iter().find(|&&n| n >= mesh.n_nodes()) {
                         return Err(SpecError::new(
@@ -640,8 +681,57 @@ impl StaticSpec {
         model.pressures = pressures;
         model.tractions = tractions;
         model.plates = plates;
+        if let Some((i, held)) = mass_centre {
+            check_free_translation(&model, held, i)?;
+            let pin = crate::fe::mass_centre::pin_node(&model);
+            let mut c = Constraint::fixed("mass_centre_pin", vec![pin]);
+            c.components = held;
+            model.constraints.push(c);
+            model.mass_centre_held = held;
+        }
         Ok((model, warnings))
     }
+}
+
+/// Nothing but inertia may act along a held axis, or translating the converged body would
+/// not leave it in equilibrium: no support or prescribed motion along it, no gravity along
+/// it, plate normals orthogonal to it, no surface loads. (Supports and prescribed motions
+/// along other axes exert no force along it.)
+fn check_free_translation(model: &Model, held: [bool; 3], index: usize) -> Result<(), SpecError> {
+    let ptr = format!("/fixed/{index}/mass_centre");
+    let axis = |k: usize| ["x", "y", "z"][k];
+    for k in (0..3).filter(|&k| held[k]) {
+        if let Some(c) = model.constraints.iter().find(|c| c.components[k]) {
+            return Err(SpecError::new(
+                ptr,
+                format!(
+                    "'{}' already holds {}: the body is not free along it",
+                    c.name,
+                    axis(k)
+                ),
+            ));
+        }
+        if model.gravity_m_s2[k] != 0.0 {
+            return Err(SpecError::new(
+                ptr,
+                format!("gravity acts along {}: nothing would balance it", axis(k)),
+            ));
+        }
+        if let Some(p) = model.plates.iter().find(|p| p.normal[k].abs() > 1e-12) {
+            return Err(SpecError::new(
+                ptr,
+                format!("plate '{}' pushes along {}", p.name, axis(k)),
+            ));
+        }
+    }
+    if !model.pressures.is_empty() || !model.tractions.is_empty() {
+        return Err(SpecError::new(
+            ptr,
+            "a held mass centre needs a body loaded by gravity, supports and plates only (no \
+             pressure or traction)",
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

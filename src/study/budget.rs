@@ -12,19 +12,25 @@
 //!
 //! with `a`, `b` measured on this machine class (2 cores): the MINI factorization of the
 //! NiftySim breast (70,380 equations, 1.1e8 factor entries) takes 9.3 s, so `a = 1.9e-9 s`;
-//! the MINI assembly of 28.6k tets takes 0.084 s, so `b = 2.9e-6 s`. Contact problems need
-//! about 7 iterations per increment and 1.5 increments per requested step (cut-backs),
-//! measured on the same case. The estimate is meant to be pessimistic by up to 2x on small
+//! the MINI assembly of 28.6k tets takes 0.084 s, so `b = 2.9e-6 s`; the tet4 factorization
+//! of the same breast (51,613 equations) takes 1.76 s, so `a = 6.6e-10 s` for displacement
+//! elements. Contact problems need about 10 iterations per increment and 1.5 increments per
+//! requested step (cut-backs), measured on the same case. The estimate is meant to be pessimistic by up to 2x on small
 //! meshes (where the factorization is cheaper than `n^2`), never optimistic.
 
 use serde::Serialize;
 
-/// Seconds per squared equation of one factorization.
+/// Seconds per squared equation of one factorization (mixed element: four unknowns per
+/// vertex couple more densely).
 pub const FACTOR_S_PER_EQ2: f64 = 1.9e-9;
+/// The same for a displacement-only tangent (tet4): the NiftySim breast's 51,613-equation
+/// LL^T/LDL^T (5.3e7 factor entries) takes 1.76 s.
+pub const FACTOR_S_PER_EQ2_DISPLACEMENT: f64 = 6.6e-10;
 /// Seconds per tet of one assembly.
 pub const ASSEMBLY_S_PER_TET: f64 = 2.9e-6;
-/// Newton iterations per increment of a contact solve.
-pub const ITERATIONS_PER_INCREMENT: f64 = 7.0;
+/// Newton iterations per increment of a contact solve (the NiftySim breast: 301 over 30
+/// attempted increments, cut-backs and settling included).
+pub const ITERATIONS_PER_INCREMENT: f64 = 10.0;
 /// Increments per requested load step (cut-backs included).
 pub const INCREMENTS_PER_STEP: f64 = 1.5;
 
@@ -38,11 +44,26 @@ pub struct CostEstimate {
     pub minutes: f64,
 }
 
+/// The load steps a solve takes: `steps`, or fewer when the largest increment lets the
+/// adaptive stepping grow past `1 / steps` (twice `1 / max_increment` covers the growth
+/// from a small first increment).
+pub fn load_steps(steps: usize, max_increment: Option<f64>) -> usize {
+    match max_increment {
+        Some(m) if m > 0.0 && m.is_finite() => steps.min((2.0 / m).ceil() as usize),
+        _ => steps,
+    }
+}
+
 /// The estimated wall time of a static solve with `equations` unknowns on `tets` elements
-/// (embedded ones included) in `steps` load steps.
-pub fn estimate(equations: usize, tets: usize, steps: usize) -> CostEstimate {
+/// (embedded ones included) in `steps` load steps; `mixed`: a displacement-pressure element.
+pub fn estimate(equations: usize, tets: usize, steps: usize, mixed: bool) -> CostEstimate {
     let n = equations as f64;
-    let per_iteration = FACTOR_S_PER_EQ2 * n * n + 2.0 * ASSEMBLY_S_PER_TET * tets as f64;
+    let a = if mixed {
+        FACTOR_S_PER_EQ2
+    } else {
+        FACTOR_S_PER_EQ2_DISPLACEMENT
+    };
+    let per_iteration = a * n * n + 2.0 * ASSEMBLY_S_PER_TET * tets as f64;
     let increments = INCREMENTS_PER_STEP * steps.max(1) as f64;
     let iterations = increments * ITERATIONS_PER_INCREMENT;
     CostEstimate {
@@ -62,14 +83,22 @@ mod tests {
     #[test]
     fn the_model_reproduces_its_calibration_points() {
         // one MINI factorization of the NiftySim breast: 9.3 s measured
-        let e = estimate(70_380, 0, 1);
+        let e = estimate(70_380, 0, 1, true);
         let fact = e.seconds_per_iteration;
         assert!((fact - 9.3).abs() < 0.3, "{fact}");
         // one assembly of 28.6k tets: 0.084 s measured (two per iteration)
-        let a = estimate(0, 28_600, 1).seconds_per_iteration / 2.0;
+        let a = estimate(0, 28_600, 1, true).seconds_per_iteration / 2.0;
         assert!((a - 0.084).abs() < 0.005, "{a}");
+        // one tet4 factorization of the same breast: 1.76 s measured
+        let f = estimate(51_613, 0, 1, false).seconds_per_iteration;
+        assert!((f - 1.76).abs() < 0.05, "{f}");
+        // the whole tet4 NiftySim solve took 10 min (20 steps, increments up to 0.1): the
+        // estimate is above it, and not by more than 2x
+        let whole = estimate(51_613, 95_865, load_steps(40, Some(0.1)), false).minutes;
+        assert!(whole > 10.0 && whole < 20.0, "{whole}");
         // the estimate grows with the steps and the mesh
-        assert!(estimate(10_000, 12_500, 40).minutes > estimate(10_000, 12_500, 20).minutes);
-        assert!(estimate(20_000, 12_500, 20).minutes > 3.9 * estimate(10_000, 0, 20).minutes);
+        let e = |n, t, s| estimate(n, t, s, true).minutes;
+        assert!(e(10_000, 12_500, 40) > e(10_000, 12_500, 20));
+        assert!(e(20_000, 12_500, 20) > 3.9 * e(10_000, 0, 20));
     }
 }

@@ -33,6 +33,45 @@ pub struct CompressionInputs {
     pub observed_mesh: Option<Mesh>,
     /// The registered target surface.
     pub target: Option<Surface>,
+    /// Another solver's compressed breast, node for node.
+    pub reference_mesh: Option<Mesh>,
+}
+
+/// The compressed breast against another answer on the same mesh (a peer solver's).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReferenceComparison {
+    pub nodes: usize,
+    pub rms_mm: f64,
+    pub max_mm: f64,
+    pub max_node: usize,
+    /// RMS of each component of the difference (this solve minus the reference), mm.
+    pub rms_axis_mm: [f64; 3],
+    /// Mean of the difference, mm: a rigid offset between the two answers shows here.
+    pub mean_offset_mm: [f64; 3],
+}
+
+/// Node-by-node comparison of the compressed positions `x` with `reference`.
+pub fn compare_with_reference(x: &[[f64; 3]], reference: &[[f64; 3]]) -> ReferenceComparison {
+    let d = super::compression::nodal_distance(x, reference);
+    let n = x.len().min(reference.len());
+    let mut sq = [0.0; 3];
+    let mut mean = [0.0; 3];
+    for (a, b) in x.iter().zip(reference) {
+        for k in 0..3 {
+            let e = a[k] - b[k];
+            sq[k] += e * e;
+            mean[k] += e;
+        }
+    }
+    let nf = n.max(1) as f64;
+    ReferenceComparison {
+        nodes: n,
+        rms_mm: d.rms_mm,
+        max_mm: d.max_mm,
+        max_node: d.max_node,
+        rms_axis_mm: sq.map(|v| (v / nf).sqrt()),
+        mean_offset_mm: mean.map(|v| v / nf),
+    }
 }
 
 /// The result document of a `compression` job.
@@ -50,6 +89,8 @@ pub struct CompressionReport {
     pub overlap: Option<Overlap>,
     /// Distance of the compressed breast surface to the target (closest-point loading).
     pub target_fit: Option<SurfaceFit>,
+    /// Nodal distance to the `reference` answer, when one is given.
+    pub reference: Option<ReferenceComparison>,
     pub budget_minutes: f64,
     pub estimate: CostEstimate,
     /// The breast solve: plates, reactions, smallest J, solver log and timings.
@@ -220,7 +261,12 @@ fn build(
         dofs.n_eq
     };
     let tets = model.mesh.n_tets() + model.embedded.iter().map(|b| b.tets.len()).sum::<usize>();
-    let cost = estimate(equations, tets, spec.breast.steps);
+    let cost = estimate(
+        equations,
+        tets,
+        super::budget::load_steps(spec.breast.steps, spec.breast.solver.max_increment),
+        model.formulation != crate::fe::Formulation::Tet4,
+    );
     if cost.minutes > spec.budget_minutes {
         return Err(StudyError::Spec(SpecError::new(
             "/budget_minutes",
@@ -278,6 +324,18 @@ pub fn run_compression(
 ) -> Result<CompressionOutcome, StudyError> {
     let start = Instant::now();
     let (model, warnings, prepared, cost) = build(spec, breast, inputs)?;
+    if let Some(r) = &inputs.reference_mesh {
+        if r.n_nodes() != model.mesh.n_nodes() {
+            return Err(lesion_error(
+                "/reference/mesh",
+                format!(
+                    "the reference has {} nodes, the breast mesh {}: not the same mesh",
+                    r.n_nodes(),
+                    model.mesh.n_nodes()
+                ),
+            ));
+        }
+    }
     let span = tracing::info_span!("compression", lesion = spec.lesion.model_name());
     let _guard = span.enter();
     let budgeted = Budgeted {
@@ -359,6 +417,13 @@ pub fn run_compression(
             .collect();
         surface_distance(&deformed, nodes, target)
     });
+    let reference = inputs.reference_mesh.as_ref().map(|r| {
+        let x: Vec<[f64; 3]> = super::compression::deformed_positions(&model.mesh.nodes, u)
+            .iter()
+            .map(|x| [x[0], x[1], x[2]])
+            .collect();
+        compare_with_reference(&x, &r.nodes)
+    });
     let total_elements = cost.tets;
     let report = CompressionReport {
         lesion_model: spec.lesion.model_name(),
@@ -368,6 +433,7 @@ pub fn run_compression(
         centroid_error,
         overlap,
         target_fit,
+        reference,
         budget_minutes: spec.budget_minutes,
         estimate: cost,
         solve: outcome.report.clone(),

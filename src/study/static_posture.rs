@@ -99,6 +99,14 @@ pub fn run_static_model(
     let span = tracing::info_span!("static", tets = model.mesh.n_tets());
     let _guard = span.enter();
     let sol = solve_static(&model, &spec.solver_options(), observer)?;
+    if sol.stabilization_left > 0.0 {
+        warnings.push(format!(
+            "the stabilization could not be removed entirely: springs of {:.1e} mu h per node \
+             are left; without them the residual is {:.1e} of a load increment's",
+            sol.stabilization_left * spec.solver.stabilization,
+            sol.unstabilized_residual
+        ));
+    }
     let mesh = &model.mesh;
     let mut landmarks = BTreeMap::new();
     for name in &spec.landmarks {
