@@ -401,9 +401,21 @@ fn run_compression(
             .map_err(|e| SpecError::new(pointer, e.to_string()))
     };
     let inputs = mammasim::jobs::compression_job::load_inputs(spec, &load, &surface)?;
+    let (nodes, tets) = (mesh.nodes.clone(), mesh.tets.clone());
     let result =
         mammasim::study::lesion_compression::run_compression(spec, mesh, &inputs, &observer);
     observer.0.finish_and_clear();
+    if let Err(mammasim::study::StudyError::OverBudget {
+        partial: Some(p), ..
+    }) = &result
+    {
+        for (name, _, bytes) in mammasim::jobs::compression_job::partial_outputs(&nodes, &tets, p)?
+        {
+            let path = out.join(name);
+            std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))?;
+            eprintln!("wrote the partial state to {}", path.display());
+        }
+    }
     let outcome = result?;
     let result_path = out.join("result.json");
     std::fs::write(&result_path, serde_json::to_string_pretty(&outcome.report)?)

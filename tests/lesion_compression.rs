@@ -9,8 +9,10 @@ use mammasim::fe::mesh::Mesh;
 use mammasim::fe::solver::Silent;
 use mammasim::io::surface::Surface;
 use mammasim::jobs::compression_spec::CompressionSpec;
+use mammasim::study::lesion::LesionGeometry;
 use mammasim::study::lesion_compression::{
-    compression_model, run_compression, CompressionInputs, CompressionReport,
+    compression_model, run_compression, run_compression_within, CompressionInputs,
+    CompressionReport,
 };
 use mammasim::study::target_surface::TargetSurface;
 use mammasim::study::StudyError;
@@ -252,6 +254,45 @@ fn a_spec_over_its_budget_is_refused_before_any_solve() {
     )
     .expect("within 30 minutes");
     assert!(estimate.minutes > 0.01 && estimate.minutes < 30.0);
+}
+
+/// Past its budget a running job stops with the state it reached: here a budget of no time
+/// at all stops it before its first increment, so the partial state is the undeformed breast
+/// and the lesion centroid is where the lesion mesh has it.
+#[test]
+fn a_job_past_its_budget_stops_with_its_partial_state() {
+    let p = LesionPhantom::default();
+    let lesion = lesion_mesh(&p, 6);
+    let s = spec(
+        json!({"model": "embedded", "mesh": "lesion_phantom_lesion",
+                        "material": material(4.2)}),
+        false,
+    );
+    let host = lesion_host_phantom(&p);
+    let n = host.n_nodes();
+    let inputs = CompressionInputs {
+        lesion_mesh: Some(lesion.clone()),
+        ..Default::default()
+    };
+    match run_compression_within(&s, host, &inputs, &Silent, 0.0) {
+        Err(StudyError::OverBudget {
+            t_reached,
+            increments,
+            partial: Some(partial),
+            ..
+        }) => {
+            assert_eq!((t_reached, increments), (0.0, 0));
+            assert_eq!(partial.displacement.len(), n);
+            assert!(partial.displacement.iter().flatten().all(|&u| u == 0.0));
+            let before = LesionGeometry::new(lesion.nodes.clone(), lesion.tets.clone())
+                .unwrap()
+                .centroid();
+            for (c, b) in partial.lesion_centroid_mm.iter().zip(before) {
+                assert!((c - b).abs() < 1e-9, "{c} vs {b}");
+            }
+        }
+        other => panic!("expected a budget stop, got {:?}", other.map(|o| o.report)),
+    }
 }
 
 #[test]

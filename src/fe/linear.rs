@@ -436,12 +436,26 @@ mod tests {
         };
         check(Factorization::Ldlt, &p, &values);
         check(Factorization::Lu, &p, &values);
+        // indefinite: Cholesky falls back to LDLT on the same analysis, and the solve is
+        // accurate (the quasi-definite matrix factors stably without pivoting)
         let mut s = SparseSolver::new(Factorization::Cholesky);
         s.factorize(&p, &values).unwrap();
         assert_eq!(
             s.used(),
-            Factorization::Lu,
-            "indefinite: Cholesky falls back to LU"
+            Factorization::Ldlt,
+            "indefinite: Cholesky -> LDLT"
         );
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+        let mut b = vec![0.0; n];
+        p.matvec(&values, &x_true, &mut b);
+        let rel = s.solve(&p, &mut b).unwrap();
+        assert!(rel < 1e-12, "{rel}");
+        for (xi, ti) in b.iter().zip(&x_true) {
+            assert!((xi - ti).abs() < 1e-9);
+        }
+        // and the next factorization goes to LDLT directly
+        s.factorize(&p, &values).unwrap();
+        assert_eq!(s.used(), Factorization::Ldlt);
+        assert_eq!(s.fallbacks, 1);
     }
 }

@@ -6,7 +6,7 @@ use super::spec::{MeshSource, SpecError};
 use crate::fe::mesh::Mesh;
 use crate::io::surface::{write_stl_binary, Surface};
 use crate::io::vtu::{write_vtu, VtuField};
-use crate::study::lesion_compression::{CompressionInputs, CompressionOutcome};
+use crate::study::lesion_compression::{CompressionInputs, CompressionOutcome, PartialCompression};
 
 /// Loads a mesh named by a spec (`pointer` names the field for errors).
 pub type MeshLoader<'a> = dyn Fn(&MeshSource, &str) -> Result<Mesh, SpecError> + 'a;
@@ -100,4 +100,27 @@ pub fn outputs(o: &CompressionOutcome) -> std::io::Result<Vec<Output>> {
         ));
     }
     Ok(out)
+}
+
+/// What a compression job stopped by its budget leaves: the breast at the last converged
+/// increment (`partial.vtu`, with its displacement) and `partial.json` (load fraction reached,
+/// increments, the lesion centroid carried there).
+pub fn partial_outputs(
+    nodes: &[[f64; 3]],
+    tets: &[[usize; 4]],
+    p: &PartialCompression,
+) -> std::io::Result<Vec<Output>> {
+    let u: Vec<f64> = p.displacement.iter().flatten().copied().collect();
+    let point = [VtuField {
+        name: "displacement",
+        components: 3,
+        values: &u,
+    }];
+    let mut vtu = Vec::new();
+    write_vtu(&mut vtu, nodes, tets, &point, &[])?;
+    let json = serde_json::to_vec_pretty(p).map_err(std::io::Error::other)?;
+    Ok(vec![
+        ("partial.vtu", "model/vtu+xml", vtu),
+        ("partial.json", "application/json", json),
+    ])
 }

@@ -372,11 +372,24 @@ fn run_compression_job(
             Err(JobFailure::Cancelled)
         }
         Err(crate::study::StudyError::Spec(e)) => Err(invalid(e)),
-        Err(e @ crate::study::StudyError::OverBudget { .. }) => Err(JobFailure::Failed(problem(
-            "over budget",
-            e.to_string(),
-            Some("/budget_minutes"),
-        ))),
+        Err(e @ crate::study::StudyError::OverBudget { .. }) => {
+            let mut detail = e.to_string();
+            if let crate::study::StudyError::OverBudget {
+                partial: Some(p), ..
+            } = &e
+            {
+                let c = p.lesion_centroid_mm;
+                detail.push_str(&format!(
+                    "; at t = {:.3} the lesion centroid was at [{:.2}, {:.2}, {:.2}] mm",
+                    p.t, c[0], c[1], c[2]
+                ));
+            }
+            Err(JobFailure::Failed(problem(
+                "over budget",
+                detail,
+                Some("/budget_minutes"),
+            )))
+        }
         Err(e) => Err(JobFailure::Failed(problem(
             "solve failed",
             e.to_string(),

@@ -118,6 +118,22 @@ struct Prepared {
     tracked: Tracked,
     /// The indexed target surface and the nodes loaded onto it.
     target: Option<(TargetSurface, Vec<usize>)>,
+    /// The lesion's centroid before compression, its host tet's nodes and weights: where the
+    /// lesion has gone in a partial state (the point that follows the breast).
+    probe: ([f64; 3], [usize; 4], [f64; 4]),
+}
+
+/// What a compression stopped by its budget had reached: the last converged increment.
+#[derive(Debug, Clone, Serialize)]
+pub struct PartialCompression {
+    /// Load fraction reached (`1` is the full plate travel).
+    pub t: f64,
+    pub increments: usize,
+    /// The lesion centroid carried by the breast's displacement at `t`, mm.
+    pub lesion_centroid_mm: [f64; 3],
+    /// Breast node displacements at `t`, mm.
+    #[serde(skip)]
+    pub displacement: Vec<[f64; 3]>,
 }
 
 fn lesion_error(pointer: &str, e: impl std::fmt::Display) -> StudyError {
@@ -219,6 +235,39 @@ fn build(
         embed_points(&index, &model.embedded[*b].nodes, DEFAULT_TOL)
             .map_err(|e| lesion_error("/lesion/mesh", e))?;
     }
+    let centroid = match (&spec.lesion, &tracked) {
+        (
+            LesionSpec::SpecificElements { center_mm, .. } | LesionSpec::SingleNode { center_mm },
+            _,
+        ) => *center_mm,
+        (_, Tracked::Region(r)) => LesionGeometry::from_region(&model.mesh, *r)
+            .map_err(|e| lesion_error("/lesion/region", e))?
+            .centroid(),
+        (_, Tracked::Embedded(b)) => {
+            let body = &model.embedded[*b];
+            LesionGeometry::new(body.nodes.clone(), body.tets.clone())
+                .map_err(|e| lesion_error("/lesion/mesh", e))?
+                .centroid()
+        }
+        (_, Tracked::Point(p, _)) => *p,
+    };
+    let probe = match index.locate(centroid, DEFAULT_TOL) {
+        Some(at) => (centroid, index.tets()[at.tet], at.bary),
+        // a concave lesion's centroid may lie outside the breast: follow its nearest node
+        None => {
+            let nearest = (0..model.mesh.n_nodes())
+                .min_by(|&a, &b| {
+                    let d = |n: usize| {
+                        (0..3)
+                            .map(|k| (model.mesh.nodes[n][k] - centroid[k]).powi(2))
+                            .sum::<f64>()
+                    };
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap_or(0);
+            (centroid, [nearest; 4], [0.25; 4])
+        }
+    };
     // closest-point loading onto the target surface
     let mut target_loading = None;
     if let Some(t) = &spec.target_surface {
@@ -280,6 +329,7 @@ fn build(
     let prepared = Prepared {
         tracked,
         target: target_loading,
+        probe,
     };
     Ok((model, warnings, prepared, cost))
 }
@@ -290,6 +340,9 @@ struct Budgeted<'a> {
     start: Instant,
     budget_s: f64,
     last: Mutex<(f64, usize)>,
+    /// Displacements (`3 n` nodal) of the last converged increment.
+    last_state: Mutex<Vec<f64>>,
+    n_nodes: usize,
 }
 
 impl Budgeted<'_> {
@@ -307,6 +360,10 @@ impl Observer for Budgeted<'_> {
             l.0 = t;
             l.1 += 1;
         }
+        if let Ok(mut s) = self.last_state.lock() {
+            s.clear();
+            s.extend_from_slice(&state[..(3 * self.n_nodes).min(state.len())]);
+        }
         self.inner.increment_converged(t, state)
     }
     fn cancelled(&self) -> bool {
@@ -321,6 +378,18 @@ pub fn run_compression(
     breast: Mesh,
     inputs: &CompressionInputs,
     observer: &dyn Observer,
+) -> Result<CompressionOutcome, StudyError> {
+    run_compression_within(spec, breast, inputs, observer, spec.budget_minutes * 60.0)
+}
+
+/// [`run_compression`] stopped after `budget_s` seconds of wall time instead of the spec's
+/// budget (which still decides whether the job is accepted at all).
+pub fn run_compression_within(
+    spec: &CompressionSpec,
+    breast: Mesh,
+    inputs: &CompressionInputs,
+    observer: &dyn Observer,
+    budget_s: f64,
 ) -> Result<CompressionOutcome, StudyError> {
     let start = Instant::now();
     let (model, warnings, prepared, cost) = build(spec, breast, inputs)?;
@@ -341,18 +410,42 @@ pub fn run_compression(
     let budgeted = Budgeted {
         inner: observer,
         start,
-        budget_s: spec.budget_minutes * 60.0,
+        budget_s,
         last: Mutex::new((0.0, 0)),
+        last_state: Mutex::new(Vec::new()),
+        n_nodes: model.mesh.n_nodes(),
     };
+    let probe = prepared.probe;
     let outcome = match run_static_model(&spec.breast, model, warnings, start, &budgeted) {
         Err(StudyError::Solve(crate::fe::solver::SolveError::Cancelled))
             if budgeted.over() && !observer.cancelled() =>
         {
             let (t, increments) = budgeted.last.lock().map(|l| *l).unwrap_or((0.0, 0));
+            let state = budgeted
+                .last_state
+                .lock()
+                .map(|s| s.clone())
+                .unwrap_or_default();
+            let n = budgeted.n_nodes;
+            let displacement: Vec<[f64; 3]> = (0..n)
+                .map(|a| std::array::from_fn(|k| state.get(3 * a + k).copied().unwrap_or(0.0)))
+                .collect();
+            let (c, nodes, w) = probe;
+            let lesion_centroid_mm = std::array::from_fn(|k| {
+                c[k] + (0..4)
+                    .map(|a| w[a] * displacement[nodes[a]][k])
+                    .sum::<f64>()
+            });
             return Err(StudyError::OverBudget {
                 budget_minutes: spec.budget_minutes,
                 t_reached: t,
                 increments,
+                partial: Some(Box::new(PartialCompression {
+                    t,
+                    increments,
+                    lesion_centroid_mm,
+                    displacement,
+                })),
             });
         }
         other => other?,

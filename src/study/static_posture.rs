@@ -25,6 +25,9 @@ pub enum StudyError {
         budget_minutes: f64,
         t_reached: f64,
         increments: usize,
+        /// The state reached (compression jobs): the breast and the lesion centroid at
+        /// `t_reached`, for the planner to see how far it got.
+        partial: Option<Box<super::lesion_compression::PartialCompression>>,
     },
 }
 
