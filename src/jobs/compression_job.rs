@@ -27,9 +27,9 @@ pub fn load_inputs(
         Some(source) => Some(mesh(source, "/observed/mesh")?),
         None => None,
     };
-    let target = match &spec.target_surface {
-        Some(t) => Some(match &t.surface {
-            SurfaceSource::File { file } => surface_file(file, "/target_surface/surface/file")?,
+    let load_surface = |source: &SurfaceSource, pointer: &str| -> Result<Surface, SpecError> {
+        Ok(match source {
+            SurfaceSource::File { file } => surface_file(file, &format!("{pointer}/file"))?,
             SurfaceSource::Inline {
                 vertices,
                 triangles,
@@ -37,7 +37,14 @@ pub fn load_inputs(
                 vertices: vertices.clone(),
                 triangles: triangles.clone(),
             },
-        }),
+        })
+    };
+    let target = match &spec.target_surface {
+        Some(t) => Some(load_surface(&t.surface, "/target_surface/surface")?),
+        None => None,
+    };
+    let observed_surface = match spec.observed.as_ref().and_then(|o| o.surface.as_ref()) {
+        Some(source) => Some(load_surface(source, "/observed/surface")?),
         None => None,
     };
     let reference_mesh = match &spec.reference {
@@ -49,6 +56,7 @@ pub fn load_inputs(
         observed_mesh,
         target,
         reference_mesh,
+        observed_surface,
     })
 }
 

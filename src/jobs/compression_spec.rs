@@ -125,6 +125,9 @@ pub struct ObservedLesion {
     /// The segmented compressed lesion as a tet mesh, for the surface overlap and Dice.
     #[serde(default)]
     pub mesh: Option<MeshSource>,
+    /// ... or as its closed surface (STL file or inline), star-shaped about its centroid.
+    #[serde(default)]
+    pub surface: Option<SurfaceSource>,
 }
 
 fn finite3(pointer: &str, v: &[f64; 3]) -> Result<(), SpecError> {
@@ -182,6 +185,17 @@ impl CompressionSpec {
                 material.to_material("/lesion/material")?;
             }
         }
+        if let Some(ObservedLesion {
+            mesh: Some(_),
+            surface: Some(_),
+            ..
+        }) = &self.observed
+        {
+            return Err(SpecError::new(
+                "/observed/surface",
+                "give the observed lesion as a mesh or as a surface, not both",
+            ));
+        }
         if let Some(c) = self.observed.as_ref().and_then(|o| o.centroid_mm.as_ref()) {
             finite3("/observed/centroid_mm", c)?;
         }
@@ -192,5 +206,33 @@ impl CompressionSpec {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_observed_lesion_is_a_mesh_or_a_surface_not_both() {
+        let base = serde_json::json!({
+            "breast": {"mesh": "lesion_phantom_host", "materials": {
+                "breast": {"model": "neo_hookean", "c10_kpa": 1.1, "nu": 0.495}},
+                "fixed": ["posterior"],
+                "plates": [{"name": "paddle", "nodes": "all", "point_mm": [0, 0, 60],
+                            "normal": [0, 0, -1], "travel_mm": [0, 0, -10]}]},
+            "lesion": {"model": "single_node", "center_mm": [0, 5, 25]},
+        });
+        let with = |observed: serde_json::Value| {
+            let mut j = base.clone();
+            j["observed"] = observed;
+            serde_json::from_value::<CompressionSpec>(j).unwrap()
+        };
+        let surface = serde_json::json!({"vertices": [[0, 0, 0]], "triangles": []});
+        assert!(with(serde_json::json!({"surface": surface}))
+            .validate()
+            .is_ok());
+        let both = with(serde_json::json!({"surface": surface, "mesh": "lesion_phantom_lesion"}));
+        assert_eq!(both.validate().unwrap_err().pointer, "/observed/surface");
     }
 }

@@ -50,6 +50,16 @@ pub enum LesionError {
     Unresolved(usize),
     #[error("cannot index the lesion tets for inside tests: {0}")]
     Index(#[from] EmbeddingError),
+    #[error(
+        "the surface is not closed and consistently oriented: edge {a}-{b} is not shared by \
+         exactly two triangles running it in opposite directions"
+    )]
+    OpenSurface { a: usize, b: usize },
+    #[error(
+        "the surface is not star-shaped about its centroid (triangle {triangle} faces it): give \
+         the lesion as a tet mesh"
+    )]
+    NotStarShaped { triangle: usize },
 }
 
 /// A lesion tet mesh (node coordinates in mm) and the breast-mesh node of each lesion node.

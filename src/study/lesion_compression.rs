@@ -35,6 +35,8 @@ pub struct CompressionInputs {
     pub target: Option<Surface>,
     /// Another solver's compressed breast, node for node.
     pub reference_mesh: Option<Mesh>,
+    /// The observed lesion as a closed surface (instead of `observed_mesh`).
+    pub observed_surface: Option<Surface>,
 }
 
 /// The compressed breast against another answer on the same mesh (a peer solver's).
@@ -492,15 +494,23 @@ pub fn run_compression_within(
     let centroid_error = observed
         .and_then(|o| o.centroid_mm)
         .map(|c| centroid_error(lesion.centroid_after_mm, c));
-    let overlap = match (&inputs.observed_mesh, &after) {
-        (Some(obs), Some(pred)) => {
-            let obs = LesionGeometry::new(obs.nodes.clone(), obs.tets.clone())
-                .map_err(|e| lesion_error("/observed/mesh", e))?;
-            Some(
-                overlap(&obs, pred, &OverlapOptions::default())
-                    .map_err(|e| lesion_error("/observed/mesh", e))?,
-            )
-        }
+    let observed_geometry = match (&inputs.observed_mesh, &inputs.observed_surface) {
+        (Some(obs), _) => Some((
+            LesionGeometry::new(obs.nodes.clone(), obs.tets.clone())
+                .map_err(|e| lesion_error("/observed/mesh", e))?,
+            "/observed/mesh",
+        )),
+        (None, Some(surface)) => Some((
+            LesionGeometry::from_closed_surface(surface)
+                .map_err(|e| lesion_error("/observed/surface", e))?,
+            "/observed/surface",
+        )),
+        (None, None) => None,
+    };
+    let overlap = match (&observed_geometry, &after) {
+        (Some((obs, pointer)), Some(pred)) => Some(
+            overlap(obs, pred, &OverlapOptions::default()).map_err(|e| lesion_error(pointer, e))?,
+        ),
         _ => None,
     };
     let target_fit = prepared.target.as_ref().map(|(target, nodes)| {

@@ -8,6 +8,7 @@ pub mod landmarks;
 pub mod lean;
 pub mod lesion;
 pub mod lesion_compression;
+pub mod lesion_surface;
 pub mod search;
 pub mod static_posture;
 pub mod target_surface;
