@@ -374,7 +374,8 @@ pub fn solve_static_from(
             .map(|(s, dt)| (s * dt_max / dt.max(1e-300), dt_max));
         let mut factors = vec![0.0];
         let mut done = false;
-        let mut settled_any = false;
+        // the end of the load path is itself a converged state, with the full springs
+        let mut settled_any = true;
         let mut last_settled = 1.0;
         let mut last_failure = None;
         let mut i = 0;
@@ -428,7 +429,8 @@ pub fn solve_static_from(
             }
         }
         if !done && settled_any {
-            // The springs that are left: measure the residual without them and keep the state.
+            // The springs that are left: measure the residual without them and keep the state
+            // (the last converged one: a failed settling attempt leaves `x` untouched).
             stabilization_left = last_settled;
             if let Some(st) = ctx.stabilizer.as_mut() {
                 st.k = 0.0;
