@@ -374,10 +374,9 @@ pub fn solve_static_from(
             .map(|(s, dt)| (s * dt_max / dt.max(1e-300), dt_max));
         let mut factors = vec![0.0];
         let mut done = false;
-        // the end of the load path is itself a converged state, with the full springs
-        let mut settled_any = true;
+        // the end of the load path is itself a converged state, with the full springs: when
+        // no settling converges, that one is kept (below)
         let mut last_settled = 1.0;
-        let mut last_failure = None;
         let mut i = 0;
         while i < factors.len() {
             let f = factors[i];
@@ -407,7 +406,6 @@ pub fn solve_static_from(
                     x = x_trial;
                     state = state_trial;
                     tracing::debug!(factor = f, iters, "stabilization settled");
-                    settled_any = true;
                     last_settled = f;
                     if f == 0.0 {
                         done = true;
@@ -415,7 +413,7 @@ pub fn solve_static_from(
                     }
                 }
                 Err(StepFailure::Cancelled) => return Err(SolveError::Cancelled),
-                Err(fail) => {
+                Err(_) => {
                     newton_iterations += ctx.last_iterations;
                     cutbacks += 1;
                     tracing::debug!(factor = f, "settling failed");
@@ -424,11 +422,10 @@ pub fn solve_static_from(
                     if factors.len() == 1 {
                         factors.extend([0.1, 0.0]);
                     }
-                    last_failure = Some(fail);
                 }
             }
         }
-        if !done && settled_any {
+        if !done {
             // The springs that are left: measure the residual without them and keep the state
             // (the last converged one: a failed settling attempt leaves `x` untouched).
             stabilization_left = last_settled;
@@ -443,21 +440,6 @@ pub fn solve_static_from(
                 unstabilized_residual,
                 "the spring-free settling did not converge; keeping the settled state"
             );
-            done = true;
-        }
-        if !done {
-            return Err(match last_failure {
-                Some(StepFailure::Inversion(element)) => {
-                    SolveError::ElementInversion { element, t: 1.0 }
-                }
-                Some(StepFailure::Linear(e)) => SolveError::Linear(e),
-                Some(StepFailure::NoConvergence(history)) => SolveError::NonConvergence {
-                    t: 1.0,
-                    dt: 0.0,
-                    history,
-                },
-                _ => SolveError::Cancelled,
-            });
         }
     }
     // A translation only inertia holds: put the mass centre back (the pin carries no load).
