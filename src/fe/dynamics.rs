@@ -294,25 +294,7 @@ pub fn solve_dynamic(
     let mut linear = SparseSolver::new(kind).with_positions(sys.equation_positions());
     let pattern = sys.assembler.pattern.clone();
     // Value positions of the free–free mass entries, and which entries are disp–disp.
-    let mut mass_pos: Vec<(usize, f64)> = Vec::new();
-    for a in 0..nn {
-        for p in mass.rows[a]..mass.rows[a + 1] {
-            let b = mass.cols[p];
-            for k in 0..3 {
-                let (qi, qj) = (dofs.eq[3 * a + k], dofs.eq[3 * b + k]);
-                if qi == NONE || qj == NONE {
-                    continue;
-                }
-                let (lo, hi) = (
-                    pattern.col_ptr[qj as usize],
-                    pattern.col_ptr[qj as usize + 1],
-                );
-                if let Ok(pos) = pattern.row_idx[lo..hi].binary_search(&(qi as usize)) {
-                    mass_pos.push((lo + pos, mass.mass[p]));
-                }
-            }
-        }
-    }
+    let mass_pos = mass.value_positions(&dofs.eq, &pattern);
     let disp_eq = &dofs.is_displacement_eq;
     let mut uu_entry = vec![false; pattern.nnz()];
     for j in 0..pattern.n {

@@ -5,6 +5,8 @@
 //! The bubble of the mixed element carries no mass: it is condensed statically (its inertia
 //! is of higher order in the element size).
 
+use super::dofs::NONE;
+use super::linear::Pattern;
 use super::model::Model;
 
 /// Node-by-node consistent mass in compressed rows (`rows[a]..rows[a+1]` index `cols`/`mass`).
@@ -66,6 +68,32 @@ impl NodalMass {
             }
             y[3 * a..3 * a + 3].copy_from_slice(&s);
         }
+    }
+
+    /// Where the free–free entries of `M` (times the 3x3 identity) sit among the values of
+    /// the tangent `pattern` whose equation numbers are `eq` (`3 n + k`, `NONE` when
+    /// constrained), with their mass.
+    pub fn value_positions(&self, eq: &[u32], pattern: &Pattern) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        for a in 0..self.rows.len() - 1 {
+            for p in self.rows[a]..self.rows[a + 1] {
+                let b = self.cols[p];
+                for k in 0..3 {
+                    let (qi, qj) = (eq[3 * a + k], eq[3 * b + k]);
+                    if qi == NONE || qj == NONE {
+                        continue;
+                    }
+                    let (lo, hi) = (
+                        pattern.col_ptr[qj as usize],
+                        pattern.col_ptr[qj as usize + 1],
+                    );
+                    if let Ok(pos) = pattern.row_idx[lo..hi].binary_search(&(qi as usize)) {
+                        out.push((lo + pos, self.mass[p]));
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// Total mass, kg.
