@@ -307,7 +307,21 @@ impl SparseSolver {
     /// Solves `A x = rhs` in place with up to two steps of iterative refinement; returns the
     /// relative residual `|A x - rhs| / |rhs|` reached. An LDLT whose accuracy stays poor is
     /// replaced by LU once.
+    /// Solves with the last factorization, refining until the relative residual is below
+    /// 1e-12 (at most three times); falls back to LU when it stays above 1e-8.
     pub fn solve(&mut self, pattern: &Pattern, rhs: &mut [f64]) -> Result<f64, LinearError> {
+        self.solve_to(pattern, rhs, 1e-12)
+    }
+
+    /// [`Self::solve`] stopping the refinement once the relative residual is below `target`
+    /// (a Newton correction needs no more than its forcing term).
+    pub fn solve_to(
+        &mut self,
+        pattern: &Pattern,
+        rhs: &mut [f64],
+        target: f64,
+    ) -> Result<f64, LinearError> {
+        let target = target.clamp(1e-14, LU_FALLBACK_ABOVE);
         let b = rhs.to_vec();
         let bnorm = norm(&b).max(f64::MIN_POSITIVE);
         self.solve_raw(rhs);
@@ -320,7 +334,7 @@ impl SparseSolver {
             if !rel.is_finite() {
                 break;
             }
-            if rel < 1e-12 {
+            if rel < target {
                 return Ok(rel);
             }
             self.solve_raw(&mut r);
@@ -329,13 +343,13 @@ impl SparseSolver {
         pattern.matvec(&self.values, rhs, &mut ax);
         let r: Vec<f64> = b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect();
         rel = rel.min(norm(&r) / bnorm);
-        if (rel > 1e-8 || !rel.is_finite()) && self.used != Factorization::Lu {
+        if (rel > LU_FALLBACK_ABOVE || !rel.is_finite()) && self.used != Factorization::Lu {
             self.fallbacks += 1;
             let values = std::mem::take(&mut self.values);
             self.factorize_lu(pattern, &values)?;
             self.values = values;
             rhs.copy_from_slice(&b);
-            return self.solve(pattern, rhs);
+            return self.solve_to(pattern, rhs, target);
         }
         if !rel.is_finite() {
             return Err(LinearError::Singular("solution is not finite".into()));
@@ -343,6 +357,9 @@ impl SparseSolver {
         Ok(rel)
     }
 }
+
+/// A symmetric solve whose refined relative residual stays above this is redone by LU.
+const LU_FALLBACK_ABOVE: f64 = 1e-8;
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
