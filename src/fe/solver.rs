@@ -36,8 +36,9 @@ pub struct StaticOptions {
     pub tangent: TangentUpdate,
     /// Incremental stabilization: each node is tied to its last converged position by a
     /// spring `stabilization * mu_max * h` (mN/mm, `h` the mean edge length), which holds
-    /// modes that only contact holds once the contact has grown. `0` is off. A final
-    /// settling increment at full load removes it (see [`solve_static_from`]).
+    /// modes that only contact holds once the contact has grown. `0` is off. Settling
+    /// increments at full load remove it, or reduce it to a tenth when the body is not
+    /// stable without it (see [`solve_static_from`]).
     pub stabilization: f64,
     /// Start each increment from the last one extrapolated linearly in the load (a secant
     /// predictor) instead of from the last converged state.
@@ -66,6 +67,15 @@ pub const KRYLOV_REFRESH: usize = 5;
 /// GMRES iterations before giving up on the old factor for this correction: one triangular
 /// solve costs about a tenth of a factorization on the breast meshes.
 const KRYLOV_MAX: usize = 8;
+/// Length of the last load increment of a stabilized solve.
+const FINAL_INCREMENT: f64 = 0.01;
+/// Smallest factor the secant line search takes.
+const LINE_SEARCH_FLOOR: f64 = 0.1;
+/// Relative residual to which a factorized Newton correction is refined.
+const CORRECTION_ACCURACY: f64 = 1e-10;
+/// Iterations over which an increment must at least halve its residual (from the third
+/// iteration on), or it is cut back.
+const STALL_WINDOW: usize = 4;
 /// Bounds of the forcing term (the linear solve's relative residual) of the inexact Newton
 /// iteration under the lagged tangent (Eisenstat & Walker 1996, choice 2).
 const FORCING_MAX: f64 = 0.1;
@@ -198,6 +208,8 @@ pub enum SolveError {
 enum StepFailure {
     Inversion(usize),
     NoConvergence(Vec<f64>),
+    /// Converging too slowly to finish (see [`STALL_WINDOW`]).
+    Stalled(Vec<f64>),
     Linear(LinearError),
     Cancelled,
 }
@@ -259,6 +271,7 @@ pub fn solve_static_from(
         scale: None,
         predicted: false,
         stabilizer: None,
+        step_cap: None,
     };
     if opts.stabilization > 0.0 {
         let mu = model
@@ -284,7 +297,12 @@ pub fn solve_static_from(
     let mut previous: Option<(Vec<f64>, f64)> = None;
     let mut predict = opts.predictor;
     while t < 1.0 - 1e-12 {
-        let t_new = if t + dt > 1.0 - 1e-9 { 1.0 } else { t + dt };
+        let mut t_new = if t + dt > 1.0 - 1e-9 { 1.0 } else { t + dt };
+        // A stabilized path ends on a short increment: the springs' force at the end is
+        // proportional to the last increment's motion, and the settling has less to remove.
+        if ctx.stabilizer.is_some() && t_new == 1.0 && t < 1.0 - FINAL_INCREMENT - 1e-9 {
+            t_new = 1.0 - FINAL_INCREMENT;
+        }
         attempt += 1;
         let mut x_trial = x.clone();
         // Predictor: extrapolate the last increment's change linearly in the load (a secant
@@ -341,22 +359,31 @@ pub fn solve_static_from(
                 if let StepFailure::Cancelled = fail {
                     return Err(SolveError::Cancelled);
                 }
-                if dt_failed * 0.5 < opts.min_increment {
+                // a stalled increment was far from what Newton can take in one go: a quarter
+                // (a half stalls again more often than not on the breast between plates)
+                let cut = if matches!(fail, StepFailure::Stalled(_)) {
+                    0.25
+                } else {
+                    0.5
+                };
+                if dt_failed * cut < opts.min_increment {
                     return Err(match fail {
                         StepFailure::Inversion(element) => {
                             SolveError::ElementInversion { element, t: t_new }
                         }
-                        StepFailure::NoConvergence(history) => SolveError::NonConvergence {
-                            t: t_new,
-                            dt: dt_failed,
-                            history,
-                        },
+                        StepFailure::NoConvergence(history) | StepFailure::Stalled(history) => {
+                            SolveError::NonConvergence {
+                                t: t_new,
+                                dt: dt_failed,
+                                history,
+                            }
+                        }
                         StepFailure::Linear(e) => SolveError::Linear(e),
                         StepFailure::Cancelled => SolveError::Cancelled,
                     });
                 }
                 cutbacks += 1;
-                dt = dt_failed * 0.5;
+                dt = dt_failed * cut;
                 predict = false;
                 tracing::debug!(t = t_new, dt, "increment failed; cutting back");
             }
@@ -364,7 +391,13 @@ pub fn solve_static_from(
     }
 
     // Settle: the stabilized equilibrium carries the springs' forces `k (x - x_ref)` of the
-    // last increment; drop them (gradually if a direct drop does not converge).
+    // last increment; drop them, or if that does not converge keep a tenth of them. The
+    // settling corrections are capped at one element length per node: without the springs
+    // the tangent may be nearly singular or indefinite along the mode they held (a breast
+    // squeezed between frictionless plates can shear sideways), and a full Newton step along
+    // it is far outside where its contact set holds. When dropping the springs makes the
+    // residual grow, the springs were all that held that mode there (the state is unstable
+    // without them) and the settled state is kept, with its unstabilized residual.
     let mut stabilization_left = 0.0;
     let mut unstabilized_residual = 0.0;
     if let Some(k0) = ctx.stabilizer.as_ref().map(|s| s.k) {
@@ -374,6 +407,7 @@ pub fn solve_static_from(
             .map(|(s, dt)| (s * dt_max / dt.max(1e-300), dt_max));
         let mut factors = vec![0.0];
         let mut done = false;
+        ctx.step_cap = Some(model.mesh.mean_edge_length());
         // the end of the load path is itself a converged state, with the full springs: when
         // no settling converges, that one is kept (below)
         let mut last_settled = 1.0;
@@ -421,6 +455,9 @@ pub fn solve_static_from(
                     // weak springs is kept (below)
                     if factors.len() == 1 {
                         factors.extend([0.1, 0.0]);
+                    } else if f > 0.0 {
+                        // the state is unchanged: dropping the springs again would fail alike
+                        break;
                     }
                 }
             }
@@ -531,6 +568,34 @@ struct Newton {
     predicted: bool,
     /// Incremental stabilization, when on.
     stabilizer: Option<Stabilizer>,
+    /// Largest nodal move of one correction, mm (settling increments only; see
+    /// [`cap_nodal_step`]).
+    step_cap: Option<f64>,
+}
+
+/// Scales the correction `du` (by equation; `eq` maps `3 n + k` to equations) so that no
+/// node moves more than `cap` mm, and returns the factor. Without its springs the tangent
+/// of a breast squeezed between frictionless plates is nearly singular, even indefinite,
+/// along a sideways shear: the full Newton step there is tens of millimetres long and
+/// lands far outside where the contact set it was computed with holds. Steps of at most an
+/// element walk along that mode instead (a trust region in the max norm).
+fn cap_nodal_step(eq: &[u32], du: &mut [f64], cap: f64) -> f64 {
+    let mut largest = 0.0f64;
+    for node in eq.chunks_exact(3) {
+        let d2: f64 = node
+            .iter()
+            .filter(|&&q| q != super::dofs::NONE)
+            .map(|&q| du[q as usize] * du[q as usize])
+            .sum();
+        largest = largest.max(d2);
+    }
+    let largest = largest.sqrt();
+    if largest <= cap || !largest.is_finite() {
+        return 1.0;
+    }
+    let scale = cap / largest;
+    du.iter_mut().for_each(|v| *v *= scale);
+    scale
 }
 
 /// The springs of [`StaticOptions::stabilization`]: residual `k (x - x_ref)` and tangent
@@ -669,6 +734,12 @@ impl Newton {
         let mut forcing = FORCING_MAX;
         let mut prev_rel = 1.0;
         let mut best_rel = f64::INFINITY;
+        let mut rel0 = f64::NAN;
+        // Dropping the last springs can only remove the residual they leave: when it grows
+        // instead, the body is walking off along a mode nothing but the springs held (an
+        // unstable one) and the attempt is given up early.
+        let spring_free_settling =
+            self.step_cap.is_some() && self.stabilizer.as_ref().is_some_and(|st| st.k == 0.0);
         for it in 0..=opts.max_iterations {
             if observer.cancelled() {
                 return Err(StepFailure::Cancelled);
@@ -713,6 +784,30 @@ impl Newton {
                 self.last_iterations = it;
                 return Err(StepFailure::NoConvergence(history));
             }
+            // Stalled: less than halved over the last four iterations (the line search keeps
+            // cutting the steps while contact nodes flip). Halving the increment costs fewer
+            // iterations than crawling on.
+            if self.step_cap.is_none()
+                && it >= STALL_WINDOW + 2
+                && rel > 0.5 * history[it - STALL_WINDOW]
+            {
+                self.last_iterations = it;
+                tracing::debug!(t, it, rel, "increment stalled");
+                return Err(StepFailure::Stalled(history));
+            }
+            if it == 0 {
+                rel0 = rel;
+            }
+            if spring_free_settling && it >= 2 && rel > 10.0 * rel0.max(opts.residual_tol) {
+                self.last_iterations = it;
+                tracing::debug!(
+                    t,
+                    it,
+                    rel,
+                    "settling: the residual grows without the springs"
+                );
+                return Err(StepFailure::Stalled(history));
+            }
             best_rel = best_rel.min(rel);
             let volume_ok = v <= opts.residual_tol * self.volume_ref;
             let converged = (f0 == 0.0 && volume_ok)
@@ -746,6 +841,12 @@ impl Newton {
             }
             prev_rel = rel;
             self.correction(sys, linear, &mut du, forcing)?;
+            if let Some(cap) = self.step_cap {
+                let scale = cap_nodal_step(&sys.dofs.eq, &mut du, cap);
+                if scale < 1.0 {
+                    tracing::trace!(scale, "correction capped");
+                }
+            }
             let s0 = self.directional(sys, &du, &self.residual);
             let e = s0.abs();
             if it == 0 {
@@ -790,7 +891,7 @@ impl Newton {
                         } else {
                             0.5 * eta
                         };
-                        eta = next.clamp(0.1, 1.0);
+                        eta = next.clamp(LINE_SEARCH_FLOOR, 1.0);
                     }
                 }
             }
@@ -876,12 +977,50 @@ impl Newton {
         self.last_krylov = 0;
         let t0 = Instant::now();
         du.copy_from_slice(&self.rhs);
-        linear.solve(pattern, du).map_err(StepFailure::Linear)?;
+        // as accurate as the lagged corrections need, far below the Newton tolerances
+        linear
+            .solve_to(pattern, du, CORRECTION_ACCURACY)
+            .map_err(StepFailure::Linear)?;
         self.timings.solve_s += t0.elapsed().as_secs_f64();
         Ok(())
     }
 
     fn last_iterations_reset(&mut self) {
         self.last_iterations = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::dofs::NONE;
+
+    #[test]
+    fn a_capped_step_moves_no_node_farther_than_the_cap_and_keeps_its_direction() {
+        // three nodes; node 1's y is constrained
+        let eq = [0, 1, 2, 3, NONE, 4, 5, 6, 7];
+        let mut du = vec![3.0, 4.0, 0.0, 1.0, 0.5, 0.2, 0.1, 0.0];
+        let before = du.clone();
+        let scale = cap_nodal_step(&eq, &mut du, 2.5);
+        // the largest node moves |(3, 4, 0)| = 5
+        assert!((scale - 0.5).abs() < 1e-15);
+        for (a, b) in du.iter().zip(&before) {
+            assert!((a - 0.5 * b).abs() < 1e-15);
+        }
+        let largest = eq
+            .chunks_exact(3)
+            .map(|n| {
+                n.iter()
+                    .filter(|&&q| q != NONE)
+                    .map(|&q| du[q as usize].powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!((largest - 2.5).abs() < 1e-12);
+        // a step within the cap is left alone
+        let mut small = vec![0.1; 8];
+        assert_eq!(cap_nodal_step(&eq, &mut small, 2.5), 1.0);
+        assert!(small.iter().all(|&v| v == 0.1));
     }
 }
