@@ -165,10 +165,15 @@ pub fn static_spec_from_niftysim(
             // the breast is held in y by the plates alone, which first touch it at a point
             stabilization: 0.01,
             predictor: true,
-            max_increment: Some(0.1),
+            // most increments then converge in 4-6 iterations; from 0.1 on about half of
+            // them stalled and were cut back (measured on the public case)
+            max_increment: Some(0.06),
             // NiftySim's explicit answer is settled to about this (its kinetic energy is not
             // zero at the end); tighter costs iterations without changing the shape
             residual_tol: 1e-6,
+            // the energy of the last correction only confirms the residual: at the default
+            // 1e-14 it is met one iteration after the residual (it lags by a correction)
+            energy_tol: 1e-6,
             ..Default::default()
         },
     };
