@@ -324,3 +324,52 @@ fn a_lesion_outside_the_breast_is_refused_with_its_field() {
         other => panic!("expected a refusal, got {:?}", other.map(|m| m.2)),
     }
 }
+
+/// An observed lesion given as a closed surface goes through the whole job: observing the
+/// predicted compressed lesion itself scores Dice 1 and full surface overlap (to the
+/// sampling error), while the diagnostic (uncompressed) lesion, which the plates moved away
+/// from, scores far less.
+#[test]
+fn an_observed_lesion_surface_is_scored_through_the_whole_job() {
+    let p = LesionPhantom::default();
+    let host = lesion_host_phantom(&p);
+    let spec = spec_scaled(
+        json!({"model": "embedded", "mesh": "lesion_phantom_lesion", "material": material(4.2)}),
+        false,
+        0.5,
+    );
+    let mut inputs = CompressionInputs {
+        lesion_mesh: Some(lesion_mesh(&p, 6)),
+        ..Default::default()
+    };
+    let first = run_compression(&spec, host.clone(), &inputs, &Silent).unwrap();
+    assert!(first.report.overlap.is_none());
+    let predicted = first.lesion_after.clone().unwrap();
+    let before = first.lesion_before.clone().unwrap();
+    inputs.observed_surface = Some(predicted.to_surface());
+    let second = run_compression(&spec, host, &inputs, &Silent).unwrap();
+    let o = second
+        .report
+        .overlap
+        .as_ref()
+        .expect("an overlap against the surface");
+    assert!(o.dice > 0.98, "Dice {}", o.dice);
+    assert!(
+        o.overlap_area_pct > 98.0,
+        "overlap {} %",
+        o.overlap_area_pct
+    );
+    let moved = first.report.lesion.displacement_magnitude_mm;
+    assert!(
+        moved > 3.0,
+        "the lesion moves under the plates ({moved} mm)"
+    );
+    // the same scoring against where the lesion was before the compression
+    let stale = mammasim::study::lesion::overlap(
+        &LesionGeometry::from_closed_surface(&before.to_surface()).unwrap(),
+        &predicted,
+        &Default::default(),
+    )
+    .unwrap();
+    assert!(stale.dice < 0.9 * o.dice, "{} vs {}", stale.dice, o.dice);
+}
