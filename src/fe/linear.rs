@@ -304,11 +304,10 @@ impl SparseSolver {
         }
     }
 
-    /// Solves `A x = rhs` in place with up to two steps of iterative refinement; returns the
-    /// relative residual `|A x - rhs| / |rhs|` reached. An LDLT whose accuracy stays poor is
+    /// Solves `A x = rhs` in place with the last factorization, refining (at most three
+    /// times) until the relative residual `|A x - rhs| / |rhs|` is below 1e-12; returns the
+    /// residual reached. A symmetric factorization whose accuracy stays above 1e-8 is
     /// replaced by LU once.
-    /// Solves with the last factorization, refining until the relative residual is below
-    /// 1e-12 (at most three times); falls back to LU when it stays above 1e-8.
     pub fn solve(&mut self, pattern: &Pattern, rhs: &mut [f64]) -> Result<f64, LinearError> {
         self.solve_to(pattern, rhs, 1e-12)
     }

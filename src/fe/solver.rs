@@ -73,8 +73,8 @@ const FINAL_INCREMENT: f64 = 0.01;
 const LINE_SEARCH_FLOOR: f64 = 0.1;
 /// Relative residual to which a factorized Newton correction is refined.
 const CORRECTION_ACCURACY: f64 = 1e-10;
-/// Iterations over which an increment must at least halve its residual (from the third
-/// iteration on), or it is cut back.
+/// An increment whose residual is not below half of what it was this many iterations
+/// earlier (checked from iteration `STALL_WINDOW + 2` on) is given up and cut to a quarter.
 const STALL_WINDOW: usize = 4;
 /// Bounds of the forcing term (the linear solve's relative residual) of the inexact Newton
 /// iteration under the lagged tangent (Eisenstat & Walker 1996, choice 2).
@@ -785,8 +785,8 @@ impl Newton {
                 return Err(StepFailure::NoConvergence(history));
             }
             // Stalled: less than halved over the last four iterations (the line search keeps
-            // cutting the steps while contact nodes flip). Halving the increment costs fewer
-            // iterations than crawling on.
+            // cutting the steps while contact nodes flip). A quarter of the increment costs
+            // fewer iterations than crawling on.
             if self.step_cap.is_none()
                 && it >= STALL_WINDOW + 2
                 && rel > 0.5 * history[it - STALL_WINDOW]
