@@ -405,16 +405,15 @@ pub fn solve_static_from(
         ctx.scale = ctx
             .scale
             .map(|(s, dt)| (s * dt_max / dt.max(1e-300), dt_max));
-        let mut factors = vec![0.0];
+        // springs none, then a tenth as stiff, then none again; past that the state with the
+        // weak springs is kept (below)
+        const FACTORS: [f64; 3] = [0.0, 0.1, 0.0];
         let mut done = false;
         ctx.step_cap = Some(model.mesh.mean_edge_length());
         // the end of the load path is itself a converged state, with the full springs: when
         // no settling converges, that one is kept (below)
         let mut last_settled = 1.0;
-        let mut i = 0;
-        while i < factors.len() {
-            let f = factors[i];
-            i += 1;
+        for f in FACTORS {
             if let Some(st) = ctx.stabilizer.as_mut() {
                 st.k = k0 * f;
                 st.x_ref.copy_from_slice(&x);
@@ -451,11 +450,7 @@ pub fn solve_static_from(
                     newton_iterations += ctx.last_iterations;
                     cutbacks += 1;
                     tracing::debug!(factor = f, "settling failed");
-                    // springs a tenth as stiff, then none; past that the state with the
-                    // weak springs is kept (below)
-                    if factors.len() == 1 {
-                        factors.extend([0.1, 0.0]);
-                    } else if f > 0.0 {
+                    if f > 0.0 {
                         // the state is unchanged: dropping the springs again would fail alike
                         break;
                     }
@@ -479,7 +474,8 @@ pub fn solve_static_from(
             );
         }
     }
-    // A translation only inertia holds: put the mass centre back (the pin carries no load).
+    // A translation only inertia holds: put the mass centre back (exact when settled: the pin
+    // then carries no load; with springs left it carries their small share, in the reactions).
     super::mass_centre::hold_mass_centre(model, &mut x);
     // Reactions and outputs at the converged state.
     let _ = sys.evaluate(&x, &mut state, 1.0, &mut ctx.residual, None);
