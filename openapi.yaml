@@ -126,19 +126,19 @@ paths:
         "404": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/mesh:
     get:
-      summary: Deformed mesh of a succeeded job (displacement, pressure; region, J, stresses, energy)
+      summary: Deformed mesh of a job (displacement, pressure; region, J, stresses, energy), or its deformed skin as STL; the artifacts `mammasim run` writes
       parameters:
         - {$ref: "#/components/parameters/id"}
         - {name: format, in: query, schema: {enum: [vtu, json, stl], default: vtu}}
         - {name: frame, in: query, schema: {type: integer, default: 0}}
-        - {name: part, in: query, description: "breast, or the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl)", schema: {enum: [breast, lesion], default: breast}}
+        - {name: part, in: query, description: "breast; the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl); partial: the state a compression stopped by its budget reached (vtu, json)", schema: {enum: [breast, lesion, partial], default: breast}}
       responses:
         "200": {description: model/vtu+xml, application/json or model/stl}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/curves/{name}:
     get:
-      summary: A named curve of the result (static - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves, trajectories), JSON columns or CSV
+      summary: A named curve of the result, one of its `curves` (static, compression - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves, trajectories), JSON columns or CSV
       parameters:
         - {$ref: "#/components/parameters/id"}
         - {name: name, in: path, required: true, schema: {type: string}}
@@ -173,6 +173,16 @@ components:
         attempts: {type: integer}
         progress: {type: object}
         error: {type: object}
+        plan:
+          type: object
+          description: what compiling the spec at submission found
+          properties:
+            kind: {type: string}
+            nodes: {type: integer}
+            tets: {type: integer}
+            equations: {type: integer}
+            estimate_minutes: {type: number}
+            warnings: {type: array, items: {type: string}}
         created_at_ms: {type: integer}
         started_at_ms: {type: integer}
         finished_at_ms: {type: integer}

@@ -7,10 +7,8 @@
 //! `cargo bench --bench alpha_coverage -- --draws 20` (about 2 minutes per draw on 2 cores).
 
 use mammasim::fe::solver::Silent;
-use mammasim::jobs::builtin::builtin_mesh;
-use mammasim::jobs::lean_jobs::run_calibrate;
-use mammasim::jobs::lean_spec::CalibrateSpec;
-use mammasim::jobs::SpecError;
+use mammasim::jobs::builtin::Builtins;
+use mammasim::jobs::{JobSpec, Resolver};
 use serde_json::{json, Value};
 
 fn main() {
@@ -24,6 +22,7 @@ fn main() {
     let truth = 7.25;
     let mut covered = [0usize; 2];
     let mut widths = [0.0f64; 2];
+    let builtins = Builtins::new();
     let mut done = 0usize;
     for d in 0..draws {
         let spec = json!({"kind": "calibrate",
@@ -37,22 +36,27 @@ fn main() {
             "settings": {"refinement_interval": [6.25, 8.25], "refinement_step": 0.25,
                          "dynamics": {"dt_s": 0.04, "drive_knot_s": 0.25},
                          "uncertainty": {"seed": 11 + d}}});
-        let spec: CalibrateSpec = match serde_json::from_value(spec) {
+        let mut spec = spec;
+        spec["kind"] = serde_json::json!("calibrate");
+        let spec: JobSpec = match serde_json::from_value(spec) {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("spec: {e}");
                 return;
             }
         };
-        let Some(mesh) = builtin_mesh("phantom_coarse") else {
-            eprintln!("no built-in phantom_coarse");
-            return;
-        };
         let t = std::time::Instant::now();
-        let no_files =
-            |_: &_| -> Result<_, SpecError> { Err(SpecError::new("/trace", "no files")) };
-        let (result, _) = match run_calibrate(&spec, mesh, &no_files, &Silent) {
-            Ok(r) => r,
+        let run = spec
+            .compile(&Resolver::uploads(&builtins))
+            .map_err(|e| e.to_string())
+            .and_then(|plan| plan.run(&Silent).map_err(|e| e.to_string()))
+            .and_then(|out| out.result_json().map_err(|e| e.to_string()));
+        let result: Value = match run.map(|r| serde_json::from_str(&r)) {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) => {
+                eprintln!("draw {d}: {e}");
+                continue;
+            }
             Err(e) => {
                 eprintln!("draw {d}: {e}");
                 continue;

@@ -7,8 +7,9 @@
 
 use mammasim::fe::mesh::generate::{lesion_host_phantom, lesion_mesh, BreastOnSlab, LesionPhantom};
 use mammasim::fe::solver::Silent;
+use mammasim::jobs::builtin::Builtins;
 use mammasim::jobs::compression_spec::CompressionSpec;
-use mammasim::study::lesion_compression::{run_compression, CompressionInputs};
+use mammasim::jobs::Resolver;
 use serde_json::json;
 mod common;
 use common::peak_rss_mb;
@@ -31,7 +32,7 @@ fn run_one(label: &str) {
     };
     let m = |c10: f64| json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495});
     let spec: CompressionSpec = serde_json::from_value(json!({
-        "breast": {"mesh": "lesion_phantom_host",
+        "breast": {"mesh": {"id": "host"},
             "materials": {"breast": m(1.1), "chestwall": m(5.0)}, "fixed": ["posterior"],
             "plates": [
                 {"name": "compression", "nodes": "breast_surface_nodes", "point_mm": [60, 0, 0],
@@ -39,16 +40,20 @@ fn run_one(label: &str) {
                 {"name": "immobilization", "nodes": "breast_surface_nodes",
                  "point_mm": [-60, 0, 0], "normal": [1, 0, 0], "travel_mm": [15, 0, 0]}],
             "steps": 20, "solver": {"residual_tol": 1e-6}},
-        "lesion": {"model": "embedded", "mesh": "lesion_phantom_lesion", "material": m(4.2)},
+        "lesion": {"model": "embedded", "mesh": {"id": "lesion"}, "material": m(4.2)},
         "budget_minutes": 60
     }))
     .expect("bench spec");
-    let inputs = CompressionInputs {
-        lesion_mesh: Some(lesion_mesh(&p, 6)),
-        ..Default::default()
-    };
+    let builtins = Builtins::new();
+    let mut inputs = Resolver::uploads(&builtins);
+    inputs
+        .with_mesh("host", lesion_host_phantom(&p))
+        .with_mesh("lesion", lesion_mesh(&p, 6));
     let t0 = std::time::Instant::now();
-    let o = run_compression(&spec, lesion_host_phantom(&p), &inputs, &Silent)
+    let o = spec
+        .problem(&inputs)
+        .expect("a valid benchmark spec")
+        .run(&Silent, None)
         .expect("benchmark solve converges");
     let wall = t0.elapsed().as_secs_f64();
     let r = &o.report;

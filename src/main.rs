@@ -1,6 +1,5 @@
-//! The `mammasim` command line: `run <spec.json> --out DIR`, `phantom -o mesh.json`,
-//! `mesh info FILE`, `mesh convert IN OUT`.
-//! (`serve`, `worker` and `migrate` arrive with the service.)
+//! The `mammasim` command line: `serve`, `run <spec.json> --out DIR`, `phantom -o mesh.json`,
+//! `mesh info | convert | compare`, `import niftysim`.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -8,9 +7,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use mammasim::fe::mesh::generate::{breast_on_slab, BreastOnSlab};
 use mammasim::fe::mesh::Mesh;
 use mammasim::fe::solver::{Observer, Progress};
-use mammasim::io::json_mesh::read_json_mesh;
 use mammasim::io::mesh_file::{read_mesh_file, write_mesh_file};
-use mammasim::jobs::{JobSpec, MeshSource};
+use mammasim::jobs::builtin::Builtins;
+use mammasim::jobs::{JobSpec, Report, Resolver, RunError};
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -39,7 +38,8 @@ enum Command {
         #[arg(long)]
         workers: Option<usize>,
     },
-    /// Run an experiment definition and write DIR/result.json and DIR/deformed.vtu.
+    /// Run an experiment definition and write DIR/result.json and the job's artifacts (the
+    /// files the service stores: deformed.vtu, residual.csv, ...).
     Run {
         spec: PathBuf,
         #[arg(long, default_value = "out")]
@@ -48,6 +48,10 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Compile an experiment definition without running it: every field and every mesh,
+    /// surface and trace it names is checked; prints what the compile found (nodes, tets,
+    /// equations, the cost estimate, warnings) as the service stores it with the job.
+    Check { spec: PathBuf },
     /// Write the built-in breast-on-slab phantom (format from the extension).
     Phantom {
         #[arg(long, short = 'o', default_value = "phantom.json")]
@@ -277,28 +281,36 @@ fn phantom(cells: usize) -> Mesh {
     })
 }
 
-fn load_mesh(source: &MeshSource, spec_dir: &Path) -> Result<Mesh> {
-    Ok(match source {
-        MeshSource::Named(name) => match mammasim::jobs::builtin::builtin_mesh(name) {
-            Some(m) => m,
-            None => bail!(
-                "/mesh: unknown built-in mesh '{name}' (one of {:?})",
-                mammasim::jobs::builtin::NAMES
-            ),
-        },
-        MeshSource::File { file } => {
-            let path = spec_dir.join(file);
-            read_mesh_file(&path).with_context(|| format!("/mesh/file: {}", path.display()))?
-        }
-        MeshSource::Uploaded { .. } => {
-            bail!("/mesh/id: uploaded meshes live in the service; give the CLI a file")
-        }
-        MeshSource::Inline { inline } => {
-            read_json_mesh(&inline.to_string()).context("/mesh/inline")?
-        }
-    })
+/// The spec at `spec_path`, compiled with files relative to its folder.
+fn compile(spec_path: &Path, builtins: &Builtins) -> Result<mammasim::jobs::Plan> {
+    let text = std::fs::read_to_string(spec_path)
+        .with_context(|| format!("reading {}", spec_path.display()))?;
+    let job: JobSpec = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not a valid experiment definition",
+            spec_path.display()
+        )
+    })?;
+    let dir = spec_path.parent().unwrap_or(Path::new("."));
+    job.compile(&Resolver::files(builtins, dir))
+        .with_context(|| {
+            format!(
+                "{} is not a valid experiment definition",
+                spec_path.display()
+            )
+        })
 }
 
+/// `check`: the compiled plan's facts as JSON.
+fn check(spec_path: &Path) -> Result<()> {
+    let plan = compile(spec_path, &Builtins::new())?;
+    println!("{}", serde_json::to_string_pretty(plan.facts())?);
+    Ok(())
+}
+
+/// `run`: compiles the spec (its files relative to the spec's folder), runs the plan with a
+/// progress bar, and writes DIR/result.json and the job's artifacts, the same files the
+/// service stores.
 fn run(spec_path: &Path, out: &Path) -> Result<()> {
     let text = std::fs::read_to_string(spec_path)
         .with_context(|| format!("reading {}", spec_path.display()))?;
@@ -308,9 +320,16 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
             spec_path.display()
         )
     })?;
-    job.validate()?;
     let dir = spec_path.parent().unwrap_or(Path::new("."));
-    let mesh = load_mesh(job.mesh(), dir)?;
+    let builtins = Builtins::new();
+    let plan = job
+        .compile(&Resolver::files(&builtins, dir))
+        .with_context(|| {
+            format!(
+                "{} is not a valid experiment definition",
+                spec_path.display()
+            )
+        })?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
     let bar = ProgressBar::new(1000);
@@ -319,197 +338,87 @@ fn run(spec_path: &Path, out: &Path) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let observer = Bar(bar);
-    let spec = match job {
-        JobSpec::Static(spec) => spec,
-        JobSpec::Compression(c) => return run_compression(&c, mesh, dir, out, observer),
-        other => return run_lean(&other, mesh, dir, out, observer),
-    };
-    let result = mammasim::study::run_static(&spec, mesh, &observer);
+    let result = plan.run(&observer);
     observer.0.finish_and_clear();
-    let outcome = result?;
-    let (report, solution, model) = (&outcome.report, &outcome.solution, &outcome.model);
-
-    let result_path = out.join("result.json");
-    std::fs::write(&result_path, serde_json::to_string_pretty(report)?)
-        .with_context(|| format!("writing {}", result_path.display()))?;
-    let vtu_path = out.join("deformed.vtu");
-    std::fs::write(&vtu_path, mammasim::jobs::output::deformed_vtu(&outcome)?)
-        .with_context(|| format!("writing {}", vtu_path.display()))?;
-    let stl_path = out.join("deformed_surface.stl");
-    let skin =
-        mammasim::io::surface::Surface::deformed_boundary(&model.mesh, &solution.displacement);
-    std::fs::write(&stl_path, mammasim::io::surface::write_stl_binary(&skin))
-        .with_context(|| format!("writing {}", stl_path.display()))?;
-    let col = |f: &dyn Fn(&mammasim::fe::solver::IterationRecord) -> f64| -> Vec<f64> {
-        report.log.iter().map(f).collect()
-    };
-    let (step, iter, t, res, energy, secs) = (
-        col(&|r| r.step as f64),
-        col(&|r| r.iteration as f64),
-        col(&|r| r.t),
-        col(&|r| r.residual),
-        col(&|r| r.energy),
-        col(&|r| r.seconds),
-    );
-    let log_path = out.join("solver_log.csv");
-    std::fs::write(
-        &log_path,
-        mammasim::io::curves::write_curves_csv(&[
-            ("step", &step),
-            ("iteration", &iter),
-            ("t", &t),
-            ("residual", &res),
-            ("energy", &energy),
-            ("seconds", &secs),
-        ]),
-    )
-    .with_context(|| format!("writing {}", log_path.display()))?;
-    println!(
-        "converged: {} tets, {} increments, {} Newton iterations, max displacement {:.3} mm, {:.2} s",
-        report.tets, report.increments, report.newton_iterations, report.max_displacement_mm, report.wall_s
-    );
-    for (name, l) in &report.landmarks {
-        println!(
-            "  {name}: displacement [{:.3}, {:.3}, {:.3}] mm",
-            l.displacement_mm[0], l.displacement_mm[1], l.displacement_mm[2]
-        );
-    }
-    println!(
-        "wrote {}, {}, {} and {}",
-        result_path.display(),
-        vtu_path.display(),
-        stl_path.display(),
-        log_path.display()
-    );
-    Ok(())
-}
-
-/// `run` for the `compression` kind: result.json, the deformed breast and the lesion.
-fn run_compression(
-    spec: &mammasim::jobs::compression_spec::CompressionSpec,
-    mesh: Mesh,
-    dir: &Path,
-    out: &Path,
-    observer: Bar,
-) -> Result<()> {
-    use mammasim::jobs::{MeshSource, SpecError};
-    let load = |source: &MeshSource, pointer: &str| -> std::result::Result<Mesh, SpecError> {
-        load_mesh(source, dir).map_err(|e| SpecError::new(pointer, format!("{e:#}")))
-    };
-    let surface = |file: &str, pointer: &str| {
-        mammasim::io::surface::read_surface_file(&dir.join(file))
-            .map_err(|e| SpecError::new(pointer, e.to_string()))
-    };
-    let inputs = mammasim::jobs::compression_job::load_inputs(spec, &load, &surface)?;
-    let (nodes, tets) = (mesh.nodes.clone(), mesh.tets.clone());
-    let result =
-        mammasim::study::lesion_compression::run_compression(spec, mesh, &inputs, &observer);
-    observer.0.finish_and_clear();
-    if let Err(mammasim::study::StudyError::OverBudget {
-        partial: Some(p), ..
-    }) = &result
-    {
-        for (name, _, bytes) in mammasim::jobs::compression_job::partial_outputs(&nodes, &tets, p)?
-        {
-            let path = out.join(name);
-            std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))?;
-            eprintln!("wrote the partial state to {}", path.display());
-        }
-    }
-    let outcome = result?;
-    let result_path = out.join("result.json");
-    std::fs::write(&result_path, serde_json::to_string_pretty(&outcome.report)?)
-        .with_context(|| format!("writing {}", result_path.display()))?;
-    let mut written = vec![result_path.display().to_string()];
-    for (name, _, bytes) in mammasim::jobs::compression_job::outputs(&outcome)? {
-        let name = if name == "mesh.vtu" {
-            "deformed.vtu"
-        } else {
-            name
-        };
+    let write = |name: &str, bytes: &[u8]| -> Result<String> {
         let path = out.join(name);
         std::fs::write(&path, bytes).with_context(|| format!("writing {}", path.display()))?;
-        written.push(path.display().to_string());
+        Ok(path.display().to_string())
+    };
+    let output = match result {
+        Ok(output) => output,
+        Err(RunError::OverBudget { message, partial }) => {
+            for a in &partial {
+                eprintln!("wrote the partial state to {}", write(a.name, &a.bytes)?);
+            }
+            bail!("{message}");
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let mut written = vec![write(
+        "result.json",
+        output.result_json_pretty()?.as_bytes(),
+    )?];
+    for a in &output.artifacts {
+        written.push(write(a.name, &a.bytes)?);
     }
-    let r = &outcome.report;
-    let l = &r.lesion;
-    println!(
-        "converged: lesion model {}, {} tets ({} for the lesion), {} increments, {:.1} s",
-        r.lesion_model, r.total_elements, r.lesion_elements, r.solve.increments, r.solve.wall_s
-    );
-    println!(
-        "  lesion centroid [{:.2}, {:.2}, {:.2}] -> [{:.2}, {:.2}, {:.2}] mm, travel {:.2} mm",
-        l.centroid_before_mm[0],
-        l.centroid_before_mm[1],
-        l.centroid_before_mm[2],
-        l.centroid_after_mm[0],
-        l.centroid_after_mm[1],
-        l.centroid_after_mm[2],
-        l.displacement_magnitude_mm
-    );
-    if let Some(e) = &r.centroid_error {
-        println!("  centroid error {:.2} mm", e.magnitude_mm);
-    }
-    if let Some(f) = &r.target_fit {
-        println!(
-            "  target surface RMS {:.3} mm (max {:.3})",
-            f.rms_mm, f.max_mm
-        );
-    }
-    println!("  smallest J {:.3}", r.solve.min_jacobian);
+    summarize(&output.report);
     println!("wrote {}", written.join(", "));
     Ok(())
 }
 
-/// `run` for the `dynamic` and `calibrate` kinds: result.json plus the curve files.
-fn run_lean(job: &JobSpec, mesh: Mesh, dir: &Path, out: &Path, observer: Bar) -> Result<()> {
-    use mammasim::jobs::lean_spec::{MarkerTrace, TraceSource};
-    use mammasim::jobs::SpecError;
-    let loader = |source: &TraceSource| -> std::result::Result<MarkerTrace, SpecError> {
-        match source {
-            TraceSource::File { file } => {
-                let path = dir.join(file);
-                let t = mammasim::io::trace::read_trace_file(&path)
-                    .map_err(|e| SpecError::new("/trace/file", e.to_string()))?;
-                Ok(MarkerTrace::from_io(&t))
+/// A few lines of the report on the terminal.
+fn summarize(report: &Report) {
+    match report {
+        Report::Static(r) => {
+            println!(
+                "converged: {} tets, {} increments, {} Newton iterations, max displacement {:.3} mm, {:.2} s",
+                r.tets, r.increments, r.newton_iterations, r.max_displacement_mm, r.wall_s
+            );
+            for (name, l) in &r.landmarks {
+                println!(
+                    "  {name}: displacement [{:.3}, {:.3}, {:.3}] mm",
+                    l.displacement_mm[0], l.displacement_mm[1], l.displacement_mm[2]
+                );
             }
-            _ => Err(SpecError::new(
-                "/trace/id",
-                "uploaded traces live in the service; give the CLI a file",
-            )),
         }
-    };
-    let result = match job {
-        JobSpec::Dynamic(d) => mammasim::jobs::lean_jobs::run_dynamic(d, mesh, &loader, &observer),
-        JobSpec::Calibrate(c) => {
-            mammasim::jobs::lean_jobs::run_calibrate(c, mesh, &loader, &observer)
+        Report::Compression(r) => {
+            let l = &r.lesion;
+            println!(
+                "converged: lesion model {}, {} tets ({} for the lesion), {} increments, {:.1} s",
+                r.lesion_model,
+                r.total_elements,
+                r.lesion_elements,
+                r.solve.increments,
+                r.solve.wall_s
+            );
+            println!(
+                "  lesion centroid [{:.2}, {:.2}, {:.2}] -> [{:.2}, {:.2}, {:.2}] mm, travel {:.2} mm",
+                l.centroid_before_mm[0],
+                l.centroid_before_mm[1],
+                l.centroid_before_mm[2],
+                l.centroid_after_mm[0],
+                l.centroid_after_mm[1],
+                l.centroid_after_mm[2],
+                l.displacement_magnitude_mm
+            );
+            if let Some(e) = &r.centroid_error {
+                println!("  centroid error {:.2} mm", e.magnitude_mm);
+            }
+            if let Some(f) = &r.target_fit {
+                println!(
+                    "  target surface RMS {:.3} mm (max {:.3})",
+                    f.rms_mm, f.max_mm
+                );
+            }
+            println!("  smallest J {:.3}", r.solve.min_jacobian);
         }
-        JobSpec::Static(_) | JobSpec::Compression(_) => {
-            bail!("internal: static job routed to run_lean")
+        Report::Calibrate(r) => {
+            println!("calibrated: alpha = {}", r.calibration.best_alpha);
+            println!("  wall time {:.1} s", r.calibration.timings.total_s);
         }
-    };
-    observer.0.finish_and_clear();
-    let (report, blobs) = result?;
-    let result_path = out.join("result.json");
-    std::fs::write(&result_path, serde_json::to_string_pretty(&report)?)
-        .with_context(|| format!("writing {}", result_path.display()))?;
-    let mut written = vec![result_path.display().to_string()];
-    for (name, _, bytes) in blobs {
-        let p = out.join(name);
-        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
-        written.push(p.display().to_string());
+        Report::Dynamic(r) => println!("dynamic: {:.1} s", r.wall_s),
     }
-    if let Some(best) = report.get("best_alpha") {
-        println!("calibrated: alpha = {best}");
-        if let Some(t) = report.pointer("/timings/total_s") {
-            println!("  wall time {t} s");
-        }
-    }
-    if let Some(steps) = report.get("steps") {
-        println!("dynamic: {steps} time steps");
-    }
-    println!("wrote {}", written.join(", "));
-    Ok(())
 }
 
 fn serve(settings: mammasim::api::config::Settings) -> Result<()> {
@@ -623,6 +532,10 @@ fn main() -> Result<()> {
                     .build_global()?;
             }
             run(&spec, &out)
+        }
+        Command::Check { spec } => {
+            init_logging(false);
+            check(&spec)
         }
         Command::Mesh { command } => {
             init_logging(false);

@@ -2,26 +2,15 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use std::process::Command;
+mod common;
 
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_mammasim")
-}
+use common::{mammasim, succeeds, TempDir};
 
 #[test]
 fn run_writes_result_json_and_vtu() {
-    let out = std::env::temp_dir().join(format!("mammasim-cli-{}", std::process::id()));
+    let out = TempDir::new("cli");
     let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/breast_gravity.json");
-    let status = Command::new(bin())
-        .args(["run", spec, "--out"])
-        .arg(&out)
-        .output()
-        .expect("runs");
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    succeeds(mammasim().args(["run", spec, "--out"]).arg(&out.0));
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(result["status"], "converged");
@@ -50,58 +39,49 @@ fn run_writes_result_json_and_vtu() {
     let stl = std::fs::read(out.join("deformed_surface.stl")).unwrap();
     let skin = mammasim::io::surface::read_stl(&stl).unwrap();
     assert!(skin.triangles.len() > 100);
-    let log = std::fs::read_to_string(out.join("solver_log.csv")).unwrap();
+    let log = std::fs::read_to_string(out.join("residual.csv")).unwrap();
     assert!(log.starts_with("step,iteration,t,residual,energy,seconds\n"));
     assert_eq!(
         log.lines().count(),
         1 + result["log"].as_array().unwrap().len()
     );
-    std::fs::remove_dir_all(&out).ok();
 }
 
 #[test]
 fn relative_mesh_paths_resolve_against_the_spec_folder() {
-    let dir = std::env::temp_dir().join(format!("mammasim-cli-rel-{}", std::process::id()));
+    let dir = TempDir::new("cli-rel");
     std::fs::create_dir_all(dir.join("meshes")).unwrap();
     let mesh_path = dir.join("meshes/m.json");
-    let st = Command::new(bin())
-        .args(["phantom", "--cells", "4", "--out"])
-        .arg(&mesh_path)
-        .output()
-        .unwrap();
-    assert!(st.status.success());
+    succeeds(
+        mammasim()
+            .args(["phantom", "--cells", "4", "--out"])
+            .arg(&mesh_path),
+    );
     let spec = r#"{"kind": "static", "mesh": {"file": "meshes/m.json"}, "element": "tet4",
         "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.45},
                       "chestwall": {"model": "elastic", "e_kpa": 30, "nu": 0.45}},
         "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"], "steps": 2}"#;
     std::fs::write(dir.join("spec.json"), spec).unwrap();
-    let st = Command::new(bin())
-        .current_dir(std::env::temp_dir())
-        .arg("run")
-        .arg(dir.join("spec.json"))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
+    succeeds(
+        mammasim()
+            .current_dir(std::env::temp_dir())
+            .arg("run")
+            .arg(dir.join("spec.json"))
+            .arg("--out")
+            .arg(dir.join("out")),
     );
     assert!(dir.join("out/result.json").exists());
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn bad_specs_fail_with_the_field_named() {
-    let dir = std::env::temp_dir().join(format!("mammasim-cli-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("cli-bad");
     let spec = r#"{"kind": "static", "mesh": "phantom",
         "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.7},
                       "chestwall": {"model": "elastic", "e_kpa": 30, "nu": 0.45}},
         "fixed": ["posterior"]}"#;
     std::fs::write(dir.join("spec.json"), spec).unwrap();
-    let st = Command::new(bin())
+    let st = mammasim()
         .arg("run")
         .arg(dir.join("spec.json"))
         .arg("--out")
@@ -111,19 +91,10 @@ fn bad_specs_fail_with_the_field_named() {
     assert!(!st.status.success());
     let err = String::from_utf8_lossy(&st.stderr);
     assert!(err.contains("/materials/breast/nu"), "{err}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 fn mesh_info_json(path: &str) -> serde_json::Value {
-    let out = Command::new(bin())
-        .args(["mesh", "info", "--json", path])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = succeeds(mammasim().args(["mesh", "info", "--json", path]));
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -203,25 +174,14 @@ fn mesh_info_on_the_real_niftysim_mesh() {
 
 #[test]
 fn mesh_convert_round_trips_through_every_format() {
-    let dir = std::env::temp_dir().join(format!("mammasim-cli-conv-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("cli-conv");
     let src = format!("{}/tests/data/box.msh41.msh", env!("CARGO_MANIFEST_DIR"));
     let mut prev = src.clone();
     for ext in ["json", "inp", "vtu", "msh"] {
         let out = dir.join(format!("m.{ext}"));
-        let st = Command::new(bin())
-            .args(["mesh", "convert", &prev])
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "{ext}: {}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        succeeds(mammasim().args(["mesh", "convert", &prev]).arg(&out));
         let info = mesh_info_json(out.to_str().unwrap());
         assert_eq!(info["tets"], 830, "{ext}");
         prev = out.to_str().unwrap().to_string();
     }
-    std::fs::remove_dir_all(&dir).ok();
 }

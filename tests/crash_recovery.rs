@@ -1,12 +1,16 @@
 //! Crash recovery: the built binary is killed with SIGKILL while a job runs and restarted on
 //! the same data directory; the job completes exactly once and nothing stored before is lost.
 
-use serde_json::{json, Value};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+mod common;
 
-fn start(dir: &std::path::Path, port: u16) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_mammasim"))
+use common::{Api, TempDir};
+use serde_json::json;
+use std::process::{Child, Stdio};
+use std::time::Duration;
+
+/// `mammasim serve` with one worker on `port` and the data folder `dir`, up and ready.
+async fn serve(api: &Api, dir: &std::path::Path, port: u16) -> Child {
+    let child = common::mammasim()
         .args([
             "serve",
             "--bind",
@@ -19,7 +23,9 @@ fn start(dir: &std::path::Path, port: u16) -> Child {
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
-        .expect("server starts")
+        .expect("server starts");
+    api.wait_ready(Duration::from_secs(20)).await;
+    child
 }
 
 fn free_port() -> u16 {
@@ -30,30 +36,12 @@ fn free_port() -> u16 {
         .port()
 }
 
-async fn wait_up(client: &reqwest::Client, base: &str) {
-    let t0 = Instant::now();
-    while client.get(format!("{base}/readyz")).send().await.is_err() {
-        assert!(
-            t0.elapsed() < Duration::from_secs(20),
-            "server did not come up"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
-async fn job(client: &reqwest::Client, url: &str) -> Value {
-    client.get(url).send().await.unwrap().json().await.unwrap()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_server_finishes_its_job_exactly_once_after_restart() {
-    let dir = std::env::temp_dir().join(format!("mammasim-crash-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = TempDir::new("crash");
     let port = free_port();
-    let base = format!("http://127.0.0.1:{port}");
-    let client = reqwest::Client::new();
-    let mut server = start(&dir, port);
-    wait_up(&client, &base).await;
+    let api = Api::new(&format!("http://127.0.0.1:{port}"));
+    let mut server = serve(&api, &dir.0, port).await;
 
     let spec = |steps: usize| {
         json!({"kind": "static", "mesh": "breast_on_slab",
@@ -63,87 +51,33 @@ async fn a_killed_server_finishes_its_job_exactly_once_after_restart() {
             "steps": steps, "solver": {"max_increment": 1.0 / steps as f64}})
     };
     // a finished job stored before the crash
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec(1))
-        .send()
-        .await
-        .unwrap();
-    let done_url = format!("{base}{}", r.headers()["location"].to_str().unwrap());
-    let t0 = Instant::now();
-    while job(&client, &done_url).await["status"] != "succeeded" {
-        assert!(t0.elapsed() < Duration::from_secs(60));
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-    let before: Value = client
-        .get(format!("{done_url}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let done = api.post("/v1/jobs", &spec(1)).await.location();
+    api.wait_status(&done, "succeeded", Duration::from_secs(60))
+        .await;
+    let before = api.get_json(&format!("{done}/result")).await;
 
     // a long job, killed while it runs
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec(30))
-        .send()
-        .await
-        .unwrap();
-    let url = format!("{base}{}", r.headers()["location"].to_str().unwrap());
-    let t0 = Instant::now();
-    while job(&client, &url).await["status"] != "running" {
-        assert!(t0.elapsed() < Duration::from_secs(30));
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    let r = api.post("/v1/jobs", &spec(30)).await;
+    let (job, id) = (r.location(), r.json()["id"].as_str().unwrap().to_string());
+    api.wait_status(&job, "running", Duration::from_secs(30))
+        .await;
     tokio::time::sleep(Duration::from_millis(500)).await;
     server.kill().unwrap(); // SIGKILL
     server.wait().unwrap();
 
-    let mut server = start(&dir, port);
-    wait_up(&client, &base).await;
-    let t0 = Instant::now();
-    let finished = loop {
-        let j = job(&client, &url).await;
-        if j["status"] == "succeeded" {
-            break j;
-        }
-        assert!(j["status"] != "failed", "{j}");
-        assert!(t0.elapsed() < Duration::from_secs(120), "{j}");
-        tokio::time::sleep(Duration::from_millis(200)).await;
-    };
+    let mut server = serve(&api, &dir.0, port).await;
+    let finished = api.wait_finished(&id, Duration::from_secs(120)).await;
+    assert_eq!(finished["status"], "succeeded", "{finished}");
     assert_eq!(
         finished["attempts"], 2,
         "claimed once before and once after the crash"
     );
-    let result: Value = client
-        .get(format!("{url}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let result = api.get_json(&format!("{job}/result")).await;
     assert_eq!(result["status"], "converged");
     // the job finished before the crash is intact
-    let after: Value = client
-        .get(format!("{done_url}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let after = api.get_json(&format!("{done}/result")).await;
     assert_eq!(before, after);
-    let list: Value = client
-        .get(format!("{base}/v1/jobs"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let list = api.get_json("/v1/jobs").await;
     assert_eq!(
         list["jobs"].as_array().unwrap().len(),
         2,
@@ -151,5 +85,4 @@ async fn a_killed_server_finishes_its_job_exactly_once_after_restart() {
     );
     server.kill().unwrap();
     server.wait().unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,84 +1,10 @@
 //! The service end to end: the real server on 127.0.0.1 with a temporary database.
 
-use mammasim::api::{start, Config, Running};
+mod common;
+
+use common::{Server, TempDir};
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
-
-/// Posts `bytes` of body on a raw connection and returns the response's status.
-///
-/// The server answers 413 and closes the connection without reading the rest of the
-/// body; an HTTP client that writes the whole body first sees a broken pipe instead
-/// of the answer (curl reads it). So the body is written by its own task, whose write
-/// errors are expected, while this one reads the status line.
-async fn oversize_post_status(base: &str, path: &str, bytes: usize) -> u16 {
-    use tokio::io::{AsyncReadExt, AsyncWriteExt};
-    let addr = base.trim_start_matches("http://").to_string();
-    let stream = tokio::net::TcpStream::connect(&addr).await.unwrap();
-    let (mut read, mut write) = stream.into_split();
-    let head = format!(
-        "POST {path} HTTP/1.1\r\nhost: {addr}\r\ncontent-type: application/json\r\n\
-         content-length: {bytes}\r\nconnection: close\r\n\r\n"
-    );
-    let writer = tokio::spawn(async move {
-        write.write_all(head.as_bytes()).await?;
-        let chunk = vec![b'x'; 64 << 10];
-        let mut sent = 0;
-        while sent < bytes {
-            let n = chunk.len().min(bytes - sent);
-            write.write_all(&chunk[..n]).await?;
-            sent += n;
-        }
-        Ok::<_, std::io::Error>(())
-    });
-    let mut answer = Vec::new();
-    let mut buf = [0u8; 1024];
-    while !answer.windows(4).any(|w| w == b"\r\n\r\n") {
-        let n = tokio::time::timeout(Duration::from_secs(20), read.read(&mut buf))
-            .await
-            .expect("the server answers an oversize body")
-            .unwrap();
-        assert!(n > 0, "connection closed before a status line");
-        answer.extend_from_slice(&buf[..n]);
-    }
-    writer.abort();
-    let text = String::from_utf8_lossy(&answer);
-    text.split_whitespace().nth(1).unwrap().parse().unwrap()
-}
-
-async fn server(job_body_limit: usize) -> (Running, String, tempdir::Dir) {
-    let dir = tempdir::Dir::new();
-    let config = Config {
-        bind: "127.0.0.1:0".parse().unwrap(),
-        data_dir: dir.0.clone(),
-        workers: 2,
-        job_body_limit,
-        upload_body_limit: 4 << 20,
-        api_keys: vec![],
-    };
-    let running = start(config).await.expect("server starts");
-    let base = format!("http://{}", running.addr);
-    (running, base, dir)
-}
-
-mod tempdir {
-    pub struct Dir(pub std::path::PathBuf);
-    impl Dir {
-        pub fn new() -> Self {
-            let p = std::env::temp_dir().join(format!(
-                "mammasim-svc-{}-{}",
-                std::process::id(),
-                uuid::Uuid::new_v4()
-            ));
-            std::fs::create_dir_all(&p).unwrap();
-            Self(p)
-        }
-    }
-    impl Drop for Dir {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
 
 fn phantom_job(steps: usize) -> Value {
     json!({"kind": "static", "mesh": "breast_on_slab",
@@ -102,68 +28,26 @@ fn tiny_job(c10: f64) -> Value {
         "gravity_m_s2": [0, 0, -9.81], "fixed": ["bottom"], "steps": 1})
 }
 
-async fn wait_status(client: &reqwest::Client, url: &str, want: &str, limit: Duration) -> Value {
-    let t0 = Instant::now();
-    loop {
-        let job: Value = client.get(url).send().await.unwrap().json().await.unwrap();
-        if job["status"] == want {
-            return job;
-        }
-        assert!(
-            t0.elapsed() < limit,
-            "still {} after {limit:?}",
-            job["status"]
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn submit_follow_events_and_read_the_result() {
-    let (running, base, _dir) = server(64 << 20).await;
-    let client = reqwest::Client::new();
+    let server = Server::start().await;
     // the built-in torso phantom (generated once at start)
     let mut spec = phantom_job(2);
     spec["mesh"] = json!("phantom");
     spec["landmarks"] = json!(["nipple_left", "nipple_right"]);
-    let resp = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(resp.status(), 202);
-    let location = resp.headers()["location"].to_str().unwrap().to_string();
+    let r = server.post("/v1/jobs", &spec).await;
+    assert_eq!(r.status, 202);
+    let location = r.location();
+    let at = |p: &str| format!("{location}{p}");
     // follow the event stream to its end
-    let mut sse = client
-        .get(format!("{base}{location}/events"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(sse.headers()["content-type"], "text/event-stream");
-    let mut text = String::new();
-    while let Some(chunk) = sse.chunk().await.unwrap() {
-        text.push_str(&String::from_utf8_lossy(&chunk));
-    }
+    let sse = server.get_reply(&at("/events")).await;
+    assert_eq!(sse.header("content-type"), "text/event-stream");
+    let text = sse.text();
     assert!(text.contains("event: finished"), "{text}");
     assert!(text.contains("\"status\":\"succeeded\""), "{text}");
-    let job: Value = client
-        .get(format!("{base}{location}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let job = server.get_json(&location).await;
     assert_eq!(job["status"], "succeeded");
-    let result: Value = client
-        .get(format!("{base}{location}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let result = server.get_json(&at("/result")).await;
     assert_eq!(result["status"], "converged");
     let (l, r) = (
         &result["landmarks"]["nipple_left"],
@@ -175,112 +59,62 @@ async fn submit_follow_events_and_read_the_result() {
     );
     assert!(ly < -1.0 && (ly - ry).abs() < 1e-6, "{ly} {ry}");
     // the deformed mesh as VTU and JSON, and the residual curve as JSON and CSV
-    let vtu = client
-        .get(format!("{base}{location}/mesh?format=vtu"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(vtu.status(), 200);
-    let vtu = vtu.text().await.unwrap();
+    let (status, vtu) = server.get_text(&at("/mesh?format=vtu")).await;
+    assert_eq!(status, 200);
     assert!(vtu.contains("<VTKFile type=\"UnstructuredGrid\"") && vtu.contains("von_mises_kpa"));
-    let m: Value = client
-        .get(format!("{base}{location}/mesh?format=json"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let m = server.get_json(&at("/mesh?format=json")).await;
     assert_eq!(
         m["displacement_mm"].as_array().unwrap().len(),
         m["nodes"].as_array().unwrap().len()
     );
-    let c: Value = client
-        .get(format!("{base}{location}/curves/residual"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let c = server.get_json(&at("/curves/residual")).await;
     assert_eq!(
         c["residual"].as_array().unwrap().len(),
         result["log"].as_array().unwrap().len()
     );
-    let csv = client
-        .get(format!("{base}{location}/curves/residual?format=csv"))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let (_, csv) = server.get_text(&at("/curves/residual?format=csv")).await;
     assert!(csv.starts_with("step,iteration,t,residual,energy,seconds\n"));
-    let r = client
-        .get(format!("{base}{location}/curves/lean_angle"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 404);
-    running.stop().await;
+    let (status, _) = server.get(&at("/curves/lean_angle")).await;
+    assert_eq!(status, 404);
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn idempotency_pagination_and_problems() {
-    let (running, base, _dir) = server(1 << 20).await;
-    let client = reqwest::Client::new();
-    let post = |body: Value, key: Option<&str>| {
-        let mut r = client.post(format!("{base}/v1/jobs")).json(&body);
-        if let Some(k) = key {
-            r = r.header("Idempotency-Key", k);
-        }
-        r.send()
-    };
-    let first = post(tiny_job(1.0), Some("k1")).await.unwrap();
-    assert_eq!(first.status(), 202);
-    let a: Value = first.json().await.unwrap();
-    let again = post(tiny_job(1.0), Some("k1")).await.unwrap();
-    assert_eq!(again.status(), 200);
-    let again: Value = again.json().await.unwrap();
-    assert_eq!(a["id"], again["id"], "same key and body: the first job");
-    let other = post(tiny_job(2.0), Some("k1")).await.unwrap();
-    assert_eq!(other.status(), 422);
-    assert_eq!(other.headers()["content-type"], "application/problem+json");
-    let p: Value = other.json().await.unwrap();
-    assert_eq!(p["pointer"], "/headers/idempotency-key");
-    post(tiny_job(3.0), None).await.unwrap();
-    post(tiny_job(4.0), None).await.unwrap();
+    let server = Server::start_with(|c| c.job_body_limit = 1 << 20).await;
+    let k1 = [("Idempotency-Key", "k1")];
+    let first = server
+        .post_with_headers("/v1/jobs", &tiny_job(1.0), &k1)
+        .await;
+    assert_eq!(first.status, 202);
+    let again = server
+        .post_with_headers("/v1/jobs", &tiny_job(1.0), &k1)
+        .await;
+    assert_eq!(again.status, 200);
+    assert_eq!(
+        first.json()["id"],
+        again.json()["id"],
+        "same key and body: the first job"
+    );
+    let other = server
+        .post_with_headers("/v1/jobs", &tiny_job(2.0), &k1)
+        .await;
+    other.problem(422, Some("/headers/idempotency-key"));
+    server.post("/v1/jobs", &tiny_job(3.0)).await;
+    server.post("/v1/jobs", &tiny_job(4.0)).await;
 
     // pagination: 3 jobs, pages of 2
-    let page1: Value = client
-        .get(format!("{base}/v1/jobs?page_size=2"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let page1 = server.get_json("/v1/jobs?page_size=2").await;
     assert_eq!(page1["jobs"].as_array().unwrap().len(), 2);
     let token = page1["next_page_token"].as_str().unwrap().to_string();
-    let page2: Value = client
-        .get(format!("{base}/v1/jobs?page_size=2&page_token={token}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let page2 = server
+        .get_json(&format!("/v1/jobs?page_size=2&page_token={token}"))
+        .await;
     assert_eq!(page2["jobs"].as_array().unwrap().len(), 1);
     assert!(page2["next_page_token"].is_null());
 
     // problems
-    let r = client
-        .get(format!("{base}/v1/jobs/nope"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 404);
-    assert_eq!(r.headers()["content-type"], "application/problem+json");
+    server.get_reply("/v1/jobs/nope").await.problem(404, None);
     // a compression job whose estimate exceeds its budget is refused before it is queued
     let over_budget = json!({"kind": "compression",
         "breast": {"mesh": "lesion_phantom",
@@ -292,82 +126,63 @@ async fn idempotency_pagination_and_problems() {
                         "point_mm": [60, 0, 0], "normal": [-1, 0, 0], "travel_mm": [-46, 0, 0]}]},
         "lesion": {"model": "conformal", "region": "lesion"},
         "budget_minutes": 0.01});
-    let r = post(over_budget, None).await.unwrap();
-    assert_eq!(r.status(), 422);
-    let p: Value = r.json().await.unwrap();
+    let (status, p) = server.post_json("/v1/jobs", &over_budget).await;
+    assert_eq!(status, 422);
     assert_eq!(p["pointer"], "/budget_minutes");
     assert!(p["detail"].as_str().unwrap().contains("estimated"), "{p}");
     let mut bad = phantom_job(2);
     bad["materials"]["breast"]["nu"] = json!(0.7);
-    let r = post(bad, None).await.unwrap();
-    assert_eq!(r.status(), 422);
-    let p: Value = r.json().await.unwrap();
+    let (status, p) = server.post_json("/v1/jobs", &bad).await;
+    assert_eq!(status, 422);
     assert_eq!(p["pointer"], "/materials/breast/nu");
     let mut unknown_set = phantom_job(2);
     unknown_set["fixed"] = json!(["back"]);
-    let p: Value = post(unknown_set, None).await.unwrap().json().await.unwrap();
+    let (_, p) = server.post_json("/v1/jobs", &unknown_set).await;
     assert_eq!(p["pointer"], "/fixed/0");
-    assert_eq!(oversize_post_status(&base, "/v1/jobs", 2 << 20).await, 413);
-    let r = client
-        .get(format!("{base}/v1/jobs?status=done"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    running.stop().await;
+    assert_eq!(server.oversize_post_status("/v1/jobs", 2 << 20).await, 413);
+    let (status, _) = server.get("/v1/jobs?status=done").await;
+    assert_eq!(status, 422);
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_running_job_is_cancelled_within_two_seconds() {
-    let (running, base, _dir) = server(64 << 20).await;
-    let client = reqwest::Client::new();
-    let resp = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&phantom_job(400))
-        .send()
-        .await
-        .unwrap();
-    let location = resp.headers()["location"].to_str().unwrap().to_string();
-    let url = format!("{base}{location}");
-    wait_status(&client, &url, "running", Duration::from_secs(20)).await;
+    let server = Server::start().await;
+    let job = server.post("/v1/jobs", &phantom_job(400)).await.location();
+    server
+        .wait_status(&job, "running", Duration::from_secs(20))
+        .await;
     tokio::time::sleep(Duration::from_millis(300)).await;
     let t0 = Instant::now();
-    let r = client.post(format!("{url}/cancel")).send().await.unwrap();
-    assert_eq!(r.status(), 202);
-    wait_status(&client, &url, "cancelled", Duration::from_secs(2)).await;
+    assert_eq!(server.cancel(&job).await, 202);
+    server
+        .wait_status(&job, "cancelled", Duration::from_secs(2))
+        .await;
     println!("cancelled after {:?}", t0.elapsed());
-    let r = client.get(format!("{url}/result")).send().await.unwrap();
-    assert_eq!(r.status(), 409);
-    running.stop().await;
+    let (status, _) = server.get(&format!("{job}/result")).await;
+    assert_eq!(status, 409);
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_api_answers_while_two_solves_run() {
-    let (running, base, _dir) = server(64 << 20).await;
-    let client = reqwest::Client::new();
-    let mut urls = vec![];
+    let server = Server::start().await;
+    let mut jobs = vec![];
     for _ in 0..2 {
-        let r = client
-            .post(format!("{base}/v1/jobs"))
-            .json(&phantom_job(100))
-            .send()
-            .await
-            .unwrap();
-        urls.push(format!(
-            "{base}{}",
-            r.headers()["location"].to_str().unwrap()
-        ));
+        jobs.push(server.post("/v1/jobs", &phantom_job(100)).await.location());
     }
-    for u in &urls {
-        wait_status(&client, u, "running", Duration::from_secs(20)).await;
+    for j in &jobs {
+        server
+            .wait_status(j, "running", Duration::from_secs(20))
+            .await;
     }
     let mut set = tokio::task::JoinSet::new();
     for k in 0..200 {
-        let (client, url) = (client.clone(), urls[k % 2].clone());
+        let (api, job) = (server.api.clone(), jobs[k % 2].clone());
         set.spawn(async move {
             let t0 = Instant::now();
-            let r = client.get(&url).send().await.unwrap();
-            (r.status().as_u16(), t0.elapsed())
+            let (status, _) = api.get(&job).await;
+            (status, t0.elapsed())
         });
     }
     let mut times = vec![];
@@ -381,10 +196,10 @@ async fn the_api_answers_while_two_solves_run() {
         "200 concurrent GETs during two solves: p50 {:?}, p99 {:?}",
         times[100], times[197]
     );
-    for u in &urls {
-        client.post(format!("{u}/cancel")).send().await.unwrap();
+    for j in &jobs {
+        server.cancel(j).await;
     }
-    running.stop().await;
+    server.stop().await;
 }
 
 /// `(method, path)` pairs of openapi.yaml, read from its `paths:` block.
@@ -424,28 +239,17 @@ async fn openapi_and_router_agree() {
     spec.sort();
     served.sort();
     assert_eq!(spec, served, "openapi.yaml and api::ROUTES differ");
-    let (running, base, _dir) = server(1 << 20).await;
-    let client = reqwest::Client::new();
+    let server = Server::start().await;
     for (m, p) in &spec {
-        let url = format!(
-            "{base}{}",
-            p.replace("{id}", "00000000-0000-0000-0000-000000000000")
-        );
-        let r = match m.as_str() {
+        let path = p.replace("{id}", "00000000-0000-0000-0000-000000000000");
+        let (status, body) = match m.as_str() {
             "get" if p.ends_with("/events") => continue, // a stream; covered above
-            "get" => client.get(&url).send().await.unwrap(),
-            _ => client
-                .post(&url)
-                .json(&serde_json::json!({}))
-                .send()
-                .await
-                .unwrap(),
+            "get" => server.get(&path).await,
+            _ => server.post_json(&path, &json!({})).await,
         };
-        let status = r.status().as_u16();
         assert_ne!(status, 405, "{m} {p}");
         if status == 404 {
             // unknown ids answer 404 with a problem that names the resource, not the route
-            let body: Value = r.json().await.unwrap();
             let detail = body["detail"].as_str().unwrap_or_default().to_string();
             assert!(
                 detail.starts_with("no ") && detail.ends_with(" with this id"),
@@ -453,39 +257,27 @@ async fn openapi_and_router_agree() {
             );
         }
     }
-    running.stop().await;
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn upload_meshes_and_run_a_job_on_one() {
-    let (running, base, _dir) = server(64 << 20).await;
-    let client = reqwest::Client::new();
+    let server = Server::start_with(|c| c.upload_body_limit = 4 << 20).await;
     let msh = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/box.msh41.msh"
     ))
     .unwrap();
-    let r = client
-        .post(format!("{base}/v1/meshes?format=msh&name=box"))
-        .body(msh)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 201);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    let info: Value = r.json().await.unwrap();
+    let r = server
+        .upload("/v1/meshes?format=msh&name=box", msh, &[])
+        .await;
+    assert_eq!(r.status, 201);
+    let info = r.json();
     assert_eq!(info["nodes"], 263);
     assert_eq!(info["tets"], 830);
     assert_eq!(info["name"], "box");
     let id = info["id"].as_str().unwrap().to_string();
-    let got: Value = client
-        .get(format!("{base}{location}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let got = server.get_json(&r.location()).await;
     assert_eq!(got["id"], id.as_str());
     assert!(got["quality"]["min_dihedral_deg"].as_f64().unwrap() > 5.0);
 
@@ -496,42 +288,26 @@ async fn upload_meshes_and_run_a_job_on_one() {
     ))
     .unwrap();
     let mesh = mammasim::io::gmsh::read_msh(json_mesh.as_bytes()).unwrap();
-    let r = client
-        .post(format!("{base}/v1/meshes"))
-        .header("content-type", "application/json")
-        .body(mammasim::io::json_mesh::write_json_mesh(&mesh))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 201);
-    let list: Value = client
-        .get(format!("{base}/v1/meshes"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let r = server
+        .upload(
+            "/v1/meshes",
+            mammasim::io::json_mesh::write_json_mesh(&mesh),
+            &[("content-type", "application/json")],
+        )
+        .await;
+    assert_eq!(r.status, 201);
+    let list = server.get_json("/v1/meshes").await;
     assert_eq!(list["meshes"].as_array().unwrap().len(), 2);
 
     // bad uploads
-    let r = client
-        .post(format!("{base}/v1/meshes?format=msh"))
-        .body("$MeshFormat\n4.1 0 8\n")
-        .send()
+    server
+        .upload("/v1/meshes?format=msh", "$MeshFormat\n4.1 0 8\n", &[])
         .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    assert_eq!(r.headers()["content-type"], "application/problem+json");
-    let r = client
-        .post(format!("{base}/v1/meshes?format=stl"))
-        .body("x")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
+        .problem(422, None);
+    let r = server.upload("/v1/meshes?format=stl", "x", &[]).await;
+    assert_eq!(r.status, 422);
     assert_eq!(
-        oversize_post_status(&base, "/v1/meshes", 5 << 20).await,
+        server.oversize_post_status("/v1/meshes", 5 << 20).await,
         413
     );
 
@@ -540,23 +316,13 @@ async fn upload_meshes_and_run_a_job_on_one() {
         "materials": {"breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495},
                       "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495}},
         "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"], "landmarks": ["nipple"], "steps": 2});
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 202);
-    let url = format!("{base}{}", r.headers()["location"].to_str().unwrap());
-    wait_status(&client, &url, "succeeded", Duration::from_secs(60)).await;
-    let result: Value = client
-        .get(format!("{url}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let r = server.post("/v1/jobs", &spec).await;
+    assert_eq!(r.status, 202);
+    let job = r.location();
+    server
+        .wait_status(&job, "succeeded", Duration::from_secs(60))
+        .await;
+    let result = server.get_json(&format!("{job}/result")).await;
     assert!(
         result["landmarks"]["nipple"]["displacement_mm"][1]
             .as_f64()
@@ -566,78 +332,37 @@ async fn upload_meshes_and_run_a_job_on_one() {
     // an unknown mesh id is a 422 naming /mesh/id
     let mut bad = spec.clone();
     bad["mesh"] = json!({"id": "nope"});
-    let p: Value = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&bad)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let (_, p) = server.post_json("/v1/jobs", &bad).await;
     assert_eq!(p["pointer"], "/mesh/id");
 
-    let metrics = client
-        .get(format!("{base}/metrics"))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let (_, metrics) = server.get_text("/metrics").await;
     assert!(
         metrics.contains("mammasim_jobs{status=\"succeeded\"} 1"),
         "{metrics}"
     );
     assert!(metrics.contains("mammasim_queue_depth 0"));
-    running.stop().await;
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_puts_a_running_job_back_in_the_queue() {
-    let dir = tempdir::Dir::new();
-    let config = Config {
-        bind: "127.0.0.1:0".parse().unwrap(),
-        data_dir: dir.0.clone(),
-        workers: 1,
-        job_body_limit: 1 << 20,
-        upload_body_limit: 1 << 20,
-        api_keys: vec![],
-    };
-    let running = start(config.clone()).await.unwrap();
-    let base = format!("http://{}", running.addr);
-    let client = reqwest::Client::new();
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&phantom_job(400))
-        .send()
-        .await
-        .unwrap();
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    wait_status(
-        &client,
-        &format!("{base}{location}"),
-        "running",
-        Duration::from_secs(20),
-    )
-    .await;
+    let dir = TempDir::new("svc");
+    let mut config = common::config(&dir.0);
+    config.workers = 1;
+    let server = Server::with_config(config.clone(), dir).await;
+    let job = server.post("/v1/jobs", &phantom_job(400)).await.location();
+    server
+        .wait_status(&job, "running", Duration::from_secs(20))
+        .await;
     let t0 = Instant::now();
-    running.stop_with_grace(Duration::from_millis(200)).await;
+    let dir = server.stop_with_grace(Duration::from_millis(200)).await;
     assert!(
         t0.elapsed() < Duration::from_secs(5),
         "stopped within the grace period plus one iteration"
     );
     // on the next start the job is queued again (and runs)
-    let running = start(config).await.unwrap();
-    let base = format!("http://{}", running.addr);
-    let job: Value = reqwest::Client::new()
-        .get(format!("{base}{location}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let server = Server::with_config(config, dir).await;
+    let job = server.get_json(&job).await;
     assert!(
         job["status"] == "queued" || job["status"] == "running",
         "{job}"
@@ -646,20 +371,15 @@ async fn shutdown_puts_a_running_job_back_in_the_queue() {
         job["attempts"].as_i64().unwrap() <= 1,
         "a released job does not burn an attempt: {job}"
     );
-    running.stop().await;
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn api_keys_isolate_tenants() {
     use mammasim::api::config::ApiKey;
-    let dir = tempdir::Dir::new();
-    let config = Config {
-        bind: "127.0.0.1:0".parse().unwrap(),
-        data_dir: dir.0.clone(),
-        workers: 1,
-        job_body_limit: 1 << 20,
-        upload_body_limit: 1 << 20,
-        api_keys: vec![
+    let server = Server::start_with(|c| {
+        c.workers = 1;
+        c.api_keys = vec![
             ApiKey {
                 key: "key-of-lab-a".into(),
                 tenant: "lab-a".into(),
@@ -668,124 +388,64 @@ async fn api_keys_isolate_tenants() {
                 key: "key-of-lab-b".into(),
                 tenant: "lab-b".into(),
             },
-        ],
-    };
-    let running = start(config).await.unwrap();
-    let base = format!("http://{}", running.addr);
-    let client = reqwest::Client::new();
+        ];
+    })
+    .await;
+    let lab_a = ("authorization", "Bearer key-of-lab-a");
+    let lab_b = ("authorization", "Bearer key-of-lab-b");
     // no key, or a wrong key: 401
-    let r = client.get(format!("{base}/v1/jobs")).send().await.unwrap();
-    assert_eq!(r.status(), 401);
-    assert_eq!(r.headers()["content-type"], "application/problem+json");
-    let r = client
-        .get(format!("{base}/v1/jobs"))
-        .bearer_auth("key-of-lab-c")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 401);
+    server.get_reply("/v1/jobs").await.problem(401, None);
+    let r = server
+        .get_with_headers("/v1/jobs", &[("authorization", "Bearer key-of-lab-c")])
+        .await;
+    assert_eq!(r.status, 401);
     // health needs no key
-    assert_eq!(
-        client
-            .get(format!("{base}/healthz"))
-            .send()
-            .await
-            .unwrap()
-            .status(),
-        200
-    );
+    assert_eq!(server.get("/healthz").await.0, 200);
     // lab A's job is invisible to lab B
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .bearer_auth("key-of-lab-a")
-        .json(&tiny_job(1.0))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 202);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    let a = client
-        .get(format!("{base}{location}"))
-        .bearer_auth("key-of-lab-a")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(a.status(), 200);
-    let b = client
-        .get(format!("{base}{location}"))
-        .bearer_auth("key-of-lab-b")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(b.status(), 404);
-    let list: Value = client
-        .get(format!("{base}/v1/jobs"))
-        .bearer_auth("key-of-lab-b")
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let r = server
+        .post_with_headers("/v1/jobs", &tiny_job(1.0), &[lab_a])
+        .await;
+    assert_eq!(r.status, 202);
+    let location = r.location();
+    let a = server.get_with_headers(&location, &[lab_a]).await;
+    assert_eq!(a.status, 200);
+    let b = server.get_with_headers(&location, &[lab_b]).await;
+    assert_eq!(b.status, 404);
+    let list = server.get_with_headers("/v1/jobs", &[lab_b]).await.json();
     assert!(list["jobs"].as_array().unwrap().is_empty());
     // the same Idempotency-Key in two tenants makes two jobs
-    let post = |key: &'static str| {
-        client
-            .post(format!("{base}/v1/jobs"))
-            .bearer_auth(key)
-            .header("Idempotency-Key", "same")
-            .json(&tiny_job(2.0))
-            .send()
-    };
-    let ja: Value = post("key-of-lab-a").await.unwrap().json().await.unwrap();
-    let jb: Value = post("key-of-lab-b").await.unwrap().json().await.unwrap();
+    let same = ("Idempotency-Key", "same");
+    let ja = server
+        .post_with_headers("/v1/jobs", &tiny_job(2.0), &[lab_a, same])
+        .await
+        .json();
+    let jb = server
+        .post_with_headers("/v1/jobs", &tiny_job(2.0), &[lab_b, same])
+        .await
+        .json();
     assert_ne!(ja["id"], jb["id"]);
-    running.stop().await;
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn upload_a_trace_with_a_gap() {
-    let (running, base, _dir) = server(1 << 20).await;
-    let client = reqwest::Client::new();
+    let server = Server::start().await;
     let csv = "time,nipple_x,nipple_y,nipple_z\n0.0,1,2,3\n0.01,1,2,\n0.02,1,2,3\n";
-    let r = client
-        .post(format!("{base}/v1/traces?format=csv&name=lean"))
-        .body(csv)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 201);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    let info: Value = r.json().await.unwrap();
+    let r = server
+        .upload("/v1/traces?format=csv&name=lean", csv, &[])
+        .await;
+    assert_eq!(r.status, 201);
+    let info = r.json();
     assert_eq!(info["markers"], json!(["nipple"]));
     assert_eq!(info["frames"], 3);
     assert_eq!(info["gaps"][0]["first_frame"], 1);
-    let got: Value = client
-        .get(format!("{base}{location}"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let got = server.get_json(&r.location()).await;
     assert_eq!(got["id"], info["id"]);
-    let list: Value = client
-        .get(format!("{base}/v1/traces"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let list = server.get_json("/v1/traces").await;
     assert_eq!(list["traces"].as_array().unwrap().len(), 1);
-    let r = client
-        .post(format!("{base}/v1/traces?format=csv"))
-        .body("garbage")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    running.stop().await;
+    let r = server.upload("/v1/traces?format=csv", "garbage", &[]).await;
+    assert_eq!(r.status, 422);
+    server.stop().await;
 }
 
 /// A rigid forward lean of the coarse phantom (markers LPSIS, RPSIS, T7 and both nipples
@@ -824,17 +484,16 @@ fn rigid_lean_csv(seconds: f64, rate: f64, theta_end_deg: f64) -> String {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_dynamic_lean_job_on_an_uploaded_trace() {
-    let (running, base, _dir) = server(8 << 20).await;
-    let client = reqwest::Client::new();
-    let r = client
-        .post(format!("{base}/v1/traces?format=csv&name=lean"))
-        .body(rigid_lean_csv(1.0, 50.0, 20.0))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 201);
-    let info: Value = r.json().await.unwrap();
-    let id = info["id"].as_str().unwrap().to_string();
+    let server = Server::start().await;
+    let r = server
+        .upload(
+            "/v1/traces?format=csv&name=lean",
+            rigid_lean_csv(1.0, 50.0, 20.0),
+            &[],
+        )
+        .await;
+    assert_eq!(r.status, 201);
+    let id = r.json()["id"].as_str().unwrap().to_string();
     let materials = json!({
         "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
                    "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
@@ -848,62 +507,28 @@ async fn a_dynamic_lean_job_on_an_uploaded_trace() {
     // a marker the trace does not have, an unknown trace, a bad damping ratio: 422 naming
     // the field, before anything is queued
     spec["motion"]["lean"]["markers"] = json!({"T7": "MidBack"});
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    let p: Value = r.json().await.unwrap();
+    let (status, p) = server.post_json("/v1/jobs", &spec).await;
+    assert_eq!(status, 422);
     assert_eq!(p["pointer"], "/motion/lean/markers/T7", "{p}");
     spec["motion"]["lean"]["markers"] = json!({});
     spec["motion"]["lean"]["trace"] = json!({"id": "nope"});
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    let p: Value = r.json().await.unwrap();
+    let (status, p) = server.post_json("/v1/jobs", &spec).await;
+    assert_eq!(status, 422);
     assert_eq!(p["pointer"], "/motion/lean/trace/id", "{p}");
     spec["motion"]["lean"]["trace"] = json!({"id": id});
     spec["dynamics"]["damping_ratio"] = json!(-1);
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    let p: Value = r.json().await.unwrap();
+    let (status, p) = server.post_json("/v1/jobs", &spec).await;
+    assert_eq!(status, 422);
     assert_eq!(p["pointer"], "/dynamics/damping_ratio", "{p}");
     spec["dynamics"]["damping_ratio"] = json!(0.2);
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 202);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    let job = wait_status(
-        &client,
-        &format!("{base}{location}"),
-        "succeeded",
-        Duration::from_secs(300),
-    )
-    .await;
+    let r = server.post("/v1/jobs", &spec).await;
+    assert_eq!(r.status, 202);
+    let location = r.location();
+    let job = server
+        .wait_status(&location, "succeeded", Duration::from_secs(300))
+        .await;
     assert_eq!(job["kind"], "dynamic");
-    let result: Value = client
-        .get(format!("{base}{location}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let result = server.get_json(&format!("{location}/result")).await;
     assert_eq!(result["motion"], "lean");
     let dl = result["dl_fem_pct"].as_array().unwrap();
     assert_eq!(dl.len(), 51);
@@ -913,17 +538,12 @@ async fn a_dynamic_lean_job_on_an_uploaded_trace() {
         "{:?}",
         dl.last()
     );
-    let curve: Value = client
-        .get(format!("{base}{location}/curves/nipple_distance"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let curve = server
+        .get_json(&format!("{location}/curves/nipple_distance"))
+        .await;
     assert_eq!(curve["theta_deg"].as_array().unwrap().len(), 51);
     assert_eq!(curve["dl_fem_pct"], result["dl_fem_pct"]);
-    running.stop().await;
+    server.stop().await;
 }
 
 /// A `calibrate` job through the service: out-of-range uncertainty settings are a 422 naming
@@ -931,8 +551,7 @@ async fn a_dynamic_lean_job_on_an_uploaded_trace() {
 /// `identifiable`) and serves the body-frame trajectories as a curve.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_calibrate_job_reports_how_well_alpha_is_known() {
-    let (running, base, _dir) = server(8 << 20).await;
-    let client = reqwest::Client::new();
+    let server = Server::start().await;
     let materials = json!({
         "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
                    "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
@@ -945,39 +564,17 @@ async fn a_calibrate_job_reports_how_well_alpha_is_known() {
                      "unload": {"method": "inverse_gravity"},
                      "dynamics": {"dt_s": 0.05, "drive_knot_s": 0.25},
                      "uncertainty": {"draws": 40, "drive_draws": 1, "confidence": 1.5}}});
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    let p: Value = r.json().await.unwrap();
+    let (status, p) = server.post_json("/v1/jobs", &spec).await;
+    assert_eq!(status, 422);
     assert_eq!(p["pointer"], "/settings/uncertainty/confidence", "{p}");
     spec["settings"]["uncertainty"]["confidence"] = json!(0.9);
-    let r = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 202);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    wait_status(
-        &client,
-        &format!("{base}{location}"),
-        "succeeded",
-        Duration::from_secs(600),
-    )
-    .await;
-    let result: Value = client
-        .get(format!("{base}{location}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let r = server.post("/v1/jobs", &spec).await;
+    assert_eq!(r.status, 202);
+    let location = r.location();
+    server
+        .wait_status(&location, "succeeded", Duration::from_secs(600))
+        .await;
+    let result = server.get_json(&format!("{location}/result")).await;
     assert_eq!(result["objective"], "trajectories");
     assert_eq!(result["refinement"].as_array().unwrap().len(), 3);
     let sigma = result["noise"]["sigma_mm"].as_f64().unwrap();
@@ -995,18 +592,13 @@ async fn a_calibrate_job_reports_how_well_alpha_is_known() {
         result["uncertainty_by_objective"].as_array().unwrap().len(),
         2
     );
-    let curve = client
-        .get(format!("{base}{location}/curves/trajectories?format=csv"))
-        .send()
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
+    let (_, curve) = server
+        .get_text(&format!("{location}/curves/trajectories?format=csv"))
+        .await;
     assert!(
         curve.starts_with("t_s,exp_left_x_mm"),
         "{}",
         &curve[..80.min(curve.len())]
     );
-    running.stop().await;
+    server.stop().await;
 }

@@ -1,0 +1,452 @@
+//! Sparse direct solves with `faer`: one symbolic analysis (AMD ordering, elimination tree,
+//! supernodes) per sparsity pattern, reused by every numeric factorization of a solve.
+//!
+//! * `Cholesky` (LL^T) for symmetric positive definite tangents (displacement elements); an
+//!   indefinite one (an iterate far from equilibrium) is retried as `Ldlt` on the same analysis.
+//! * `Ldlt` (LDL^T without pivoting) for the symmetric quasi-definite saddle-point tangents of
+//!   the mixed element (`[K_uu K_up; K_pu -M/K]` with `K_uu` SPD and a negative definite
+//!   pressure block factor stably in any symmetric ordering, Vanderbei 1995).
+//! * `Lu` (partial pivoting) for unsymmetric tangents (follower pressure on an open surface)
+//!   and as the fallback when the other two break down or lose accuracy.
+//!
+//! The matrix is stored in full (both triangles) CSC form over the free equations; the
+//! symmetric factorizations read only the upper triangle.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::SparseColMatRef;
+use faer::{Conj, MatMut, Par, Side};
+
+pub use super::pattern::Pattern;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Factorization {
+    Cholesky,
+    Ldlt,
+    Lu,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LinearError {
+    #[error("symbolic analysis failed: {0}")]
+    Symbolic(String),
+    #[error("the tangent matrix is singular or could not be factorized: {0}")]
+    Singular(String),
+}
+
+/// A factorization kept between Newton iterations, with its symbolic analysis.
+pub struct SparseSolver {
+    kind: Factorization,
+    /// The kind actually used by the last factorization (after any fallback).
+    used: Factorization,
+    cholesky: Option<SymbolicCholesky<usize>>,
+    l_values: Vec<f64>,
+    lu_symbolic: Option<faer::sparse::linalg::solvers::SymbolicLu<usize>>,
+    lu: Option<faer::sparse::linalg::solvers::Lu<usize, f64>>,
+    par: Par,
+    /// A copy of the last factorized values, for the accuracy check and refinement.
+    values: Vec<f64>,
+    pub symbolic_analyses: usize,
+    pub fallbacks: usize,
+    /// Coordinates of each equation's node, for the nested-dissection ordering.
+    positions: Option<Vec<[f64; 3]>>,
+    /// Which ordering the symmetric factorization uses, and the factor sizes compared.
+    pub ordering: Option<OrderingReport>,
+}
+
+/// The fill-reducing ordering chosen for the symmetric factorization.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct OrderingReport {
+    pub chosen: &'static str,
+    pub amd_factor_nnz: usize,
+    pub nested_dissection_factor_nnz: Option<usize>,
+}
+
+impl SparseSolver {
+    pub fn new(kind: Factorization) -> Self {
+        Self {
+            kind,
+            used: kind,
+            cholesky: None,
+            l_values: Vec::new(),
+            lu_symbolic: None,
+            lu: None,
+            par: Par::rayon(0),
+            values: Vec::new(),
+            symbolic_analyses: 0,
+            fallbacks: 0,
+            positions: None,
+            ordering: None,
+        }
+    }
+
+    /// Lets the symmetric factorization try a geometric nested dissection as well as AMD
+    /// (keeping the smaller factor); `positions[i]` is the location of equation `i`.
+    pub fn with_positions(mut self, positions: Vec<[f64; 3]>) -> Self {
+        self.positions = Some(positions);
+        self
+    }
+
+    /// The factorization used last (after any fallback).
+    pub fn used(&self) -> Factorization {
+        self.used
+    }
+
+    /// Numeric factorization of the matrix `(pattern, values)`; the symbolic analysis is
+    /// done on the first call only.
+    pub fn factorize(&mut self, pattern: &Pattern, values: &[f64]) -> Result<(), LinearError> {
+        self.values.clear();
+        self.values.extend_from_slice(values);
+        match self.kind {
+            Factorization::Lu => self.factorize_lu(pattern, values),
+            k => {
+                let mut result = self.factorize_symmetric(pattern, values, k);
+                if result.is_err() && k == Factorization::Cholesky {
+                    // An indefinite tangent (an iterate far from equilibrium, geometric
+                    // softening under compression): LDL^T on the same symbolic analysis costs
+                    // as much as LL^T, LU several times more. `solve` checks its accuracy.
+                    // Later factorizations go to LDL^T directly: a failed LL^T is wasted work,
+                    // and the tangents of one solve stay alike.
+                    self.fallbacks += 1;
+                    self.kind = Factorization::Ldlt;
+                    result = self.factorize_symmetric(pattern, values, Factorization::Ldlt);
+                }
+                match result {
+                    Ok(()) => Ok(()),
+                    Err(e) => {
+                        tracing::debug!(%e, "symmetric factorization failed; LU instead");
+                        self.fallbacks += 1;
+                        self.factorize_lu(pattern, values)
+                    }
+                }
+            }
+        }
+    }
+
+    fn factorize_symmetric(
+        &mut self,
+        pattern: &Pattern,
+        values: &[f64],
+        kind: Factorization,
+    ) -> Result<(), LinearError> {
+        if self.cholesky.is_none() {
+            let amd = factorize_symbolic_cholesky(
+                pattern.symbolic(),
+                Side::Upper,
+                SymmetricOrdering::Amd,
+                Default::default(),
+            )
+            .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+            let mut report = OrderingReport {
+                chosen: "amd",
+                amd_factor_nnz: amd.len_val(),
+                nested_dissection_factor_nnz: None,
+            };
+            let mut sym = amd;
+            if let Some(pos) = self.positions.as_ref().filter(|p| p.len() == pattern.n) {
+                let fwd = super::ordering::nested_dissection(pattern, pos);
+                let mut inv = vec![0usize; fwd.len()];
+                for (new, &old) in fwd.iter().enumerate() {
+                    inv[old] = new;
+                }
+                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, pattern.n);
+                if let Ok(nd) = factorize_symbolic_cholesky(
+                    pattern.symbolic(),
+                    Side::Upper,
+                    SymmetricOrdering::Custom(perm),
+                    Default::default(),
+                ) {
+                    report.nested_dissection_factor_nnz = Some(nd.len_val());
+                    if nd.len_val() < sym.len_val() {
+                        sym = nd;
+                        report.chosen = "nested_dissection";
+                    }
+                }
+            }
+            tracing::debug!(?report, "symbolic factorization");
+            self.ordering = Some(report);
+            self.l_values = vec![0.0; sym.len_val()];
+            self.cholesky = Some(sym);
+            self.symbolic_analyses += 1;
+        }
+        let sym = self
+            .cholesky
+            .as_ref()
+            .ok_or_else(|| LinearError::Symbolic("missing".into()))?;
+        let a = SparseColMatRef::new(pattern.symbolic(), values);
+        let par = self.par;
+        match kind {
+            Factorization::Cholesky => {
+                let mut mem = MemBuffer::new(
+                    sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+                );
+                sym.factorize_numeric_llt(
+                    &mut self.l_values,
+                    a,
+                    Side::Upper,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut mem),
+                    Default::default(),
+                )
+                .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+            }
+            _ => {
+                let mut mem = MemBuffer::new(
+                    sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+                );
+                sym.factorize_numeric_ldlt(
+                    &mut self.l_values,
+                    a,
+                    Side::Upper,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut mem),
+                    Default::default(),
+                )
+                .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+                if self.l_values.iter().any(|v| !v.is_finite()) {
+                    return Err(LinearError::Singular("non-finite LDLT factor".into()));
+                }
+            }
+        }
+        self.used = kind;
+        Ok(())
+    }
+
+    fn factorize_lu(&mut self, pattern: &Pattern, values: &[f64]) -> Result<(), LinearError> {
+        if self.lu_symbolic.is_none() {
+            let sym = faer::sparse::linalg::solvers::SymbolicLu::try_new(pattern.symbolic())
+                .map_err(|e| LinearError::Symbolic(format!("{e:?}")))?;
+            self.lu_symbolic = Some(sym);
+            self.symbolic_analyses += 1;
+        }
+        let sym = self
+            .lu_symbolic
+            .clone()
+            .ok_or_else(|| LinearError::Symbolic("missing".into()))?;
+        let a = SparseColMatRef::new(pattern.symbolic(), values);
+        let lu = faer::sparse::linalg::solvers::Lu::try_new_with_symbolic(sym, a)
+            .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+        self.lu = Some(lu);
+        self.used = Factorization::Lu;
+        Ok(())
+    }
+
+    /// Applies the last factorization's inverse to `rhs` in place, without the accuracy check
+    /// and refinement of [`SparseSolver::solve`]: the preconditioner of a lagged tangent.
+    pub fn apply_inverse(&self, rhs: &mut [f64]) {
+        self.solve_raw(rhs)
+    }
+
+    fn solve_raw(&self, rhs: &mut [f64]) {
+        let n = rhs.len();
+        let mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
+        match self.used {
+            Factorization::Lu => {
+                if let Some(lu) = &self.lu {
+                    lu.solve_in_place(mat);
+                }
+            }
+            kind => {
+                let Some(sym) = self.cholesky.as_ref() else {
+                    return;
+                };
+                let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, self.par));
+                let stack = MemStack::new(&mut mem);
+                if kind == Factorization::Cholesky {
+                    LltRef::new(sym, &self.l_values).solve_in_place_with_conj(
+                        Conj::No,
+                        mat,
+                        self.par,
+                        stack,
+                    );
+                } else {
+                    LdltRef::new(sym, &self.l_values).solve_in_place_with_conj(
+                        Conj::No,
+                        mat,
+                        self.par,
+                        stack,
+                    );
+                }
+            }
+        }
+    }
+
+    /// Solves `A x = rhs` in place with the last factorization, refining (at most three
+    /// times) until the relative residual `|A x - rhs| / |rhs|` is below 1e-12; returns the
+    /// residual reached. A symmetric factorization whose accuracy stays above 1e-8 is
+    /// replaced by LU once.
+    pub fn solve(&mut self, pattern: &Pattern, rhs: &mut [f64]) -> Result<f64, LinearError> {
+        self.solve_to(pattern, rhs, 1e-12)
+    }
+
+    /// [`Self::solve`] stopping the refinement once the relative residual is below `target`
+    /// (a Newton correction needs no more than its forcing term).
+    pub fn solve_to(
+        &mut self,
+        pattern: &Pattern,
+        rhs: &mut [f64],
+        target: f64,
+    ) -> Result<f64, LinearError> {
+        let target = target.clamp(1e-14, LU_FALLBACK_ABOVE);
+        let b = rhs.to_vec();
+        let bnorm = norm(&b).max(f64::MIN_POSITIVE);
+        self.solve_raw(rhs);
+        let mut ax = vec![0.0; b.len()];
+        let mut rel = f64::INFINITY;
+        for _ in 0..3 {
+            pattern.matvec(&self.values, rhs, &mut ax);
+            let mut r: Vec<f64> = b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect();
+            rel = norm(&r) / bnorm;
+            if !rel.is_finite() {
+                break;
+            }
+            if rel < target {
+                return Ok(rel);
+            }
+            self.solve_raw(&mut r);
+            rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+        }
+        pattern.matvec(&self.values, rhs, &mut ax);
+        let r: Vec<f64> = b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect();
+        rel = rel.min(norm(&r) / bnorm);
+        if (rel > LU_FALLBACK_ABOVE || !rel.is_finite()) && self.used != Factorization::Lu {
+            self.fallbacks += 1;
+            let values = std::mem::take(&mut self.values);
+            self.factorize_lu(pattern, &values)?;
+            self.values = values;
+            rhs.copy_from_slice(&b);
+            return self.solve_to(pattern, rhs, target);
+        }
+        if !rel.is_finite() {
+            return Err(LinearError::Singular("solution is not finite".into()));
+        }
+        Ok(rel)
+    }
+}
+
+/// A symmetric solve whose refined relative residual stays above this is redone by LU.
+const LU_FALLBACK_ABOVE: f64 = 1e-8;
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1D Laplacian (SPD) and a saddle-point system `[A B; B^T -C]`.
+    fn laplacian(n: usize) -> (Pattern, Vec<f64>) {
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            for i in j.saturating_sub(1)..(j + 2).min(n) {
+                row_idx.push(i);
+                values.push(if i == j { 2.0 } else { -1.0 });
+            }
+            col_ptr.push(row_idx.len());
+        }
+        (
+            Pattern {
+                n,
+                col_ptr,
+                row_idx,
+            },
+            values,
+        )
+    }
+
+    fn check(kind: Factorization, p: &Pattern, v: &[f64]) {
+        let mut s = SparseSolver::new(kind);
+        s.factorize(p, v).unwrap();
+        let x_true: Vec<f64> = (0..p.n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; p.n];
+        p.matvec(v, &x_true, &mut b);
+        let rel = s.solve(p, &mut b).unwrap();
+        assert!(rel < 1e-10);
+        let err: f64 = b
+            .iter()
+            .zip(&x_true)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-9, "{kind:?}: {err}");
+        // reuse of the symbolic analysis
+        s.factorize(p, v).unwrap();
+        assert_eq!(s.symbolic_analyses, 1);
+    }
+
+    #[test]
+    fn cholesky_ldlt_lu_solve_spd() {
+        let (p, v) = laplacian(50);
+        for k in [
+            Factorization::Cholesky,
+            Factorization::Ldlt,
+            Factorization::Lu,
+        ] {
+            check(k, &p, &v);
+        }
+    }
+
+    #[test]
+    fn ldlt_solves_quasi_definite_and_cholesky_falls_back() {
+        // [L  I; I  -0.1 I] for L the 1D Laplacian of size m
+        let m: usize = 20;
+        let n = 2 * m;
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        for j in 0..n {
+            if j < m {
+                for i in j.saturating_sub(1)..(j + 2).min(m) {
+                    row_idx.push(i);
+                    values.push(if i == j { 2.0 } else { -1.0 });
+                }
+                row_idx.push(j + m);
+                values.push(1.0);
+            } else {
+                row_idx.push(j - m);
+                values.push(1.0);
+                row_idx.push(j);
+                values.push(-0.1);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let p = Pattern {
+            n,
+            col_ptr,
+            row_idx,
+        };
+        check(Factorization::Ldlt, &p, &values);
+        check(Factorization::Lu, &p, &values);
+        // indefinite: Cholesky falls back to LDLT on the same analysis, and the solve is
+        // accurate (the quasi-definite matrix factors stably without pivoting)
+        let mut s = SparseSolver::new(Factorization::Cholesky);
+        s.factorize(&p, &values).unwrap();
+        assert_eq!(
+            s.used(),
+            Factorization::Ldlt,
+            "indefinite: Cholesky -> LDLT"
+        );
+        let x_true: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+        let mut b = vec![0.0; n];
+        p.matvec(&values, &x_true, &mut b);
+        let rel = s.solve(&p, &mut b).unwrap();
+        assert!(rel < 1e-12, "{rel}");
+        for (xi, ti) in b.iter().zip(&x_true) {
+            assert!((xi - ti).abs() < 1e-9);
+        }
+        // and the next factorization goes to LDLT directly
+        s.factorize(&p, &values).unwrap();
+        assert_eq!(s.used(), Factorization::Ldlt);
+        assert_eq!(s.fallbacks, 1);
+    }
+}

@@ -1,0 +1,167 @@
+//! The numbers in the static solver's rules, each named with the reason for its value.
+//!
+//! The knobs a caller sets are in [`StaticOptions`](super::StaticOptions); these constants
+//! are the fixed rules the algorithm applies around them. Changing one changes the iterates
+//! (and so every converged answer to within the tolerances): the values were tuned on the
+//! breast-between-plates compressions and the gravity postures.
+//!
+//! | rule | what it decides |
+//! |---|---|
+//! | [`GROWTH_ITERATIONS`] | load stepping: an increment this easy lets the next one grow |
+//! | [`GROWTH_FACTOR`] | load stepping: growth of the next increment |
+//! | [`CUTBACK`] | load stepping: retry of a failed increment |
+//! | [`STALL_CUTBACK`] | load stepping: retry of a stalled increment |
+//! | [`END_OF_PATH`] | load stepping: when the path is done |
+//! | [`SNAP_TO_END`] | load stepping: an end this close to a target lands on it |
+//! | [`LOST_FROM_ITERATION`] | Newton: from when an increment may be lost |
+//! | [`LOST_RATIO`] | Newton: lost, far above the best iterate |
+//! | [`STALL_WINDOW`] | Newton: stalled, too little reduction over this many iterations |
+//! | [`STALL_REDUCTION`] | Newton: stalled, the reduction required |
+//! | [`RESIDUAL_FLOOR`] | Newton: converged at round-off |
+//! | [`VOLUME_REFERENCE`] | Newton: the scale of the volumetric residual |
+//! | [`EW_GAMMA`] | forcing term: Eisenstat–Walker's `γ` |
+//! | [`EW_SAFEGUARD`] | forcing term: when the safeguard applies |
+//! | [`FORCING_MAX`] | forcing term: largest, and the first |
+//! | [`FORCING_MIN`] | forcing term: smallest |
+//! | [`FORCING_MARGIN`] | forcing term: no sharper than the tolerance needs |
+//! | [`LINE_SEARCH_TRIALS`] | line search: trials |
+//! | [`SUFFICIENT_DECREASE`] | line search: acceptance |
+//! | [`ACCEPT_FROM_TRIAL`] | line search: any finite trial from this one |
+//! | [`LINE_SEARCH_FLOOR`] | line search: smallest secant factor |
+//! | [`BACKTRACK`] | line search: after an inversion |
+//! | [`LAGGED_FROM_EQUATIONS`] | correction: the lagged tangent under `auto` |
+//! | [`KRYLOV_REFRESH`] | correction: refactorize after a GMRES this long |
+//! | [`KRYLOV_MAX`] | correction: GMRES iterations before refactorizing |
+//! | [`CORRECTION_ACCURACY`] | correction: refinement of a factorized solve |
+//! | [`FINAL_INCREMENT`] | stabilization: the last increment of the path |
+//! | [`SETTLING_FACTORS`] | stabilization: the springs of the settling increments |
+//! | [`SETTLING_GROWTH`] | stabilization: the spring-free settling gives up |
+//! | [`SETTLING_CHECK_FROM`] | stabilization: ... from this iteration |
+//! | [`NONZERO`] | everywhere: floor of norms that divide |
+
+// ---------------------------------------------------------------------------------------
+// Load stepping
+
+/// An increment that converged in at most this many Newton iterations (of the
+/// `max_iterations`, 20 by default) was easy, and the next one grows by [`GROWTH_FACTOR`]; a
+/// harder one keeps its length.
+pub const GROWTH_ITERATIONS: usize = 6;
+/// Growth of the increment after an easy one, up to the largest increment: moderate, since a
+/// growth that overshoots costs a failed increment and a cut-back.
+pub const GROWTH_FACTOR: f64 = 1.5;
+/// A failed increment is retried with this fraction of its length (bisection).
+pub const CUTBACK: f64 = 0.5;
+/// A stalled increment (see [`STALL_WINDOW`]) was far from what Newton can take in one go and
+/// is retried with a quarter: a half stalls again more often than not on the breast between
+/// plates.
+pub const STALL_CUTBACK: f64 = 0.25;
+/// The load path is finished once `t >= 1 - END_OF_PATH`: the round-off of summing increments.
+pub const END_OF_PATH: f64 = 1e-12;
+/// An increment whose end falls within this of a target (`t = 1`, or the start of the final
+/// increment) ends on the target instead, so that no sliver of an increment is left over.
+pub const SNAP_TO_END: f64 = 1e-9;
+
+// ---------------------------------------------------------------------------------------
+// Newton: giving up on an increment
+
+/// From this iteration on an increment may be declared lost (see [`LOST_RATIO`]): the first
+/// iterations are left alone, they may rise before they fall.
+pub const LOST_FROM_ITERATION: usize = 3;
+/// Lost: the relative residual is above 1 (the start) and above `LOST_RATIO` times the best
+/// iterate of the increment. A smaller increment is cheaper than the remaining iterations,
+/// which rarely recover from there.
+pub const LOST_RATIO: f64 = 10.0;
+/// Stalled: the relative residual is not below [`STALL_REDUCTION`] times what it was
+/// `STALL_WINDOW` iterations earlier (checked from iteration `STALL_WINDOW + 2` on), as when
+/// the line search keeps cutting the steps while contact nodes flip. The increment is given up
+/// and cut to [`STALL_CUTBACK`]: that costs fewer iterations than crawling on.
+pub const STALL_WINDOW: usize = 4;
+/// The reduction a residual must make over [`STALL_WINDOW`] iterations not to be stalled.
+pub const STALL_REDUCTION: f64 = 0.5;
+
+// ---------------------------------------------------------------------------------------
+// Newton: convergence
+
+/// Converged regardless of the relative tests once the force residual is below
+/// `RESIDUAL_FLOOR * max(scale, 1)` mN: round-off in the assembly of forces of that scale.
+pub const RESIDUAL_FLOOR: f64 = 1e-13;
+/// The volumetric residual of the mixed elements (`∫ (J − 1 − p / K) q dV`, mm³, `K` the
+/// bulk modulus) is measured against `VOLUME_REFERENCE * V / sqrt(n_p)` (`V` the body's
+/// volume, `n_p` the pressure unknowns): a thousandth of the volume spread over the pressure
+/// unknowns in the 2-norm.
+pub const VOLUME_REFERENCE: f64 = 1e-3;
+
+// ---------------------------------------------------------------------------------------
+// Newton: the forcing term of the inexact (lagged-tangent) iteration
+
+/// `γ` of Eisenstat & Walker (1996), choice 2: `η_k = γ (‖R_k‖ / ‖R_{k−1}‖)^α` with `α = 2`.
+pub const EW_GAMMA: f64 = 0.9;
+/// The safeguard of choice 2: when `γ η_{k−1}^α > EW_SAFEGUARD`, `η_k` is kept at least
+/// that, so that one lucky reduction does not make the next solve needlessly sharp.
+pub const EW_SAFEGUARD: f64 = 0.1;
+/// Largest forcing term, and the one of the first iteration of an increment: a lagged
+/// correction reduces the Newton system's residual at least tenfold.
+pub const FORCING_MAX: f64 = 0.1;
+/// Smallest forcing term: a floor that binds only for tolerances far below the default (see
+/// [`FORCING_MARGIN`]).
+pub const FORCING_MIN: f64 = 1e-8;
+/// The forcing term is no smaller than `FORCING_MARGIN * residual_tol / ‖R_k‖_rel`: no
+/// sharper than the tolerance still to be gained needs.
+pub const FORCING_MARGIN: f64 = 0.5;
+
+// ---------------------------------------------------------------------------------------
+// Newton: the line search
+
+/// Trial factors of the line search before it falls back on the best one seen.
+pub const LINE_SEARCH_TRIALS: usize = 8;
+/// A trial `η` is accepted when `|s(η)| <= SUFFICIENT_DECREASE * |s(0)|`,
+/// `s(η) = Δx · R(x + η Δx)`: a loose test, since full steps are what converge quadratically.
+pub const SUFFICIENT_DECREASE: f64 = 0.9;
+/// From this trial on (0-based: the fifth) any finite trial is accepted: the secant iterates
+/// have stopped helping.
+pub const ACCEPT_FROM_TRIAL: usize = 4;
+/// Smallest factor a secant step of the line search takes (and largest: 1).
+pub const LINE_SEARCH_FLOOR: f64 = 0.1;
+/// A trial that inverts an element, or whose secant is undefined, is halved.
+pub const BACKTRACK: f64 = 0.5;
+
+// ---------------------------------------------------------------------------------------
+// Newton: the linear correction
+
+/// Systems from this size on use the lagged tangent under
+/// [`TangentUpdate::Auto`](super::TangentUpdate::Auto): below it a factorization costs little
+/// more than a few triangular solves.
+pub const LAGGED_FROM_EQUATIONS: usize = 20_000;
+/// GMRES iterations past which the next correction refactorizes (its preconditioner has
+/// gone stale).
+pub const KRYLOV_REFRESH: usize = 5;
+/// GMRES iterations before giving up on the old factor for this correction: one triangular
+/// solve costs about a tenth of a factorization on the breast meshes.
+pub const KRYLOV_MAX: usize = 8;
+/// Relative residual to which a factorized Newton correction is refined: as accurate as the
+/// lagged corrections need, far below the Newton tolerances.
+pub const CORRECTION_ACCURACY: f64 = 1e-10;
+
+// ---------------------------------------------------------------------------------------
+// Stabilization and settling
+
+/// Length of the last load increment of a stabilized solve: the springs' force at the end is
+/// proportional to the last increment's motion, and the settling has less to remove.
+pub const FINAL_INCREMENT: f64 = 0.01;
+/// The spring stiffness of the settling increments at full load, as fractions of the
+/// stabilization: none, then a tenth as stiff (when none did not converge), then none again.
+/// Past that the state with the weak springs is kept and its unstabilized residual reported.
+pub const SETTLING_FACTORS: [f64; 3] = [0.0, 0.1, 0.0];
+/// The spring-free settling is given up when the residual grows past `SETTLING_GROWTH` times
+/// its start: dropping the springs can only remove the residual they leave, so growth means
+/// the body walks off along a mode nothing but the springs held (an unstable one).
+pub const SETTLING_GROWTH: f64 = 10.0;
+/// The iteration from which [`SETTLING_GROWTH`] is checked: the first correction is allowed
+/// to overshoot.
+pub const SETTLING_CHECK_FROM: usize = 2;
+
+// ---------------------------------------------------------------------------------------
+
+/// A floor for norms that divide (`1e-300`): a zero first residual or energy then gives
+/// ratios of 0 or ∞ instead of NaN.
+pub const NONZERO: f64 = 1e-300;

@@ -1,0 +1,48 @@
+//! A compiled job: everything validated and prepared, ready to run by whoever runs it (the
+//! command line, a service worker), with the same report and artifacts.
+
+use crate::compression_job::CompressionPlan;
+use crate::lean_jobs::{CalibratePlan, DynamicPlan};
+use crate::outcome::{JobOutput, PlanFacts, RunError};
+use crate::static_job::StaticPlan;
+use mammasim_fe::solver::Observer;
+
+pub(crate) enum Work {
+    Static(Box<StaticPlan>),
+    Compression(Box<CompressionPlan>),
+    Dynamic(Box<DynamicPlan>),
+    Calibrate(Box<CalibratePlan>),
+}
+
+/// A job ready to run ([`crate::JobSpec::compile`]).
+pub struct Plan {
+    pub(crate) facts: PlanFacts,
+    pub(crate) work: Work,
+}
+
+impl Plan {
+    pub fn facts(&self) -> &PlanFacts {
+        &self.facts
+    }
+
+    /// Runs the job, reporting progress and honouring cancellation through `observer`.
+    pub fn run(self, observer: &dyn Observer) -> Result<JobOutput, RunError> {
+        let span = tracing::info_span!("plan", kind = %self.facts.kind, tets = self.facts.tets);
+        let _guard = span.enter();
+        match self.work {
+            Work::Static(p) => p.run(observer),
+            Work::Compression(p) => p.run(observer, None),
+            Work::Dynamic(p) => p.run(observer),
+            Work::Calibrate(p) => p.run(observer),
+        }
+    }
+
+    /// A compression plan run with its wall-clock stop at `budget_s` seconds instead of the
+    /// spec's budget (tests of the budget stop); other kinds run as [`Plan::run`].
+    pub fn run_within(self, observer: &dyn Observer, budget_s: f64) -> Result<JobOutput, RunError> {
+        match self.work {
+            Work::Compression(p) => p.run(observer, Some(budget_s)),
+            _ => self.run(observer),
+        }
+    }
+}

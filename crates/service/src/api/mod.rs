@@ -1,0 +1,291 @@
+//! The HTTP API (axum): routes, request validation, problem+json errors, progress streams.
+//! Solves never run on the runtime: jobs go to the store and the worker threads pick them up.
+
+pub mod auth;
+pub mod config;
+pub mod jobs;
+pub mod meshes;
+pub mod problem;
+pub mod traces;
+
+use crate::events::EventHub;
+use crate::store::Store;
+use crate::worker::WorkerPool;
+use axum::extract::{DefaultBodyLimit, State};
+use axum::http::StatusCode;
+use axum::response::IntoResponse;
+use axum::routing::{get, post};
+use axum::Router;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(Clone)]
+pub struct AppState {
+    pub keys: Arc<Vec<config::ApiKey>>,
+    pub store: Store,
+    pub events: Arc<EventHub>,
+    /// Built-in subjects, generated once at start.
+    pub builtins: Arc<mammasim_jobs::builtin::Builtins>,
+}
+
+/// Service configuration.
+#[derive(Debug, Clone)]
+pub struct Config {
+    pub bind: SocketAddr,
+    pub data_dir: PathBuf,
+    /// Worker threads; 0 serves the API only (jobs wait in the queue for a worker).
+    pub workers: usize,
+    /// Largest accepted job body (inline meshes), bytes.
+    pub job_body_limit: usize,
+    /// Largest accepted mesh upload, bytes.
+    pub upload_body_limit: usize,
+    /// API keys with their tenants; empty: no authentication, one anonymous tenant.
+    pub api_keys: Vec<config::ApiKey>,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            data_dir: PathBuf::from("data"),
+            workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            job_body_limit: 64 << 20,
+            upload_body_limit: 256 << 20,
+            api_keys: Vec::new(),
+        }
+    }
+}
+
+/// Every (method, path) the router serves; `tests/service.rs` checks it against
+/// `openapi.yaml` in both directions and sends each one to the server.
+pub const ROUTES: &[(&str, &str)] = &[
+    ("get", "/healthz"),
+    ("get", "/readyz"),
+    ("get", "/metrics"),
+    ("post", "/v1/meshes"),
+    ("get", "/v1/meshes"),
+    ("get", "/v1/meshes/{id}"),
+    ("post", "/v1/traces"),
+    ("get", "/v1/traces"),
+    ("get", "/v1/traces/{id}"),
+    ("post", "/v1/jobs"),
+    ("get", "/v1/jobs"),
+    ("get", "/v1/jobs/{id}"),
+    ("post", "/v1/jobs/{id}/cancel"),
+    ("get", "/v1/jobs/{id}/result"),
+    ("get", "/v1/jobs/{id}/events"),
+    ("get", "/v1/jobs/{id}/mesh"),
+    ("get", "/v1/jobs/{id}/curves/{name}"),
+];
+
+pub fn router(state: AppState, config: &Config) -> Router {
+    Router::new()
+        .route("/healthz", get(|| async { "ok" }))
+        .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics))
+        .route(
+            "/v1/meshes",
+            post(meshes::upload)
+                .layer(DefaultBodyLimit::max(config.upload_body_limit))
+                .get(meshes::list),
+        )
+        .route("/v1/meshes/{id}", get(meshes::get))
+        .route(
+            "/v1/traces",
+            post(traces::upload)
+                .layer(DefaultBodyLimit::max(config.upload_body_limit))
+                .get(traces::list),
+        )
+        .route("/v1/traces/{id}", get(traces::get))
+        .route("/v1/jobs", post(jobs::submit).get(jobs::list))
+        .route("/v1/jobs/{id}", get(jobs::get))
+        .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
+        .route("/v1/jobs/{id}/result", get(jobs::result))
+        .route("/v1/jobs/{id}/events", get(jobs::events))
+        .route("/v1/jobs/{id}/mesh", get(jobs::mesh))
+        .route("/v1/jobs/{id}/curves/{name}", get(jobs::curve))
+        .layer(DefaultBodyLimit::max(config.job_body_limit))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::authenticate,
+        ))
+        .layer(axum::middleware::from_fn(request_span))
+        .fallback(|| async { problem::Problem::not_found("route") })
+        .with_state(state)
+}
+
+/// Prometheus text: jobs by state, queue depth, seconds spent in finished solves.
+async fn metrics(State(state): State<AppState>) -> Result<impl IntoResponse, problem::Problem> {
+    let counts = state.store.counts().await?;
+    let (seconds, finished) = state.store.solve_seconds().await?;
+    let mut out = String::from("# HELP mammasim_jobs Jobs by state.\n# TYPE mammasim_jobs gauge\n");
+    for status in ["queued", "running", "succeeded", "failed", "cancelled"] {
+        let n = counts.iter().find(|(s, _)| s == status).map_or(0, |c| c.1);
+        out.push_str(&format!("mammasim_jobs{{status=\"{status}\"}} {n}\n"));
+    }
+    let queued = counts
+        .iter()
+        .find(|(s, _)| s == "queued")
+        .map_or(0, |c| c.1);
+    out.push_str("# HELP mammasim_queue_depth Jobs waiting for a worker.\n");
+    out.push_str("# TYPE mammasim_queue_depth gauge\n");
+    out.push_str(&format!("mammasim_queue_depth {queued}\n"));
+    out.push_str("# HELP mammasim_solve_seconds Wall time of finished jobs.\n");
+    out.push_str("# TYPE mammasim_solve_seconds summary\n");
+    out.push_str(&format!("mammasim_solve_seconds_sum {seconds}\n"));
+    out.push_str(&format!("mammasim_solve_seconds_count {finished}\n"));
+    out.push_str(
+        "# HELP mammasim_job_compiles_total Job specs compiled, at submission and at run.\n",
+    );
+    out.push_str("# TYPE mammasim_job_compiles_total counter\n");
+    for (stage, n) in [
+        ("submit", &crate::compile::COMPILED_AT_SUBMIT),
+        ("run", &crate::compile::COMPILED_AT_RUN),
+    ] {
+        let n = n.load(std::sync::atomic::Ordering::Relaxed);
+        out.push_str(&format!(
+            "mammasim_job_compiles_total{{stage=\"{stage}\"}} {n}\n"
+        ));
+    }
+    Ok((
+        [(
+            axum::http::header::CONTENT_TYPE,
+            "text/plain; version=0.0.4",
+        )],
+        out,
+    ))
+}
+
+/// One tracing span per request (method, path, request id); the status and duration are
+/// logged when it ends.
+async fn request_span(
+    req: axum::extract::Request,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    use tracing::Instrument;
+    let span = tracing::info_span!(
+        "request",
+        id = %uuid::Uuid::new_v4(),
+        method = %req.method(),
+        path = %req.uri().path()
+    );
+    async move {
+        let t0 = std::time::Instant::now();
+        let resp = next.run(req).await;
+        tracing::info!(
+            status = resp.status().as_u16(),
+            ms = t0.elapsed().as_millis() as u64,
+            "done"
+        );
+        resp
+    }
+    .instrument(span)
+    .await
+}
+
+async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
+    match state.store.ping().await {
+        Ok(()) => (StatusCode::OK, "ready").into_response(),
+        Err(e) => {
+            problem::Problem::new(StatusCode::SERVICE_UNAVAILABLE, "not ready", e.to_string())
+                .into_response()
+        }
+    }
+}
+
+/// A running service: its address, and how to stop it.
+pub struct Running {
+    pub addr: SocketAddr,
+    shutdown: tokio::sync::oneshot::Sender<()>,
+    server: tokio::task::JoinHandle<()>,
+    pool: WorkerPool,
+}
+
+impl Running {
+    /// Stops accepting requests and claiming jobs; running jobs get `grace` to finish and are
+    /// then put back in the queue.
+    pub async fn stop_with_grace(self, grace: std::time::Duration) {
+        let _ = self.shutdown.send(());
+        let _ = self.server.await;
+        let pool = self.pool;
+        let _ = tokio::task::spawn_blocking(move || pool.shutdown(grace)).await;
+    }
+
+    /// `stop_with_grace` with no grace: running jobs go back to the queue at once.
+    pub async fn stop(self) {
+        self.stop_with_grace(std::time::Duration::ZERO).await
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    #[error("binding {0}: {1}")]
+    Bind(SocketAddr, std::io::Error),
+    #[error("data directory {0}: {1}")]
+    DataDir(PathBuf, std::io::Error),
+}
+
+/// Opens the store in `data_dir`, re-queues jobs whose lease expired, starts the worker
+/// threads and the HTTP server. Call from inside a tokio runtime.
+pub async fn start(config: Config) -> Result<Running, ServeError> {
+    std::fs::create_dir_all(&config.data_dir)
+        .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
+    let store = Store::open(&config.data_dir.join("mammasim.db")).await?;
+    // The embedded SQLite database belongs to this process alone: whatever was running
+    // belonged to a previous process that stopped.
+    let (requeued, failed) = store.recover_orphans().await?;
+    if requeued + failed > 0 {
+        tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
+    }
+    let builtins = Arc::new(mammasim_jobs::builtin::Builtins::generate());
+    let events = Arc::new(EventHub::default());
+    let state = AppState {
+        keys: Arc::new(config.api_keys.clone()),
+        store: store.clone(),
+        events: events.clone(),
+        builtins: builtins.clone(),
+    };
+    // Leases of workers elsewhere (or stuck here) are reaped periodically as well.
+    let reaper_store = store.clone();
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(std::time::Duration::from_secs(5));
+        loop {
+            tick.tick().await;
+            if let Err(e) = reaper_store.recover_expired().await {
+                tracing::warn!(error = %e, "lease reaper failed");
+            }
+        }
+    });
+    let pool = WorkerPool::start(
+        config.workers,
+        store,
+        events,
+        builtins,
+        tokio::runtime::Handle::current(),
+    );
+    let listener = tokio::net::TcpListener::bind(config.bind)
+        .await
+        .map_err(|e| ServeError::Bind(config.bind, e))?;
+    let addr = listener
+        .local_addr()
+        .map_err(|e| ServeError::Bind(config.bind, e))?;
+    let app = router(state, &config);
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(async move {
+        let _ = axum::serve(listener, app)
+            .with_graceful_shutdown(async {
+                let _ = rx.await;
+            })
+            .await;
+    });
+    tracing::info!(%addr, workers = config.workers, "mammasim listening");
+    Ok(Running {
+        addr,
+        shutdown: tx,
+        server,
+        pool,
+    })
+}

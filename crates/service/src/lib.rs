@@ -1,0 +1,8 @@
+//! The HTTP service: the API (axum), the job store and queue (sqlx, SQLite), the worker pool
+//! that runs compiled job plans on OS threads, and the progress fan-out to SSE.
+
+pub mod api;
+pub mod compile;
+pub mod events;
+pub mod store;
+pub mod worker;

@@ -1,0 +1,670 @@
+//! Persistence with sqlx on SQLite (WAL mode, migrations in `migrations/`). The jobs table is
+//! the queue: a job is claimed by one atomic `UPDATE ... RETURNING`, and every heartbeat and
+//! completion is fenced on (id, lease owner, attempt) so a worker that lost its lease cannot
+//! overwrite the work of the one that took over. Results are written in the same statement
+//! that sets the final status.
+
+use serde::Serialize;
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
+use sqlx::Row;
+use std::path::Path;
+use std::str::FromStr;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("database: {0}")]
+    Db(#[from] sqlx::Error),
+    #[error("migration: {0}")]
+    Migrate(#[from] sqlx::migrate::MigrateError),
+    #[error("the Idempotency-Key was used before with a different request")]
+    IdempotencyConflict,
+}
+
+/// zlib-compresses a large stored value (meshes, traces, job outputs). CPU work: call it off
+/// the async runtime.
+pub fn deflate(bytes: &[u8]) -> std::io::Result<Vec<u8>> {
+    use std::io::Write;
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+    z.write_all(bytes)?;
+    z.finish()
+}
+
+/// The inverse of [`deflate`].
+pub fn inflate(bytes: &[u8]) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::ZlibDecoder::new(bytes).read_to_end(&mut out)?;
+    Ok(out)
+}
+
+/// A stored mesh from its compressed native JSON (see [`Store::insert_mesh`]), or why it
+/// cannot be read.
+pub fn decode_mesh(data: &[u8]) -> Result<mammasim_fe::mesh::Mesh, String> {
+    let bytes = inflate(data).map_err(|e| format!("not zlib data: {e}"))?;
+    let json = String::from_utf8(bytes).map_err(|e| format!("not UTF-8: {e}"))?;
+    mammasim_io::json_mesh::read_json_mesh(&json).map_err(|e| e.to_string())
+}
+
+/// A stored trace from its compressed CSV (see [`Store::insert_trace`]), or why it cannot be
+/// read.
+pub fn decode_trace(data: &[u8]) -> Result<mammasim_jobs::marker_trace::MarkerTrace, String> {
+    let csv = inflate(data).map_err(|e| format!("not zlib data: {e}"))?;
+    let t = mammasim_io::trace::read_trace_csv(&csv).map_err(|e| e.to_string())?;
+    Ok(mammasim_jobs::marker_trace::MarkerTrace::from_io(&t))
+}
+
+/// The compressed native JSON of a mesh, as [`Store::insert_mesh`] stores it.
+pub fn encode_mesh(mesh: &mammasim_fe::mesh::Mesh) -> std::io::Result<Vec<u8>> {
+    deflate(mammasim_io::json_mesh::write_json_mesh(mesh).as_bytes())
+}
+
+fn io_err(e: std::io::Error) -> StoreError {
+    StoreError::Db(sqlx::Error::Io(e))
+}
+
+pub fn now_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_millis() as i64)
+        .unwrap_or(0)
+}
+
+/// A job as stored.
+#[derive(Debug, Clone, Serialize)]
+pub struct JobRow {
+    pub id: String,
+    #[serde(skip)]
+    pub tenant: String,
+    pub kind: String,
+    pub status: String,
+    pub priority: i64,
+    pub attempts: i64,
+    pub max_attempts: i64,
+    pub cancel_requested: bool,
+    pub progress: Option<serde_json::Value>,
+    #[serde(skip)]
+    pub spec: String,
+    #[serde(skip)]
+    pub result: Option<String>,
+    pub error: Option<serde_json::Value>,
+    /// What compiling the job found out at submission (nodes, tets, equations, estimate).
+    pub plan: Option<serde_json::Value>,
+    pub created_at_ms: i64,
+    pub started_at_ms: Option<i64>,
+    pub finished_at_ms: Option<i64>,
+    #[serde(skip)]
+    pub rowid: i64,
+}
+
+const COLUMNS: &str = "rowid, id, tenant, kind, status, priority, attempts, max_attempts, \
+    cancel_requested, progress, spec, result, error, plan, created_at, started_at, finished_at";
+
+fn row_to_job(r: &sqlx::sqlite::SqliteRow) -> Result<JobRow, sqlx::Error> {
+    let json = |s: Option<String>| s.and_then(|s| serde_json::from_str(&s).ok());
+    Ok(JobRow {
+        rowid: r.try_get("rowid")?,
+        id: r.try_get("id")?,
+        tenant: r.try_get("tenant")?,
+        kind: r.try_get("kind")?,
+        status: r.try_get("status")?,
+        priority: r.try_get("priority")?,
+        attempts: r.try_get("attempts")?,
+        max_attempts: r.try_get("max_attempts")?,
+        cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+        progress: json(r.try_get("progress")?),
+        spec: r.try_get("spec")?,
+        result: r.try_get("result")?,
+        error: json(r.try_get("error")?),
+        plan: json(r.try_get("plan")?),
+        created_at_ms: r.try_get("created_at")?,
+        started_at_ms: r.try_get("started_at")?,
+        finished_at_ms: r.try_get("finished_at")?,
+    })
+}
+
+/// A new job to queue.
+pub struct NewJob<'a> {
+    pub tenant: &'a str,
+    pub kind: &'a str,
+    pub spec: &'a str,
+    /// The compiled plan's facts (JSON).
+    pub plan: Option<&'a str>,
+    pub priority: i64,
+    pub idempotency_key: Option<&'a str>,
+    /// Hash of the request body, compared when the idempotency key repeats.
+    pub request_hash: &'a str,
+}
+
+/// The outcome of a fenced heartbeat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lease {
+    Held { cancel_requested: bool },
+    Lost,
+}
+
+#[derive(Clone)]
+pub struct Store {
+    pool: SqlitePool,
+}
+
+impl Store {
+    /// Opens (creating if needed) the database file and applies the migrations.
+    pub async fn open(path: &Path) -> Result<Self, StoreError> {
+        let opts = SqliteConnectOptions::from_str(&format!("sqlite://{}", path.display()))?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .busy_timeout(std::time::Duration::from_secs(10))
+            .foreign_keys(true);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(8)
+            .connect_with(opts)
+            .await?;
+        sqlx::migrate!("../../migrations").run(&pool).await?;
+        Ok(Self { pool })
+    }
+
+    pub async fn ping(&self) -> Result<(), StoreError> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
+    /// Queues a job; with an idempotency key already used by this tenant returns the first
+    /// job (same request) or `IdempotencyConflict` (different request). The flag tells
+    /// whether the job is new.
+    pub async fn insert_job(&self, job: NewJob<'_>) -> Result<(JobRow, bool), StoreError> {
+        if let Some(key) = job.idempotency_key {
+            let q = format!(
+                "SELECT {COLUMNS}, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+            );
+            if let Some(r) = sqlx::query(&q)
+                .bind(job.tenant)
+                .bind(key)
+                .fetch_optional(&self.pool)
+                .await?
+            {
+                let hash: Option<String> = r.try_get("request_hash")?;
+                return if hash.as_deref() == Some(job.request_hash) {
+                    Ok((row_to_job(&r)?, false))
+                } else {
+                    Err(StoreError::IdempotencyConflict)
+                };
+            }
+        }
+        let id = uuid::Uuid::new_v4().to_string();
+        let q = format!(
+            "INSERT INTO jobs (id, tenant, kind, status, priority, spec, plan, idempotency_key, \
+             request_hash, created_at) VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?) RETURNING {COLUMNS}"
+        );
+        let r = sqlx::query(&q)
+            .bind(&id)
+            .bind(job.tenant)
+            .bind(job.kind)
+            .bind(job.priority)
+            .bind(job.spec)
+            .bind(job.plan)
+            .bind(job.idempotency_key)
+            .bind(job.request_hash)
+            .bind(now_ms())
+            .fetch_one(&self.pool)
+            .await;
+        match r {
+            Ok(r) => Ok((row_to_job(&r)?, true)),
+            // a concurrent insert with the same key won the race: answer as above
+            Err(sqlx::Error::Database(e)) if e.is_unique_violation() => {
+                Box::pin(self.insert_job(job)).await
+            }
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    pub async fn get_job(&self, tenant: &str, id: &str) -> Result<Option<JobRow>, StoreError> {
+        let q = format!("SELECT {COLUMNS} FROM jobs WHERE tenant = ? AND id = ?");
+        let r = sqlx::query(&q)
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(r.map(|r| row_to_job(&r)).transpose()?)
+    }
+
+    /// One page of a tenant's jobs, newest first; `after` is the rowid of the last job of the
+    /// previous page.
+    pub async fn list_jobs(
+        &self,
+        tenant: &str,
+        status: Option<&str>,
+        page_size: i64,
+        after: Option<i64>,
+    ) -> Result<Vec<JobRow>, StoreError> {
+        let q = format!(
+            "SELECT {COLUMNS} FROM jobs WHERE tenant = ? AND (? IS NULL OR status = ?) \
+             AND (? IS NULL OR rowid < ?) ORDER BY rowid DESC LIMIT ?"
+        );
+        let rows = sqlx::query(&q)
+            .bind(tenant)
+            .bind(status)
+            .bind(status)
+            .bind(after)
+            .bind(after)
+            .bind(page_size)
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter()
+            .map(|r| row_to_job(r).map_err(Into::into))
+            .collect()
+    }
+
+    /// Cancels a queued job at once, or flags a running one for its worker.
+    pub async fn request_cancel(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<JobRow>, StoreError> {
+        let now = now_ms();
+        sqlx::query(
+            "UPDATE jobs SET status = 'cancelled', finished_at = ?, lease_owner = NULL \
+             WHERE tenant = ? AND id = ? AND status = 'queued'",
+        )
+        .bind(now)
+        .bind(tenant)
+        .bind(id)
+        .execute(&self.pool)
+        .await?;
+        sqlx::query(
+            "UPDATE jobs SET cancel_requested = 1 WHERE tenant = ? AND id = ? AND status = 'running'",
+        )
+        .bind(tenant)
+        .bind(id)
+        .execute(&self.pool)
+        .await?;
+        self.get_job(tenant, id).await
+    }
+
+    /// Claims the next queued job for `owner` with a lease of `lease_ms`.
+    pub async fn claim(&self, owner: &str, lease_ms: i64) -> Result<Option<JobRow>, StoreError> {
+        let now = now_ms();
+        let q = format!(
+            "UPDATE jobs SET status = 'running', lease_owner = ?, lease_expires_at = ?, \
+             attempts = attempts + 1, started_at = COALESCE(started_at, ?) \
+             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' \
+                         ORDER BY priority DESC, created_at, rowid LIMIT 1) \
+             AND status = 'queued' RETURNING {COLUMNS}"
+        );
+        let r = sqlx::query(&q)
+            .bind(owner)
+            .bind(now + lease_ms)
+            .bind(now)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(r.map(|r| row_to_job(&r)).transpose()?)
+    }
+
+    /// Extends the lease and records progress, fenced on (id, owner, attempt).
+    pub async fn heartbeat(
+        &self,
+        id: &str,
+        owner: &str,
+        attempt: i64,
+        lease_ms: i64,
+        progress: Option<&str>,
+    ) -> Result<Lease, StoreError> {
+        let r = sqlx::query(
+            "UPDATE jobs SET lease_expires_at = ?, progress = COALESCE(?, progress) \
+             WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running' \
+             RETURNING cancel_requested",
+        )
+        .bind(now_ms() + lease_ms)
+        .bind(progress)
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(match r {
+            Some(r) => Lease::Held {
+                cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+            },
+            None => Lease::Lost,
+        })
+    }
+
+    /// Writes the final status, result or error, and the job's artifacts (compressed
+    /// here) in one transaction fenced on (id, owner,
+    /// attempt); false when the lease was lost (nothing is written then).
+    #[allow(clippy::too_many_arguments)]
+    pub async fn finish(
+        &self,
+        id: &str,
+        owner: &str,
+        attempt: i64,
+        status: &str,
+        result: Option<&str>,
+        error: Option<&str>,
+        artifacts: &[mammasim_jobs::Artifact],
+    ) -> Result<bool, StoreError> {
+        let mut tx = self.pool.begin().await?;
+        let done = sqlx::query(
+            "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
+             lease_owner = NULL, lease_expires_at = NULL, \
+             progress = CASE WHEN ? = 'succeeded' THEN '{\"percent\": 100.0}' ELSE progress END \
+             WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running'",
+        )
+        .bind(status)
+        .bind(result)
+        .bind(error)
+        .bind(now_ms())
+        .bind(status)
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .execute(&mut *tx)
+        .await?;
+        if done.rows_affected() != 1 {
+            tx.rollback().await?;
+            return Ok(false);
+        }
+        for a in artifacts {
+            let (name, content_type) = (a.name, a.media_type);
+            let data = deflate(&a.bytes).map_err(io_err)?;
+            sqlx::query(
+                "INSERT OR REPLACE INTO job_blobs (job_id, name, content_type, data) VALUES (?, ?, ?, ?)",
+            )
+            .bind(id)
+            .bind(name)
+            .bind(content_type)
+            .bind(data)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(true)
+    }
+
+    /// A stored job output (content type, decompressed bytes).
+    pub async fn job_blob(
+        &self,
+        tenant: &str,
+        id: &str,
+        name: &str,
+    ) -> Result<Option<(String, Vec<u8>)>, StoreError> {
+        let r = sqlx::query(
+            "SELECT b.content_type, b.data FROM job_blobs b JOIN jobs j ON j.id = b.job_id \
+             WHERE j.tenant = ? AND b.job_id = ? AND b.name = ?",
+        )
+        .bind(tenant)
+        .bind(id)
+        .bind(name)
+        .fetch_optional(&self.pool)
+        .await?;
+        let Some(r) = r else { return Ok(None) };
+        let data: Vec<u8> = r.try_get("data")?;
+        Ok(Some((
+            r.try_get("content_type")?,
+            inflate(&data).map_err(io_err)?,
+        )))
+    }
+
+    /// Re-queues running jobs whose lease expired (or fails them after `max_attempts`).
+    /// Returns how many were re-queued and failed.
+    pub async fn recover_expired(&self) -> Result<(u64, u64), StoreError> {
+        let now = now_ms();
+        let failed = sqlx::query(
+            "UPDATE jobs SET status = 'failed', finished_at = ?, lease_owner = NULL, \
+             error = '{\"title\": \"worker lost\", \"detail\": \"the job lost its worker too often\"}' \
+             WHERE status = 'running' AND lease_expires_at < ? AND attempts >= max_attempts",
+        )
+        .bind(now)
+        .bind(now)
+        .execute(&self.pool)
+        .await?
+        .rows_affected();
+        let requeued = sqlx::query(
+            "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL \
+             WHERE status = 'running' AND lease_expires_at < ?",
+        )
+        .bind(now)
+        .execute(&self.pool)
+        .await?
+        .rows_affected();
+        Ok((requeued, failed))
+    }
+
+    /// At the start of a process that owns the database alone (embedded SQLite), every job
+    /// still marked running lost its worker with the previous process: re-queue them all (or
+    /// fail those out of attempts). Returns (re-queued, failed).
+    pub async fn recover_orphans(&self) -> Result<(u64, u64), StoreError> {
+        sqlx::query("UPDATE jobs SET lease_expires_at = 0 WHERE status = 'running'")
+            .execute(&self.pool)
+            .await?;
+        self.recover_expired().await
+    }
+
+    /// Puts a running job of `owner` back in the queue (graceful shutdown).
+    pub async fn release(&self, id: &str, owner: &str, attempt: i64) -> Result<bool, StoreError> {
+        let r = sqlx::query(
+            "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, \
+             attempts = attempts - 1 WHERE id = ? AND lease_owner = ? AND attempts = ? \
+             AND status = 'running'",
+        )
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(r.rows_affected() == 1)
+    }
+
+    /// Stores an uploaded mesh: its node and tet counts, info document and `data` from
+    /// [`encode_mesh`] (compressed by the caller, off the runtime).
+    pub async fn insert_mesh(
+        &self,
+        tenant: &str,
+        name: Option<&str>,
+        source_format: &str,
+        (nodes, tets): (usize, usize),
+        info: &serde_json::Value,
+        data: &[u8],
+    ) -> Result<String, StoreError> {
+        let id = uuid::Uuid::new_v4().to_string();
+        sqlx::query(
+            "INSERT INTO meshes (id, tenant, name, source_format, nodes, tets, info, data, created_at) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(&id)
+        .bind(tenant)
+        .bind(name)
+        .bind(source_format)
+        .bind(nodes as i64)
+        .bind(tets as i64)
+        .bind(info.to_string())
+        .bind(data)
+        .bind(now_ms())
+        .execute(&self.pool)
+        .await?;
+        Ok(id)
+    }
+
+    /// Replaces the info document of a stored mesh.
+    pub async fn set_mesh_info(
+        &self,
+        tenant: &str,
+        id: &str,
+        info: &serde_json::Value,
+    ) -> Result<(), StoreError> {
+        sqlx::query("UPDATE meshes SET info = ? WHERE tenant = ? AND id = ?")
+            .bind(info.to_string())
+            .bind(tenant)
+            .bind(id)
+            .execute(&self.pool)
+            .await?;
+        Ok(())
+    }
+
+    /// The info document of a stored mesh.
+    pub async fn mesh_info(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<serde_json::Value>, StoreError> {
+        let r = sqlx::query("SELECT info FROM meshes WHERE tenant = ? AND id = ?")
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(match r {
+            Some(r) => serde_json::from_str(&r.try_get::<String, _>("info")?).ok(),
+            None => None,
+        })
+    }
+
+    /// Info documents of a tenant's meshes, newest first.
+    pub async fn list_meshes(
+        &self,
+        tenant: &str,
+        limit: i64,
+    ) -> Result<Vec<serde_json::Value>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT info FROM meshes WHERE tenant = ? ORDER BY created_at DESC, rowid DESC LIMIT ?",
+        )
+        .bind(tenant)
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(rows
+            .iter()
+            .filter_map(|r| r.try_get::<String, _>("info").ok())
+            .filter_map(|s| serde_json::from_str(&s).ok())
+            .collect())
+    }
+
+    /// The stored mesh as saved (decode it with [`decode_mesh`], off the runtime).
+    pub async fn load_mesh_data(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<Vec<u8>>, StoreError> {
+        self.data_of(
+            "SELECT data FROM meshes WHERE tenant = ? AND id = ?",
+            tenant,
+            id,
+        )
+        .await
+    }
+
+    /// The `data` column of one tenant's row (`sql` selects it by tenant and id).
+    async fn data_of(
+        &self,
+        sql: &'static str,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<Vec<u8>>, StoreError> {
+        let r = sqlx::query(sql)
+            .bind(tenant)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(match r {
+            Some(r) => Some(r.try_get("data")?),
+            None => None,
+        })
+    }
+
+    /// Stores an uploaded trace (`data`: its CSV from [`deflate`]) with its info document
+    /// (which must already carry its `id`).
+    pub async fn insert_trace(
+        &self,
+        tenant: &str,
+        id: &str,
+        info: &serde_json::Value,
+        data: &[u8],
+    ) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO traces (id, tenant, info, data, created_at) VALUES (?, ?, ?, ?, ?)",
+        )
+        .bind(id)
+        .bind(tenant)
+        .bind(info.to_string())
+        .bind(data)
+        .bind(now_ms())
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    /// The stored (deflated CSV) data of a tenant's trace.
+    pub async fn load_trace_data(
+        &self,
+        tenant: &str,
+        id: &str,
+    ) -> Result<Option<Vec<u8>>, StoreError> {
+        self.data_of(
+            "SELECT data FROM traces WHERE tenant = ? AND id = ?",
+            tenant,
+            id,
+        )
+        .await
+    }
+
+    /// Info documents of a tenant's traces (one, or all newest first).
+    pub async fn trace_infos(
+        &self,
+        tenant: &str,
+        id: Option<&str>,
+    ) -> Result<Vec<serde_json::Value>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT info FROM traces WHERE tenant = ? AND (? IS NULL OR id = ?) \
+             ORDER BY created_at DESC, rowid DESC LIMIT 500",
+        )
+        .bind(tenant)
+        .bind(id)
+        .bind(id)
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(rows
+            .iter()
+            .filter_map(|r| r.try_get::<String, _>("info").ok())
+            .filter_map(|s| serde_json::from_str(&s).ok())
+            .collect())
+    }
+
+    /// Seconds spent in finished solves, and how many.
+    pub async fn solve_seconds(&self) -> Result<(f64, i64), StoreError> {
+        let r = sqlx::query(
+            "SELECT COALESCE(SUM(finished_at - started_at), 0) AS ms, COUNT(*) AS n FROM jobs \
+             WHERE status IN ('succeeded', 'failed', 'cancelled') AND started_at IS NOT NULL",
+        )
+        .fetch_one(&self.pool)
+        .await?;
+        Ok((r.try_get::<i64, _>("ms")? as f64 / 1000.0, r.try_get("n")?))
+    }
+
+    /// Jobs per status (for metrics).
+    pub async fn counts(&self) -> Result<Vec<(String, i64)>, StoreError> {
+        let rows = sqlx::query("SELECT status, COUNT(*) AS n FROM jobs GROUP BY status")
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter()
+            .map(|r| Ok((r.try_get("status")?, r.try_get("n")?)))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stored mesh that cannot be read says why (it used to read as "no uploaded mesh").
+    #[test]
+    fn a_corrupt_stored_mesh_is_an_error_that_says_why() {
+        let e = decode_mesh(b"not zlib at all").unwrap_err();
+        assert!(e.contains("not zlib data"), "{e}");
+        let e = decode_mesh(&deflate(b"{\"nodes\": 3}").unwrap()).unwrap_err();
+        assert!(!e.is_empty());
+        let mesh = mammasim_fe::mesh::generate::box_mesh(1.0, 1.0, 1.0, [1, 1, 1]);
+        let back = decode_mesh(&encode_mesh(&mesh).unwrap()).unwrap();
+        assert_eq!(back.tets, mesh.tets);
+        let e = decode_trace(b"garbage").unwrap_err();
+        assert!(e.contains("not zlib data"), "{e}");
+    }
+}

@@ -1,0 +1,282 @@
+//! The worker pool: dedicated OS threads (never the tokio runtime) that claim jobs from the
+//! store, run them through `study`, heartbeat their lease with progress, honour cancellation
+//! between Newton iterations, and write the result with the final status.
+
+use crate::compile::{compile, fetch_uploads, Stage};
+use crate::events::{EventHub, JobEvent};
+use crate::store::{JobRow, Lease, Store};
+use mammasim_fe::solver::{Observer, Progress};
+use mammasim_jobs::builtin::Builtins;
+use mammasim_jobs::{Artifact, JobSpec, RunError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tokio::runtime::Handle;
+
+/// Lease length; heartbeats come at least every `LEASE_MS / 10`.
+pub const LEASE_MS: i64 = 30_000;
+const HEARTBEAT: Duration = Duration::from_millis(500);
+
+pub struct WorkerPool {
+    stop: Arc<AtomicBool>,
+    /// Set when the shutdown grace period is over: running solves stop at their next Newton
+    /// iteration and go back to the queue.
+    abandon: Arc<AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+struct JobObserver<'a> {
+    store: &'a Store,
+    handle: &'a Handle,
+    events: &'a EventHub,
+    id: &'a str,
+    owner: &'a str,
+    attempt: i64,
+    cancel: AtomicBool,
+    abandon: &'a AtomicBool,
+    lost: AtomicBool,
+    last_beat: Mutex<Instant>,
+    started: Instant,
+}
+
+impl JobObserver<'_> {
+    fn beat(&self, progress: Option<String>) {
+        let lease = self.handle.block_on(self.store.heartbeat(
+            self.id,
+            self.owner,
+            self.attempt,
+            LEASE_MS,
+            progress.as_deref(),
+        ));
+        match lease {
+            Ok(Lease::Held { cancel_requested }) => {
+                if cancel_requested {
+                    self.cancel.store(true, Ordering::SeqCst);
+                }
+            }
+            Ok(Lease::Lost) => {
+                self.lost.store(true, Ordering::SeqCst);
+                self.cancel.store(true, Ordering::SeqCst);
+            }
+            Err(e) => tracing::warn!(error = %e, "heartbeat failed"),
+        }
+    }
+}
+
+impl Observer for JobObserver<'_> {
+    fn progress(&self, p: &Progress) {
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let eta_s = (p.fraction > 0.01).then(|| elapsed * (1.0 - p.fraction) / p.fraction);
+        let event = JobEvent::Progress {
+            step: p.step,
+            iteration: p.iteration,
+            t: p.t,
+            residual: p.residual,
+            percent: 100.0 * p.fraction,
+            eta_s,
+        };
+        let due = {
+            let mut last = match self.last_beat.lock() {
+                Ok(l) => l,
+                Err(e) => e.into_inner(),
+            };
+            if last.elapsed() >= HEARTBEAT {
+                *last = Instant::now();
+                true
+            } else {
+                false
+            }
+        };
+        if due {
+            self.beat(serde_json::to_string(&event).ok());
+        }
+        self.events.publish(self.id, event);
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::SeqCst) || self.abandon.load(Ordering::SeqCst)
+    }
+}
+
+impl Drop for WorkerPool {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+    }
+}
+
+impl WorkerPool {
+    /// Starts `n` worker threads (none for an API-only server).
+    pub fn start(
+        n: usize,
+        store: Store,
+        events: Arc<EventHub>,
+        builtins: Arc<Builtins>,
+        handle: Handle,
+    ) -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let abandon = Arc::new(AtomicBool::new(false));
+        let threads = (0..n)
+            .map(|k| {
+                let (store, events, builtins, handle, stop, abandon) = (
+                    store.clone(),
+                    events.clone(),
+                    builtins.clone(),
+                    handle.clone(),
+                    stop.clone(),
+                    abandon.clone(),
+                );
+                let owner = format!("{}-{}-{k}", std::process::id(), uuid::Uuid::new_v4());
+                std::thread::Builder::new()
+                    .name(format!("mammasim-worker-{k}"))
+                    .spawn(move || {
+                        worker_loop(&owner, &store, &events, &builtins, &handle, &stop, &abandon)
+                    })
+                    .expect("spawn worker thread")
+            })
+            .collect();
+        Self {
+            stop,
+            abandon,
+            threads,
+        }
+    }
+
+    /// Stops claiming, lets running jobs finish for up to `grace`, then stops them at their
+    /// next Newton iteration and puts them back in the queue.
+    pub fn shutdown(mut self, grace: Duration) {
+        self.stop.store(true, Ordering::SeqCst);
+        let deadline = Instant::now() + grace;
+        while Instant::now() < deadline && self.threads.iter().any(|t| !t.is_finished()) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if self.threads.iter().any(|t| !t.is_finished()) {
+            tracing::info!("grace period over: re-queueing the running jobs");
+            self.abandon.store(true, Ordering::SeqCst);
+        }
+        for t in std::mem::take(&mut self.threads) {
+            let _ = t.join();
+        }
+    }
+}
+
+fn worker_loop(
+    owner: &str,
+    store: &Store,
+    events: &EventHub,
+    builtins: &Builtins,
+    handle: &Handle,
+    stop: &AtomicBool,
+    abandon: &AtomicBool,
+) {
+    while !stop.load(Ordering::SeqCst) {
+        let job = match handle.block_on(store.claim(owner, LEASE_MS)) {
+            Ok(Some(job)) => job,
+            Ok(None) => {
+                std::thread::sleep(Duration::from_millis(100));
+                continue;
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "claim failed");
+                std::thread::sleep(Duration::from_millis(500));
+                continue;
+            }
+        };
+        let span = tracing::info_span!("job", id = %job.id, attempt = job.attempts);
+        let _guard = span.enter();
+        tracing::info!("started");
+        let obs = JobObserver {
+            store,
+            handle,
+            events,
+            id: &job.id,
+            owner,
+            attempt: job.attempts,
+            cancel: AtomicBool::new(job.cancel_requested),
+            abandon,
+            lost: AtomicBool::new(false),
+            last_beat: Mutex::new(Instant::now()),
+            started: Instant::now(),
+        };
+        let outcome = run_job(&job, builtins, &obs);
+        if obs.lost.load(Ordering::SeqCst) {
+            tracing::warn!("lease lost; another worker owns the job now");
+            continue;
+        }
+        if abandon.load(Ordering::SeqCst) && matches!(outcome, Err(JobFailure::Cancelled)) {
+            match handle.block_on(store.release(&job.id, owner, job.attempts)) {
+                Ok(_) => tracing::info!("stopped by shutdown; back in the queue"),
+                Err(e) => tracing::error!(error = %e, "could not re-queue"),
+            }
+            continue;
+        }
+        let (status, result, error, artifacts) = match outcome {
+            Ok((result, artifacts)) => ("succeeded", Some(result), None, artifacts),
+            Err(JobFailure::Cancelled) => ("cancelled", None, None, vec![]),
+            Err(JobFailure::Failed(problem, partial)) => ("failed", None, Some(problem), partial),
+        };
+        match handle.block_on(store.finish(
+            &job.id,
+            owner,
+            job.attempts,
+            status,
+            result.as_deref(),
+            error.as_deref(),
+            &artifacts,
+        )) {
+            Ok(true) => tracing::info!(status, "finished"),
+            Ok(false) => tracing::warn!("lease lost before the result was written"),
+            Err(e) => tracing::error!(error = %e, "could not store the result"),
+        }
+        events.publish(
+            &job.id,
+            JobEvent::Finished {
+                status: status.to_string(),
+            },
+        );
+    }
+}
+
+enum JobFailure {
+    Cancelled,
+    /// A problem document (JSON), and what the job had reached (a budget stop's state).
+    Failed(String, Vec<Artifact>),
+}
+
+fn problem(title: &str, detail: &str, pointer: Option<&str>) -> String {
+    serde_json::json!({"title": title, "detail": detail, "pointer": pointer}).to_string()
+}
+
+fn failed(title: &str, detail: &str, pointer: Option<&str>) -> JobFailure {
+    JobFailure::Failed(problem(title, detail, pointer), Vec::new())
+}
+
+/// Compiles the stored spec (its uploads fetched from the store) and runs the plan: the
+/// same plan `mammasim run` runs, so the same report and artifacts.
+fn run_job(
+    job: &JobRow,
+    builtins: &Builtins,
+    obs: &JobObserver,
+) -> Result<(String, Vec<Artifact>), JobFailure> {
+    let spec: JobSpec = serde_json::from_str(&job.spec)
+        .map_err(|e| failed("invalid stored spec", &e.to_string(), None))?;
+    let fetched = obs
+        .handle
+        .block_on(fetch_uploads(obs.store, &job.tenant, &spec))
+        .map_err(|e| failed("store", &e.to_string(), None))?;
+    let plan = compile(&spec, builtins, fetched, Stage::Run)
+        .map_err(|e| failed("invalid job", &e.message, Some(&e.pointer)))?;
+    match plan.run(obs) {
+        Ok(output) => {
+            let result = output
+                .result_json()
+                .map_err(|e| failed("result encoding", &e.to_string(), None))?;
+            Ok((result, output.artifacts))
+        }
+        Err(RunError::Cancelled) => Err(JobFailure::Cancelled),
+        Err(RunError::Invalid(e)) => Err(failed("invalid job", &e.message, Some(&e.pointer))),
+        Err(RunError::OverBudget { message, partial }) => Err(JobFailure::Failed(
+            problem("over budget", &message, Some("/budget_minutes")),
+            partial,
+        )),
+        Err(RunError::Failed(detail)) => Err(failed("solve failed", &detail, None)),
+    }
+}

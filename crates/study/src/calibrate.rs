@@ -1,0 +1,968 @@
+//! In-vivo calibration of seed 000 (§3, Figs. 4–5): find the compensation factor `alpha`
+//! (coefficients = initial / alpha) for which the simulated change in nipple distance
+//! matches the motion capture of a forward lean.
+//!
+//! 1. **Static stage** (§3.1): golden-section search (or Brent) of `|f(alpha)|`, Eq. 6,
+//!    `f = (dL_exp - dL_fem) / dL_exp`, with dL (Eq. 5) between the initial upright posture
+//!    and the end posture, each a static solve on the unloaded model with rotated gravity.
+//! 2. **Dynamic stage** (§3.2): fixed steps (Eq. 7) over the bracket the static stage found
+//!    (rounded outward to the step), each a dynamic lean driven by the filtered angle
+//!    history; the relative RMSE of dL over the angle grid, Eq. 19 as written and as the
+//!    usual root mean square, both reported; the smallest (Eq. 19) wins.
+//!
+//! 3. **Uncertainty** ([`super::uncertainty`]): for the paper's objective and for the 3D
+//!    nipple trajectories, the sensitivity of the fitted curve to alpha, the marker noise of
+//!    the trace, a bootstrap confidence interval and an `identifiable` flag. The objective
+//!    that picks `best_alpha` is `settings.objective`.
+//!
+//! When `refinement_interval` is given the static stage is skipped: its only job is to find
+//! that interval.
+//!
+//! Every evaluation is a pure function of the subject, the experiment, the settings and
+//! `alpha`, and the points a stage needs at once (two at the start of the golden section,
+//! all of the fixed-step stage) are evaluated concurrently when `parallel > 1`; a job
+//! queue can fan the same points out to workers.
+
+use super::body_frame::measured_nipple_displacements;
+use super::field_error::FieldError;
+use super::lean::simulated_nipple_displacements;
+use super::lean::{DynamicsSettings, LeanError, Prepared, Subject};
+use super::search::{
+    fixed_step_points, outward_bracket, Brent, Evaluation, GoldenSection, GssStep, SearchError,
+    PAPER_RATIO,
+};
+use super::trace_processing::process_lean;
+use super::trace_processing::{
+    nipple_distance_change_pct, relative_rmse, resample_on_angle, AngleGrid, ProcessedLean,
+    RelativeRmse, TraceProcessingError,
+};
+use super::uncertainty::{
+    assess, estimate_noise, objective_value, Curves, Forward, NoiseEstimate, Objective,
+    Uncertainty, UncertaintySettings,
+};
+use super::unloaded::{UnloadOptions, UnloadReport};
+use mammasim_fe::material::Law;
+use mammasim_fe::solver::{Observer, Progress, StaticOptions};
+use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
+use std::time::Instant;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SearchMethod {
+    /// The paper's golden-section search (ratio 0.618, one point reused per step).
+    #[default]
+    GoldenSection,
+    /// Brent's method (parabolic steps with a golden-section safeguard), to `epsilon`.
+    Brent,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationSettings {
+    /// Initial interval of alpha (paper: [1, 30]).
+    pub interval: [f64; 2],
+    /// Stop the static search when `|b - a| <= epsilon` (paper: 2).
+    pub epsilon: f64,
+    pub ratio: f64,
+    pub method: SearchMethod,
+    /// Fixed step of the dynamic refinement (paper: 0.25).
+    pub refinement_step: f64,
+    /// Refinement interval; default: the static bracket rounded outward to the step.
+    pub refinement_interval: Option<[f64; 2]>,
+    /// Skip the dynamic stage (static calibration only).
+    pub static_only: bool,
+    /// Angle grid of the RMSE (paper: 1.87–45 degrees by 0.1, 432 points); clipped to the
+    /// range the trace covers.
+    pub angle_grid: AngleGrid,
+    /// Moving-average window M of Eq. 18 (paper: 5).
+    pub filter_window: usize,
+    /// Grid points with |dL_exp| below this fraction of its largest magnitude are left out
+    /// of the relative RMSE (the relative error is undefined where dL_exp is near zero, at
+    /// the start of the lean).
+    pub exclude_below_fraction: f64,
+    pub unload: UnloadOptions,
+    pub dynamics: DynamicsSettings,
+    /// Evaluations of one stage run concurrently (threads), at most this many.
+    pub parallel: usize,
+    /// What the fixed-step stage minimises.
+    pub objective: Objective,
+    /// Bootstrap of the confidence interval of alpha.
+    pub uncertainty: UncertaintySettings,
+}
+
+impl Default for CalibrationSettings {
+    fn default() -> Self {
+        Self {
+            interval: [1.0, 30.0],
+            epsilon: 2.0,
+            ratio: PAPER_RATIO,
+            method: SearchMethod::GoldenSection,
+            refinement_step: 0.25,
+            refinement_interval: None,
+            static_only: false,
+            angle_grid: AngleGrid::default(),
+            filter_window: 5,
+            exclude_below_fraction: 0.1,
+            unload: UnloadOptions::default(),
+            dynamics: DynamicsSettings::default(),
+            parallel: 1,
+            objective: Objective::NippleDistance,
+            uncertainty: UncertaintySettings::default(),
+        }
+    }
+}
+
+impl CalibrationSettings {
+    /// Checks every field's range (the dynamics settings too).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let [a, b] = self.interval;
+        if !(a > 0.0 && b > a && b.is_finite()) {
+            return Err(FieldError::new(
+                "/interval",
+                "need 0 < a < b for the alpha interval",
+            ));
+        }
+        if !(self.epsilon > 0.0 && self.epsilon < b - a) {
+            return Err(FieldError::new(
+                "/epsilon",
+                "epsilon must be > 0 and smaller than the interval",
+            ));
+        }
+        if !(self.ratio > 0.5 && self.ratio < 1.0) {
+            return Err(FieldError::new("/ratio", "must be in (0.5, 1)"));
+        }
+        if self.refinement_step.is_nan()
+            || self.refinement_step <= 0.0
+            || (b - a) / self.refinement_step > 1000.0
+        {
+            return Err(FieldError::new(
+                "/refinement_step",
+                "must be > 0 and give at most 1000 points over the interval",
+            ));
+        }
+        if let Some([ra, rb]) = self.refinement_interval {
+            if !(ra > 0.0 && rb > ra && rb.is_finite()) {
+                return Err(FieldError::new("/refinement_interval", "need 0 < a < b"));
+            }
+        }
+        self.angle_grid
+            .validate()
+            .map_err(|e| FieldError::new("/angle_grid", e.to_string()))?;
+        if self.filter_window == 0 || self.filter_window > 101 {
+            return Err(FieldError::new("/filter_window", "must be in 1..=101"));
+        }
+        if !(0.0..1.0).contains(&self.exclude_below_fraction) {
+            return Err(FieldError::new(
+                "/exclude_below_fraction",
+                "must be in [0, 1)",
+            ));
+        }
+        if self.parallel == 0 || self.parallel > 64 {
+            return Err(FieldError::new("/parallel", "must be in 1..=64"));
+        }
+        let u = &self.uncertainty;
+        if u.draws > 10_000 {
+            return Err(FieldError::new(
+                "/uncertainty/draws",
+                "must be at most 10000",
+            ));
+        }
+        if u.drive_draws > 64 {
+            return Err(FieldError::new(
+                "/uncertainty/drive_draws",
+                "must be at most 64",
+            ));
+        }
+        if !(u.confidence > 0.0 && u.confidence < 1.0) {
+            return Err(FieldError::new(
+                "/uncertainty/confidence",
+                "must be in (0, 1)",
+            ));
+        }
+        self.unload.validate().map_err(|e| e.within("/unload"))?;
+        self.dynamics.validate().map_err(|e| e.within("/dynamics"))
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    #[error(transparent)]
+    Lean(#[from] LeanError),
+    #[error(transparent)]
+    Search(#[from] SearchError),
+    #[error("experiment: {0}")]
+    Trace(#[from] TraceProcessingError),
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// The experiment as the calibration sees it (Fig. 7/8 "Exp" curves).
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentSummary {
+    pub frames: usize,
+    pub filter_window: usize,
+    pub gaps_filled: usize,
+    pub l0_mm: f64,
+    /// Angle grid actually used (degrees) and dL_exp on it (percent).
+    pub grid_deg: Vec<f64>,
+    pub dl_exp_pct: Vec<f64>,
+    /// Postures of the static stage: initial and end angle (degrees).
+    pub static_angles_deg: [f64; 2],
+    pub dl_exp_static_pct: f64,
+    /// Time span of the lean phase driven in the dynamic stage, s.
+    pub lean_phase_s: [f64; 2],
+    /// Frame times of the lean phase, s, and both nipples' measured body-frame displacement
+    /// (left x, y, z, right x, y, z; mm) at them.
+    pub lean_times_s: Vec<f64>,
+    pub nipple_body_mm: Vec<[f64; 6]>,
+}
+
+/// One static evaluation (a row behind Table 2).
+#[derive(Debug, Clone, Serialize)]
+pub struct StaticEvaluation {
+    pub alpha: f64,
+    /// Eq. 6 (signed); the search minimises its magnitude.
+    pub objective: f64,
+    pub dl_fem_pct: f64,
+    pub l0_mm: f64,
+    pub le_mm: f64,
+    pub unload: UnloadReport,
+    pub wall_s: f64,
+}
+
+/// One dynamic evaluation (a column of Table 3, a curve of Fig. 7/8).
+#[derive(Debug, Clone, Serialize)]
+pub struct DynamicEvaluation {
+    pub alpha: f64,
+    pub rmse: RelativeRmse,
+    /// RMS over the frames of the lean of both nipples' 3D body-frame displacement error, mm.
+    pub trajectory_rms_mm: f64,
+    /// Body-frame displacement of both nipples per frame of the lean, mm.
+    #[serde(skip)]
+    pub body_mm: Vec<[f64; 6]>,
+    /// The unloaded subject at this alpha (reused by the drive-noise simulations).
+    #[serde(skip)]
+    pub prepared: Option<Prepared>,
+    /// dL_fem on the angle grid, percent.
+    pub dl_fem_pct: Vec<f64>,
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub unload: UnloadReport,
+    pub wall_s: f64,
+}
+
+/// Mooney–Rivlin (or neo-Hookean) coefficients of a calibrated region, kPa.
+#[derive(Debug, Clone, Serialize)]
+pub struct CalibratedMaterial {
+    pub region: String,
+    pub c10_kpa: f64,
+    pub c01_kpa: f64,
+    pub c11_kpa: f64,
+    pub c20_kpa: f64,
+    pub c02_kpa: f64,
+    pub bulk_modulus_kpa: f64,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct CalibrationTimings {
+    pub static_stage_s: f64,
+    pub dynamic_stage_s: f64,
+    /// The extra simulations of the drive-noise estimate.
+    pub drive_noise_s: f64,
+    pub total_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CalibrationReport {
+    pub experiment: ExperimentSummary,
+    pub method: SearchMethod,
+    /// Table 2: the static search step by step.
+    pub gssm_steps: Vec<GssStep>,
+    pub static_evaluations: Vec<StaticEvaluation>,
+    pub static_interval: [f64; 2],
+    pub static_best_alpha: f64,
+    pub refinement_interval: Option<[f64; 2]>,
+    /// Table 3: RMSE per alpha of the dynamic refinement.
+    pub refinement: Vec<DynamicEvaluation>,
+    pub best_alpha: f64,
+    /// The stage that chose `best_alpha`.
+    pub best_from: &'static str,
+    pub best_materials: Vec<CalibratedMaterial>,
+    /// The objective that chose `best_alpha`.
+    pub objective: Objective,
+    /// Marker noise estimated from the trace.
+    pub noise: NoiseEstimate,
+    /// The uncertainty of alpha under the chosen objective (none without a refinement of at
+    /// least three points).
+    pub uncertainty: Option<Uncertainty>,
+    /// False when the interval is wider than the refinement step or reaches the ends of the
+    /// refined range.
+    pub identifiable: Option<bool>,
+    /// The uncertainty under every objective, from the same simulations.
+    pub uncertainty_by_objective: Vec<Uncertainty>,
+    /// Change of the simulated curves at `best_alpha` under re-noised drives (one per drive
+    /// draw), for re-assessing other trials with [`alpha_uncertainty`].
+    #[serde(skip)]
+    pub drive_effects: Vec<Curves>,
+    /// RMS of each drive effect on dL (percent) and on the trajectories (mm).
+    pub drive_effect_rms: Vec<[f64; 2]>,
+    pub timings: CalibrationTimings,
+    pub warnings: Vec<String>,
+}
+
+/// The experiment's curves prepared once for every evaluation.
+struct Experiment<'a> {
+    lean: &'a ProcessedLean,
+    grid: Vec<f64>,
+    dl_grid: Vec<f64>,
+    /// Frames of the lean phase (first frame to the first maximum of the angle).
+    phase_end: usize,
+    static_angles: [f64; 2],
+    dl_static: f64,
+    exclude_below: f64,
+    /// The measured curves the fixed-step stage compares against.
+    measured: Curves,
+}
+
+/// The curves of a processed trial on `grid` over frames `0..=phase_end`.
+fn measured_curves(
+    lean: &ProcessedLean,
+    grid: &[f64],
+    phase_end: usize,
+) -> Result<Curves, TraceProcessingError> {
+    let dl_grid = resample_on_angle(&lean.theta_deg, &lean.dl_pct, grid)?;
+    let mut body =
+        measured_nipple_displacements(&lean.tracks, lean.filter_window, lean.standing_frames);
+    body.truncate(phase_end + 1);
+    Ok(Curves { dl_grid, body })
+}
+
+fn experiment<'a>(
+    lean: &'a ProcessedLean,
+    settings: &CalibrationSettings,
+    warnings: &mut Vec<String>,
+) -> Result<Experiment<'a>, CalibrationError> {
+    settings.angle_grid.validate()?;
+    let th = &lean.theta_deg;
+    let phase_end = th
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::MIN),
+            |(bi, bv), (i, &v)| {
+                if v > bv {
+                    (i, v)
+                } else {
+                    (bi, bv)
+                }
+            },
+        )
+        .0;
+    if phase_end < 2 {
+        return Err(CalibrationError::Invalid(
+            "the trace has no forward lean: the lean angle never increases".into(),
+        ));
+    }
+    // Range of the monotone lean phase.
+    let lo = th[..=phase_end]
+        .iter()
+        .copied()
+        .fold(f64::MAX, f64::min)
+        .max(th[0]);
+    let hi = th[phase_end];
+    let g = &settings.angle_grid;
+    let from = g.from_deg.max(lo);
+    let to = g.to_deg.min(hi);
+    if to <= from {
+        return Err(CalibrationError::Invalid(format!(
+            "the angle grid [{}, {}] deg does not overlap the lean of the trace [{lo:.2}, {hi:.2}] deg",
+            g.from_deg, g.to_deg
+        )));
+    }
+    let start = g.from_deg + ((from - g.from_deg) / g.step_deg - 1e-9).ceil() * g.step_deg;
+    let grid = AngleGrid {
+        from_deg: start,
+        to_deg: to,
+        step_deg: g.step_deg,
+    }
+    .points();
+    if start > g.from_deg + 1e-9 || to < g.to_deg - 1e-9 {
+        warnings.push(format!(
+            "angle grid clipped to the lean the trace covers: {:.2}–{:.2} deg ({} points)",
+            grid[0],
+            grid[grid.len() - 1],
+            grid.len()
+        ));
+    }
+    let measured = measured_curves(lean, &grid, phase_end)?;
+    let dl_grid = measured.dl_grid.clone();
+    let max_abs = dl_grid.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let end = grid[grid.len() - 1];
+    // the upright posture: the mean angle over the standing frames that define L0
+    let standing = lean.standing_frames.clamp(1, th.len());
+    let upright = th[..standing].iter().sum::<f64>() / standing as f64;
+    Ok(Experiment {
+        lean,
+        dl_static: dl_grid[dl_grid.len() - 1],
+        static_angles: [upright, end],
+        grid,
+        dl_grid,
+        phase_end,
+        exclude_below: settings.exclude_below_fraction * max_abs,
+        measured,
+    })
+}
+
+/// Maps the progress of one evaluation into the progress of the whole calibration.
+struct Share<'a> {
+    inner: &'a dyn Observer,
+    done: Mutex<f64>,
+    total: f64,
+}
+
+impl Observer for Share<'_> {
+    fn progress(&self, p: &Progress) {
+        let done = self.done.lock().map(|d| *d).unwrap_or(0.0);
+        let mut q = p.clone();
+        q.fraction = ((done + p.fraction.clamp(0.0, 1.0)) / self.total).min(1.0);
+        self.inner.progress(&q);
+    }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled()
+    }
+}
+
+impl Share<'_> {
+    fn finish_one(&self) {
+        if let Ok(mut d) = self.done.lock() {
+            *d += 1.0;
+        }
+    }
+}
+
+/// Runs `f` on every point, at most `parallel` at a time, keeping the order.
+fn evaluate_all<T: Send>(
+    points: &[f64],
+    parallel: usize,
+    f: &(dyn Fn(f64) -> Result<T, CalibrationError> + Sync),
+) -> Result<Vec<T>, CalibrationError> {
+    let mut out = Vec::with_capacity(points.len());
+    for chunk in points.chunks(parallel.max(1)) {
+        if chunk.len() == 1 {
+            out.push(f(chunk[0])?);
+            continue;
+        }
+        let results: Vec<Result<T, CalibrationError>> = std::thread::scope(|s| {
+            let handles: Vec<_> = chunk.iter().map(|&a| s.spawn(move || f(a))).collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(CalibrationError::Invalid("an evaluation panicked".into()))
+                    })
+                })
+                .collect()
+        });
+        for r in results {
+            out.push(r?);
+        }
+    }
+    Ok(out)
+}
+
+/// The static objective at `alpha` (Eq. 6).
+fn evaluate_static(
+    subject: &Subject,
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    alpha: f64,
+    observer: &dyn Observer,
+) -> Result<(StaticEvaluation, Prepared), CalibrationError> {
+    let t0 = Instant::now();
+    let prepared = subject.prepare(alpha, &settings.unload, solver, observer)?;
+    let (x0, n0) = subject.posture(
+        &prepared,
+        exp.static_angles[0],
+        solver,
+        Some(&prepared.scan_state),
+        observer,
+    )?;
+    let (_, ne) = subject.posture(&prepared, exp.static_angles[1], solver, Some(&x0), observer)?;
+    let dl_fem = nipple_distance_change_pct(ne.distance_mm, n0.distance_mm);
+    let objective = (exp.dl_static - dl_fem) / exp.dl_static;
+    tracing::info!(alpha, objective, dl_fem, "static evaluation");
+    Ok((
+        StaticEvaluation {
+            alpha,
+            objective,
+            dl_fem_pct: dl_fem,
+            l0_mm: n0.distance_mm,
+            le_mm: ne.distance_mm,
+            unload: prepared.unload.clone(),
+            wall_s: t0.elapsed().as_secs_f64(),
+        },
+        prepared,
+    ))
+}
+
+/// The dynamic lean of `prepared` driven by `theta` (degrees at `times`) and the curves the
+/// objectives compare: dL on the grid (resampled on `grid_theta`, the measured angle) and the
+/// body-frame trajectories.
+#[allow(clippy::too_many_arguments)]
+fn simulate_curves(
+    subject: &Subject,
+    prepared: &Prepared,
+    exp: &Experiment,
+    times: &[f64],
+    theta: &[f64],
+    grid_theta: &[f64],
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    observer: &dyn Observer,
+) -> Result<(Curves, super::lean::LeanHistory), CalibrationError> {
+    let history =
+        subject.dynamic_lean(prepared, times, theta, &settings.dynamics, solver, observer)?;
+    let l0 = history.nipples[0].distance_mm;
+    let dl: Vec<f64> = times
+        .iter()
+        .map(|&t| nipple_distance_change_pct(history.at(t).distance_mm, l0))
+        .collect();
+    let dl_grid = resample_on_angle(grid_theta, &dl, &exp.grid)?;
+    let body = simulated_nipple_displacements(subject, &history, times);
+    Ok((Curves { dl_grid, body }, history))
+}
+
+/// Adds noise of `sigma` (mm) to every coordinate of the given tracks.
+fn perturb(tracks: &mut [&mut Vec<[f64; 3]>], sigma: f64, g: &mut super::twin::Gaussian) {
+    for track in tracks.iter_mut() {
+        for p in track.iter_mut() {
+            for v in p.iter_mut() {
+                *v += sigma * g.sample();
+            }
+        }
+    }
+}
+
+/// The effect of drive noise on the simulated curves: the lean at `alpha` re-driven by angles
+/// from torso markers with fresh noise of the trace's own size, minus the curves of the
+/// measured drive (`reference`).
+#[allow(clippy::too_many_arguments)]
+fn drive_effects(
+    subject: &Subject,
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    prepared: &Prepared,
+    reference: &Curves,
+    sigma: f64,
+    share: &Share,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Curves>, CalibrationError> {
+    let count = settings.uncertainty.drive_draws;
+    if count == 0 || sigma <= 0.0 {
+        return Ok(Vec::new());
+    }
+    let lean = exp.lean;
+    let n = exp.phase_end + 1;
+    let seeds: Vec<f64> = (0..count).map(|j| j as f64).collect();
+    let one = |j: f64| -> Result<Curves, CalibrationError> {
+        let seed = settings.uncertainty.seed ^ (0x9e37_79b9 + j as u64);
+        let mut g = super::twin::Gaussian::new(seed);
+        let mut t = lean.tracks.clone();
+        perturb(&mut [&mut t.lpsis, &mut t.rpsis, &mut t.t7], sigma, &mut g);
+        let p = process_lean(&lean.times, &t.to_markers(), lean.filter_window)?;
+        let (c, _) = simulate_curves(
+            subject,
+            prepared,
+            exp,
+            &lean.times[..n],
+            &p.theta_deg[..n],
+            &lean.theta_deg[..n],
+            settings,
+            solver,
+            share,
+        )?;
+        Ok(c.minus(reference))
+    };
+    // a draw that fails (a solver failure on a re-noised drive) is left out, not fatal
+    let mut out = Vec::new();
+    for j in seeds {
+        let r = one(j);
+        share.finish_one();
+        match r {
+            Ok(c) => out.push(c),
+            Err(e) => warnings.push(format!("drive-noise simulation {j} left out: {e}")),
+        }
+    }
+    Ok(out)
+}
+
+/// The dynamic RMSE at `alpha` (Eq. 19).
+fn evaluate_dynamic(
+    subject: &Subject,
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    alpha: f64,
+    observer: &dyn Observer,
+) -> Result<DynamicEvaluation, CalibrationError> {
+    let t0 = Instant::now();
+    let prepared = subject.prepare(alpha, &settings.unload, solver, observer)?;
+    let n = exp.phase_end + 1;
+    let times = &exp.lean.times[..n];
+    let theta = &exp.lean.theta_deg[..n];
+    let (fem, history) = simulate_curves(
+        subject, &prepared, exp, times, theta, theta, settings, solver, observer,
+    )?;
+    let dl_grid = fem.dl_grid.clone();
+    let rmse = relative_rmse(&exp.dl_grid, &dl_grid, exp.exclude_below)?;
+    let trajectory_rms_mm = objective_value(Objective::Trajectories, &exp.measured, &fem, 0.0);
+    tracing::info!(
+        alpha,
+        eq19 = rmse.eq19_pct,
+        rms = rmse.root_mean_square_pct,
+        "dynamic evaluation"
+    );
+    Ok(DynamicEvaluation {
+        alpha,
+        rmse,
+        trajectory_rms_mm,
+        body_mm: fem.body,
+        dl_fem_pct: dl_grid,
+        steps: history.steps,
+        newton_iterations: history.newton_iterations,
+        unload: prepared.unload.clone(),
+        wall_s: t0.elapsed().as_secs_f64(),
+        prepared: Some(prepared),
+    })
+}
+
+fn materials_at(subject: &Subject, alpha: f64) -> Vec<CalibratedMaterial> {
+    let m = subject.model_at(alpha);
+    subject
+        .scaled_regions
+        .iter()
+        .filter_map(|&r| {
+            let mat = m.materials.get(r)?;
+            let (c10, c01, c11, c20, c02) = match mat.law {
+                Law::NeoHookean(n) => (n.c10, 0.0, 0.0, 0.0, 0.0),
+                Law::MooneyRivlin(mr) => (mr.c10, mr.c01, mr.c11, mr.c20, mr.c02),
+            };
+            Some(CalibratedMaterial {
+                region: m.mesh.regions.get(r).cloned().unwrap_or_default(),
+                c10_kpa: c10,
+                c01_kpa: c01,
+                c11_kpa: c11,
+                c20_kpa: c20,
+                c02_kpa: c02,
+                bulk_modulus_kpa: mat.bulk_modulus,
+            })
+        })
+        .collect()
+}
+
+/// Expected number of golden-section evaluations: two plus one per step.
+fn golden_evaluations(width: f64, eps: f64, ratio: f64) -> usize {
+    let steps = ((eps / width).ln() / ratio.ln()).ceil().max(0.0) as usize;
+    steps + 1
+}
+
+/// The uncertainty of alpha under every objective, from the fixed-step evaluations
+/// `refinement` (at least three) against the trial `lean`: the marker noise of the trial and,
+/// per objective, a bootstrap interval ([`super::uncertainty::assess`]). `calibrate` calls it
+/// on its own evaluations; called with the evaluations of another trial of the same motion,
+/// it re-assesses a new noise realisation without new simulations.
+pub fn alpha_uncertainty(
+    lean: &ProcessedLean,
+    settings: &CalibrationSettings,
+    refinement: &[DynamicEvaluation],
+    drive: &[Curves],
+) -> Result<(NoiseEstimate, Vec<Uncertainty>), CalibrationError> {
+    let exp = experiment(lean, settings, &mut Vec::new())?;
+    let named = lean.tracks.named();
+    let noise = estimate_noise(&named, lean.standing_frames);
+    let alphas: Vec<f64> = refinement.iter().map(|e| e.alpha).collect();
+    let curves: Vec<Curves> = refinement
+        .iter()
+        .map(|e| Curves {
+            dl_grid: e.dl_fem_pct.clone(),
+            body: e.body_mm.clone(),
+        })
+        .collect();
+    let mut uncertainty_by_objective = Vec::new();
+    if refinement.len() >= 3 && settings.uncertainty.draws > 0 {
+        let forward = Forward {
+            alphas: &alphas,
+            curves: &curves,
+        };
+        let sigma = noise.sigma_mm;
+        for objective in Objective::ALL {
+            let mut b = 0usize;
+            let mut draw = |g: &mut super::twin::Gaussian| -> Option<Curves> {
+                let mut t = lean.tracks.clone();
+                perturb(
+                    &mut [
+                        &mut t.lpsis,
+                        &mut t.rpsis,
+                        &mut t.t7,
+                        &mut t.nipple_left,
+                        &mut t.nipple_right,
+                    ],
+                    sigma,
+                    g,
+                );
+                let perturbed =
+                    process_lean(&lean.times, &t.to_markers(), lean.filter_window).ok()?;
+                let c = measured_curves(&perturbed, &exp.grid, exp.phase_end).ok()?;
+                if c.body.len() != exp.measured.body.len() {
+                    return None;
+                }
+                let mut noise = c.minus(&exp.measured);
+                // The drive's noise moves the simulated curves by `d`: as if the data moved
+                // by -d against the unperturbed simulations.
+                if !drive.is_empty() {
+                    noise = noise.minus(&drive[b % drive.len()]);
+                    b += 1;
+                }
+                Some(noise)
+            };
+            if let Some(u) = assess(
+                objective,
+                &forward,
+                &exp.measured,
+                settings.exclude_below_fraction,
+                settings.refinement_step,
+                &settings.uncertainty,
+                &mut draw,
+            ) {
+                uncertainty_by_objective.push(u);
+            }
+        }
+    }
+    Ok((noise, uncertainty_by_objective))
+}
+
+/// Calibrates `subject` on the processed lean trace.
+pub fn calibrate(
+    subject: &Subject,
+    lean: &ProcessedLean,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    observer: &dyn Observer,
+) -> Result<CalibrationReport, CalibrationError> {
+    let start = Instant::now();
+    let mut warnings = Vec::new();
+    let exp = experiment(lean, settings, &mut warnings)?;
+    let skip_static = settings.refinement_interval.is_some() && !settings.static_only;
+    if !skip_static && exp.dl_static.abs() < 1e-9 {
+        return Err(CalibrationError::Invalid(
+            "the nipple distance does not change between the initial and end postures of the trace; Eq. 6 is undefined".into(),
+        ));
+    }
+    let [a, b] = settings.interval;
+    let n_static = if skip_static {
+        0
+    } else {
+        golden_evaluations(b - a, settings.epsilon, settings.ratio)
+    };
+    let n_dynamic = if settings.static_only {
+        0
+    } else if let Some([ra, rb]) = settings.refinement_interval {
+        ((rb - ra) / settings.refinement_step).round() as usize + 1
+    } else {
+        ((b - a).min(4.0 * settings.epsilon) / settings.refinement_step) as usize + 1
+    };
+    let share = Share {
+        inner: observer,
+        done: Mutex::new(0.0),
+        total: (n_static + n_dynamic + settings.uncertainty.drive_draws).max(1) as f64,
+    };
+    // Static stage.
+    let static_evals: Mutex<Vec<StaticEvaluation>> = Mutex::new(Vec::new());
+    let eval_static = |alpha: f64| -> Result<f64, CalibrationError> {
+        let (e, _) = evaluate_static(subject, &exp, settings, solver, alpha, &share)?;
+        share.finish_one();
+        let v = e.objective.abs();
+        if let Ok(mut s) = static_evals.lock() {
+            s.push(e);
+        }
+        Ok(v)
+    };
+    let (gssm_steps, static_interval, static_best) = match settings.method {
+        _ if skip_static => {
+            let [ra, rb] = settings.refinement_interval.unwrap_or([a, b]);
+            (Vec::new(), [ra, rb], 0.5 * (ra + rb))
+        }
+        SearchMethod::GoldenSection => {
+            let mut gs = GoldenSection::with_ratio(a, b, settings.epsilon, settings.ratio)?;
+            while !gs.is_done() {
+                let pending = gs.pending();
+                if pending.is_empty() {
+                    break;
+                }
+                let values = evaluate_all(&pending, settings.parallel, &eval_static)?;
+                for (p, v) in pending.iter().zip(values) {
+                    gs.tell(*p, v)?;
+                }
+            }
+            let (lo, hi) = gs.interval();
+            let best = gs.best().map_or(0.5 * (lo + hi), |e: Evaluation| e.alpha);
+            (gs.steps().to_vec(), [lo, hi], best)
+        }
+        SearchMethod::Brent => {
+            let mut br = Brent::new(a, b, settings.epsilon)?;
+            while !br.is_done() {
+                let pending = br.pending();
+                if pending.is_empty() {
+                    break;
+                }
+                let values = evaluate_all(&pending, 1, &eval_static)?;
+                for (p, v) in pending.iter().zip(values) {
+                    br.tell(*p, v)?;
+                }
+            }
+            let (lo, hi) = br.interval();
+            let best = br.best().map_or(0.5 * (lo + hi), |e| e.alpha);
+            (Vec::new(), [lo, hi], best)
+        }
+    };
+    let static_stage_s = start.elapsed().as_secs_f64();
+    let static_evaluations = static_evals.into_inner().unwrap_or_default();
+
+    // Dynamic stage.
+    let mut refinement = Vec::new();
+    let mut refinement_interval = None;
+    let t_dyn = Instant::now();
+    if !settings.static_only {
+        let [ra, rb] = settings.refinement_interval.unwrap_or_else(|| {
+            let (p, q) = outward_bracket(
+                static_interval[0],
+                static_interval[1],
+                settings.refinement_step,
+            );
+            [p.max(a), q.min(b)]
+        });
+        refinement_interval = Some([ra, rb]);
+        let points = fixed_step_points(ra, rb, settings.refinement_step)?;
+        let eval_dynamic = |alpha: f64| -> Result<DynamicEvaluation, CalibrationError> {
+            let r = evaluate_dynamic(subject, &exp, settings, solver, alpha, &share);
+            share.finish_one();
+            r
+        };
+        refinement = evaluate_all(&points, settings.parallel, &eval_dynamic)?;
+    }
+    let dynamic_stage_s = t_dyn.elapsed().as_secs_f64();
+    let score = |e: &DynamicEvaluation| match settings.objective {
+        Objective::NippleDistance => e.rmse.eq19_pct,
+        Objective::Trajectories => e.trajectory_rms_mm,
+    };
+    let (best_alpha, best_from) = match refinement
+        .iter()
+        .min_by(|p, q| score(p).total_cmp(&score(q)))
+    {
+        Some(e) => (e.alpha, "dynamic refinement"),
+        None => (static_best, "static search"),
+    };
+    if let Some(first) = refinement.first() {
+        let last = &refinement[refinement.len() - 1];
+        if (best_alpha - first.alpha).abs() < 1e-12 || (best_alpha - last.alpha).abs() < 1e-12 {
+            warnings.push(format!(
+                "the best alpha {best_alpha} lies on the edge of the refinement interval; the optimum may be outside it"
+            ));
+        }
+    }
+    // Drive noise: re-simulate the best alpha with re-noised torso markers.
+    let sigma = estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm;
+    let t_drive = Instant::now();
+    let drive = match refinement.iter().find(|e| e.alpha == best_alpha) {
+        Some(best) if refinement.len() >= 3 && settings.uncertainty.draws > 0 => {
+            let reference = Curves {
+                dl_grid: best.dl_fem_pct.clone(),
+                body: best.body_mm.clone(),
+            };
+            match &best.prepared {
+                Some(prepared) => drive_effects(
+                    subject,
+                    &exp,
+                    settings,
+                    solver,
+                    prepared,
+                    &reference,
+                    sigma,
+                    &share,
+                    &mut warnings,
+                )?,
+                None => Vec::new(),
+            }
+        }
+        _ => Vec::new(),
+    };
+    // the unloaded subjects are not needed any more
+    for e in refinement.iter_mut() {
+        e.prepared = None;
+    }
+    let drive_noise_s = t_drive.elapsed().as_secs_f64();
+    let (noise, uncertainty_by_objective) = alpha_uncertainty(lean, settings, &refinement, &drive)?;
+    let uncertainty = uncertainty_by_objective
+        .iter()
+        .find(|u| u.objective == settings.objective)
+        .cloned();
+    if let Some(u) = &uncertainty {
+        if let Some(r) = &u.reason {
+            warnings.push(format!(
+                "alpha is not identifiable from the {} objective: {r}",
+                u.objective.name()
+            ));
+        }
+    }
+    Ok(CalibrationReport {
+        experiment: ExperimentSummary {
+            frames: lean.times.len(),
+            filter_window: settings.filter_window,
+            gaps_filled: lean.gaps_filled,
+            l0_mm: lean.l0_mm,
+            grid_deg: exp.grid.clone(),
+            dl_exp_pct: exp.dl_grid.clone(),
+            static_angles_deg: exp.static_angles,
+            dl_exp_static_pct: exp.dl_static,
+            lean_phase_s: [lean.times[0], lean.times[exp.phase_end]],
+            lean_times_s: lean.times[..=exp.phase_end].to_vec(),
+            nipple_body_mm: exp.measured.body.clone(),
+        },
+        method: settings.method,
+        gssm_steps,
+        static_evaluations,
+        static_interval,
+        static_best_alpha: static_best,
+        refinement_interval,
+        refinement,
+        best_alpha,
+        best_from,
+        best_materials: materials_at(subject, best_alpha),
+        objective: settings.objective,
+        noise,
+        identifiable: uncertainty.as_ref().map(|u| u.identifiable),
+        uncertainty,
+        uncertainty_by_objective,
+        drive_effect_rms: drive
+            .iter()
+            .map(|d| {
+                let flat: Vec<f64> = d.body.iter().flatten().copied().collect();
+                [
+                    super::uncertainty::rms(&d.dl_grid),
+                    super::uncertainty::rms(&flat),
+                ]
+            })
+            .collect(),
+        drive_effects: drive,
+        timings: CalibrationTimings {
+            static_stage_s,
+            dynamic_stage_s,
+            drive_noise_s,
+            total_s: start.elapsed().as_secs_f64(),
+        },
+        warnings,
+    })
+}

@@ -1,0 +1,27 @@
+//! The workflows of the papers, built only on `fe/`: plain structs in, plain structs out.
+
+// Numeric kernels index vectors, matrices and node lists by the same loop variables as the
+// formulas they transcribe (`for a in 0..4`); iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
+
+pub mod body_frame;
+pub mod budget;
+pub mod calibrate;
+pub mod compression;
+pub mod field_error;
+pub mod landmarks;
+pub mod lean;
+pub mod lesion;
+pub mod lesion_compression;
+pub mod lesion_surface;
+pub mod search;
+pub mod static_posture;
+pub mod target_surface;
+pub mod trace_processing;
+pub mod twin;
+pub mod uncertainty;
+pub mod unloaded;
+pub mod walking;
+
+pub use field_error::FieldError;
+pub use static_posture::{run_static, PostureSettings, StaticOutcome, StaticReport};

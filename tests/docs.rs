@@ -1,0 +1,30 @@
+//! The README's tables are the code's own: the solver section is the solver's table of knobs
+//! (`mammasim_fe::solver::KNOBS`), so a default changed in one place shows in the other.
+
+const README: &str = include_str!("../README.md");
+const BEGIN: &str = "<!-- solver knobs: generated from mammasim_fe::solver::KNOBS -->";
+const END: &str = "<!-- end of solver knobs -->";
+
+#[test]
+fn the_readme_solver_table_is_the_solvers_own() {
+    let table = mammasim::fe::solver::knob_table_markdown();
+    let (Some(a), Some(b)) = (README.find(BEGIN), README.find(END)) else {
+        panic!("README.md has no solver table between {BEGIN} and {END}; it should be:\n{table}");
+    };
+    let written = README[a + BEGIN.len()..b].trim();
+    assert_eq!(
+        written,
+        table.trim(),
+        "README.md's solver table differs from the solver's; replace it with:\n{table}"
+    );
+    // every knob is settable by a spec: `steps` at the top, the rest under `solver`
+    let spec = mammasim::jobs::static_spec::SolverSpec::default();
+    let fields = serde_json::to_value(&spec).expect("serializable");
+    for k in mammasim::fe::solver::KNOBS {
+        assert!(
+            k.name == "steps" || fields.get(k.name).is_some(),
+            "the spec's solver section has no '{}'",
+            k.name
+        );
+    }
+}

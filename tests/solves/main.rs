@@ -1,0 +1,22 @@
+//! Every test that solves something sizeable, in one binary: cargo runs test binaries one
+//! after another, libtest runs the tests of one binary side by side, so the long solves
+//! (calibrations, the lesion table, the NiftySim case, the examples) share the machine's cores
+//! instead of queueing.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod calibration;
+mod contact;
+mod cooks_membrane;
+mod dynamics;
+mod embedded;
+mod examples;
+mod global_tangent;
+mod gravity_breast;
+mod lesion_compression;
+mod niftysim_case;
+mod patch_test;
+mod phantom;
+mod solver_failures;
+mod thick_sphere;
