@@ -12,6 +12,10 @@ use rayon::prelude::*;
 
 const CHUNK: usize = 1024;
 
+/// Unknowns of one coupling group of [`Assembler::with_couplings`] (four nodes; a shorter
+/// group repeats one of its unknowns).
+pub const COUPLING: usize = 12;
+
 /// Sparsity pattern plus, for every element, the value index of each local `(i, j)` pair.
 #[derive(Debug, Clone)]
 pub struct Assembler {
@@ -83,16 +87,31 @@ impl Assembler {
         element_dofs: &[[usize; N]],
         embedded_dofs: &[[usize; M]],
     ) -> Self {
+        Self::with_couplings(dofs, element_dofs, embedded_dofs, &[])
+    }
+
+    /// [`Assembler::with_embedded`] with further groups of coupled unknowns (membrane
+    /// triangles, candidate contact pairs) that enter the pattern only: their blocks are
+    /// added with [`Assembler::add_block`].
+    pub fn with_couplings<const N: usize, const M: usize>(
+        dofs: &DofMap,
+        element_dofs: &[[usize; N]],
+        embedded_dofs: &[[usize; M]],
+        couplings: &[[usize; COUPLING]],
+    ) -> Self {
         let n = dofs.n_eq;
         let n_main = element_dofs.len();
+        let n_emb = embedded_dofs.len();
         let list = |e: usize| -> &[usize] {
             if e < n_main {
                 &element_dofs[e]
-            } else {
+            } else if e < n_main + n_emb {
                 &embedded_dofs[e - n_main]
+            } else {
+                &couplings[e - n_main - n_emb]
             }
         };
-        let n_all = n_main + embedded_dofs.len();
+        let n_all = n_main + n_emb + couplings.len();
         // equation -> elements touching it (CSR)
         let mut count = vec![0usize; n + 1];
         for e in 0..n_all {
@@ -253,6 +272,32 @@ impl Assembler {
                     values[lo + pos] += block[(i, j)];
                 }
             }
+        }
+    }
+}
+
+/// Where small dense contributions go: the residual over all unknowns and, when a tangent is
+/// wanted, its values (by search in the pattern, see [`Assembler::add_block`]).
+pub struct BlockSink<'a> {
+    pub assembler: &'a Assembler,
+    pub dofs: &'a DofMap,
+    pub residual: &'a mut [f64],
+    pub values: Option<&'a mut [f64]>,
+}
+
+impl BlockSink<'_> {
+    /// Adds residual `r` and tangent `k` over global unknowns `g`.
+    pub fn add<const M: usize>(
+        &mut self,
+        g: &[usize; M],
+        r: &nalgebra::SVector<f64, M>,
+        k: &nalgebra::SMatrix<f64, M, M>,
+    ) {
+        for i in 0..M {
+            self.residual[g[i]] += r[i];
+        }
+        if let Some(v) = self.values.as_deref_mut() {
+            self.assembler.add_block(self.dofs, g, k, v);
         }
     }
 }

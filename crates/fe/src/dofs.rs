@@ -1,5 +1,6 @@
 //! Numbering of the unknowns. Global unknown `3 n + k` is displacement component `k` of
-//! displacement node `n` (the mesh vertices, then for quadratic elements the edge nodes);
+//! displacement node `n` (the mesh vertices, then for quadratic elements the edge nodes, then
+//! the nodes of the membrane parts that are not tied to a mesh vertex);
 //! for the mixed elements the pressures follow, one per (vertex, region) pair, so that the
 //! pressure may jump across material interfaces. Constrained unknowns get no equation. An
 //! edge node is constrained in a component when both its vertices are, and follows their
@@ -15,8 +16,12 @@ pub const NONE: u32 = u32::MAX;
 pub struct DofMap {
     /// Mesh vertices.
     pub n_nodes: usize,
-    /// Displacement nodes: vertices plus edge nodes of quadratic elements.
+    /// Displacement nodes: vertices plus edge nodes of quadratic elements plus the parts'
+    /// own nodes.
     pub n_disp_nodes: usize,
+    /// Per membrane part, the displacement node of each of its nodes (its own, or the mesh
+    /// vertex it is tied to).
+    pub part_nodes: Vec<Vec<usize>>,
     /// The quadratic topology, for the 10-node element.
     pub quadratic: Option<QuadraticTets>,
     /// Unknowns in all (displacements, then pressures).
@@ -41,7 +46,24 @@ impl DofMap {
             Formulation::Mini | Formulation::Tet10 => pressure_numbering(mesh),
         };
         let quadratic = (model.formulation == Formulation::Tet10).then(|| QuadraticTets::new(mesh));
-        let n_disp_nodes = quadratic.as_ref().map_or(n_nodes, |q| q.n_nodes());
+        let mut n_disp_nodes = quadratic.as_ref().map_or(n_nodes, |q| q.n_nodes());
+        let part_nodes: Vec<Vec<usize>> = model
+            .membranes
+            .iter()
+            .map(|part| {
+                let mut map = vec![usize::MAX; part.nodes.len()];
+                for &(i, v) in &part.tied {
+                    if let Some(m) = map.get_mut(i) {
+                        *m = v;
+                    }
+                }
+                for m in map.iter_mut().filter(|m| **m == usize::MAX) {
+                    *m = n_disp_nodes;
+                    n_disp_nodes += 1;
+                }
+                map
+            })
+            .collect();
         let n_dofs = 3 * n_disp_nodes + pressure_node.len();
         let mut constrained = vec![false; n_dofs];
         for c in &model.constraints {
@@ -50,6 +72,15 @@ impl DofMap {
                     if c.components[k] {
                         constrained[3 * n + k] = true;
                     }
+                }
+            }
+        }
+        for (part, map) in model.membranes.iter().zip(&part_nodes) {
+            for &i in &part.fixed {
+                if let Some(&n) = map.get(i) {
+                    constrained[3 * n..3 * n + 3]
+                        .iter_mut()
+                        .for_each(|c| *c = true);
                 }
             }
         }
@@ -75,6 +106,7 @@ impl DofMap {
         Self {
             n_nodes,
             n_disp_nodes,
+            part_nodes,
             quadratic,
             n_dofs,
             tet_pressure,

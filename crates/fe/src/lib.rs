@@ -11,6 +11,7 @@ pub mod dofs;
 pub mod dynamics;
 pub mod element;
 pub mod embedding;
+pub mod fabric;
 pub mod krylov;
 pub mod linear;
 pub mod load_curve;

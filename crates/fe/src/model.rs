@@ -2,6 +2,7 @@
 //! region, the element formulation, constraints and loads.
 
 pub use super::contact::RigidPlate;
+pub use super::element::membrane::Fabric;
 use super::load_curve::LoadCurve;
 use super::material::Material;
 use super::mesh::Mesh;
@@ -79,6 +80,62 @@ pub struct Model {
     /// Axes along which the mass centre stays in place (a translation only inertia holds;
     /// see [`super::mass_centre`]). A constraint pins one node along them during the solve.
     pub mass_centre_held: [bool; 3],
+    /// Fabric parts with their own nodes (a bra's cups, band and straps; a skin membrane),
+    /// numbered after the mesh's displacement nodes ([`super::dofs::DofMap::part_node`]).
+    pub membranes: Vec<MembranePart>,
+    /// Deformable–deformable contact between surfaces of the mesh and of the parts.
+    pub contacts: Vec<ContactPair>,
+}
+
+/// A membrane of flat triangles with its own nodes (see [`super::element::membrane`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MembranePart {
+    pub name: String,
+    /// Reference node positions, mm.
+    pub nodes: Vec<[f64; 3]>,
+    /// Triangles over `nodes`; their orientation gives the side a contact normal points to.
+    pub triangles: Vec<[usize; 3]>,
+    pub fabric: Fabric,
+    /// The reference is the fabric stretched by `pre_stretch` from rest (1: no pre-tension;
+    /// 1.2: the 20 % of a bra band), reached as `1 + (pre_stretch - 1) curve(t)`.
+    pub pre_stretch: f64,
+    /// Per triangle, the direction of the pre-stretch (the band's length); empty: the
+    /// pre-stretch is equibiaxial.
+    pub pre_stretch_directions: Vec<[f64; 3]>,
+    pub pre_stretch_curve: LoadCurve,
+    /// Nodes (of this part) held in place: anchors on a rigid body (strap ends at the
+    /// shoulders, a skin membrane's edge on the chest wall).
+    pub fixed: Vec<usize>,
+    /// Nodes of this part tied to mesh vertices (`(part node, mesh vertex)`): they share the
+    /// vertex's displacement (a skin membrane on the breast surface).
+    pub tied: Vec<(usize, usize)>,
+}
+
+/// One side of a contact pair.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ContactSurface {
+    /// Outward-oriented boundary triangles of the mesh (vertex indices).
+    Mesh(Vec<[usize; 3]>),
+    /// The triangles of a membrane part (by index in [`Model::membranes`]); its normal is
+    /// that of the triangles' orientation.
+    Membrane(usize),
+}
+
+/// Frictionless node-to-segment penalty contact (see [`super::contact::segment`]): the nodes
+/// of `slave` may not cross the triangles of `master` against their normal. With `two_pass`
+/// the roles are also swapped, and each pass carries half the penalty.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactPair {
+    pub name: String,
+    pub slave: ContactSurface,
+    pub master: ContactSurface,
+    /// Contact pressure per millimetre of penetration, kPa/mm (the nodal penalty is this
+    /// times the slave node's tributary area).
+    pub penalty_kpa_per_mm: f64,
+    /// Master triangles within this distance of a slave node's reference position are its
+    /// candidates for the whole solve (how far the surfaces may slide), mm.
+    pub search_radius_mm: f64,
+    pub two_pass: bool,
 }
 
 /// A tet mesh that overlaps the host mesh and is tied to it: every node follows the host's
@@ -107,6 +164,8 @@ impl Model {
             plates: Vec::new(),
             embedded: Vec::new(),
             mass_centre_held: [false; 3],
+            membranes: Vec::new(),
+            contacts: Vec::new(),
         }
     }
 

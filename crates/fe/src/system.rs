@@ -1,13 +1,15 @@
 //! The discrete system of a [`Model`]: unknown numbering, reference geometry, sparsity
 //! pattern, and the evaluation of residual and tangent at a state.
 
-use super::assembly::Assembler;
+use super::assembly::{Assembler, BlockSink};
+use super::contact::{ContactError, ContactSet, NodeTouch};
 use super::dofs::DofMap;
 use super::element::embedded::{self, embedded_tet, EmbeddedTet};
 use super::element::mini::{mini_linearized, BubbleState};
 use super::element::ElementOutput;
 use super::element::{tet10::tet10, tet4::tet4, ElementFailure, TetGeometry};
 use super::embedding::{embed_points, Embedded, HostIndex, DEFAULT_TOL};
+use super::fabric::{FabricError, FabricSet, TriangleStress};
 use super::loads::{dead_traction, dead_traction6, follower_pressure, follower_pressure6};
 use super::model::{Formulation, Model};
 use super::units::body_force_mn_per_mm3;
@@ -25,6 +27,10 @@ pub enum SetupError {
     UnknownFacet { set: String, facet: usize },
     #[error("embedded body '{body}': {message}")]
     Embedding { body: String, message: String },
+    #[error(transparent)]
+    Fabric(#[from] FabricError),
+    #[error(transparent)]
+    Contact(#[from] ContactError),
 }
 
 /// Per-element local unknown lists for either formulation.
@@ -50,6 +56,8 @@ pub struct System<'m> {
     pressure_facets6: Vec<Vec<[usize; 6]>>,
     traction_facets6: Vec<Vec<[usize; 6]>>,
     embedded: EmbeddedSystem,
+    fabric: FabricSet,
+    contact: ContactSet,
 }
 
 /// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
@@ -145,10 +153,26 @@ impl<'m> System<'m> {
         }
         let embedded = EmbeddedSystem::new(model)?;
         let ext = &embedded.dofs;
+        // reference positions of all displacement nodes: vertices, edge nodes, part nodes
+        let mut positions = match &dofs.quadratic {
+            Some(q) => q.positions(mesh),
+            None => mesh.nodes.clone(),
+        };
+        for (part, map) in model.membranes.iter().zip(&dofs.part_nodes) {
+            for (i, &n) in map.iter().enumerate() {
+                if n == positions.len() {
+                    positions.push(part.nodes[i]);
+                }
+            }
+        }
+        let fabric = FabricSet::new(model, &dofs)?;
+        let contact = ContactSet::new(model, &dofs, &positions)?;
+        let mut couplings = fabric.couplings();
+        couplings.extend(contact.couplings());
         let (element_dofs, assembler) = match model.formulation {
             Formulation::Tet4 => {
                 let ed: Vec<[usize; 12]> = mesh.tets.iter().map(|t| dofs.tet4_dofs(t)).collect();
-                let a = Assembler::with_embedded(&dofs, &ed, ext);
+                let a = Assembler::with_couplings(&dofs, &ed, ext, &couplings);
                 (ElementDofs::Tet4(ed), a)
             }
             Formulation::Mini => {
@@ -158,7 +182,7 @@ impl<'m> System<'m> {
                     .enumerate()
                     .map(|(e, t)| dofs.mini_dofs(e, t))
                     .collect();
-                let a = Assembler::with_embedded(&dofs, &ed, ext);
+                let a = Assembler::with_couplings(&dofs, &ed, ext, &couplings);
                 (ElementDofs::Mini(ed), a)
             }
             Formulation::Tet10 => {
@@ -169,13 +193,9 @@ impl<'m> System<'m> {
                     .enumerate()
                     .map(|(e, t)| dofs.tet10_dofs(e, t))
                     .collect();
-                let a = Assembler::new(&dofs, &ed);
+                let a = Assembler::with_couplings::<34, 1>(&dofs, &ed, &[], &couplings);
                 (ElementDofs::Tet10(ed), a)
             }
-        };
-        let positions = match &dofs.quadratic {
-            Some(q) => q.positions(mesh),
-            None => mesh.nodes.clone(),
         };
         let to6 = |set: &str, facets: &[[usize; 3]]| -> Result<Vec<[usize; 6]>, SetupError> {
             match &dofs.quadratic {
@@ -227,6 +247,8 @@ impl<'m> System<'m> {
             pressure_facets6,
             traction_facets6,
             embedded,
+            fabric,
+            contact,
         })
     }
 
@@ -269,6 +291,29 @@ impl<'m> System<'m> {
                 .add_embedded(e, &es.dofs[e], &es.out, residual, values.as_deref_mut());
         }
         Ok(energy)
+    }
+
+    /// Displacement of every node of every membrane part (model order), mm.
+    pub fn part_displacements(&self, x: &[f64]) -> Vec<Vec<[f64; 3]>> {
+        self.dofs
+            .part_nodes
+            .iter()
+            .map(|map| {
+                map.iter()
+                    .map(|&n| [x[3 * n], x[3 * n + 1], x[3 * n + 2]])
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Every slave node in contact at state `x`.
+    pub fn contact_touches(&self, x: &[f64]) -> Vec<NodeTouch> {
+        self.contact.touches(&self.positions, x)
+    }
+
+    /// Strain and membrane force of every membrane triangle at state `x`, pseudo-time `t`.
+    pub fn fabric_stresses(&self, x: &[f64], t: f64) -> Vec<TriangleStress> {
+        self.fabric.stresses(self.model, &self.positions, x, t)
     }
 
     pub fn initial_state(&self) -> ElementState {
@@ -407,6 +452,18 @@ impl<'m> System<'m> {
         };
         energy += self.embedded_contribution(x, residual, values.as_deref_mut())?;
         energy += self.plate_contact(x, t, residual, values.as_deref_mut());
+        if !self.fabric.is_empty() || !self.contact.is_empty() {
+            let mut sink = BlockSink {
+                assembler: &self.assembler,
+                dofs: &self.dofs,
+                residual: &mut *residual,
+                values: values.as_deref_mut(),
+            };
+            energy += self
+                .fabric
+                .contribution(model, &self.positions, x, t, &mut sink);
+            energy += self.contact.contribution(&self.positions, x, &mut sink);
+        }
         if self.dofs.quadratic.is_some() {
             let pos = &self.positions;
             for (load, facets) in model.pressures.iter().zip(&self.pressure_facets6) {

@@ -7,6 +7,7 @@
 pub mod embedded;
 mod geometry;
 mod kinematics;
+pub mod membrane;
 pub mod mini;
 mod mixed_point;
 pub mod tet10;

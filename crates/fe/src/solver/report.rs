@@ -53,6 +53,15 @@ pub struct StaticSolution {
     pub reactions_mn: Vec<[f64; 3]>,
     /// Displacement of the nodes of each embedded body (model order), mm.
     pub embedded_displacement: Vec<Vec<[f64; 3]>>,
+    /// Displacement of the nodes of each membrane part (model order), mm.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
+    pub part_displacement: Vec<Vec<[f64; 3]>>,
+    /// Strain and membrane force of every membrane triangle (parts in model order).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
+    pub fabric: Vec<crate::fabric::TriangleStress>,
+    /// Every slave node in contact: pressure, penetration, force.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
+    pub contact: Vec<crate::contact::NodeTouch>,
     pub log: Vec<IterationRecord>,
     pub increments: usize,
     pub cutbacks: usize,

@@ -16,7 +16,7 @@
 //! semi-smoothly while the set of nodes in contact changes, and quadratically once it is
 //! fixed.
 
-use super::load_curve::LoadCurve;
+use crate::load_curve::LoadCurve;
 use nalgebra::{Matrix3, Vector3};
 
 /// A rigid, frictionless plane moving by `travel_mm * curve(t)`.

@@ -1,0 +1,189 @@
+//! The membrane parts of a model on the discrete system: each triangle's reference geometry
+//! and unknowns, its contribution at a state, and its strains and forces for the outputs.
+
+use crate::assembly::{BlockSink, COUPLING};
+use crate::element::membrane::{membrane, membrane_stress, MembraneGeometry, NDOF};
+use crate::element::ElementOutput;
+use crate::model::Model;
+use nalgebra::{Vector2, Vector3};
+
+/// Why a membrane part cannot be set up.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[error("membrane part '{part}': {message}")]
+pub struct FabricError {
+    pub part: String,
+    pub message: String,
+}
+
+/// One membrane triangle on the system.
+#[derive(Debug, Clone)]
+struct FabricTriangle {
+    part: usize,
+    geom: MembraneGeometry,
+    /// Pre-stretch direction (3D), or zero for equibiaxial.
+    direction: Vector3<f64>,
+    /// Displacement nodes of the corners.
+    nodes: [usize; 3],
+}
+
+/// Every membrane triangle of a model.
+#[derive(Debug, Clone, Default)]
+pub struct FabricSet {
+    triangles: Vec<FabricTriangle>,
+}
+
+/// Strain and force of one triangle at a state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct TriangleStress {
+    /// Largest principal Green strain measured from the fabric's rest state.
+    pub strain: f64,
+    /// Principal membrane forces (Cauchy stress times thickness), N/m, largest first.
+    pub force_n_per_m: [f64; 2],
+}
+
+impl FabricSet {
+    pub fn new(model: &Model, dofs: &crate::dofs::DofMap) -> Result<Self, FabricError> {
+        let mut triangles = Vec::new();
+        for (p, part) in model.membranes.iter().enumerate() {
+            let fail = |message: String| FabricError {
+                part: part.name.clone(),
+                message,
+            };
+            let f = &part.fabric;
+            if !(f.young_kpa > 0.0 && f.thickness_mm > 0.0 && (0.0..0.5).contains(&f.poisson)) {
+                return Err(fail(format!(
+                    "E {} kPa, nu {}, thickness {} mm: E and the thickness must be positive and \
+                     nu in [0, 0.5)",
+                    f.young_kpa, f.poisson, f.thickness_mm
+                )));
+            }
+            if !(part.pre_stretch >= 1.0 && part.pre_stretch < 2.0) {
+                return Err(fail(format!(
+                    "pre-stretch {} must be in [1, 2)",
+                    part.pre_stretch
+                )));
+            }
+            if !part.pre_stretch_directions.is_empty()
+                && part.pre_stretch_directions.len() != part.triangles.len()
+            {
+                return Err(fail(format!(
+                    "{} pre-stretch directions for {} triangles",
+                    part.pre_stretch_directions.len(),
+                    part.triangles.len()
+                )));
+            }
+            for &(i, v) in &part.tied {
+                if i >= part.nodes.len() || v >= model.mesh.n_nodes() {
+                    return Err(fail(format!("tie ({i}, {v}) names a missing node")));
+                }
+            }
+            if let Some(&i) = part.fixed.iter().find(|&&i| i >= part.nodes.len()) {
+                return Err(fail(format!("fixed node {i} does not exist")));
+            }
+            let map = &dofs.part_nodes[p];
+            for (t, tri) in part.triangles.iter().enumerate() {
+                if tri.iter().any(|&n| n >= part.nodes.len()) {
+                    return Err(fail(format!("triangle {t} names a missing node")));
+                }
+                let geom = MembraneGeometry::new(tri.map(|n| part.nodes[n]))
+                    .ok_or_else(|| fail(format!("triangle {t} is degenerate")))?;
+                let direction = part
+                    .pre_stretch_directions
+                    .get(t)
+                    .map_or(Vector3::zeros(), |d| Vector3::from(*d));
+                triangles.push(FabricTriangle {
+                    part: p,
+                    geom,
+                    direction,
+                    nodes: tri.map(|n| map[n]),
+                });
+            }
+        }
+        Ok(Self { triangles })
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+    }
+
+    /// The unknowns of every triangle, padded to a [`COUPLING`] group, for the pattern.
+    pub fn couplings(&self) -> Vec<[usize; COUPLING]> {
+        self.triangles
+            .iter()
+            .map(|t| std::array::from_fn(|i| 3 * t.nodes[(i / 3).min(2)] + i % 3))
+            .collect()
+    }
+
+    /// The rest-state gradients and area of triangle `t` at pseudo-time `s`.
+    fn rest(&self, model: &Model, t: &FabricTriangle, s: f64) -> ([Vector2<f64>; 3], f64) {
+        let part = &model.membranes[t.part];
+        let lambda = 1.0 + (part.pre_stretch - 1.0) * part.pre_stretch_curve.value(s);
+        if t.direction.norm_squared() > 0.0 {
+            t.geom.rest(lambda, &t.direction)
+        } else {
+            // equibiaxial: F_0 = lambda I in the plane
+            (
+                t.geom.grad.map(|g| g * lambda),
+                t.geom.area / (lambda * lambda),
+            )
+        }
+    }
+
+    /// Adds every triangle's residual and tangent at state `x` (`positions`: reference
+    /// positions of the displacement nodes); returns their energy.
+    pub fn contribution(
+        &self,
+        model: &Model,
+        positions: &[[f64; 3]],
+        x: &[f64],
+        s: f64,
+        sink: &mut BlockSink,
+    ) -> f64 {
+        let mut energy = 0.0;
+        let mut out = ElementOutput::<NDOF>::zeros();
+        for t in &self.triangles {
+            let xc = current(positions, x, &t.nodes);
+            let (grad, area) = self.rest(model, t, s);
+            membrane(&grad, area, &xc, &model.membranes[t.part].fabric, &mut out);
+            energy += out.energy;
+            let g: [usize; NDOF] = std::array::from_fn(|i| 3 * t.nodes[i / 3] + i % 3);
+            sink.add(&g, &out.residual, &out.tangent);
+        }
+        energy
+    }
+
+    /// Strain and membrane force of every triangle (model order of parts, then triangles)
+    /// at state `x` and pseudo-time `s`.
+    pub fn stresses(
+        &self,
+        model: &Model,
+        positions: &[[f64; 3]],
+        x: &[f64],
+        s: f64,
+    ) -> Vec<TriangleStress> {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let xc = current(positions, x, &t.nodes);
+                let (grad, _) = self.rest(model, t, s);
+                let (force, strain) = membrane_stress(&grad, &xc, &model.membranes[t.part].fabric);
+                // mN/mm is N/m
+                TriangleStress {
+                    strain,
+                    force_n_per_m: force,
+                }
+            })
+            .collect()
+    }
+}
+
+fn current(positions: &[[f64; 3]], x: &[f64], nodes: &[usize; 3]) -> [Vector3<f64>; 3] {
+    nodes.map(|n| {
+        Vector3::new(
+            positions[n][0] + x[3 * n],
+            positions[n][1] + x[3 * n + 1],
+            positions[n][2] + x[3 * n + 2],
+        )
+    })
+}

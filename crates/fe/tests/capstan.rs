@@ -1,0 +1,179 @@
+//! A pre-tensioned band over a rigid cylinder (the capstan problem, frictionless): a band of
+//! membrane force `N` (per unit width) wrapped on a cylinder of radius `R` presses on it
+//! with `p = N / R` (`= T / (R w)` for the band's tension `T` and width `w`), uniform along
+//! the wrap.
+//!
+//! The band is a fabric membrane part (seed 001's strap: 0.75 mm, 1318 kPa, nu 0.34), 15 mm
+//! wide, laid over the top half of a 50 mm cylinder and down both sides, its ends held; a 5 %
+//! pre-stretch along its length tensions it. The cylinder is a tet mesh whose every node is
+//! held (rigid), its outer surface the master side of a node-to-segment contact pair.
+
+use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
+use mammasim_fe::mesh::generate::{facets_where, merge_blocks, structured_block};
+use mammasim_fe::model::{ContactPair, ContactSurface, Fabric, MembranePart};
+use mammasim_fe::solver::Silent;
+use mammasim_fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
+use std::f64::consts::PI;
+
+const R: f64 = 50.0;
+const WIDTH: f64 = 15.0;
+const DROP: f64 = 20.0;
+
+/// The band's centre line as (position in the x–z plane, unit tangent), from the right end
+/// up, over the top, down to the left end: `n_side` segments per straight part, `n_arc` over
+/// the half circle.
+fn band_line(n_side: usize, n_arc: usize) -> Vec<([f64; 2], [f64; 2])> {
+    let mut line = Vec::new();
+    for i in 0..n_side {
+        let z = -DROP + DROP * i as f64 / n_side as f64;
+        line.push(([R, z], [0.0, 1.0]));
+    }
+    for i in 0..=n_arc {
+        let th = PI * i as f64 / n_arc as f64;
+        line.push(([R * th.cos(), R * th.sin()], [-th.sin(), th.cos()]));
+    }
+    for i in 1..=n_side {
+        let z = -DROP * i as f64 / n_side as f64;
+        line.push(([-R, z], [0.0, -1.0]));
+    }
+    line
+}
+
+#[test]
+fn band_on_cylinder_presses_with_tension_over_radius() {
+    // the rigid cylinder: a half annulus (1 degree facets) from -20 to 200 degrees
+    let cyl = merge_blocks(
+        vec![structured_block(220, 1, 3, |u, v, w| {
+            let th = (-20.0 + 220.0 * u) * PI / 180.0;
+            let r = R - 4.0 + 4.0 * v;
+            [r * th.cos(), -15.0 + 30.0 * w, r * th.sin()]
+        })],
+        1e-9,
+    );
+    let outer = facets_where(&cyl, |p| (p[0].hypot(p[2]) - R).abs() < 1e-6);
+    assert!(!outer.is_empty());
+    let all: Vec<usize> = (0..cyl.n_nodes()).collect();
+    // the band: 3 nodes across, 3-degree segments over the arc
+    let line = band_line(8, 60);
+    let across = [-WIDTH / 2.0, 0.0, WIDTH / 2.0];
+    let mut nodes = Vec::new();
+    for (p, _) in &line {
+        for &y in &across {
+            nodes.push([p[0], y, p[1]]);
+        }
+    }
+    let id = |s: usize, j: usize| 3 * s + j;
+    let mut triangles = Vec::new();
+    let mut directions = Vec::new();
+    for s in 0..line.len() - 1 {
+        let t = line[s].1;
+        let tn = line[s + 1].1;
+        let d = [(t[0] + tn[0]) / 2.0, 0.0, (t[1] + tn[1]) / 2.0];
+        for j in 0..2 {
+            triangles.push([id(s, j), id(s + 1, j), id(s + 1, j + 1)]);
+            triangles.push([id(s, j), id(s + 1, j + 1), id(s, j + 1)]);
+            directions.extend([d, d]);
+        }
+    }
+    let last = line.len() - 1;
+    let fixed = vec![
+        id(0, 0),
+        id(0, 1),
+        id(0, 2),
+        id(last, 0),
+        id(last, 1),
+        id(last, 2),
+    ];
+    let fabric = Fabric {
+        young_kpa: 1318.0,
+        poisson: 0.34,
+        thickness_mm: 0.75,
+    };
+    let stiff = Material::new(
+        Law::NeoHookean(NeoHookean { c10: 1e4 }),
+        bulk_modulus_from_nu(2e4, 0.3),
+        1000.0,
+    );
+    let mut model = Model::new(cyl, vec![stiff], Formulation::Tet4);
+    model.constraints.push(Constraint::fixed("cylinder", all));
+    model.membranes.push(MembranePart {
+        name: "band".into(),
+        nodes: nodes.clone(),
+        triangles,
+        fabric,
+        pre_stretch: 1.05,
+        pre_stretch_directions: directions,
+        pre_stretch_curve: mammasim_fe::load_curve::LoadCurve::ramp(),
+        fixed,
+        tied: Vec::new(),
+    });
+    model.contacts.push(ContactPair {
+        name: "band on cylinder".into(),
+        slave: ContactSurface::Membrane(0),
+        master: ContactSurface::Mesh(outer),
+        penalty_kpa_per_mm: 1000.0,
+        search_radius_mm: 3.0,
+        two_pass: false,
+    });
+    let opts = StaticOptions {
+        steps: 4,
+        ..StaticOptions::default()
+    };
+    let sol = solve_static(&model, &opts, &Silent).expect("the band settles on the cylinder");
+    // the band's membrane force along its length over the middle of the wrap
+    let n_arc_tri: Vec<f64> = {
+        let part = &model.membranes[0];
+        part.triangles
+            .iter()
+            .zip(&sol.fabric)
+            .filter(|(t, _)| {
+                let c = t.iter().map(|&n| nodes[n]).fold([0.0; 3], |a, p| {
+                    [a[0] + p[0] / 3.0, a[1] + p[1] / 3.0, a[2] + p[2] / 3.0]
+                });
+                let th = c[2].atan2(c[0]).to_degrees();
+                c[2] > 0.0 && (30.0..150.0).contains(&th)
+            })
+            .map(|(_, s)| s.force_n_per_m[0])
+            .collect()
+    };
+    let n_mean = n_arc_tri.iter().sum::<f64>() / n_arc_tri.len() as f64;
+    let spread = n_arc_tri
+        .iter()
+        .map(|n| (n - n_mean).abs())
+        .fold(0.0, f64::max)
+        / n_mean;
+    println!(
+        "capstan: tension spread over the wrap {:.2} %",
+        100.0 * spread
+    );
+    assert!(
+        spread < 0.02,
+        "frictionless: the tension is uniform ({spread:.4})"
+    );
+    let p_exact = n_mean / R; // mN/mm / mm = kPa
+    let mut pressures = Vec::new();
+    for t in &sol.contact {
+        let p = nodes[t.node - model.mesh.n_nodes()];
+        let th = p[2].atan2(p[0]).to_degrees();
+        if p[2] > 0.0 && (30.0..150.0).contains(&th) && p[1].abs() < 1.0 {
+            pressures.push(t.pressure_kpa);
+        }
+    }
+    assert!(
+        pressures.len() > 30,
+        "the middle of the wrap touches ({})",
+        pressures.len()
+    );
+    let mean = pressures.iter().sum::<f64>() / pressures.len() as f64;
+    println!(
+        "capstan: N = {n_mean:.3} N/m, N/R = {p_exact:.5} kPa, mean contact pressure \
+         {mean:.5} kPa over {} nodes",
+        pressures.len()
+    );
+    for p in &pressures {
+        assert!(
+            (p - p_exact).abs() < 0.03 * p_exact,
+            "contact pressure {p} kPa vs N/R = {p_exact} kPa"
+        );
+    }
+}

@@ -1,0 +1,184 @@
+//! The contact patch test: an elastic block pressed by a uniform pressure `p0` onto a much
+//! stiffer slab, frictionless, the two meshed independently (non-matching grids). The exact
+//! solution is a homogeneous uniaxial compression, so the contact pressure is the same
+//! everywhere under the block: the total force `p0 A_0` (a dead load on the top's reference
+//! area `A_0`) over the bottom's current area. Pointwise for the block's (finer) bottom as
+//! the slave side; in total force for the slab as the slave side and for two passes.
+
+use mammasim_fe::contact::NodeTouch;
+use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
+use mammasim_fe::mesh::generate::{merge_blocks, structured_block};
+use mammasim_fe::mesh::{boundary_faces, Mesh};
+use mammasim_fe::model::{ContactPair, ContactSurface, Traction};
+use mammasim_fe::solver::Silent;
+use mammasim_fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
+
+const P0: f64 = 0.1; // kPa (a 2 % compression of the block)
+
+/// Block `[2, 10]^2 x [0, 6]` (4 x 4 x 3 cells) on slab `[0, 12]^2 x [-3, 0]` (5 x 5 x 2),
+/// as two regions with separate nodes. Returns the mesh, the block's node count.
+fn block_on_slab() -> (Mesh, usize) {
+    let block = merge_blocks(
+        vec![structured_block(4, 4, 3, |u, v, w| {
+            [2.0 + 8.0 * u, 2.0 + 8.0 * v, 6.0 * w]
+        })],
+        1e-9,
+    );
+    let slab = merge_blocks(
+        vec![structured_block(5, 5, 2, |u, v, w| {
+            [12.0 * u, 12.0 * v, -3.0 + 3.0 * w]
+        })],
+        1e-9,
+    );
+    let nb = block.n_nodes();
+    let mut mesh = block.clone();
+    mesh.nodes.extend(&slab.nodes);
+    mesh.tets
+        .extend(slab.tets.iter().map(|t| t.map(|n| n + nb)));
+    mesh.regions = vec!["block".into(), "slab".into()];
+    mesh.tet_region = vec![0; block.n_tets()];
+    mesh.tet_region.extend(vec![1; slab.n_tets()]);
+    (mesh, nb)
+}
+
+fn solve(slave_is_block: Option<bool>) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64; 3]>) {
+    let (mesh, nb) = block_on_slab();
+    let faces = boundary_faces(&mesh);
+    let on = |f: &[usize; 3], block: bool, z: f64| {
+        f.iter()
+            .all(|&n| (n < nb) == block && (mesh.nodes[n][2] - z).abs() < 1e-9)
+    };
+    let bottom: Vec<[usize; 3]> = faces
+        .iter()
+        .map(|f| f.nodes)
+        .filter(|f| on(f, true, 0.0))
+        .collect();
+    let top: Vec<[usize; 3]> = faces
+        .iter()
+        .map(|f| f.nodes)
+        .filter(|f| on(f, false, 0.0))
+        .collect();
+    let loaded: Vec<[usize; 3]> = faces
+        .iter()
+        .map(|f| f.nodes)
+        .filter(|f| on(f, true, 6.0))
+        .collect();
+    assert_eq!(bottom.len(), 32);
+    assert_eq!(top.len(), 50);
+    let soft = Material::new(
+        Law::NeoHookean(NeoHookean { c10: 1.0 }),
+        bulk_modulus_from_nu(2.0, 0.3),
+        1000.0,
+    );
+    let stiff = Material::new(
+        Law::NeoHookean(NeoHookean { c10: 1000.0 }),
+        bulk_modulus_from_nu(2000.0, 0.3),
+        1000.0,
+    );
+    let mut model = Model::new(mesh.clone(), vec![soft, stiff], Formulation::Tet4);
+    let slab_bottom: Vec<usize> = (nb..mesh.n_nodes())
+        .filter(|&n| (mesh.nodes[n][2] + 3.0).abs() < 1e-9)
+        .collect();
+    model
+        .constraints
+        .push(Constraint::fixed("slab bottom", slab_bottom));
+    // symmetry planes of the block hold its sliding and spinning, not its expansion
+    for (axis, name) in [(0, "x = 6"), (1, "y = 6")] {
+        let nodes: Vec<usize> = (0..nb)
+            .filter(|&n| (mesh.nodes[n][axis] - 6.0).abs() < 1e-9)
+            .collect();
+        let mut c = Constraint::fixed(name, nodes);
+        c.components = [axis == 0, axis == 1, false];
+        model.constraints.push(c);
+    }
+    model.tractions.push(Traction {
+        name: "top".into(),
+        facets: loaded,
+        traction_kpa: [0.0, 0.0, -P0],
+        curve: mammasim_fe::load_curve::LoadCurve::ramp(),
+    });
+    let (slave, master, two_pass) = match slave_is_block {
+        Some(true) => (bottom, top, false),
+        Some(false) => (top, bottom, false),
+        None => (bottom, top, true),
+    };
+    model.contacts.push(ContactPair {
+        name: "block on slab".into(),
+        slave: ContactSurface::Mesh(slave),
+        master: ContactSurface::Mesh(master),
+        penalty_kpa_per_mm: 1000.0,
+        search_radius_mm: 1.0,
+        two_pass,
+    });
+    let opts = StaticOptions {
+        steps: 2,
+        ..StaticOptions::default()
+    };
+    let sol = solve_static(&model, &opts, &Silent).expect("the patch test converges");
+    (sol.contact, mesh, nb, sol.displacement)
+}
+
+#[test]
+fn block_on_slab_carries_uniform_pressure_either_pass() {
+    // slave = the block's bottom: the pressure at every slave node
+    let (touch, mesh, nb, u) = solve(Some(true));
+    // the bottom's current area from its corners (it stays a square)
+    let corner = |x: f64, y: f64| {
+        (0..nb)
+            .find(|&n| {
+                let p = mesh.nodes[n];
+                (p[0] - x).abs() + (p[1] - y).abs() + p[2].abs() < 1e-9
+            })
+            .expect("corner node")
+    };
+    let (a, b) = (corner(2.0, 2.0), corner(10.0, 10.0));
+    let side = |k: usize| 8.0 + u[b][k] - u[a][k];
+    let p_exact = P0 * 64.0 / (side(0) * side(1));
+    assert_eq!(touch.len(), 25, "every bottom node of the block touches");
+    for t in &touch {
+        assert!(t.node < nb);
+        let err = (t.pressure_kpa - p_exact).abs() / p_exact;
+        assert!(
+            err < 0.02,
+            "node {}: {} kPa vs {p_exact}",
+            t.node,
+            t.pressure_kpa
+        );
+    }
+    // the block is compressed uniformly: every top node moved down alike
+    let tops: Vec<f64> = (0..nb)
+        .filter(|&n| (mesh.nodes[n][2] - 6.0).abs() < 1e-9)
+        .map(|n| u[n][2])
+        .collect();
+    let mean = tops.iter().sum::<f64>() / tops.len() as f64;
+    assert!(
+        tops.iter().all(|z| (z - mean).abs() < 0.02 * mean.abs()),
+        "{tops:?}"
+    );
+
+    // slave = the slab's top (the coarser, stiffer side), and both passes: the total force
+    // is carried exactly, but node-to-segment contact does not pass the pointwise patch test
+    // with the coarse side as slave (measured: 0.095 to 0.149 kPa against 0.099 at the four
+    // slab nodes under the block; two passes 0.047 against 0.049 per pass): the block's
+    // bottom nodes between the slab's sag. The slave side must be the finer one (the skin
+    // against a bra, the block here) until a mortar formulation lands.
+    for (label, slave_is_block) in [("slab as slave", Some(false)), ("two passes", None)] {
+        let (touch, _, nb, _) = solve(slave_is_block);
+        // each touch's force acts on its slave node; the opposite acts on the other side
+        let on_block: f64 = touch
+            .iter()
+            .map(|t| {
+                if t.node < nb {
+                    t.force_mn[2]
+                } else {
+                    -t.force_mn[2]
+                }
+            })
+            .sum();
+        let expected = P0 * 64.0; // mN on the 8 x 8 mm footprint
+        assert!(
+            (on_block - expected).abs() < 0.02 * expected,
+            "{label}: force on the block {on_block} mN vs {expected}"
+        );
+    }
+}
