@@ -12,6 +12,7 @@ pub mod dynamics;
 pub mod element;
 pub mod embedding;
 pub mod fabric;
+pub mod hyper_dual;
 pub mod krylov;
 pub mod linear;
 pub mod load_curve;

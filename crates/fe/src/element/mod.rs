@@ -4,6 +4,7 @@
 //!
 //! Sign convention: `residual = f_int - f_ext`, `tangent = d residual / d unknowns`.
 
+pub mod beam;
 pub mod embedded;
 mod geometry;
 mod kinematics;
