@@ -111,6 +111,38 @@ pub struct MembranePart {
     pub tied: Vec<(usize, usize)>,
 }
 
+impl MembranePart {
+    /// A membrane over surface triangles of `mesh` whose every node is a mesh vertex (a skin
+    /// on the breast's outer surface): no unknowns of its own, it adds the fabric's in-plane
+    /// stiffness to the surface it covers. No pre-stretch.
+    pub fn on_surface(name: &str, mesh: &Mesh, facets: &[[usize; 3]], fabric: Fabric) -> Self {
+        let mut local = std::collections::BTreeMap::new();
+        for f in facets {
+            for &v in f {
+                let next = local.len();
+                local.entry(v).or_insert(next);
+            }
+        }
+        let mut nodes = vec![[0.0; 3]; local.len()];
+        let mut tied = Vec::with_capacity(local.len());
+        for (&v, &i) in &local {
+            nodes[i] = mesh.nodes.get(v).copied().unwrap_or([f64::NAN; 3]);
+            tied.push((i, v));
+        }
+        Self {
+            name: name.to_string(),
+            nodes,
+            triangles: facets.iter().map(|f| f.map(|v| local[&v])).collect(),
+            fabric,
+            pre_stretch: 1.0,
+            pre_stretch_directions: Vec::new(),
+            pre_stretch_curve: LoadCurve::ramp(),
+            fixed: Vec::new(),
+            tied,
+        }
+    }
+}
+
 /// One side of a contact pair.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ContactSurface {

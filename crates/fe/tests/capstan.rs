@@ -41,10 +41,11 @@ fn band_line(n_side: usize, n_arc: usize) -> Vec<([f64; 2], [f64; 2])> {
 
 #[test]
 fn band_on_cylinder_presses_with_tension_over_radius() {
-    // the rigid cylinder: a half annulus (1 degree facets) from -20 to 200 degrees
+    // the rigid cylinder: a half annulus of 1-degree facets from -20.5 to 199.5 degrees (the
+    // band's nodes, every 3 degrees, sit over facet middles, not on their ridges)
     let cyl = merge_blocks(
         vec![structured_block(220, 1, 3, |u, v, w| {
-            let th = (-20.0 + 220.0 * u) * PI / 180.0;
+            let th = (-20.5 + 220.0 * u) * PI / 180.0;
             let r = R - 4.0 + 4.0 * v;
             [r * th.cos(), -15.0 + 30.0 * w, r * th.sin()]
         })],

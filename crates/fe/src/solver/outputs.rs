@@ -4,6 +4,7 @@
 use super::load_stepping::StaticSolve;
 use super::report::StaticSolution;
 use super::settling::Settled;
+use crate::dofs::DofMap;
 use crate::mass_centre::hold_mass_centre;
 use crate::model::{Formulation, Model};
 use crate::system::System;
@@ -22,7 +23,7 @@ impl StaticSolve<'_> {
         let _ = self
             .sys
             .evaluate(x, &mut self.current.state, 1.0, residual, None);
-        let reactions_mn = reactions(model, residual);
+        let reactions_mn = reactions(model, &self.sys.dofs, residual);
         let displacement = nodal_displacements(model, x);
         let pressure = nodal_pressures(&self.sys, x);
         let element_pressure = element_pressures(&self.sys, x);
@@ -53,8 +54,10 @@ impl StaticSolve<'_> {
 }
 
 /// The reaction force (mN) of each constraint: the residual summed over its node set, on
-/// the components it prescribes.
-fn reactions(model: &Model, residual: &[f64]) -> Vec<[f64; 3]> {
+/// the components it prescribes, and for quadratic elements over the edge nodes both of whose
+/// vertices are in the set (they follow the set, see [`crate::dofs`], and carry most of a
+/// quadratic face's load).
+fn reactions(model: &Model, dofs: &DofMap, residual: &[f64]) -> Vec<[f64; 3]> {
     model
         .constraints
         .iter()
@@ -64,6 +67,20 @@ fn reactions(model: &Model, residual: &[f64]) -> Vec<[f64; 3]> {
                 for k in 0..3 {
                     if c.components[k] {
                         r[k] += residual[3 * n + k];
+                    }
+                }
+            }
+            if let Some(q) = &dofs.quadratic {
+                let mut in_set = vec![false; dofs.n_nodes];
+                c.nodes.iter().for_each(|&n| in_set[n] = true);
+                for (e, &[a, b]) in q.edges.iter().enumerate() {
+                    if in_set[a] && in_set[b] {
+                        let d = 3 * (dofs.n_nodes + e);
+                        for k in 0..3 {
+                            if c.components[k] {
+                                r[k] += residual[d + k];
+                            }
+                        }
                     }
                 }
             }
