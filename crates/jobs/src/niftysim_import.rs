@@ -158,6 +158,7 @@ pub fn static_spec_from_niftysim(
         pressures: Vec::new(),
         tractions: Vec::new(),
         plates,
+        skin: None,
         landmarks: Vec::new(),
         steps,
         solver: SolverSpec {

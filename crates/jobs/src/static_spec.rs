@@ -41,6 +41,10 @@ pub struct StaticSpec {
     /// Frictionless rigid plates (compression paddles) acting on node sets.
     #[serde(default)]
     pub plates: Vec<PlateSpec>,
+    /// A skin membrane over a surface of the mesh (seed 001 puts the skin over the breast as
+    /// shells; seed 003 as a thin layer): in-plane stiffness only, tied to the surface nodes.
+    #[serde(default)]
+    pub skin: Option<SkinSpec>,
     /// Landmarks to report: one-node sets or named points of the mesh.
     #[serde(default)]
     pub landmarks: Vec<String>,
@@ -163,6 +167,50 @@ pub struct PlateSpec {
     /// mesh: a penetration of about h/100 under a nodal force mu h^2).
     #[serde(default)]
     pub penalty_mn_per_mm: Option<f64>,
+}
+
+/// `{"surface": "skin", "thickness_mm": 1.0, "young_kpa": 650, "poisson": 0.3}`: a
+/// St. Venant–Kirchhoff membrane on the facet set `surface` (default `skin`), sharing its
+/// nodes (no bending stiffness).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkinSpec {
+    #[serde(default = "default_skin_surface")]
+    pub surface: String,
+    pub thickness_mm: f64,
+    pub young_kpa: f64,
+    pub poisson: f64,
+}
+
+fn default_skin_surface() -> String {
+    "skin".to_string()
+}
+
+impl SkinSpec {
+    /// The membrane's constants, each checked under its own field.
+    pub fn fabric(&self) -> Result<mammasim_fe::model::Fabric, SpecError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(SpecError::new(
+                    format!("/skin/{field}"),
+                    format!("{v} must be a positive number"),
+                ))
+            }
+        };
+        if !(self.poisson.is_finite() && (0.0..0.5).contains(&self.poisson)) {
+            return Err(SpecError::new(
+                "/skin/poisson",
+                format!("{} is not in [0, 0.5)", self.poisson),
+            ));
+        }
+        Ok(mammasim_fe::model::Fabric {
+            young_kpa: positive("young_kpa", self.young_kpa)?,
+            poisson: self.poisson,
+            thickness_mm: positive("thickness_mm", self.thickness_mm)?,
+        })
+    }
 }
 
 /// The `solver` section: every knob of the static solver but `steps` (which sits at the top
@@ -477,7 +525,18 @@ impl StaticSpec {
                 ));
             }
         }
+        let skin = match &self.skin {
+            Some(sk) => {
+                let fabric = sk.fabric()?;
+                let surface = facets("/skin/surface".into(), &sk.surface)?;
+                Some(mammasim_fe::model::MembranePart::on_surface(
+                    "skin", &mesh, &surface, fabric,
+                ))
+            }
+            None => None,
+        };
         let mut model = Model::new(mesh, materials, self.element.formulation());
+        model.membranes.extend(skin);
         model.gravity_m_s2 = self.gravity_m_s2;
         model.constraints = constraints;
         model.pressures = pressures;
@@ -624,6 +683,50 @@ mod tests {
             "\"nu\": 0.495, \"d1_per_kpa\": 0.1},\n",
         );
         assert_eq!(err_pointer(&both), "/materials/breast");
+    }
+
+    #[test]
+    fn a_skin_membrane_covers_the_named_surface_and_its_bad_fields_are_named() {
+        let with =
+            |skin: &str| GOOD.replace("\"steps\": 10", &format!("\"steps\": 10, \"skin\": {skin}"));
+        let mut m = mesh();
+        let outer: Vec<[usize; 3]> = mammasim_fe::mesh::boundary_faces(&m)
+            .into_iter()
+            .map(|f| f.nodes)
+            .collect();
+        let skin_facets = outer.len();
+        m.facet_sets.insert("skin".into(), outer);
+        let (model, _) = spec(&with(
+            r#"{"thickness_mm": 1, "young_kpa": 650, "poisson": 0.3}"#,
+        ))
+        .to_model(m)
+        .unwrap();
+        assert_eq!(model.membranes.len(), 1);
+        assert_eq!(model.membranes[0].triangles.len(), skin_facets);
+        assert_eq!(
+            model.membranes[0].tied.len(),
+            model.membranes[0].nodes.len()
+        );
+        for (skin, pointer) in [
+            (
+                r#"{"thickness_mm": 0, "young_kpa": 650, "poisson": 0.3}"#,
+                "/skin/thickness_mm",
+            ),
+            (
+                r#"{"thickness_mm": 1, "young_kpa": -1, "poisson": 0.3}"#,
+                "/skin/young_kpa",
+            ),
+            (
+                r#"{"thickness_mm": 1, "young_kpa": 650, "poisson": 0.5}"#,
+                "/skin/poisson",
+            ),
+            (
+                r#"{"surface": "dermis", "thickness_mm": 1, "young_kpa": 650, "poisson": 0.3}"#,
+                "/skin/surface",
+            ),
+        ] {
+            assert_eq!(err_pointer(&with(skin)), pointer, "{skin}");
+        }
     }
 
     #[test]
