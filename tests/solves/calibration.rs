@@ -452,9 +452,11 @@ fn alpha_interval_of_the_twin_and_its_coverage() {
 /// alpha is not identifiable from it.
 #[test]
 fn forward_pointing_phantom_is_not_identifiable_from_nipple_distance() {
+    // the coarsest slab whose domes still point forward as a smooth body (6 cells across, 3
+    // layers): the claim is about the shape, which this mesh keeps
     let s = subject_on(twin_breasts_on_slab(&BreastOnSlab {
-        n: 8,
-        n_breast: 4,
+        n: 6,
+        n_breast: 3,
         ..Default::default()
     }));
     let settings = refinement_settings();

@@ -72,7 +72,9 @@ fn spec_scaled(lesion: Value, with_lesion_region: bool, scale: f64) -> Compressi
                  "normal": [-1, 0, 0], "travel_mm": [-46.0 * scale, 0, 0]},
                 {"name": "immobilization", "nodes": "breast_surface_nodes",
                  "point_mm": [-60, 0, 0], "normal": [1, 0, 0], "travel_mm": [15.0 * scale, 0, 0]}],
-            "steps": 20, "solver": {"residual_tol": 1e-6}},
+            // ten first increments: the hyperelastic, frictionless end state is the same as
+            // with twenty (measured: every Table-1 centroid equal to 0.01 mm), in 0.6 of the time
+            "steps": 10, "solver": {"residual_tol": 1e-6}},
         "lesion": lesion,
     }))
     .expect("a valid compression spec")
