@@ -208,10 +208,7 @@ mod tests {
             let fd = (f(&a) - f(&b)) / (2.0 * e);
             assert!((fd - g[i]).abs() < 1e-9, "g[{i}] {} vs {fd}", g[i]);
             for j in 0..2 {
-                let (ga, gb) = (
-                    gradient_and_hessian(&a, f).1,
-                    gradient_and_hessian(&b, f).1,
-                );
+                let (ga, gb) = (gradient_and_hessian(&a, f).1, gradient_and_hessian(&b, f).1);
                 let fh = (ga[j] - gb[j]) / (2.0 * e);
                 assert!(
                     (fh - h[i][j]).abs() < 1e-8,
