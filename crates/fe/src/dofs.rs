@@ -1,6 +1,7 @@
 //! Numbering of the unknowns. Global unknown `3 n + k` is displacement component `k` of
 //! displacement node `n` (the mesh vertices, then for quadratic elements the edge nodes, then
-//! the nodes of the membrane parts that are not tied to a mesh vertex);
+//! the nodes of the membrane and beam parts that are not tied to another node); then the
+//! pressures of the mixed elements; then three rotation unknowns per beam node;
 //! for the mixed elements the pressures follow, one per (vertex, region) pair, so that the
 //! pressure may jump across material interfaces. Constrained unknowns get no equation. An
 //! edge node is constrained in a component when both its vertices are, and follows their
@@ -8,7 +9,7 @@
 
 use super::mesh::quadratic::QuadraticTets;
 use super::mesh::Mesh;
-use super::model::{Formulation, Model};
+use super::model::{Formulation, Model, NodeRef};
 
 pub const NONE: u32 = u32::MAX;
 
@@ -22,6 +23,10 @@ pub struct DofMap {
     /// Per membrane part, the displacement node of each of its nodes (its own, or the mesh
     /// vertex it is tied to).
     pub part_nodes: Vec<Vec<usize>>,
+    /// Per beam part, the displacement node of each of its nodes.
+    pub beam_nodes: Vec<Vec<usize>>,
+    /// Per beam part, the first of the three rotation unknowns of each of its nodes.
+    pub beam_rotations: Vec<Vec<usize>>,
     /// The quadratic topology, for the 10-node element.
     pub quadratic: Option<QuadraticTets>,
     /// Unknowns in all (displacements, then pressures).
@@ -64,7 +69,46 @@ impl DofMap {
                 map
             })
             .collect();
-        let n_dofs = 3 * n_disp_nodes + pressure_node.len();
+        // beam nodes tied to a mesh vertex or membrane node share its position
+        let resolve = |r: &NodeRef| -> Option<usize> {
+            match *r {
+                NodeRef::Mesh(v) => (v < n_nodes).then_some(v),
+                NodeRef::Membrane { part, node } => part_nodes.get(part)?.get(node).copied(),
+                NodeRef::Beam { .. } => None,
+            }
+        };
+        let beam_nodes: Vec<Vec<usize>> = model
+            .beams
+            .iter()
+            .map(|part| {
+                let mut map = vec![usize::MAX; part.nodes.len()];
+                for (i, r) in &part.tied {
+                    if let (Some(m), Some(n)) = (map.get_mut(*i), resolve(r)) {
+                        *m = n;
+                    }
+                }
+                for m in map.iter_mut().filter(|m| **m == usize::MAX) {
+                    *m = n_disp_nodes;
+                    n_disp_nodes += 1;
+                }
+                map
+            })
+            .collect();
+        let rotation_base = 3 * n_disp_nodes + pressure_node.len();
+        let mut next_rotation = rotation_base;
+        let beam_rotations: Vec<Vec<usize>> = model
+            .beams
+            .iter()
+            .map(|part| {
+                (0..part.nodes.len())
+                    .map(|_| {
+                        next_rotation += 3;
+                        next_rotation - 3
+                    })
+                    .collect()
+            })
+            .collect();
+        let n_dofs = next_rotation;
         let mut constrained = vec![false; n_dofs];
         for c in &model.constraints {
             for &n in &c.nodes {
@@ -78,9 +122,15 @@ impl DofMap {
         for (part, map) in model.membranes.iter().zip(&part_nodes) {
             for &i in &part.fixed {
                 if let Some(&n) = map.get(i) {
-                    constrained[3 * n..3 * n + 3]
-                        .iter_mut()
-                        .for_each(|c| *c = true);
+                    constrained[3 * n..3 * n + 3].fill(true);
+                }
+            }
+        }
+        for ((part, map), rot) in model.beams.iter().zip(&beam_nodes).zip(&beam_rotations) {
+            for &i in &part.fixed {
+                if let (Some(&n), Some(&r)) = (map.get(i), rot.get(i)) {
+                    constrained[3 * n..3 * n + 3].fill(true);
+                    constrained[r..r + 3].fill(true);
                 }
             }
         }
@@ -100,13 +150,16 @@ impl DofMap {
             if !constrained[d] {
                 *e = next;
                 next += 1;
-                is_displacement_eq.push(d < 3 * n_disp_nodes);
+                // a beam node's moments count with the forces
+                is_displacement_eq.push(d < 3 * n_disp_nodes || d >= rotation_base);
             }
         }
         Self {
             n_nodes,
             n_disp_nodes,
             part_nodes,
+            beam_nodes,
+            beam_rotations,
             quadratic,
             n_dofs,
             tet_pressure,
@@ -165,6 +218,15 @@ impl DofMap {
             }
         }
         (f.sqrt(), v.sqrt())
+    }
+
+    /// The displacement node of a model node, if it exists.
+    pub fn node(&self, r: &NodeRef) -> Option<usize> {
+        match *r {
+            NodeRef::Mesh(v) => (v < self.n_nodes).then_some(v),
+            NodeRef::Membrane { part, node } => self.part_nodes.get(part)?.get(node).copied(),
+            NodeRef::Beam { part, node } => self.beam_nodes.get(part)?.get(node).copied(),
+        }
     }
 
     /// Global unknown of pressure number `q`.

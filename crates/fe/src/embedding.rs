@@ -61,8 +61,9 @@
 //! the R-tree iterator's own stack. The distance reported for an outside point comes from a
 //! nearest-neighbour walk of the R-tree (which keeps a heap); it runs on the error path only.
 
+use super::spatial::ItemBox as TetBox;
 use nalgebra::{Matrix3, Vector3};
-use rstar::{PointDistance, RTree, RTreeObject, AABB};
+use rstar::{RTree, AABB};
 
 use super::mesh::{cross, dot, signed_volume, sub, Mesh};
 
@@ -170,29 +171,6 @@ pub fn tie_rows(host_tets: &[[usize; 4]], embedded: &[Embedded]) -> Vec<TieRow> 
     embedded.iter().map(|e| e.tie_row(host_tets)).collect()
 }
 
-/// A host tet's bounding box in the R-tree.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct TetBox {
-    tet: usize,
-    lower: [f64; 3],
-    upper: [f64; 3],
-}
-
-impl RTreeObject for TetBox {
-    type Envelope = AABB<[f64; 3]>;
-
-    fn envelope(&self) -> Self::Envelope {
-        AABB::from_corners(self.lower, self.upper)
-    }
-}
-
-impl PointDistance for TetBox {
-    /// Squared distance to the box (0 inside): a lower bound of the distance to the tet.
-    fn distance_2(&self, point: &[f64; 3]) -> f64 {
-        self.envelope().distance_2(point)
-    }
-}
-
 /// Spatial index of a host tet mesh: locates points in its tets.
 #[derive(Debug, Clone)]
 pub struct HostIndex {
@@ -253,7 +231,7 @@ impl HostIndex {
                 max_extent = max_extent.max(upper[k] - lower[k]);
             }
             boxes.push(TetBox {
-                tet: e,
+                item: e,
                 lower,
                 upper,
             });
@@ -311,12 +289,12 @@ impl HostIndex {
         );
         let mut best: Option<(usize, [f64; 4])> = None;
         for cand in self.tree.locate_in_envelope_intersecting(query) {
-            if best.is_some_and(|(e, _)| e < cand.tet) {
+            if best.is_some_and(|(e, _)| e < cand.item) {
                 continue;
             }
-            if let Some(l) = self.barycentric(cand.tet, p) {
+            if let Some(l) = self.barycentric(cand.item, p) {
                 if l.iter().all(|&c| c >= -tol) {
-                    best = Some((cand.tet, l));
+                    best = Some((cand.item, l));
                 }
             }
         }
@@ -338,13 +316,13 @@ impl HostIndex {
             if best.is_some_and(|(_, d2)| box_d2 > d2) {
                 break;
             }
-            let d2 = self.distance_2_to_tet(cand.tet, p);
+            let d2 = self.distance_2_to_tet(cand.item, p);
             let better = match best {
                 None => true,
-                Some((e, b)) => d2 < b || (d2 == b && cand.tet < e),
+                Some((e, b)) => d2 < b || (d2 == b && cand.item < e),
             };
             if better {
-                best = Some((cand.tet, d2));
+                best = Some((cand.item, d2));
             }
         }
         best.map(|(e, d2)| (e, d2.sqrt()))

@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod assembly;
+pub mod beams;
 pub mod contact;
 pub mod dofs;
 pub mod dynamics;
@@ -27,6 +28,7 @@ pub mod pattern;
 pub mod post;
 pub mod quadrature;
 pub mod solver;
+pub mod spatial;
 pub mod surface;
 pub mod system;
 pub mod tensor;

@@ -2,6 +2,7 @@
 //! region, the element formulation, constraints and loads.
 
 pub use super::contact::RigidPlate;
+pub use super::element::beam::BeamSection;
 pub use super::element::membrane::Fabric;
 use super::load_curve::LoadCurve;
 use super::material::Material;
@@ -85,6 +86,45 @@ pub struct Model {
     pub membranes: Vec<MembranePart>,
     /// Deformable–deformable contact between surfaces of the mesh and of the parts.
     pub contacts: Vec<ContactPair>,
+    /// Beam parts (a bra's under-wire and gore) with their own nodes, each with a position
+    /// and a rotation (see [`super::element::beam`]).
+    pub beams: Vec<BeamPart>,
+    /// Dead point forces on single nodes.
+    pub point_loads: Vec<PointLoad>,
+}
+
+/// A node of the model: a mesh vertex, or a node of a membrane or beam part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeRef {
+    Mesh(usize),
+    Membrane { part: usize, node: usize },
+    Beam { part: usize, node: usize },
+}
+
+/// A dead force (mN) on one node, `force_mn * curve(t)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointLoad {
+    pub name: String,
+    pub node: NodeRef,
+    pub force_mn: [f64; 3],
+    pub curve: LoadCurve,
+}
+
+/// A chain of straight 2-node beams with its own nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamPart {
+    pub name: String,
+    /// Reference node positions, mm.
+    pub nodes: Vec<[f64; 3]>,
+    pub elements: Vec<[usize; 2]>,
+    pub section: BeamSection,
+    /// Fixes each element's section axis `d2` (its part normal to the element).
+    pub up: [f64; 3],
+    /// Nodes (of this part) clamped: position and rotation held.
+    pub fixed: Vec<usize>,
+    /// Nodes of this part that share the position of another node (a wire sewn into a cup
+    /// or band); their rotations stay their own (a pin joint).
+    pub tied: Vec<(usize, NodeRef)>,
 }
 
 /// A membrane of flat triangles with its own nodes (see [`super::element::membrane`]).
@@ -198,6 +238,8 @@ impl Model {
             mass_centre_held: [false; 3],
             membranes: Vec::new(),
             contacts: Vec::new(),
+            beams: Vec::new(),
+            point_loads: Vec::new(),
         }
     }
 

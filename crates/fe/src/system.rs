@@ -2,6 +2,7 @@
 //! pattern, and the evaluation of residual and tangent at a state.
 
 use super::assembly::{Assembler, BlockSink};
+use super::beams::{BeamError, BeamSet, SectionForces};
 use super::contact::{ContactError, ContactSet, NodeTouch};
 use super::dofs::DofMap;
 use super::element::embedded::{self, embedded_tet, EmbeddedTet};
@@ -31,6 +32,10 @@ pub enum SetupError {
     Fabric(#[from] FabricError),
     #[error(transparent)]
     Contact(#[from] ContactError),
+    #[error(transparent)]
+    Beam(#[from] BeamError),
+    #[error("point load '{0}' names a missing node")]
+    PointLoad(String),
 }
 
 /// Per-element local unknown lists for either formulation.
@@ -58,6 +63,9 @@ pub struct System<'m> {
     embedded: EmbeddedSystem,
     fabric: FabricSet,
     contact: ContactSet,
+    beams: BeamSet,
+    /// Each point load's displacement node.
+    point_load_nodes: Vec<usize>,
 }
 
 /// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
@@ -165,10 +173,27 @@ impl<'m> System<'m> {
                 }
             }
         }
+        for (part, map) in model.beams.iter().zip(&dofs.beam_nodes) {
+            for (i, &n) in map.iter().enumerate() {
+                if n == positions.len() {
+                    positions.push(part.nodes[i]);
+                }
+            }
+        }
         let fabric = FabricSet::new(model, &dofs)?;
         let contact = ContactSet::new(model, &dofs, &positions)?;
+        let beams = BeamSet::new(model, &dofs)?;
+        let point_load_nodes = model
+            .point_loads
+            .iter()
+            .map(|l| {
+                dofs.node(&l.node)
+                    .ok_or_else(|| SetupError::PointLoad(l.name.clone()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let mut couplings = fabric.couplings();
         couplings.extend(contact.couplings());
+        couplings.extend(beams.couplings());
         let (element_dofs, assembler) = match model.formulation {
             Formulation::Tet4 => {
                 let ed: Vec<[usize; 12]> = mesh.tets.iter().map(|t| dofs.tet4_dofs(t)).collect();
@@ -249,6 +274,8 @@ impl<'m> System<'m> {
             embedded,
             fabric,
             contact,
+            beams,
+            point_load_nodes,
         })
     }
 
@@ -306,6 +333,31 @@ impl<'m> System<'m> {
             .collect()
     }
 
+    /// Displacement and rotation vector of every node of every beam part (model order).
+    pub fn beam_states(&self, x: &[f64]) -> Vec<Vec<([f64; 3], [f64; 3])>> {
+        self.dofs
+            .beam_nodes
+            .iter()
+            .zip(&self.dofs.beam_rotations)
+            .map(|(map, rot)| {
+                map.iter()
+                    .zip(rot)
+                    .map(|(&n, &r)| {
+                        (
+                            [x[3 * n], x[3 * n + 1], x[3 * n + 2]],
+                            [x[r], x[r + 1], x[r + 2]],
+                        )
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Section forces of every beam element at state `x`.
+    pub fn beam_forces(&self, x: &[f64]) -> Vec<SectionForces> {
+        self.beams.section_forces(self.model, &self.positions, x)
+    }
+
     /// Every slave node in contact at state `x`.
     pub fn contact_touches(&self, x: &[f64]) -> Vec<NodeTouch> {
         self.contact.touches(&self.positions, x)
@@ -330,12 +382,22 @@ impl<'m> System<'m> {
     pub fn equation_positions(&self) -> Vec<[f64; 3]> {
         let mut out = vec![[0.0; 3]; self.dofs.n_eq];
         let nd = 3 * self.dofs.n_disp_nodes;
+        let np = self.dofs.pressure_node.len();
+        // a beam node's rotations sit at its position
+        let mut rotation_node = vec![0; self.dofs.n_dofs - nd - np];
+        for (map, rot) in self.dofs.beam_nodes.iter().zip(&self.dofs.beam_rotations) {
+            for (&n, &r) in map.iter().zip(rot) {
+                rotation_node[r - nd - np..r - nd - np + 3].fill(n);
+            }
+        }
         for (d, &q) in self.dofs.eq.iter().enumerate() {
             if q != super::dofs::NONE {
                 let node = if d < nd {
                     d / 3
-                } else {
+                } else if d < nd + np {
                     self.dofs.pressure_node[d - nd]
+                } else {
+                    rotation_node[d - nd - np]
                 };
                 out[q as usize] = self.positions[node];
             }
@@ -452,7 +514,14 @@ impl<'m> System<'m> {
         };
         energy += self.embedded_contribution(x, residual, values.as_deref_mut())?;
         energy += self.plate_contact(x, t, residual, values.as_deref_mut());
-        if !self.fabric.is_empty() || !self.contact.is_empty() {
+        for (load, &n) in model.point_loads.iter().zip(&self.point_load_nodes) {
+            let f = load.curve.value(t);
+            for k in 0..3 {
+                residual[3 * n + k] -= load.force_mn[k] * f;
+                energy -= load.force_mn[k] * f * x[3 * n + k];
+            }
+        }
+        if !self.fabric.is_empty() || !self.contact.is_empty() || !self.beams.is_empty() {
             let mut sink = BlockSink {
                 assembler: &self.assembler,
                 dofs: &self.dofs,
@@ -463,6 +532,9 @@ impl<'m> System<'m> {
                 .fabric
                 .contribution(model, &self.positions, x, t, &mut sink);
             energy += self.contact.contribution(&self.positions, x, &mut sink);
+            energy += self
+                .beams
+                .contribution(model, &self.positions, x, &mut sink);
         }
         if self.dofs.quadratic.is_some() {
             let pos = &self.positions;

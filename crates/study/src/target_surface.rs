@@ -17,7 +17,8 @@
 //! nothing special here: the caller passes only the surface nodes that are not on the chest
 //! wall as `surface_nodes` (and fixes the chest wall with its own constraint).
 
-use rstar::{PointDistance, RTree, RTreeObject, AABB};
+use mammasim_fe::spatial::ItemBox as TriBox;
+use rstar::RTree;
 use serde::Serialize;
 
 use mammasim_fe::load_curve::LoadCurve;
@@ -87,29 +88,6 @@ impl SurfaceFit {
     }
 }
 
-/// A target triangle's bounding box in the R-tree.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct TriBox {
-    tri: usize,
-    lower: [f64; 3],
-    upper: [f64; 3],
-}
-
-impl RTreeObject for TriBox {
-    type Envelope = AABB<[f64; 3]>;
-
-    fn envelope(&self) -> Self::Envelope {
-        AABB::from_corners(self.lower, self.upper)
-    }
-}
-
-impl PointDistance for TriBox {
-    /// Squared distance to the box (0 inside): a lower bound of the distance to the triangle.
-    fn distance_2(&self, point: &[f64; 3]) -> f64 {
-        self.envelope().distance_2(point)
-    }
-}
-
 /// A target surface indexed for closest-point queries.
 #[derive(Debug, Clone)]
 pub struct TargetSurface {
@@ -161,7 +139,11 @@ impl TargetSurface {
                     upper[k] = upper[k].max(p[k]);
                 }
             }
-            boxes.push(TriBox { tri, lower, upper });
+            boxes.push(TriBox {
+                item: tri,
+                lower,
+                upper,
+            });
         }
         let n_degenerate = surface.triangles.len() - boxes.len();
         if boxes.is_empty() {
@@ -194,7 +176,7 @@ impl TargetSurface {
     /// triangle is the lowest indexed one.
     pub fn closest_point(&self, p: [f64; 3]) -> ClosestPoint {
         if !p.iter().all(|c| c.is_finite()) {
-            let triangle = self.tree.iter().map(|b| b.tri).min().unwrap_or(0);
+            let triangle = self.tree.iter().map(|b| b.item).min().unwrap_or(0);
             return ClosestPoint {
                 point: [f64::NAN; 3],
                 distance_mm: f64::NAN,
@@ -206,14 +188,14 @@ impl TargetSurface {
             if best.is_some_and(|(_, d2, _)| box_d2 > d2) {
                 break;
             }
-            let q = self.closest_on(cand.tri, p);
+            let q = self.closest_on(cand.item, p);
             let d2 = norm2(sub(p, q));
             let better = match best {
                 None => true,
-                Some((t, b, _)) => d2 < b || (d2 == b && cand.tri < t),
+                Some((t, b, _)) => d2 < b || (d2 == b && cand.item < t),
             };
             if better {
-                best = Some((cand.tri, d2, q));
+                best = Some((cand.item, d2, q));
             }
         }
         // The tree holds at least one triangle (checked in `new`).
@@ -230,10 +212,10 @@ impl TargetSurface {
     fn closest_point_brute(&self, p: [f64; 3]) -> ClosestPoint {
         let mut best: Option<(usize, f64, [f64; 3])> = None;
         for b in self.tree.iter() {
-            let q = self.closest_on(b.tri, p);
+            let q = self.closest_on(b.item, p);
             let d2 = norm2(sub(p, q));
-            if best.is_none_or(|(t, bd, _)| d2 < bd || (d2 == bd && b.tri < t)) {
-                best = Some((b.tri, d2, q));
+            if best.is_none_or(|(t, bd, _)| d2 < bd || (d2 == bd && b.item < t)) {
+                best = Some((b.item, d2, q));
             }
         }
         let (triangle, d2, point) = best.unwrap();

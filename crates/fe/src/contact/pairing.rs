@@ -13,8 +13,9 @@ use super::segment::{pair_response, project};
 use crate::assembly::{BlockSink, COUPLING};
 use crate::dofs::DofMap;
 use crate::model::{ContactSurface, Model};
+use crate::spatial::ItemBox;
 use nalgebra::Vector3;
-use rstar::{RTree, RTreeObject, AABB};
+use rstar::{RTree, AABB};
 
 /// A projection this far outside a triangle (in barycentric coordinates) still counts as
 /// inside it, so that a node on an edge between two triangles belongs to one of them.
@@ -65,19 +66,6 @@ pub struct NodeTouch {
 #[derive(Debug, Clone, Default)]
 pub struct ContactSet {
     passes: Vec<Pass>,
-}
-
-struct TriBox {
-    index: usize,
-    lower: [f64; 3],
-    upper: [f64; 3],
-}
-
-impl RTreeObject for TriBox {
-    type Envelope = AABB<[f64; 3]>;
-    fn envelope(&self) -> Self::Envelope {
-        AABB::from_corners(self.lower, self.upper)
-    }
 }
 
 /// The triangles of one side as displacement nodes.
@@ -294,24 +282,10 @@ impl Pass {
                 *area.entry(n).or_default() += a / 3.0;
             }
         }
-        let boxes: Vec<TriBox> = master
+        let boxes: Vec<ItemBox> = master
             .iter()
             .enumerate()
-            .map(|(index, t)| {
-                let mut lower = [f64::INFINITY; 3];
-                let mut upper = [f64::NEG_INFINITY; 3];
-                for &n in t {
-                    for k in 0..3 {
-                        lower[k] = lower[k].min(positions[n][k] - radius);
-                        upper[k] = upper[k].max(positions[n][k] + radius);
-                    }
-                }
-                TriBox {
-                    index,
-                    lower,
-                    upper,
-                }
-            })
+            .map(|(i, t)| ItemBox::around(i, &t.map(|n| positions[n]), radius))
             .collect();
         let tree = RTree::bulk_load(boxes);
         let index: std::collections::HashMap<usize, usize> =
@@ -324,7 +298,7 @@ impl Pass {
         for (&s, &a) in &area {
             let mut found: Vec<usize> = tree
                 .locate_in_envelope_intersecting(AABB::from_point(positions[s]))
-                .map(|b| b.index)
+                .map(|b| b.item)
                 .filter(|&t| !master[t].contains(&s))
                 .collect();
             found.sort_unstable();

@@ -59,6 +59,12 @@ pub struct StaticSolution {
     /// Strain and membrane force of every membrane triangle (parts in model order).
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
     pub fabric: Vec<crate::fabric::TriangleStress>,
+    /// Displacement and rotation vector of each node of each beam part (model order).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
+    pub beam_state: Vec<Vec<([f64; 3], [f64; 3])>>,
+    /// Section forces of every beam element (parts in model order).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
+    pub beam_forces: Vec<crate::beams::SectionForces>,
     /// Every slave node in contact: pressure, penetration, force.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
     pub contact: Vec<crate::contact::NodeTouch>,

@@ -112,3 +112,77 @@ fn cantilever_tip_follows_the_elastica() {
         assert!(err < 0.01, "k = {k}: tip off by {:.3} % of L", 100.0 * err);
     }
 }
+
+/// The same cantilever as a beam part of a model, solved by the static solver (load steps,
+/// Newton, the sparse factorization): the assembled system reaches the same tip.
+#[test]
+fn the_static_solver_bends_a_beam_part_alike() {
+    use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
+    use mammasim_fe::mesh::generate::box_mesh;
+    use mammasim_fe::model::{BeamPart, NodeRef, PointLoad};
+    use mammasim_fe::solver::Silent;
+    use mammasim_fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
+
+    let (l, n_el, k) = (100.0, 20, 3.0);
+    let section = BeamSection::circular(3.0, 2e8, 0.3);
+    // a held block stands in for the body the wire is not attached to here
+    let block = box_mesh(1.0, 1.0, 1.0, [1, 1, 1]);
+    let all: Vec<usize> = (0..block.n_nodes()).collect();
+    let soft = Material::new(
+        Law::NeoHookean(NeoHookean { c10: 1.0 }),
+        bulk_modulus_from_nu(2.0, 0.3),
+        1000.0,
+    );
+    let mut model = Model::new(block, vec![soft], Formulation::Tet4);
+    model.constraints.push(Constraint::fixed("block", all));
+    model.beams.push(BeamPart {
+        name: "wire".into(),
+        nodes: (0..=n_el)
+            .map(|i| [10.0 + l * i as f64 / n_el as f64, 0.0, 0.0])
+            .collect(),
+        elements: (0..n_el).map(|e| [e, e + 1]).collect(),
+        section,
+        up: [0.0, 1.0, 0.0],
+        fixed: vec![0],
+        tied: Vec::new(),
+    });
+    model.point_loads.push(PointLoad {
+        name: "tip".into(),
+        node: NodeRef::Beam {
+            part: 0,
+            node: n_el,
+        },
+        force_mn: [0.0, -k * section.ei3 / (l * l), 0.0],
+        curve: Default::default(),
+    });
+    let sol = solve_static(
+        &model,
+        &StaticOptions {
+            steps: 10,
+            ..Default::default()
+        },
+        &Silent,
+    )
+    .expect("the cantilever converges");
+    let (u, _) = sol.beam_state[0][n_el];
+    let (xe, ye) = elastica_tip(k);
+    let (xb, yb) = (1.0 + u[0] / l, u[1] / l);
+    println!(
+        "assembled k = {k}: tip ({xb:.5}, {yb:.5}) L, elastica ({xe:.5}, {:.5}) L",
+        -ye
+    );
+    let err = ((xb - xe).powi(2) + (yb + ye).powi(2)).sqrt();
+    assert!(err < 0.01, "tip off by {:.3} % of L", 100.0 * err);
+    // statics: the first element's mid-section carries the moment of the dead tip force about
+    // it, P times the horizontal lever arm from its middle to the tip
+    let p = k * section.ei3 / (l * l);
+    let h = l / n_el as f64;
+    let (u1, _) = sol.beam_state[0][1];
+    let arm = (l + u[0]) - 0.5 * (h + u1[0]);
+    let m = sol.beam_forces[0].moment_mn_mm[2].abs();
+    assert!(
+        (m - p * arm).abs() < 5e-3 * p * arm,
+        "root moment {m} vs {}",
+        p * arm
+    );
+}
