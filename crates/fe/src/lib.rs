@@ -27,6 +27,7 @@ pub mod ordering;
 pub mod pattern;
 pub mod post;
 pub mod quadrature;
+pub mod rigid_plate;
 pub mod solver;
 pub mod spatial;
 pub mod surface;

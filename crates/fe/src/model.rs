@@ -1,12 +1,12 @@
 //! The boundary-value problem handed to the solver: a validated mesh, one material per
 //! region, the element formulation, constraints and loads.
 
-pub use super::contact::RigidPlate;
 pub use super::element::beam::BeamSection;
 pub use super::element::membrane::Fabric;
 use super::load_curve::LoadCurve;
 use super::material::Material;
 use super::mesh::Mesh;
+pub use super::rigid_plate::RigidPlate;
 
 /// The element formulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -1,9 +1,9 @@
-//! Contact: rigid plates on the body's nodes ([`plate`]) and the node-to-segment penalty
-//! between two deformable surfaces ([`segment`]).
+//! Contact between two deformable surfaces: the node-to-segment penalty ([`segment`]) and the
+//! pairing of a model's surfaces on the system ([`pairing`]). Rigid plates are
+//! [`crate::rigid_plate`] (re-exported here).
 
 pub mod pairing;
-mod plate;
 pub mod segment;
 
+pub use crate::rigid_plate::{auto_penalty, NodeContact, RigidPlate};
 pub use pairing::{ContactError, ContactSet, NodeTouch};
-pub use plate::{auto_penalty, NodeContact, RigidPlate};
