@@ -56,17 +56,8 @@ impl DofMap {
             .membranes
             .iter()
             .map(|part| {
-                let mut map = vec![usize::MAX; part.nodes.len()];
-                for &(i, v) in &part.tied {
-                    if let Some(m) = map.get_mut(i) {
-                        *m = v;
-                    }
-                }
-                for m in map.iter_mut().filter(|m| **m == usize::MAX) {
-                    *m = n_disp_nodes;
-                    n_disp_nodes += 1;
-                }
-                map
+                let ties = part.tied.iter().map(|&(i, v)| (i, Some(v)));
+                part_numbering(part.nodes.len(), ties, &mut n_disp_nodes)
             })
             .collect();
         // beam nodes tied to a mesh vertex or membrane node share its position
@@ -81,17 +72,8 @@ impl DofMap {
             .beams
             .iter()
             .map(|part| {
-                let mut map = vec![usize::MAX; part.nodes.len()];
-                for (i, r) in &part.tied {
-                    if let (Some(m), Some(n)) = (map.get_mut(*i), resolve(r)) {
-                        *m = n;
-                    }
-                }
-                for m in map.iter_mut().filter(|m| **m == usize::MAX) {
-                    *m = n_disp_nodes;
-                    n_disp_nodes += 1;
-                }
-                map
+                let ties = part.tied.iter().map(|(i, r)| (*i, resolve(r)));
+                part_numbering(part.nodes.len(), ties, &mut n_disp_nodes)
             })
             .collect();
         let rotation_base = 3 * n_disp_nodes + pressure_node.len();
@@ -258,6 +240,27 @@ impl DofMap {
             }
         }
     }
+}
+
+/// The displacement node of each of a part's `n` nodes: the node it is tied to, or the next
+/// new one (counted in `next`). Ties to a missing node (`None`) or node index are ignored
+/// here; the part's own set-up reports them.
+fn part_numbering(
+    n: usize,
+    ties: impl Iterator<Item = (usize, Option<usize>)>,
+    next: &mut usize,
+) -> Vec<usize> {
+    let mut map = vec![usize::MAX; n];
+    for (i, to) in ties {
+        if let (Some(m), Some(to)) = (map.get_mut(i), to) {
+            *m = to;
+        }
+    }
+    for m in map.iter_mut().filter(|m| **m == usize::MAX) {
+        *m = *next;
+        *next += 1;
+    }
+    map
 }
 
 /// One pressure unknown per (node, region), numbered in order of first appearance.

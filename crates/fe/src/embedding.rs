@@ -219,22 +219,11 @@ impl HostIndex {
                 }
                 continue;
             }
-            let mut lower = x[0];
-            let mut upper = x[0];
-            for p in &x[1..] {
-                for k in 0..3 {
-                    lower[k] = lower[k].min(p[k]);
-                    upper[k] = upper[k].max(p[k]);
-                }
-            }
+            let b = TetBox::around(e, &x, 0.0);
             for k in 0..3 {
-                max_extent = max_extent.max(upper[k] - lower[k]);
+                max_extent = max_extent.max(b.upper[k] - b.lower[k]);
             }
-            boxes.push(TetBox {
-                item: e,
-                lower,
-                upper,
-            });
+            boxes.push(b);
         }
         if let Some((tet, volume_mm3)) = degenerate {
             return Err(EmbeddingError::DegenerateTet {

@@ -1,11 +1,6 @@
 //! Surface loads on triangles: follower pressure (with its load stiffness) and dead traction.
 
-use nalgebra::{Matrix3, SMatrix, Vector3};
-
-#[inline]
-fn skew(w: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0)
-}
+use nalgebra::{SMatrix, Vector3};
 
 /// Residual contribution (`-f_ext`) and its tangent for a follower pressure `p` (kPa) on the
 /// current triangle `x` (outward oriented): `f_ext,a = -p/6 (x2 - x1) x (x3 - x1)` for each of
@@ -19,7 +14,7 @@ pub fn follower_pressure(x: &[Vector3<f64>; 3], p: f64) -> ([Vector3<f64>; 3], S
     let w = [x[2] - x[1], x[0] - x[2], x[1] - x[0]];
     let mut k = SMatrix::<f64, 9, 9>::zeros();
     for b in 0..3 {
-        let blk = skew(&w[b]) * (p / 6.0);
+        let blk = w[b].cross_matrix() * (p / 6.0);
         for a in 0..3 {
             k.fixed_view_mut::<3, 3>(3 * a, 3 * b).copy_from(&blk);
         }
@@ -78,7 +73,7 @@ pub fn follower_pressure6(
             eta += x[a] * d[a][1];
         }
         let normal = xi.cross(&eta);
-        let (sxi, seta) = (skew(&xi), skew(&eta));
+        let (sxi, seta) = (xi.cross_matrix(), eta.cross_matrix());
         for a in 0..6 {
             r[a] += normal * (w * n[a]);
             for b in 0..6 {

@@ -166,17 +166,16 @@ impl<'m> System<'m> {
             Some(q) => q.positions(mesh),
             None => mesh.nodes.clone(),
         };
-        for (part, map) in model.membranes.iter().zip(&dofs.part_nodes) {
+        let membrane_nodes = model
+            .membranes
+            .iter()
+            .map(|p| &p.nodes)
+            .zip(&dofs.part_nodes);
+        let beam_nodes = model.beams.iter().map(|p| &p.nodes).zip(&dofs.beam_nodes);
+        for (nodes, map) in membrane_nodes.chain(beam_nodes) {
             for (i, &n) in map.iter().enumerate() {
                 if n == positions.len() {
-                    positions.push(part.nodes[i]);
-                }
-            }
-        }
-        for (part, map) in model.beams.iter().zip(&dofs.beam_nodes) {
-            for (i, &n) in map.iter().enumerate() {
-                if n == positions.len() {
-                    positions.push(part.nodes[i]);
+                    positions.push(nodes[i]);
                 }
             }
         }

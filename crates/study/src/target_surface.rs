@@ -131,19 +131,7 @@ impl TargetSurface {
             if norm2(cross(sub(b, a), sub(c, a))).sqrt() <= DEGENERATE_REL * longest {
                 continue;
             }
-            let mut lower = a;
-            let mut upper = a;
-            for p in [b, c] {
-                for k in 0..3 {
-                    lower[k] = lower[k].min(p[k]);
-                    upper[k] = upper[k].max(p[k]);
-                }
-            }
-            boxes.push(TriBox {
-                item: tri,
-                lower,
-                upper,
-            });
+            boxes.push(TriBox::around(tri, &[a, b, c], 0.0));
         }
         let n_degenerate = surface.triangles.len() - boxes.len();
         if boxes.is_empty() {

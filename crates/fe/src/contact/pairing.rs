@@ -187,19 +187,10 @@ impl ContactSet {
             .passes
             .iter()
             .map(|pass| {
-                let mut a = vec![0.0; pass.slaves.len()];
-                for t in &pass.slave_triangles {
-                    let p = t.map(|i| {
-                        let n = pass.slaves[i];
-                        Vector3::from(positions[n])
-                            + Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2])
-                    });
-                    let area = 0.5 * (p[1] - p[0]).cross(&(p[2] - p[0])).norm();
-                    for &i in t {
-                        a[i] += area / 3.0;
-                    }
-                }
-                a
+                tributary_areas(&pass.slave_triangles, pass.slaves.len(), |i| {
+                    let n = pass.slaves[i];
+                    Vector3::from(positions[n]) + Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2])
+                })
             })
             .collect();
         self.for_each_touch(positions, x, |p, pass, i, _, xs, xm| {
@@ -264,6 +255,24 @@ impl ContactSet {
     }
 }
 
+/// A third of the area of each triangle (over local node indices, positions from `at`) at
+/// each of its `n` nodes.
+fn tributary_areas(
+    triangles: &[[usize; 3]],
+    n: usize,
+    at: impl Fn(usize) -> Vector3<f64>,
+) -> Vec<f64> {
+    let mut a = vec![0.0; n];
+    for t in triangles {
+        let p = t.map(&at);
+        let area = 0.5 * (p[1] - p[0]).cross(&(p[2] - p[0])).norm();
+        for &i in t {
+            a[i] += area / 3.0;
+        }
+    }
+    a
+}
+
 impl Pass {
     fn new(
         pair: usize,
@@ -273,36 +282,32 @@ impl Pass {
         stiffness: f64,
         radius: f64,
     ) -> Self {
-        // slave nodes and their tributary (a third of each touching triangle's) areas
-        let mut area = std::collections::BTreeMap::<usize, f64>::new();
-        for t in slave {
-            let p = t.map(|n| Vector3::from(positions[n]));
-            let a = 0.5 * (p[1] - p[0]).cross(&(p[2] - p[0])).norm();
-            for &n in t {
-                *area.entry(n).or_default() += a / 3.0;
-            }
-        }
+        // slave nodes (in order) and their reference tributary areas
+        let mut slaves: Vec<usize> = slave.iter().flatten().copied().collect();
+        slaves.sort_unstable();
+        slaves.dedup();
+        let index: std::collections::HashMap<usize, usize> =
+            slaves.iter().enumerate().map(|(i, &n)| (n, i)).collect();
+        let slave_triangles: Vec<[usize; 3]> = slave.iter().map(|t| t.map(|n| index[&n])).collect();
+        let area = tributary_areas(&slave_triangles, slaves.len(), |i| {
+            Vector3::from(positions[slaves[i]])
+        });
         let boxes: Vec<ItemBox> = master
             .iter()
             .enumerate()
             .map(|(i, t)| ItemBox::around(i, &t.map(|n| positions[n]), radius))
             .collect();
         let tree = RTree::bulk_load(boxes);
-        let index: std::collections::HashMap<usize, usize> =
-            area.keys().enumerate().map(|(i, &n)| (n, i)).collect();
-        let slave_triangles = slave.iter().map(|t| t.map(|n| index[&n])).collect();
-        let mut slaves = Vec::with_capacity(area.len());
-        let mut penalty = Vec::with_capacity(area.len());
+        let mut penalty = Vec::with_capacity(slaves.len());
         let mut ptr = vec![0];
         let mut candidates = Vec::new();
-        for (&s, &a) in &area {
+        for (&s, &a) in slaves.iter().zip(&area) {
             let mut found: Vec<usize> = tree
                 .locate_in_envelope_intersecting(AABB::from_point(positions[s]))
                 .map(|b| b.item)
                 .filter(|&t| !master[t].contains(&s))
                 .collect();
             found.sort_unstable();
-            slaves.push(s);
             penalty.push(stiffness * a);
             candidates.extend(found.iter().map(|&t| master[t]));
             ptr.push(candidates.len());

@@ -29,11 +29,6 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 /// Local unknowns: the slave node, then the three master nodes, 3 components each.
 pub const NDOF: usize = 12;
 
-#[inline]
-fn skew(w: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0)
-}
-
 /// The slave node's closest point on the master triangle's plane: the gap (Eq. 2, mm) and the
 /// barycentric coordinates of the projection (all in `[0, 1]` when it falls inside).
 pub fn project(xs: &Vector3<f64>, xm: &[Vector3<f64>; 3]) -> Option<(f64, [f64; 3])> {
@@ -71,8 +66,8 @@ pub fn gap_derivatives(
     let proj = (Matrix3::identity() - n * n.transpose()) / r;
     let w = proj * d;
     // derivatives in (d, e1, e2): da = A1 de1 + A2 de2
-    let a1 = -skew(&e2);
-    let a2 = skew(&e1);
+    let a1 = -e2.cross_matrix();
+    let a2 = e1.cross_matrix();
     let grad_y: [Vector3<f64>; 3] = [n, e2.cross(&w), w.cross(&e1)];
     let da = d.dot(&a);
     let r3 = r * r * r;
@@ -93,7 +88,7 @@ pub fn gap_derivatives(
         }
     }
     // the bilinear a(e1, e2): w . (de1 x de2)
-    let ws = skew(&w);
+    let ws = w.cross_matrix();
     let mut b12 = hy.fixed_view::<3, 3>(3, 6).into_owned();
     b12 -= ws;
     hy.fixed_view_mut::<3, 3>(3, 6).copy_from(&b12);

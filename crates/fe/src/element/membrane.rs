@@ -97,6 +97,23 @@ impl MembraneGeometry {
     }
 }
 
+/// `F`, the Green strain `E` and the stress `S` of Eqs. (1)–(3).
+#[inline]
+fn kinematics(
+    grad: &[Vector2<f64>; 3],
+    x: &[Vector3<f64>; 3],
+    lam: f64,
+    mu: f64,
+) -> (Matrix3x2<f64>, Matrix2<f64>, Matrix2<f64>) {
+    let mut f = Matrix3x2::zeros();
+    for a in 0..3 {
+        f += x[a] * grad[a].transpose();
+    }
+    let e = (f.transpose() * f - Matrix2::identity()) * 0.5;
+    let s = Matrix2::identity() * (lam * e.trace()) + e * (2.0 * mu);
+    (f, e, s)
+}
+
 /// Energy, residual (internal force, mN) and tangent of one membrane triangle at current
 /// positions `x` (mm), with rest gradients `grad` and rest area `area` (from
 /// [`MembraneGeometry::rest`]). Eqs. (1)–(6).
@@ -110,15 +127,8 @@ pub fn membrane(
 ) {
     let (lam, mu) = fabric.plane_stress_lame();
     let vol = area * fabric.thickness_mm;
-    // (1)
-    let mut f = Matrix3x2::zeros();
-    for a in 0..3 {
-        f += x[a] * grad[a].transpose();
-    }
-    // (2), (3)
-    let e = (f.transpose() * f - Matrix2::identity()) * 0.5;
+    let (f, e, s) = kinematics(grad, x, lam, mu);
     let tr = e.trace();
-    let s = Matrix2::identity() * (lam * tr) + e * (2.0 * mu);
     // (4)
     out.energy = vol * (0.5 * lam * tr * tr + mu * e.component_mul(&e).sum());
     // (5)
@@ -158,13 +168,8 @@ pub fn membrane_stress(
     fabric: &Fabric,
 ) -> ([f64; 2], f64) {
     let (lam, mu) = fabric.plane_stress_lame();
-    let mut f = Matrix3x2::zeros();
-    for a in 0..3 {
-        f += x[a] * grad[a].transpose();
-    }
+    let (f, e, s) = kinematics(grad, x, lam, mu);
     let c = f.transpose() * f;
-    let e = (c - Matrix2::identity()) * 0.5;
-    let s = Matrix2::identity() * (lam * e.trace()) + e * (2.0 * mu);
     // Cauchy membrane force n = F S F^T t / J_s with J_s = sqrt(det C) the area ratio
     let js = c.determinant().max(0.0).sqrt();
     let n = f * s * f.transpose() * (fabric.thickness_mm / js.max(1e-300));
