@@ -52,27 +52,30 @@ impl DofMap {
         };
         let quadratic = (model.formulation == Formulation::Tet10).then(|| QuadraticTets::new(mesh));
         let mut n_disp_nodes = quadratic.as_ref().map_or(n_nodes, |q| q.n_nodes());
-        let part_nodes: Vec<Vec<usize>> = model
-            .membranes
-            .iter()
-            .map(|part| {
-                let ties = part.tied.iter().map(|&(i, v)| (i, Some(v)));
-                part_numbering(part.nodes.len(), ties, &mut n_disp_nodes)
-            })
-            .collect();
-        // beam nodes tied to a mesh vertex or membrane node share its position
-        let resolve = |r: &NodeRef| -> Option<usize> {
+        // a node tied to a mesh vertex or to a node of an earlier membrane part shares its
+        // position
+        let resolve = |part_nodes: &[Vec<usize>], r: &NodeRef| -> Option<usize> {
             match *r {
                 NodeRef::Mesh(v) => (v < n_nodes).then_some(v),
                 NodeRef::Membrane { part, node } => part_nodes.get(part)?.get(node).copied(),
                 NodeRef::Beam { .. } => None,
             }
         };
+        let mut part_nodes: Vec<Vec<usize>> = Vec::with_capacity(model.membranes.len());
+        for part in &model.membranes {
+            let ties: Vec<_> = part
+                .tied
+                .iter()
+                .map(|(i, r)| (*i, resolve(&part_nodes, r)))
+                .collect();
+            let map = part_numbering(part.nodes.len(), ties.into_iter(), &mut n_disp_nodes);
+            part_nodes.push(map);
+        }
         let beam_nodes: Vec<Vec<usize>> = model
             .beams
             .iter()
             .map(|part| {
-                let ties = part.tied.iter().map(|(i, r)| (*i, resolve(r)));
+                let ties = part.tied.iter().map(|(i, r)| (*i, resolve(&part_nodes, r)));
                 part_numbering(part.nodes.len(), ties, &mut n_disp_nodes)
             })
             .collect();

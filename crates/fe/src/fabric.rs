@@ -2,9 +2,10 @@
 //! and unknowns, its contribution at a state, and its strains and forces for the outputs.
 
 use crate::assembly::{BlockSink, COUPLING};
+use crate::element::discrete_shell::{hinge, plate_stiffness, Hinge, NDOF as HINGE_NDOF};
 use crate::element::membrane::{membrane, membrane_stress, MembraneGeometry, NDOF};
 use crate::element::ElementOutput;
-use crate::model::Model;
+use crate::model::{Model, NodeRef};
 use nalgebra::{Vector2, Vector3};
 
 /// Why a membrane part cannot be set up.
@@ -26,10 +27,68 @@ struct FabricTriangle {
     nodes: [usize; 3],
 }
 
-/// Every membrane triangle of a model.
+/// One bending hinge on the system.
+#[derive(Debug, Clone)]
+struct FabricHinge {
+    hinge: Hinge,
+    /// Displacement nodes in the order of [`crate::element::discrete_shell`] Eq. 1.
+    nodes: [usize; 4],
+}
+
+/// Every membrane triangle and bending hinge of a model.
 #[derive(Debug, Clone, Default)]
 pub struct FabricSet {
     triangles: Vec<FabricTriangle>,
+    hinges: Vec<FabricHinge>,
+}
+
+/// The hinges `(x_0, x_1, x_2, x_3)` of a triangle mesh's interior edges (Eq. 1 of
+/// [`crate::element::discrete_shell`]), or why the mesh has none that make sense: an edge
+/// shared by more than two triangles, or two triangles that traverse their shared edge the
+/// same way (inconsistent normals).
+pub fn interior_hinges(triangles: &[[usize; 3]]) -> Result<Vec<[usize; 4]>, String> {
+    // per edge (low, high): each triangle on it, whether it runs low -> high, its third node
+    type Sides = Vec<(usize, bool, usize)>;
+    let mut edges: std::collections::HashMap<(usize, usize), Sides> =
+        std::collections::HashMap::new();
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+            edges
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push((t, a < b, c));
+        }
+    }
+    let mut keys: Vec<_> = edges.keys().copied().collect();
+    keys.sort_unstable();
+    let mut out = Vec::new();
+    for key in keys {
+        let sides = &edges[&key];
+        match sides.as_slice() {
+            [_] => {}
+            [(t1, f1, c1), (t2, f2, c2)] => {
+                if f1 == f2 {
+                    return Err(format!(
+                        "triangles {t1} and {t2} have inconsistent normals across edge ({}, {})",
+                        key.0, key.1
+                    ));
+                }
+                // x_0 -> x_1 is the edge as triangle 1 traverses it
+                let (a, b) = if *f1 { key } else { (key.1, key.0) };
+                out.push([a, b, *c1, *c2]);
+            }
+            _ => {
+                return Err(format!(
+                    "edge ({}, {}) is shared by {} triangles",
+                    key.0,
+                    key.1,
+                    sides.len()
+                ))
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Strain and force of one triangle at a state.
@@ -45,6 +104,7 @@ pub struct TriangleStress {
 impl FabricSet {
     pub fn new(model: &Model, dofs: &crate::dofs::DofMap) -> Result<Self, FabricError> {
         let mut triangles = Vec::new();
+        let mut hinges = Vec::new();
         for (p, part) in model.membranes.iter().enumerate() {
             let fail = |message: String| FabricError {
                 part: part.name.clone(),
@@ -73,9 +133,18 @@ impl FabricSet {
                     part.triangles.len()
                 )));
             }
-            for &(i, v) in &part.tied {
-                if i >= part.nodes.len() || v >= model.mesh.n_nodes() {
-                    return Err(fail(format!("tie ({i}, {v}) names a missing node")));
+            for (i, r) in &part.tied {
+                let earlier = match *r {
+                    NodeRef::Mesh(_) => true,
+                    NodeRef::Membrane { part: q, .. } => q < p,
+                    NodeRef::Beam { .. } => false,
+                };
+                let resolved = dofs.part_nodes[p].get(*i).copied();
+                if !earlier || resolved.is_none() || dofs.node(r) != resolved {
+                    return Err(fail(format!(
+                        "tie of node {i} to {r:?} names a missing node (or a node of a later \
+                         part or a beam)"
+                    )));
                 }
             }
             if let Some(&i) = part.fixed.iter().find(|&&i| i >= part.nodes.len()) {
@@ -99,8 +168,21 @@ impl FabricSet {
                     nodes: tri.map(|n| map[n]),
                 });
             }
+            if part.bending {
+                let d = plate_stiffness(f.young_kpa, f.poisson, f.thickness_mm);
+                for [a, b, c, e] in interior_hinges(&part.triangles).map_err(fail)? {
+                    let hinge =
+                        Hinge::new([a, b, c, e].map(|n| part.nodes[n]), d).ok_or_else(|| {
+                            fail(format!("the hinge on edge ({a}, {b}) is degenerate"))
+                        })?;
+                    hinges.push(FabricHinge {
+                        hinge,
+                        nodes: [a, b, c, e].map(|n| map[n]),
+                    });
+                }
+            }
         }
-        Ok(Self { triangles })
+        Ok(Self { triangles, hinges })
     }
 
     pub fn is_empty(&self) -> bool {
@@ -112,6 +194,11 @@ impl FabricSet {
         self.triangles
             .iter()
             .map(|t| std::array::from_fn(|i| 3 * t.nodes[(i / 3).min(2)] + i % 3))
+            .chain(
+                self.hinges
+                    .iter()
+                    .map(|h| std::array::from_fn(|i| 3 * h.nodes[i / 3] + i % 3)),
+            )
             .collect()
     }
 
@@ -150,6 +237,14 @@ impl FabricSet {
             let g: [usize; NDOF] = std::array::from_fn(|i| 3 * t.nodes[i / 3] + i % 3);
             sink.add(&g, &out.residual, &out.tangent);
         }
+        let mut bend = ElementOutput::<HINGE_NDOF>::zeros();
+        for h in &self.hinges {
+            let xc = h.nodes.map(|n| at(positions, x, n));
+            hinge(&h.hinge, &xc, &mut bend);
+            energy += bend.energy;
+            let g: [usize; HINGE_NDOF] = std::array::from_fn(|i| 3 * h.nodes[i / 3] + i % 3);
+            sink.add(&g, &bend.residual, &bend.tangent);
+        }
         energy
     }
 
@@ -179,11 +274,30 @@ impl FabricSet {
 }
 
 fn current(positions: &[[f64; 3]], x: &[f64], nodes: &[usize; 3]) -> [Vector3<f64>; 3] {
-    nodes.map(|n| {
-        Vector3::new(
-            positions[n][0] + x[3 * n],
-            positions[n][1] + x[3 * n + 1],
-            positions[n][2] + x[3 * n + 2],
-        )
-    })
+    nodes.map(|n| at(positions, x, n))
+}
+
+fn at(positions: &[[f64; 3]], x: &[f64], n: usize) -> Vector3<f64> {
+    Vector3::new(
+        positions[n][0] + x[3 * n],
+        positions[n][1] + x[3 * n + 1],
+        positions[n][2] + x[3 * n + 2],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::interior_hinges;
+
+    #[test]
+    fn hinges_follow_the_orientation_and_catch_flipped_and_shared_edges() {
+        // two triangles of a square, consistently oriented: one hinge on the diagonal 0-2
+        let good = [[0, 1, 2], [0, 2, 3]];
+        assert_eq!(interior_hinges(&good).unwrap(), vec![[2, 0, 1, 3]]);
+        let flipped = [[0, 1, 2], [0, 3, 2]];
+        let e = interior_hinges(&flipped).unwrap_err();
+        assert!(e.contains("inconsistent normals"), "{e}");
+        let fin = [[0, 1, 2], [0, 2, 3], [2, 0, 4]];
+        assert!(interior_hinges(&fin).unwrap_err().contains("shared by 3"));
+    }
 }

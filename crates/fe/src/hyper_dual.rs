@@ -20,6 +20,7 @@ pub trait Real:
     fn sqrt(self) -> Self;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
+    fn atan(self) -> Self;
 }
 
 impl Real for f64 {
@@ -34,6 +35,9 @@ impl Real for f64 {
     }
     fn cos(self) -> Self {
         f64::cos(self)
+    }
+    fn atan(self) -> Self {
+        f64::atan(self)
     }
 }
 
@@ -154,6 +158,10 @@ impl Real for HyperDual {
         let (s, c) = self.a.sin_cos();
         self.chain(c, -s, -c)
     }
+    fn atan(self) -> Self {
+        let q = 1.0 / (1.0 + self.a * self.a);
+        self.chain(self.a.atan(), q, -2.0 * self.a * q * q)
+    }
 }
 
 /// Value, gradient and Hessian of `f` at `x` (`N` unknowns), by `N (N + 1) / 2`
@@ -191,8 +199,10 @@ mod tests {
     use super::*;
 
     fn f<S: Real>(x: &[S; 2]) -> S {
-        // sin(x y) / sqrt(1 + x^2) + cos(y)^2
-        (x[0] * x[1]).sin() / (S::from(1.0) + x[0] * x[0]).sqrt() + x[1].cos() * x[1].cos()
+        // sin(x y) / sqrt(1 + x^2) + cos(y)^2 + atan(x y)
+        (x[0] * x[1]).sin() / (S::from(1.0) + x[0] * x[0]).sqrt()
+            + x[1].cos() * x[1].cos()
+            + (x[0] * x[1]).atan()
     }
 
     #[test]

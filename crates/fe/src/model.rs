@@ -146,9 +146,13 @@ pub struct MembranePart {
     /// Nodes (of this part) held in place: anchors on a rigid body (strap ends at the
     /// shoulders, a skin membrane's edge on the chest wall).
     pub fixed: Vec<usize>,
-    /// Nodes of this part tied to mesh vertices (`(part node, mesh vertex)`): they share the
-    /// vertex's displacement (a skin membrane on the breast surface).
-    pub tied: Vec<(usize, usize)>,
+    /// Nodes of this part tied to another node (`(part node, node)`): a mesh vertex (a skin
+    /// membrane on the breast surface) or a node of an earlier membrane part (a cup sewn to
+    /// the band); they share its displacement.
+    pub tied: Vec<(usize, NodeRef)>,
+    /// Bending stiffness from the fabric's thickness by discrete-shell hinges on the part's
+    /// interior edges ([`super::element::discrete_shell`]); `false`: a pure membrane.
+    pub bending: bool,
 }
 
 impl MembranePart {
@@ -167,7 +171,7 @@ impl MembranePart {
         let mut tied = Vec::with_capacity(local.len());
         for (&v, &i) in &local {
             nodes[i] = mesh.nodes.get(v).copied().unwrap_or([f64::NAN; 3]);
-            tied.push((i, v));
+            tied.push((i, NodeRef::Mesh(v)));
         }
         Self {
             name: name.to_string(),
@@ -179,6 +183,7 @@ impl MembranePart {
             pre_stretch_curve: LoadCurve::ramp(),
             fixed: Vec::new(),
             tied,
+            bending: false,
         }
     }
 }

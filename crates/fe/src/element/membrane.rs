@@ -5,8 +5,8 @@
 //! in a pre-tensioned band) but large rotations (it wraps a curved body), which is exactly the
 //! range where the Green strain with a linear law is objective and matches the fabric's
 //! measured E and nu (seed 001, Table 1) without inventing hyperelastic constants.
-//! No bending stiffness: a membrane carries load only in its plane (bending is stated as left
-//! out where the membrane is used).
+//! No bending stiffness here: a membrane carries load only in its plane; a part's bending
+//! comes from discrete-shell hinges on its edges ([`super::discrete_shell`]) when asked for.
 //!
 //! Kinematics. On the reference triangle `X_a` a local orthonormal frame gives in-plane
 //! coordinates and constant shape-function gradients `g_a` (2-vectors). The pre-stretch says

@@ -5,6 +5,7 @@
 //! Sign convention: `residual = f_int - f_ext`, `tangent = d residual / d unknowns`.
 
 pub mod beam;
+pub mod discrete_shell;
 pub mod embedded;
 mod geometry;
 mod kinematics;

@@ -107,6 +107,7 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
         pre_stretch_curve: mammasim_fe::load_curve::LoadCurve::ramp(),
         fixed,
         tied: Vec::new(),
+        bending: false,
     });
     model.contacts.push(ContactPair {
         name: "band on cylinder".into(),

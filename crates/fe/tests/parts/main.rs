@@ -5,4 +5,5 @@ mod capstan;
 mod contact_patch;
 mod elastica;
 mod membrane_balloon;
+mod plate_bending;
 mod skin_membrane;
