@@ -196,11 +196,14 @@ pub enum ContactSurface {
     /// The triangles of a membrane part (by index in [`Model::membranes`]); its normal is
     /// that of the triangles' orientation.
     Membrane(usize),
+    /// The triangles of several membrane parts as one surface (a bra's components, which
+    /// share their seams): a node meets the one triangle nearest it whatever its part.
+    Membranes(Vec<usize>),
 }
 
-/// Frictionless node-to-segment penalty contact (see [`super::contact::segment`]): the nodes
-/// of `slave` may not cross the triangles of `master` against their normal. With `two_pass`
-/// the roles are also swapped, and each pass carries half the penalty.
+/// Frictionless penalty contact (see [`super::contact::segment`]): the points of `slave`
+/// ([`SlavePoints`]) may not cross the triangles of `master` against their normal. With
+/// `two_pass` the roles are also swapped, and each pass carries half the penalty.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactPair {
     pub name: String,
@@ -212,7 +215,25 @@ pub struct ContactPair {
     /// Master triangles within this distance of a slave node's reference position are its
     /// candidates for the whole solve (how far the surfaces may slide), mm.
     pub search_radius_mm: f64,
+    /// Where the slave side meets the master: at its nodes, or at points spread over its
+    /// facets.
+    pub slave_points: SlavePoints,
+    /// A slave node further than this behind a master plane (beyond any interference it
+    /// started with) is on the far side of that surface, not in contact with it, mm.
+    pub depth_limit_mm: f64,
     pub two_pass: bool,
+}
+
+/// Where a contact pair's slave side is kept out of the master surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlavePoints {
+    /// At the slave nodes, each with its tributary area (node-to-segment).
+    Nodes,
+    /// At the centroids of the `n x n` sub-triangles of every slave facet, each with its
+    /// share of the facet's area (segment-to-segment by quadrature, "Gauss point to
+    /// segment"): the contact pressure is integrated over the facets, so a uniform pressure
+    /// gives consistent nodal forces whichever side is the finer.
+    Facets(usize),
 }
 
 /// A tet mesh that overlaps the host mesh and is tied to it: every node follows the host's

@@ -357,9 +357,9 @@ impl<'m> System<'m> {
         self.beams.section_forces(self.model, &self.positions, x)
     }
 
-    /// Every slave node in contact at state `x`.
-    pub fn contact_touches(&self, x: &[f64]) -> Vec<NodeTouch> {
-        self.contact.touches(&self.positions, x)
+    /// Every slave node in contact at state `x`, pseudo-time `t`.
+    pub fn contact_touches(&self, x: &[f64], t: f64) -> Vec<NodeTouch> {
+        self.contact.touches(&self.positions, x, t)
     }
 
     /// Strain and membrane force of every membrane triangle at state `x`, pseudo-time `t`.
@@ -530,7 +530,7 @@ impl<'m> System<'m> {
             energy += self
                 .fabric
                 .contribution(model, &self.positions, x, t, &mut sink);
-            energy += self.contact.contribution(&self.positions, x, &mut sink);
+            energy += self.contact.contribution(&self.positions, x, t, &mut sink);
             energy += self
                 .beams
                 .contribution(model, &self.positions, x, &mut sink);

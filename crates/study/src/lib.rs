@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod body_frame;
+pub mod bra_fit;
 pub mod budget;
 pub mod calibrate;
 pub mod compression;

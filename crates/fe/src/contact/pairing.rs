@@ -1,25 +1,30 @@
-//! The contact pairs of a model on the discrete system: which master triangles each slave
-//! node may meet (found once, by an R-tree over the master triangles' reference boxes grown
-//! by the search radius), and at every evaluation the one it meets.
+//! The contact pairs of a model on the discrete system: where the slave side is checked
+//! (its slave points, [`SlavePoints`]), which master triangles each point may meet (found
+//! once per slave node or facet, by an R-tree over the master triangles' reference boxes
+//! grown by the search radius), and at every evaluation the one it meets.
 //!
-//! At a state each slave node is projected on its candidates; among those its projection
+//! At a state each slave point is projected on its candidates; among those its projection
 //! falls inside (barycentric coordinates above `-INSIDE_TOL`), the nearest plane is its
-//! partner, and the pair's penalty response ([`super::segment`]) is added when the node has
-//! crossed it by less than the search radius (deeper is the far side of a body). The penalty
-//! is a pressure per unit penetration times the slave node's tributary area, so a uniform
-//! pressure gives a uniform penetration whatever the mesh.
+//! partner, and the point's penalty response ([`super::segment::point_response`]) is added
+//! when it has crossed that plane by less than the depth limit (deeper is the far side of a
+//! body). The penalty is a pressure per unit penetration times the point's share of the
+//! slave area (a node's tributary area, or a facet's area over its points), so a uniform
+//! pressure gives a uniform penetration whatever the mesh. Surfaces that start
+//! interpenetrating (a bra generated on faceted skin) are eased apart: a point's penetration
+//! in the reference state is free at `t = 0` and costs its full penalty at `t = 1`, the
+//! allowance shrinking linearly with the load.
 
-use super::segment::{pair_response, project};
+use super::segment::{point_response, project, POINT_NDOF};
 use crate::assembly::{BlockSink, COUPLING};
 use crate::dofs::DofMap;
-use crate::model::{ContactSurface, Model};
+use crate::model::{ContactSurface, Model, SlavePoints};
 use crate::spatial::ItemBox;
 use nalgebra::Vector3;
 use rstar::{RTree, AABB};
 
 /// A projection this far outside a triangle (in barycentric coordinates) still counts as
 /// inside it, so that a node on an edge between two triangles belongs to one of them.
-const INSIDE_TOL: f64 = 1e-3;
+const INSIDE_TOL: f64 = 0.05;
 
 /// Why a contact pair cannot be set up.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
@@ -29,21 +34,41 @@ pub struct ContactError {
     pub message: String,
 }
 
-/// One pass: the slave side's nodes against the master side's triangles.
+/// A point of the slave side: `x_p = sum_a shape[a] x(nodes[a])`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SlavePoint {
+    nodes: [usize; 3],
+    shape: [f64; 3],
+    /// The group (slave node or facet) whose candidates it searches.
+    group: usize,
+}
+
+/// One pass: the slave side's points against the master side's triangles.
 #[derive(Debug, Clone)]
 struct Pass {
     pair: usize,
-    /// Displacement node of each slave node.
-    slaves: Vec<usize>,
-    /// Penalty per slave node, mN/mm (pressure per mm times reference tributary area).
+    points: Vec<SlavePoint>,
+    /// Penalty per point, mN/mm (pressure per mm times the point's reference area).
     penalty: Vec<f64>,
-    /// The slave side's triangles as indices into `slaves` (for current tributary areas).
+    /// The slave side's nodes (displacement nodes) and its triangles over them, for the
+    /// nodal pressures of the output.
+    slaves: Vec<usize>,
     slave_triangles: Vec<[usize; 3]>,
+    /// Index in `slaves` of each point's nodes.
+    point_slaves: Vec<[usize; 3]>,
     depth_limit: f64,
-    /// Candidates of slave `i`: `candidates[ptr[i]..ptr[i + 1]]`, master triangles as
-    /// displacement nodes.
+    /// Search radius, mm (the deepest reference penetration taken as interference).
+    radius: f64,
+    /// Penetration of each point in the reference state (the interference the surfaces
+    /// were generated with), mm; removed linearly over the load ramp.
+    interference: Vec<f64>,
+    /// Candidates of group `g`: `candidates[ptr[g]..ptr[g + 1]]`, master triangles as
+    /// displacement nodes, with the membrane part of each (`parts`, same indexing), and the
+    /// group's slave nodes.
     ptr: Vec<usize>,
     candidates: Vec<[usize; 3]>,
+    parts: Vec<Option<usize>>,
+    group_nodes: Vec<[usize; 3]>,
 }
 
 /// Where one slave node touches, at a state.
@@ -56,10 +81,12 @@ pub struct NodeTouch {
     pub node: usize,
     /// Contact pressure (the normal force over the node's current tributary area), kPa.
     pub pressure_kpa: f64,
-    /// Penetration, mm (positive).
+    /// Penetration, mm (positive; the largest of its points').
     pub penetration_mm: f64,
     /// Force on the slave node, mN.
     pub force_mn: [f64; 3],
+    /// The membrane part of the master triangle it meets (`None`: a mesh facet).
+    pub master_part: Option<usize>,
 }
 
 /// Every contact pass of a model.
@@ -83,23 +110,48 @@ fn side_triangles(
             }
             Ok(facets.clone())
         }
-        ContactSurface::Membrane(p) => {
-            let map = dofs
-                .part_nodes
-                .get(*p)
-                .ok_or_else(|| fail(format!("membrane part {p} does not exist")))?;
-            let part = &model.membranes[*p];
-            part.triangles
-                .iter()
-                .map(|t| {
-                    t.iter()
-                        .all(|&n| n < map.len())
-                        .then(|| t.map(|n| map[n]))
-                        .ok_or_else(|| fail("a triangle names a missing node".into()))
-                })
-                .collect()
+        ContactSurface::Membrane(p) => part_triangles(model, dofs, *p, fail),
+        ContactSurface::Membranes(parts) => {
+            let mut out = Vec::new();
+            for &p in parts {
+                out.extend(part_triangles(model, dofs, p, fail)?);
+            }
+            Ok(out)
         }
     }
+}
+
+/// The membrane part each triangle of a side belongs to (in [`side_triangles`] order), or
+/// `None` for mesh facets.
+fn side_parts(model: &Model, side: &ContactSurface) -> Vec<Option<usize>> {
+    match side {
+        ContactSurface::Mesh(facets) => vec![None; facets.len()],
+        ContactSurface::Membrane(p) => vec![Some(*p); model.membranes[*p].triangles.len()],
+        ContactSurface::Membranes(parts) => parts
+            .iter()
+            .flat_map(|&p| std::iter::repeat_n(Some(p), model.membranes[p].triangles.len()))
+            .collect(),
+    }
+}
+
+fn part_triangles(
+    model: &Model,
+    dofs: &DofMap,
+    p: usize,
+    fail: &dyn Fn(String) -> ContactError,
+) -> Result<Vec<[usize; 3]>, ContactError> {
+    let (Some(map), Some(part)) = (dofs.part_nodes.get(p), model.membranes.get(p)) else {
+        return Err(fail(format!("membrane part {p} does not exist")));
+    };
+    part.triangles
+        .iter()
+        .map(|t| {
+            t.iter()
+                .all(|&n| n < map.len())
+                .then(|| t.map(|n| map[n]))
+                .ok_or_else(|| fail("a triangle names a missing node".into()))
+        })
+        .collect()
 }
 
 impl ContactSet {
@@ -116,49 +168,97 @@ impl ContactSet {
                     "contact needs a linear element (tet4 or mini) on the mesh".into(),
                 ));
             }
-            if !(pair.penalty_kpa_per_mm > 0.0 && pair.search_radius_mm > 0.0) {
+            if !(pair.penalty_kpa_per_mm > 0.0
+                && pair.search_radius_mm > 0.0
+                && pair.depth_limit_mm > 0.0)
+            {
                 return Err(fail(format!(
-                    "penalty {} kPa/mm and search radius {} mm must be positive",
-                    pair.penalty_kpa_per_mm, pair.search_radius_mm
+                    "penalty {} kPa/mm, search radius {} mm and depth limit {} mm must be \
+                     positive",
+                    pair.penalty_kpa_per_mm, pair.search_radius_mm, pair.depth_limit_mm
                 )));
+            }
+            if let SlavePoints::Facets(n) = pair.slave_points {
+                if !(1..=8).contains(&n) {
+                    return Err(fail(format!("{n} subdivisions per facet is not in 1..=8")));
+                }
             }
             let slave = side_triangles(model, dofs, &pair.slave, &fail)?;
             let master = side_triangles(model, dofs, &pair.master, &fail)?;
+            let (slave_parts, master_parts) = (
+                side_parts(model, &pair.slave),
+                side_parts(model, &pair.master),
+            );
             let scale = if pair.two_pass { 0.5 } else { 1.0 };
-            let stiffness = pair.penalty_kpa_per_mm * scale;
+            let setup = PassSetup {
+                stiffness: pair.penalty_kpa_per_mm * scale,
+                radius: pair.search_radius_mm,
+                depth_limit: pair.depth_limit_mm,
+                points: pair.slave_points,
+            };
             passes.push(Pass::new(
                 c,
                 &slave,
-                &master,
+                (&master, &master_parts),
                 positions,
-                stiffness,
-                pair.search_radius_mm,
+                &setup,
             ));
             if pair.two_pass {
                 passes.push(Pass::new(
                     c,
                     &master,
-                    &slave,
+                    (&slave, &slave_parts),
                     positions,
-                    stiffness,
-                    pair.search_radius_mm,
+                    &setup,
                 ));
             }
         }
-        Ok(Self { passes })
+        let mut set = Self { passes };
+        // any reference penetration within the search radius is interference
+        let x0 = vec![0.0; 3 * positions.len()];
+        let mut interference: Vec<Vec<f64>> = set
+            .passes
+            .iter()
+            .map(|p| vec![0.0; p.points.len()])
+            .collect();
+        set.for_each_touch_within(
+            positions,
+            &x0,
+            |p, _| p.radius,
+            |p, _, i, _, xp, xm| {
+                if let Some((g, _)) = project(xp, xm) {
+                    interference[p][i] = (-g).max(0.0);
+                }
+            },
+        );
+        for (pass, a) in set.passes.iter_mut().zip(interference) {
+            pass.interference = a;
+        }
+        Ok(set)
     }
 
     pub fn is_empty(&self) -> bool {
         self.passes.is_empty()
     }
 
-    /// The unknowns of every candidate pair, for the pattern.
+    /// The unknowns each slave group may couple to, for the pattern: its slave nodes with
+    /// every master node of its candidates (the master triangles' own nodes are coupled by
+    /// their elements).
     pub fn couplings(&self) -> Vec<[usize; COUPLING]> {
         let mut out = Vec::new();
+        let mut masters = Vec::new();
         for pass in &self.passes {
-            for (i, &s) in pass.slaves.iter().enumerate() {
-                for m in &pass.candidates[pass.ptr[i]..pass.ptr[i + 1]] {
-                    let nodes = [s, m[0], m[1], m[2]];
+            for (g, s) in pass.group_nodes.iter().enumerate() {
+                masters.clear();
+                masters.extend(
+                    pass.candidates[pass.ptr[g]..pass.ptr[g + 1]]
+                        .iter()
+                        .flatten(),
+                );
+                masters.sort_unstable();
+                masters.dedup();
+                for &m in &masters {
+                    let nodes = [s[0], s[1], s[2], m];
                     out.push(std::array::from_fn(|d| 3 * nodes[d / 3] + d % 3));
                 }
             }
@@ -166,76 +266,120 @@ impl ContactSet {
         out
     }
 
-    /// Adds the penalty of every touching slave node at state `x`; returns the energy.
-    pub fn contribution(&self, positions: &[[f64; 3]], x: &[f64], sink: &mut BlockSink) -> f64 {
+    /// Adds the penalty of every touching slave point at state `x`, pseudo-time `t`;
+    /// returns the energy.
+    pub fn contribution(
+        &self,
+        positions: &[[f64; 3]],
+        x: &[f64],
+        t: f64,
+        sink: &mut BlockSink,
+    ) -> f64 {
         let mut energy = 0.0;
-        self.for_each_touch(positions, x, |_, pass, i, m, xs, xm| {
-            if let Some(c) = pair_response(xs, xm, pass.penalty[i]) {
+        let left = (1.0 - t).clamp(0.0, 1.0);
+        self.for_each_touch(positions, x, |_, pass, i, k, _, xm| {
+            let p = &pass.points[i];
+            let xa = p.nodes.map(|n| at(positions, x, n));
+            let allowance = pass.interference[i] * left;
+            if let Some(c) = point_response(&xa, &p.shape, xm, pass.penalty[i], allowance) {
+                let m = pass.candidates[k];
                 energy += c.energy;
-                let nodes = [pass.slaves[i], m[0], m[1], m[2]];
-                let g: [usize; COUPLING] = std::array::from_fn(|d| 3 * nodes[d / 3] + d % 3);
+                let nodes = [p.nodes[0], p.nodes[1], p.nodes[2], m[0], m[1], m[2]];
+                let g: [usize; POINT_NDOF] = std::array::from_fn(|d| 3 * nodes[d / 3] + d % 3);
                 sink.add(&g, &c.residual, &c.tangent);
             }
         });
         energy
     }
 
-    /// Every slave node in contact at state `x`: its pressure, penetration and force.
-    pub fn touches(&self, positions: &[[f64; 3]], x: &[f64]) -> Vec<NodeTouch> {
+    /// Every slave node in contact at state `x`, pseudo-time `t`: its pressure (the normal
+    /// force its points put on it over its current tributary area), penetration and force.
+    pub fn touches(&self, positions: &[[f64; 3]], x: &[f64], t: f64) -> Vec<NodeTouch> {
+        let left = (1.0 - t).clamp(0.0, 1.0);
         let mut out = Vec::new();
-        let areas: Vec<Vec<f64>> = self
-            .passes
-            .iter()
-            .map(|pass| {
-                tributary_areas(&pass.slave_triangles, pass.slaves.len(), |i| {
-                    let n = pass.slaves[i];
-                    Vector3::from(positions[n]) + Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2])
-                })
-            })
-            .collect();
-        self.for_each_touch(positions, x, |p, pass, i, _, xs, xm| {
-            if let Some(c) = pair_response(xs, xm, pass.penalty[i]) {
-                let area = areas[p][i];
+        for (pi, pass) in self.passes.iter().enumerate() {
+            let n = pass.slaves.len();
+            let area = tributary_areas(&pass.slave_triangles, n, |i| {
+                at(positions, x, pass.slaves[i])
+            });
+            // per slave node: force, deepest penetration, and the part of its largest share
+            let mut force = vec![Vector3::zeros(); n];
+            let mut depth = vec![0.0f64; n];
+            let mut part: Vec<(f64, Option<usize>)> = vec![(0.0, None); n];
+            let mut touched = vec![false; n];
+            self.for_each_touch(positions, x, |p, _, i, k, _, xm| {
+                if p != pi {
+                    return;
+                }
+                let sp = &pass.points[i];
+                let xa = sp.nodes.map(|m| at(positions, x, m));
+                let allowance = pass.interference[i] * left;
+                if let Some(c) = point_response(&xa, &sp.shape, xm, pass.penalty[i], allowance) {
+                    for a in 0..3 {
+                        if sp.shape[a] == 0.0 {
+                            continue;
+                        }
+                        let s = pass.point_slaves[i][a];
+                        let f = -Vector3::new(
+                            c.residual[3 * a],
+                            c.residual[3 * a + 1],
+                            c.residual[3 * a + 2],
+                        );
+                        force[s] += f;
+                        depth[s] = depth[s].max(-c.gap);
+                        touched[s] = true;
+                        if f.norm() >= part[s].0 {
+                            part[s] = (f.norm(), pass.parts[k]);
+                        }
+                    }
+                }
+            });
+            for s in (0..n).filter(|&s| touched[s]) {
+                let f = force[s];
                 out.push(NodeTouch {
                     pair: pass.pair,
-                    node: pass.slaves[i],
-                    pressure_kpa: if area > 0.0 {
-                        -c.gap * pass.penalty[i] / area
+                    node: pass.slaves[s],
+                    pressure_kpa: if area[s] > 0.0 {
+                        f.norm() / area[s]
                     } else {
                         0.0
                     },
-                    penetration_mm: -c.gap,
-                    force_mn: [-c.residual[0], -c.residual[1], -c.residual[2]],
+                    penetration_mm: depth[s],
+                    force_mn: [f[0], f[1], f[2]],
+                    master_part: part[s].1,
                 });
             }
-        });
+        }
         out
     }
 
-    /// Calls `f(pass index, pass, slave, master triangle, x_s, x_m)` for each slave node's partner at
-    /// state `x` (the nearest candidate plane it projects into, crossed by less than the
-    /// depth limit).
-    fn for_each_touch<F>(&self, positions: &[[f64; 3]], x: &[f64], mut f: F)
+    /// Calls `f(pass index, pass, point, candidate index, x_p, x_m)` for each slave point's
+    /// partner at state `x` (the nearest candidate plane it projects into, crossed by less
+    /// than the depth limit).
+    fn for_each_touch<F>(&self, positions: &[[f64; 3]], x: &[f64], f: F)
     where
-        F: FnMut(usize, &Pass, usize, &[usize; 3], &Vector3<f64>, &[Vector3<f64>; 3]),
+        F: FnMut(usize, &Pass, usize, usize, &Vector3<f64>, &[Vector3<f64>; 3]),
     {
-        let at = |n: usize| {
-            Vector3::new(
-                positions[n][0] + x[3 * n],
-                positions[n][1] + x[3 * n + 1],
-                positions[n][2] + x[3 * n + 2],
-            )
-        };
+        let depth = |p: &Pass, i: usize| p.depth_limit + p.interference[i];
+        self.for_each_touch_within(positions, x, depth, f);
+    }
+
+    /// [`Self::for_each_touch`] with the depth limit of point `i` of a pass given by `depth`.
+    fn for_each_touch_within<D, F>(&self, positions: &[[f64; 3]], x: &[f64], depth: D, mut f: F)
+    where
+        D: Fn(&Pass, usize) -> f64,
+        F: FnMut(usize, &Pass, usize, usize, &Vector3<f64>, &[Vector3<f64>; 3]),
+    {
         for (p, pass) in self.passes.iter().enumerate() {
-            for (i, &s) in pass.slaves.iter().enumerate() {
-                let xs = at(s);
+            for (i, point) in pass.points.iter().enumerate() {
+                let xp: Vector3<f64> = (0..3)
+                    .map(|a| at(positions, x, point.nodes[a]) * point.shape[a])
+                    .sum();
+                let g0 = point.group;
                 let mut best: Option<(f64, usize, [Vector3<f64>; 3])> = None;
-                for (k, m) in pass.candidates[pass.ptr[i]..pass.ptr[i + 1]]
-                    .iter()
-                    .enumerate()
-                {
-                    let xm = m.map(at);
-                    let Some((g, l)) = project(&xs, &xm) else {
+                for k in pass.ptr[g0]..pass.ptr[g0 + 1] {
+                    let xm = pass.candidates[k].map(|n| at(positions, x, n));
+                    let Some((g, l)) = project(&xp, &xm) else {
                         continue;
                     };
                     if l.iter().any(|&v| v < -INSIDE_TOL) {
@@ -246,13 +390,21 @@ impl ContactSet {
                     }
                 }
                 if let Some((g, k, xm)) = best {
-                    if g <= 0.0 && g > -pass.depth_limit {
-                        f(p, pass, i, &pass.candidates[pass.ptr[i] + k], &xs, &xm);
+                    if g <= 0.0 && g > -depth(pass, i) {
+                        f(p, pass, i, k, &xp, &xm);
                     }
                 }
             }
         }
     }
+}
+
+fn at(positions: &[[f64; 3]], x: &[f64], n: usize) -> Vector3<f64> {
+    Vector3::new(
+        positions[n][0] + x[3 * n],
+        positions[n][1] + x[3 * n + 1],
+        positions[n][2] + x[3 * n + 2],
+    )
 }
 
 /// A third of the area of each triangle (over local node indices, positions from `at`) at
@@ -273,14 +425,39 @@ fn tributary_areas(
     a
 }
 
+/// What a pass is built with.
+struct PassSetup {
+    stiffness: f64,
+    radius: f64,
+    depth_limit: f64,
+    points: SlavePoints,
+}
+
+/// Barycentric shape values and area fractions of the centroids of the `n x n`
+/// sub-triangles of a triangle.
+fn facet_points(n: usize) -> Vec<[f64; 3]> {
+    let h = 1.0 / n as f64;
+    let mut out = Vec::with_capacity(n * n);
+    for i in 0..n {
+        for j in 0..n - i {
+            let (u, v) = ((i as f64 + 1.0 / 3.0) * h, (j as f64 + 1.0 / 3.0) * h);
+            out.push([1.0 - u - v, u, v]);
+            if i + j + 1 < n {
+                let (u, v) = ((i as f64 + 2.0 / 3.0) * h, (j as f64 + 2.0 / 3.0) * h);
+                out.push([1.0 - u - v, u, v]);
+            }
+        }
+    }
+    out
+}
+
 impl Pass {
     fn new(
         pair: usize,
         slave: &[[usize; 3]],
-        master: &[[usize; 3]],
+        (master, master_parts): (&[[usize; 3]], &[Option<usize>]),
         positions: &[[f64; 3]],
-        stiffness: f64,
-        radius: f64,
+        setup: &PassSetup,
     ) -> Self {
         // slave nodes (in order) and their reference tributary areas
         let mut slaves: Vec<usize> = slave.iter().flatten().copied().collect();
@@ -289,37 +466,103 @@ impl Pass {
         let index: std::collections::HashMap<usize, usize> =
             slaves.iter().enumerate().map(|(i, &n)| (n, i)).collect();
         let slave_triangles: Vec<[usize; 3]> = slave.iter().map(|t| t.map(|n| index[&n])).collect();
-        let area = tributary_areas(&slave_triangles, slaves.len(), |i| {
-            Vector3::from(positions[slaves[i]])
-        });
+        let area_of = |t: &[usize; 3]| {
+            let p = t.map(|n| Vector3::from(positions[n]));
+            0.5 * (p[1] - p[0]).cross(&(p[2] - p[0])).norm()
+        };
+        // groups (a node or a facet) and their points with reference areas
+        let mut group_nodes: Vec<[usize; 3]> = Vec::new();
+        let mut points = Vec::new();
+        let mut weight = Vec::new();
+        match setup.points {
+            SlavePoints::Nodes => {
+                let area = tributary_areas(&slave_triangles, slaves.len(), |i| {
+                    Vector3::from(positions[slaves[i]])
+                });
+                for (g, (&s, &a)) in slaves.iter().zip(&area).enumerate() {
+                    group_nodes.push([s; 3]);
+                    points.push(SlavePoint {
+                        nodes: [s; 3],
+                        shape: [1.0, 0.0, 0.0],
+                        group: g,
+                    });
+                    weight.push(a);
+                }
+            }
+            SlavePoints::Facets(n) => {
+                let rule = facet_points(n);
+                for (g, t) in slave.iter().enumerate() {
+                    group_nodes.push(*t);
+                    let a = area_of(t) / rule.len() as f64;
+                    for shape in &rule {
+                        points.push(SlavePoint {
+                            nodes: *t,
+                            shape: *shape,
+                            group: g,
+                        });
+                        weight.push(a);
+                    }
+                }
+            }
+        }
         let boxes: Vec<ItemBox> = master
             .iter()
             .enumerate()
-            .map(|(i, t)| ItemBox::around(i, &t.map(|n| positions[n]), radius))
+            .map(|(i, t)| ItemBox::around(i, &t.map(|n| positions[n]), setup.radius))
             .collect();
         let tree = RTree::bulk_load(boxes);
-        let mut penalty = Vec::with_capacity(slaves.len());
         let mut ptr = vec![0];
         let mut candidates = Vec::new();
-        for (&s, &a) in slaves.iter().zip(&area) {
+        let mut parts = Vec::new();
+        for s in &group_nodes {
+            let pts = s.map(|n| positions[n]);
+            let lo = [0, 1, 2].map(|k| pts.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min));
+            let hi = [0, 1, 2].map(|k| pts.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max));
             let mut found: Vec<usize> = tree
-                .locate_in_envelope_intersecting(AABB::from_point(positions[s]))
+                .locate_in_envelope_intersecting(AABB::from_corners(lo, hi))
                 .map(|b| b.item)
-                .filter(|&t| !master[t].contains(&s))
+                .filter(|&t| !master[t].iter().any(|m| s.contains(m)))
                 .collect();
             found.sort_unstable();
-            penalty.push(stiffness * a);
             candidates.extend(found.iter().map(|&t| master[t]));
+            parts.extend(found.iter().map(|&t| master_parts[t]));
             ptr.push(candidates.len());
         }
+        let point_slaves = points.iter().map(|p| p.nodes.map(|n| index[&n])).collect();
+        let n_points = points.len();
         Self {
             pair,
+            penalty: weight.iter().map(|w| setup.stiffness * w).collect(),
+            points,
             slaves,
-            penalty,
             slave_triangles,
-            depth_limit: radius,
+            point_slaves,
+            depth_limit: setup.depth_limit,
+            radius: setup.radius,
+            interference: vec![0.0; n_points],
             ptr,
             candidates,
+            parts,
+            group_nodes,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::facet_points;
+
+    #[test]
+    fn facet_points_cover_the_triangle_evenly() {
+        for n in 1..=4 {
+            let p = facet_points(n);
+            assert_eq!(p.len(), n * n);
+            // the centroid rule integrates linear functions exactly: the mean is the centroid
+            for k in 0..3 {
+                let m = p.iter().map(|s| s[k]).sum::<f64>() / p.len() as f64;
+                assert!((m - 1.0 / 3.0).abs() < 1e-12, "n {n}: {m}");
+            }
+            assert!(p.iter().flatten().all(|&v| v > 0.0));
         }
     }
 }

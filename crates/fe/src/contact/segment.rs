@@ -126,11 +126,20 @@ pub struct PairResponse {
 }
 
 /// The penalty `k` (mN/mm per slave node) response of a touching pair; `None` when the node
-/// is on the free side (`g > 0`) or the triangle is degenerate. A node exactly on the plane
-/// (`g = 0`, surfaces meshed in contact) carries no force but the contact stiffness, so a
-/// body that only contact holds has a regular tangent from the first iteration.
-pub fn pair_response(xs: &Vector3<f64>, xm: &[Vector3<f64>; 3], k: f64) -> Option<PairResponse> {
+/// is on the free side (`g + allowance > 0`) or the triangle is degenerate. A node exactly on
+/// the plane (`g = 0`, surfaces meshed in contact) carries no force but the contact
+/// stiffness, so a body that only contact holds has a regular tangent from the first
+/// iteration. `allowance` (mm, >= 0) is penetration that costs nothing (an interference the
+/// surfaces were generated with, being removed over the load ramp): Eqs. 3–4 with
+/// `g + allowance` for `g`. The reported `gap` is `g + allowance`.
+pub fn pair_response(
+    xs: &Vector3<f64>,
+    xm: &[Vector3<f64>; 3],
+    k: f64,
+    allowance: f64,
+) -> Option<PairResponse> {
     let (g, dg, hg) = gap_derivatives(xs, xm)?;
+    let g = g + allowance;
     if g > 0.0 || !g.is_finite() {
         return None;
     }
@@ -139,6 +148,50 @@ pub fn pair_response(xs: &Vector3<f64>, xm: &[Vector3<f64>; 3], k: f64) -> Optio
         energy: 0.5 * k * g * g,
         residual: dg * (k * g),
         tangent: (dg * dg.transpose() + hg * g) * k,
+    })
+}
+
+/// Local unknowns of a slave point: the three nodes of its slave facet, then the three
+/// master nodes.
+pub const POINT_NDOF: usize = 18;
+
+/// One slave point's penalty response ([`point_response`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointResponse {
+    pub gap: f64,
+    pub energy: f64,
+    pub residual: SVector<f64, POINT_NDOF>,
+    pub tangent: SMatrix<f64, POINT_NDOF, POINT_NDOF>,
+}
+
+/// The penalty response of a point `x_p = sum_a N_a x_a` of a slave facet (nodes `xa`,
+/// shape values `shape`) against a master triangle: [`pair_response`] at `x_p`, carried to
+/// the facet's nodes by `dx_p / dx_a = N_a I`. A node-to-segment pair is the point
+/// `shape = (1, 0, 0)` at the node.
+pub fn point_response(
+    xa: &[Vector3<f64>; 3],
+    shape: &[f64; 3],
+    xm: &[Vector3<f64>; 3],
+    k: f64,
+    allowance: f64,
+) -> Option<PointResponse> {
+    let xp: Vector3<f64> = (0..3).map(|a| xa[a] * shape[a]).sum();
+    let c = pair_response(&xp, xm, k, allowance)?;
+    // T (12 x 18): rows (x_p, x_m), columns (x_a, x_m)
+    let mut t = SMatrix::<f64, NDOF, POINT_NDOF>::zeros();
+    for a in 0..3 {
+        for i in 0..3 {
+            t[(i, 3 * a + i)] = shape[a];
+        }
+    }
+    for j in 0..9 {
+        t[(3 + j, 9 + j)] = 1.0;
+    }
+    Some(PointResponse {
+        gap: c.gap,
+        energy: c.energy,
+        residual: t.transpose() * c.residual,
+        tangent: t.transpose() * c.tangent * t,
     })
 }
 
@@ -175,7 +228,7 @@ mod tests {
         let k = 37.0;
         let (g, dg, hg) = gap_derivatives(&xs, &xm).unwrap();
         assert!(g < 0.0, "the test pair penetrates");
-        let c = pair_response(&xs, &xm, k).unwrap();
+        let c = pair_response(&xs, &xm, k, 0.1).unwrap();
         let h = 1e-6;
         for j in 0..NDOF {
             let (mut xp, mut xm_) = (x0, x0);
@@ -192,8 +245,8 @@ mod tests {
                 dg[j]
             );
             let (cp, cm) = (
-                pair_response(&sp, &mp, k).unwrap(),
-                pair_response(&sm, &mm, k).unwrap(),
+                pair_response(&sp, &mp, k, 0.1).unwrap(),
+                pair_response(&sm, &mm, k, 0.1).unwrap(),
             );
             let de = (cp.energy - cm.energy) / (2.0 * h);
             assert!((de - c.residual[j]).abs() < 1e-6 * c.residual.amax());
@@ -210,12 +263,53 @@ mod tests {
         }
     }
 
+    /// A facet point's residual and tangent against central differences over all 18
+    /// unknowns.
+    #[test]
+    fn point_derivatives_match_finite_differences() {
+        let (_, xm) = pair();
+        let xa = [
+            Vector3::new(0.2, 0.3, -0.5),
+            Vector3::new(1.9, 0.6, -0.1),
+            Vector3::new(0.7, 1.5, -0.4),
+        ];
+        let shape = [0.2, 0.5, 0.3];
+        let k = 11.0;
+        let c = point_response(&xa, &shape, &xm, k, 0.05).unwrap();
+        let h = 1e-6;
+        let at = |j: usize, d: f64| {
+            let (mut a, mut m) = (xa, xm);
+            if j < 9 {
+                a[j / 3][j % 3] += d;
+            } else {
+                m[(j - 9) / 3][j % 3] += d;
+            }
+            point_response(&a, &shape, &m, k, 0.05).unwrap()
+        };
+        for j in 0..POINT_NDOF {
+            let (p, m) = (at(j, h), at(j, -h));
+            let de = (p.energy - m.energy) / (2.0 * h);
+            assert!(
+                (de - c.residual[j]).abs() < 1e-6 * c.residual.amax(),
+                "r[{j}]"
+            );
+            for i in 0..POINT_NDOF {
+                let fk = (p.residual[i] - m.residual[i]) / (2.0 * h);
+                assert!(
+                    (fk - c.tangent[(i, j)]).abs() < 1e-6 * c.tangent.amax(),
+                    "K[{i},{j}] {fk} vs {}",
+                    c.tangent[(i, j)]
+                );
+            }
+        }
+    }
+
     /// The pair's forces balance (no net force or moment on the pair: the penalty is an
     /// internal interaction), and a node above the triangle feels nothing.
     #[test]
     fn forces_balance_and_the_free_side_is_free() {
         let (xs, xm) = pair();
-        let c = pair_response(&xs, &xm, 10.0).unwrap();
+        let c = pair_response(&xs, &xm, 10.0, 0.0).unwrap();
         let (fs, fm) = unpack(&c.residual);
         let net = fs + fm[0] + fm[1] + fm[2];
         assert!(net.norm() < 1e-12 * fs.norm(), "net force {net}");
@@ -225,7 +319,10 @@ mod tests {
             "net moment {moment}"
         );
         let above = Vector3::new(0.9, 0.8, 1.0);
-        assert!(pair_response(&above, &xm, 10.0).is_none());
+        assert!(pair_response(&above, &xm, 10.0, 0.0).is_none());
+        // an allowance deeper than the penetration frees the node
+        let (g, _) = project(&xs, &xm).unwrap();
+        assert!(pair_response(&xs, &xm, 10.0, -g + 1e-9).is_none());
         let (g, l) = project(&xs, &xm).unwrap();
         assert!((g - gap_derivatives(&xs, &xm).unwrap().0).abs() < 1e-14);
         assert!(l.iter().all(|&v| (0.0..=1.0).contains(&v)));

@@ -37,7 +37,7 @@ impl StaticSolve<'_> {
             embedded_displacement: self.sys.embedded_displacements(x),
             part_displacement: self.sys.part_displacements(x),
             fabric: self.sys.fabric_stresses(x, 1.0),
-            contact: self.sys.contact_touches(x),
+            contact: self.sys.contact_touches(x, 1.0),
             beam_state: self.sys.beam_states(x),
             beam_forces: self.sys.beam_forces(x),
             log: self.newton.log,

@@ -115,6 +115,8 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
         master: ContactSurface::Mesh(outer),
         penalty_kpa_per_mm: 1000.0,
         search_radius_mm: 3.0,
+        slave_points: mammasim_fe::model::SlavePoints::Nodes,
+        depth_limit_mm: 3.0,
         two_pass: false,
     });
     let opts = StaticOptions {

@@ -9,7 +9,7 @@ use mammasim_fe::contact::NodeTouch;
 use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim_fe::mesh::generate::{merge_blocks, structured_block};
 use mammasim_fe::mesh::{boundary_faces, Mesh};
-use mammasim_fe::model::{ContactPair, ContactSurface, Traction};
+use mammasim_fe::model::{ContactPair, ContactSurface, SlavePoints, Traction};
 use mammasim_fe::solver::Silent;
 use mammasim_fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
 
@@ -41,7 +41,10 @@ fn block_on_slab() -> (Mesh, usize) {
     (mesh, nb)
 }
 
-fn solve(slave_is_block: Option<bool>) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64; 3]>) {
+fn solve(
+    slave_is_block: Option<bool>,
+    points: SlavePoints,
+) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64; 3]>) {
     let (mesh, nb) = block_on_slab();
     let faces = boundary_faces(&mesh);
     let on = |f: &[usize; 3], block: bool, z: f64| {
@@ -108,6 +111,8 @@ fn solve(slave_is_block: Option<bool>) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64
         master: ContactSurface::Mesh(master),
         penalty_kpa_per_mm: 1000.0,
         search_radius_mm: 1.0,
+        slave_points: points,
+        depth_limit_mm: 1.0,
         two_pass,
     });
     let opts = StaticOptions {
@@ -121,7 +126,7 @@ fn solve(slave_is_block: Option<bool>) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64
 #[test]
 fn block_on_slab_carries_uniform_pressure_either_pass() {
     // slave = the block's bottom: the pressure at every slave node
-    let (touch, mesh, nb, u) = solve(Some(true));
+    let (touch, mesh, nb, u) = solve(Some(true), SlavePoints::Nodes);
     // the bottom's current area from its corners (it stays a square)
     let corner = |x: f64, y: f64| {
         (0..nb)
@@ -160,10 +165,11 @@ fn block_on_slab_carries_uniform_pressure_either_pass() {
     // is carried exactly, but node-to-segment contact does not pass the pointwise patch test
     // with the coarse side as slave (measured: 0.095 to 0.149 kPa against 0.099 at the four
     // slab nodes under the block; two passes 0.047 against 0.049 per pass): the block's
-    // bottom nodes between the slab's sag. The slave side must be the finer one (the skin
-    // against a bra, the block here) until a mortar formulation lands.
+    // bottom nodes between the slab's sag. With node-to-segment contact the slave side must
+    // be the finer one (the skin against a bra, the block here); facet points lift that
+    // (the next test).
     for (label, slave_is_block) in [("slab as slave", Some(false)), ("two passes", None)] {
-        let (touch, _, nb, _) = solve(slave_is_block);
+        let (touch, _, nb, _) = solve(slave_is_block, SlavePoints::Nodes);
         // each touch's force acts on its slave node; the opposite acts on the other side
         let on_block: f64 = touch
             .iter()
@@ -180,5 +186,64 @@ fn block_on_slab_carries_uniform_pressure_either_pass() {
             (on_block - expected).abs() < 0.02 * expected,
             "{label}: force on the block {on_block} mN vs {expected}"
         );
+    }
+}
+
+/// With the contact integrated over the slave facets (3 x 3 points each), the pressure is
+/// uniform pointwise whichever side is the slave and with both passes: at every slave node
+/// whose facets all lie under the block (the slab's four inner top nodes; the block's nine
+/// inner bottom nodes), within 2 % of the exact pressure (half of it per pass with two).
+#[test]
+fn facet_points_carry_uniform_pressure_for_either_side_and_both_passes() {
+    for (label, slave_is_block) in [
+        ("block as slave", Some(true)),
+        ("slab as slave", Some(false)),
+        ("two passes", None),
+    ] {
+        let (touch, mesh, nb, u) = solve(slave_is_block, SlavePoints::Facets(3));
+        let corner = |x: f64, y: f64| {
+            (0..nb)
+                .find(|&n| {
+                    let p = mesh.nodes[n];
+                    (p[0] - x).abs() + (p[1] - y).abs() + p[2].abs() < 1e-9
+                })
+                .expect("corner node")
+        };
+        let (a, b) = (corner(2.0, 2.0), corner(10.0, 10.0));
+        let side = |k: usize| 8.0 + u[b][k] - u[a][k];
+        let per_pass = if slave_is_block.is_none() { 0.5 } else { 1.0 };
+        let p_exact = per_pass * P0 * 64.0 / (side(0) * side(1));
+        // inner nodes: the block's bottom at 4, 6, 8; the slab's top at 4.8, 7.2
+        let inner = |n: usize| {
+            let p = mesh.nodes[n];
+            let ok = |c: f64| {
+                if n < nb {
+                    (3.0..=9.0).contains(&c)
+                } else {
+                    (4.0..=8.0).contains(&c)
+                }
+            };
+            ok(p[0]) && ok(p[1])
+        };
+        let checked: Vec<&NodeTouch> = touch.iter().filter(|t| inner(t.node)).collect();
+        let expected_count = match slave_is_block {
+            Some(true) => 9,
+            Some(false) => 4,
+            None => 13,
+        };
+        assert_eq!(
+            checked.len(),
+            expected_count,
+            "{label}: inner slave nodes in contact"
+        );
+        for t in checked {
+            let err = (t.pressure_kpa - p_exact).abs() / p_exact;
+            assert!(
+                err < 0.02,
+                "{label}: node {}: {} kPa vs {p_exact}",
+                t.node,
+                t.pressure_kpa
+            );
+        }
     }
 }

@@ -3,12 +3,16 @@
 //! split along the (0,0,0)-(1,1,1) index diagonal, which is conforming across a structured
 //! grid and across blocks whose shared faces have the same index orientation).
 
+mod bra;
 mod breast;
 mod cook;
 mod lesion;
 mod sphere;
 mod torso;
 
+pub use bra::{
+    parametric_bra, skin_chart, BraComponent, BraError, BraStyle, BraSurface, ComponentKind,
+};
 pub use breast::{breast_on_slab, twin_breasts_on_slab, BreastOnSlab};
 pub use cook::cooks_membrane;
 pub use lesion::{

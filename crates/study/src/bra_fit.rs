@@ -1,0 +1,385 @@
+//! The bra fit of seed 001: a subject standing under gravity in a bra whose band and straps
+//! are pre-tensioned, the bra's fabric in frictionless contact with the skin, compared with
+//! the same subject without a bra.
+//!
+//! The bra's components become membrane parts of the model ([`add_bra`]): the band first,
+//! then the cups and straps, each tied to the earlier components along its seams, the hook
+//! ends and shoulder anchors held, band and straps pre-stretched along their length by
+//! `1 + pre_tension` (seed 001: 20 %) over the same load ramp as gravity. The whole bra is
+//! one master surface of a contact pair whose slaves are the skin's nodes, so a skin node
+//! at a seam meets one triangle, not one per component. Two solves: without the bra (the
+//! reference shape) and with it; [`BraFitReport`] holds what a designer reads off them.
+
+use mammasim_fe::contact::segment::project;
+use mammasim_fe::contact::NodeTouch;
+use mammasim_fe::element::membrane::Fabric;
+use mammasim_fe::mesh::generate::{BraSurface, ComponentKind};
+use mammasim_fe::model::{ContactPair, ContactSurface, MembranePart, NodeRef};
+use mammasim_fe::solver::{solve_static, Observer, SolveError, StaticOptions, StaticSolution};
+use mammasim_fe::Model;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Fabric of each component kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BraFabrics {
+    pub cup: Fabric,
+    pub band: Fabric,
+    pub strap: Fabric,
+}
+
+impl Default for BraFabrics {
+    /// Seed 001, Table 1: straps and band 0.75 mm, 1318 kPa, 0.34; cups 1.05 mm, 3500 kPa,
+    /// 0.32.
+    fn default() -> Self {
+        let band = Fabric {
+            young_kpa: 1318.0,
+            poisson: 0.34,
+            thickness_mm: 0.75,
+        };
+        Self {
+            cup: Fabric {
+                young_kpa: 3500.0,
+                poisson: 0.32,
+                thickness_mm: 1.05,
+            },
+            band,
+            strap: band,
+        }
+    }
+}
+
+/// Everything a bra fit needs besides the body and the bra.
+#[derive(Debug, Clone)]
+pub struct BraFitSettings {
+    pub solver: StaticOptions,
+    pub fabrics: BraFabrics,
+    /// Initial strain of band and straps (seed 001: 0.2).
+    pub pre_tension: f64,
+    /// Contact pressure per mm of penetration, kPa/mm.
+    pub penalty_kpa_per_mm: f64,
+    /// How far skin and bra may slide along each other, mm.
+    pub search_radius_mm: f64,
+    /// Also keep the bra's nodes out of the skin (two-pass contact).
+    pub two_pass: bool,
+    /// Discrete-shell bending in the fabric (cups, band and straps).
+    pub bending: bool,
+}
+
+/// Default contact pressure per mm of penetration, kPa/mm: 0.1 mm at a kPa, stiff beside
+/// breast tissue (a few kPa per unit strain over elements of about 10 mm).
+pub const DEFAULT_BRA_PENALTY_KPA_PER_MM: f64 = 10.0;
+/// How deep skin may sink behind the bra before it counts as the far side, mm: twenty times
+/// the penetration of a 0.5 kPa contact at the default penalty.
+pub const BRA_DEPTH_LIMIT_MM: f64 = 1.0;
+/// Default sliding range of the bra over the skin, mm.
+pub const DEFAULT_BRA_SEARCH_RADIUS_MM: f64 = 25.0;
+
+impl Default for BraFitSettings {
+    fn default() -> Self {
+        Self {
+            solver: StaticOptions::default(),
+            fabrics: BraFabrics::default(),
+            pre_tension: 0.2,
+            penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
+            search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
+            two_pass: false,
+            bending: true,
+        }
+    }
+}
+
+/// Where the bra's parts are in a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BraParts {
+    /// Membrane part of each component, in the bra's order.
+    pub parts: Vec<usize>,
+    /// Component name of each part.
+    pub names: Vec<String>,
+    pub kinds: Vec<ComponentKind>,
+    /// The contact pair skin–bra.
+    pub pair: usize,
+}
+
+/// Adds the bra's components as membrane parts of `model` and the skin–bra contact pair
+/// (`skin`: the outward skin facets of the mesh).
+pub fn add_bra(
+    model: &mut Model,
+    skin: &[[usize; 3]],
+    bra: &BraSurface,
+    s: &BraFitSettings,
+) -> BraParts {
+    let first = model.membranes.len();
+    let mut parts = Vec::new();
+    for c in &bra.components {
+        let (fabric, stretch) = match c.kind {
+            ComponentKind::Cup => (s.fabrics.cup, 1.0),
+            ComponentKind::Band => (s.fabrics.band, 1.0 + s.pre_tension),
+            ComponentKind::Strap => (s.fabrics.strap, 1.0 + s.pre_tension),
+        };
+        parts.push(model.membranes.len());
+        model.membranes.push(MembranePart {
+            name: c.name.clone(),
+            nodes: c.nodes.clone(),
+            triangles: c.triangles.clone(),
+            fabric,
+            pre_stretch: stretch,
+            pre_stretch_directions: c.directions.clone(),
+            pre_stretch_curve: model.gravity_curve.clone(),
+            fixed: c.anchors.clone(),
+            tied: c
+                .tied
+                .iter()
+                .map(|&(i, (k, n))| {
+                    (
+                        i,
+                        NodeRef::Membrane {
+                            part: first + k,
+                            node: n,
+                        },
+                    )
+                })
+                .collect(),
+            bending: s.bending,
+        });
+    }
+    let pair = model.contacts.len();
+    model.contacts.push(ContactPair {
+        name: "skin-bra".into(),
+        slave: ContactSurface::Mesh(skin.to_vec()),
+        master: ContactSurface::Membranes(parts.clone()),
+        penalty_kpa_per_mm: s.penalty_kpa_per_mm,
+        search_radius_mm: s.search_radius_mm,
+        slave_points: mammasim_fe::model::SlavePoints::Facets(2),
+        depth_limit_mm: BRA_DEPTH_LIMIT_MM,
+        two_pass: s.two_pass,
+    });
+    BraParts {
+        parts,
+        names: bra.components.iter().map(|c| c.name.clone()).collect(),
+        kinds: bra.components.iter().map(|c| c.kind).collect(),
+        pair,
+    }
+}
+
+/// One component's numbers.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ComponentReport {
+    /// Skin area it presses on, cm^2.
+    pub contact_area_cm2: f64,
+    /// Largest skin pressure under it, kPa.
+    pub max_pressure_kpa: f64,
+    /// Total normal force it puts on the skin, N.
+    pub normal_force_n: f64,
+    /// Largest principal fabric strain from rest (Green), and largest membrane force, N/m.
+    pub max_strain: f64,
+    pub max_force_n_per_m: f64,
+}
+
+/// The largest skin pressure and where it is.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PeakPressure {
+    pub pressure_kpa: f64,
+    pub component: String,
+    /// Skin node and its deformed position, mm.
+    pub node: usize,
+    pub position_mm: [f64; 3],
+}
+
+/// The bust points (nipples) with and without the bra.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BustPoints {
+    pub left_mm: [f64; 3],
+    pub right_mm: [f64; 3],
+    pub left_without_bra_mm: [f64; 3],
+    pub right_without_bra_mm: [f64; 3],
+    /// Rise of each nipple over its height without the bra, mm (left, right).
+    pub uplift_mm: [f64; 2],
+    /// Nipple-to-nipple distance (seed 000's east–west spread), mm, with and without.
+    pub nipple_distance_mm: f64,
+    pub nipple_distance_without_bra_mm: f64,
+}
+
+/// What `run_bra_fit` reports (`result.json` of a `bra_fit` job).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BraFitReport {
+    pub max_pressure: PeakPressure,
+    /// Per component, by name.
+    pub components: BTreeMap<String, ComponentReport>,
+    pub bust: BustPoints,
+    /// Largest distance between a cup and the skin where the cup does not touch, mm, per
+    /// cup.
+    pub cup_gap_mm: BTreeMap<String, f64>,
+    /// Skin nodes in contact.
+    pub nodes_in_contact: usize,
+    pub newton_iterations: usize,
+    pub increments: usize,
+    pub without_bra_newton_iterations: usize,
+}
+
+/// Both solves and the report.
+pub struct BraFitOutcome {
+    pub report: BraFitReport,
+    pub with_bra: StaticSolution,
+    pub without_bra: StaticSolution,
+    /// The model with the bra.
+    pub model: Model,
+    pub bra: BraParts,
+    /// Contact pressure per mesh vertex, kPa (0 where the skin is free).
+    pub skin_pressure_kpa: Vec<f64>,
+}
+
+/// Solves the body without and with the bra and reports the fit. `nipples`: the left and
+/// right bust-point vertices.
+pub fn run_bra_fit(
+    body: Model,
+    skin: &[[usize; 3]],
+    bra: &BraSurface,
+    nipples: [usize; 2],
+    settings: &BraFitSettings,
+    observer: &dyn Observer,
+) -> Result<BraFitOutcome, SolveError> {
+    let span = tracing::info_span!("bra_fit", tets = body.mesh.n_tets());
+    let _guard = span.enter();
+    let without_bra = solve_static(&body, &settings.solver, observer)?;
+    let mut model = body;
+    let parts = add_bra(&mut model, skin, bra, settings);
+    let with_bra = solve_static(&model, &settings.solver, observer)?;
+    let n = model.mesh.n_nodes();
+    let at = |sol: &StaticSolution, v: usize| -> [f64; 3] {
+        std::array::from_fn(|k| model.mesh.nodes[v][k] + sol.displacement[v][k])
+    };
+    // pressure per skin vertex and per component
+    let mut skin_pressure_kpa = vec![0.0f64; n];
+    let mut components: BTreeMap<String, ComponentReport> = BTreeMap::new();
+    for name in &parts.names {
+        components.insert(
+            name.clone(),
+            ComponentReport {
+                contact_area_cm2: 0.0,
+                max_pressure_kpa: 0.0,
+                normal_force_n: 0.0,
+                max_strain: 0.0,
+                max_force_n_per_m: 0.0,
+            },
+        );
+    }
+    let mut peak: Option<&NodeTouch> = None;
+    let component_of = |t: &NodeTouch| {
+        t.master_part
+            .and_then(|p| parts.parts.iter().position(|&q| q == p))
+            .map(|k| parts.names[k].clone())
+    };
+    for t in with_bra
+        .contact
+        .iter()
+        .filter(|t| t.pair == parts.pair && t.node < n)
+    {
+        skin_pressure_kpa[t.node] = skin_pressure_kpa[t.node].max(t.pressure_kpa);
+        if let Some(c) = component_of(t).and_then(|name| components.get_mut(&name)) {
+            let f = Vector3::from(t.force_mn).norm();
+            if t.pressure_kpa > 0.0 {
+                c.contact_area_cm2 += f / t.pressure_kpa / 100.0;
+            }
+            c.normal_force_n += f / 1000.0;
+            c.max_pressure_kpa = c.max_pressure_kpa.max(t.pressure_kpa);
+        }
+        if peak.is_none_or(|p| t.pressure_kpa > p.pressure_kpa) {
+            peak = Some(t);
+        }
+    }
+    let max_pressure = match peak {
+        Some(t) => PeakPressure {
+            pressure_kpa: t.pressure_kpa,
+            component: component_of(t).unwrap_or_default(),
+            node: t.node,
+            position_mm: at(&with_bra, t.node),
+        },
+        None => PeakPressure {
+            pressure_kpa: 0.0,
+            component: String::new(),
+            node: 0,
+            position_mm: [0.0; 3],
+        },
+    };
+    // fabric strains and forces per component (triangles in part order)
+    let mut offset = 0;
+    for (p, part) in model.membranes.iter().enumerate() {
+        let count = part.triangles.len();
+        if let Some(k) = parts.parts.iter().position(|&q| q == p) {
+            if let Some(c) = components.get_mut(&parts.names[k]) {
+                for s in with_bra.fabric.iter().skip(offset).take(count) {
+                    c.max_strain = c.max_strain.max(s.strain);
+                    c.max_force_n_per_m = c.max_force_n_per_m.max(s.force_n_per_m[0]);
+                }
+            }
+        }
+        offset += count;
+    }
+    // the cups' largest gap to the deformed skin
+    let skin_now: Vec<[Vector3<f64>; 3]> = skin
+        .iter()
+        .map(|f| f.map(|v| Vector3::from(at(&with_bra, v))))
+        .collect();
+    let mut cup_gap_mm = BTreeMap::new();
+    for (k, &p) in parts.parts.iter().enumerate() {
+        if parts.kinds[k] != ComponentKind::Cup {
+            continue;
+        }
+        let part = &model.membranes[p];
+        let mut gap = 0.0f64;
+        for (i, x0) in part.nodes.iter().enumerate() {
+            let u = with_bra.part_displacement[p][i];
+            let x = Vector3::new(x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]);
+            if let Some(g) = distance_to_surface(&x, &skin_now) {
+                gap = gap.max(g);
+            }
+        }
+        cup_gap_mm.insert(parts.names[k].clone(), gap);
+    }
+    let (l, r) = (at(&with_bra, nipples[0]), at(&with_bra, nipples[1]));
+    let (l0, r0) = (at(&without_bra, nipples[0]), at(&without_bra, nipples[1]));
+    let dist = |a: [f64; 3], b: [f64; 3]| (Vector3::from(a) - Vector3::from(b)).norm();
+    let bust = BustPoints {
+        left_mm: l,
+        right_mm: r,
+        left_without_bra_mm: l0,
+        right_without_bra_mm: r0,
+        uplift_mm: [l[1] - l0[1], r[1] - r0[1]],
+        nipple_distance_mm: dist(l, r),
+        nipple_distance_without_bra_mm: dist(l0, r0),
+    };
+    let report = BraFitReport {
+        max_pressure,
+        components,
+        bust,
+        cup_gap_mm,
+        nodes_in_contact: skin_pressure_kpa.iter().filter(|&&p| p > 0.0).count(),
+        newton_iterations: with_bra.newton_iterations,
+        increments: with_bra.increments,
+        without_bra_newton_iterations: without_bra.newton_iterations,
+    };
+    Ok(BraFitOutcome {
+        report,
+        with_bra,
+        without_bra,
+        model,
+        bra: parts,
+        skin_pressure_kpa,
+    })
+}
+
+/// Distance from `x` to the nearest triangle of `surface` it projects into, positive
+/// outside (the side the normals point to), or `None` if it projects into none.
+fn distance_to_surface(x: &Vector3<f64>, surface: &[[Vector3<f64>; 3]]) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for t in surface {
+        if let Some((g, l)) = project(x, t) {
+            if l.iter().all(|&v| v >= -1e-6) && best.is_none_or(|b| g.abs() < b.abs()) {
+                best = Some(g);
+            }
+        }
+    }
+    best
+}
