@@ -6,6 +6,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod bra_fit;
 mod calibration;
 mod contact;
 mod cooks_membrane;

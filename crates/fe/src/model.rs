@@ -221,6 +221,9 @@ pub struct ContactPair {
     /// A slave node further than this behind a master plane (beyond any interference it
     /// started with) is on the far side of that surface, not in contact with it, mm.
     pub depth_limit_mm: f64,
+    /// Width over which the penalty's stiffness ramps up (0: it jumps at first touch), mm
+    /// ([`super::contact::segment::Penalty`]).
+    pub smoothing_mm: f64,
     pub two_pass: bool,
 }
 

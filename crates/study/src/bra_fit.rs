@@ -10,7 +10,6 @@
 //! at a seam meets one triangle, not one per component. Two solves: without the bra (the
 //! reference shape) and with it; [`BraFitReport`] holds what a designer reads off them.
 
-use mammasim_fe::contact::segment::project;
 use mammasim_fe::contact::NodeTouch;
 use mammasim_fe::element::membrane::Fabric;
 use mammasim_fe::mesh::generate::{BraSurface, ComponentKind};
@@ -70,9 +69,13 @@ pub struct BraFitSettings {
 /// Default contact pressure per mm of penetration, kPa/mm: 0.1 mm at a kPa, stiff beside
 /// breast tissue (a few kPa per unit strain over elements of about 10 mm).
 pub const DEFAULT_BRA_PENALTY_KPA_PER_MM: f64 = 10.0;
-/// How deep skin may sink behind the bra before it counts as the far side, mm: twenty times
-/// the penetration of a 0.5 kPa contact at the default penalty.
-pub const BRA_DEPTH_LIMIT_MM: f64 = 1.0;
+/// How deep skin may sink behind the bra before it counts as the far side, mm: ten times
+/// the penetration of a 5 kPa contact at the default penalty (a band presses a few kPa on
+/// the sides of the chest).
+pub const BRA_DEPTH_LIMIT_MM: f64 = 5.0;
+/// Width of the penalty's smoothing, mm: the contact stiffness ramps up over the last
+/// tenth of a millimetre of approach, so Newton does not cycle between touching and free.
+pub const BRA_SMOOTHING_MM: f64 = 0.1;
 /// Default sliding range of the bra over the skin, mm.
 pub const DEFAULT_BRA_SEARCH_RADIUS_MM: f64 = 25.0;
 
@@ -153,6 +156,7 @@ pub fn add_bra(
         search_radius_mm: s.search_radius_mm,
         slave_points: mammasim_fe::model::SlavePoints::Facets(2),
         depth_limit_mm: BRA_DEPTH_LIMIT_MM,
+        smoothing_mm: BRA_SMOOTHING_MM,
         two_pass: s.two_pass,
     });
     BraParts {
@@ -370,16 +374,81 @@ pub fn run_bra_fit(
     })
 }
 
-/// Distance from `x` to the nearest triangle of `surface` it projects into, positive
-/// outside (the side the normals point to), or `None` if it projects into none.
+/// Distance from `x` to the nearest point of `surface` (closest points on the triangles,
+/// edges and corners included), signed positive on the side the nearest triangle's normal
+/// points to; `None` for an empty surface.
 fn distance_to_surface(x: &Vector3<f64>, surface: &[[Vector3<f64>; 3]]) -> Option<f64> {
-    let mut best: Option<f64> = None;
+    let mut best: Option<(f64, f64)> = None; // (distance, signed)
     for t in surface {
-        if let Some((g, l)) = project(x, t) {
-            if l.iter().all(|&v| v >= -1e-6) && best.is_none_or(|b| g.abs() < b.abs()) {
-                best = Some(g);
-            }
+        let c = closest_point_on_triangle(x, t);
+        let d = (x - c).norm();
+        if best.is_none_or(|b| d < b.0) {
+            let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+            let sign = if (x - c).dot(&n) >= 0.0 { 1.0 } else { -1.0 };
+            best = Some((d, sign * d));
         }
     }
-    best
+    best.map(|b| b.1)
+}
+
+/// The point of triangle `t` closest to `p` (by the Voronoi regions of its corners, edges
+/// and face).
+fn closest_point_on_triangle(p: &Vector3<f64>, t: &[Vector3<f64>; 3]) -> Vector3<f64> {
+    let (a, b, c) = (t[0], t[1], t[2]);
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closest_point_is_on_the_face_an_edge_or_a_corner() {
+        let t = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+        ];
+        let cases = [
+            ([0.5, 0.5, 3.0], [0.5, 0.5, 0.0]),
+            ([-1.0, -1.0, 1.0], [0.0, 0.0, 0.0]),
+            ([1.0, -2.0, 0.0], [1.0, 0.0, 0.0]),
+            ([2.0, 2.0, 0.0], [1.0, 1.0, 0.0]),
+            ([5.0, -1.0, 0.0], [2.0, 0.0, 0.0]),
+        ];
+        for (p, c) in cases {
+            let got = closest_point_on_triangle(&Vector3::from(p), &t);
+            assert!((got - Vector3::from(c)).norm() < 1e-12, "{p:?}: {got}");
+        }
+        let d = distance_to_surface(&Vector3::new(0.5, 0.5, -3.0), &[t]).unwrap();
+        assert!((d + 3.0).abs() < 1e-12);
+    }
 }

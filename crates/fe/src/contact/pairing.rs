@@ -3,28 +3,25 @@
 //! once per slave node or facet, by an R-tree over the master triangles' reference boxes
 //! grown by the search radius), and at every evaluation the one it meets.
 //!
-//! At a state each slave point is projected on its candidates; among those its projection
-//! falls inside (barycentric coordinates above `-INSIDE_TOL`), the nearest plane is its
-//! partner, and the point's penalty response ([`super::segment::point_response`]) is added
-//! when it has crossed that plane by less than the depth limit (deeper is the far side of a
-//! body). The penalty is a pressure per unit penetration times the point's share of the
+//! At a state each slave point is projected on its candidates; with every candidate its
+//! projection falls inside or near (barycentric coordinates above `-EDGE_BLEND`) and whose
+//! plane it has crossed by less than the depth limit (deeper is the far side of a body), the
+//! point's penalty response is added, faded across the triangle's edges
+//! ([`super::segment::blended_point_response`]): across an edge between two triangles the
+//! two shares hand over smoothly, past a free edge the contact lets go smoothly. The penalty is a pressure per unit penetration times the point's share of the
 //! slave area (a node's tributary area, or a facet's area over its points), so a uniform
 //! pressure gives a uniform penetration whatever the mesh. Surfaces that start
 //! interpenetrating (a bra generated on faceted skin) are eased apart: a point's penetration
 //! in the reference state is free at `t = 0` and costs its full penalty at `t = 1`, the
 //! allowance shrinking linearly with the load.
 
-use super::segment::{point_response, project, POINT_NDOF};
+use super::segment::{blended_point_response, project, Penalty, EDGE_BLEND, POINT_NDOF};
 use crate::assembly::{BlockSink, COUPLING};
 use crate::dofs::DofMap;
 use crate::model::{ContactSurface, Model, SlavePoints};
 use crate::spatial::ItemBox;
 use nalgebra::Vector3;
 use rstar::{RTree, AABB};
-
-/// A projection this far outside a triangle (in barycentric coordinates) still counts as
-/// inside it, so that a node on an edge between two triangles belongs to one of them.
-const INSIDE_TOL: f64 = 0.05;
 
 /// Why a contact pair cannot be set up.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
@@ -57,6 +54,8 @@ struct Pass {
     /// Index in `slaves` of each point's nodes.
     point_slaves: Vec<[usize; 3]>,
     depth_limit: f64,
+    /// Width of the penalty's smoothing, mm ([`Penalty`]).
+    smoothing: f64,
     /// Search radius, mm (the deepest reference penetration taken as interference).
     radius: f64,
     /// Penetration of each point in the reference state (the interference the surfaces
@@ -170,12 +169,17 @@ impl ContactSet {
             }
             if !(pair.penalty_kpa_per_mm > 0.0
                 && pair.search_radius_mm > 0.0
-                && pair.depth_limit_mm > 0.0)
+                && pair.depth_limit_mm > 0.0
+                && pair.smoothing_mm >= 0.0
+                && pair.smoothing_mm < pair.depth_limit_mm)
             {
                 return Err(fail(format!(
                     "penalty {} kPa/mm, search radius {} mm and depth limit {} mm must be \
-                     positive",
-                    pair.penalty_kpa_per_mm, pair.search_radius_mm, pair.depth_limit_mm
+                     positive, and the smoothing {} mm in [0, depth limit)",
+                    pair.penalty_kpa_per_mm,
+                    pair.search_radius_mm,
+                    pair.depth_limit_mm,
+                    pair.smoothing_mm
                 )));
             }
             if let SlavePoints::Facets(n) = pair.slave_points {
@@ -192,6 +196,7 @@ impl ContactSet {
             let scale = if pair.two_pass { 0.5 } else { 1.0 };
             let setup = PassSetup {
                 stiffness: pair.penalty_kpa_per_mm * scale,
+                smoothing: pair.smoothing_mm,
                 radius: pair.search_radius_mm,
                 depth_limit: pair.depth_limit_mm,
                 points: pair.slave_points,
@@ -280,8 +285,8 @@ impl ContactSet {
         self.for_each_touch(positions, x, |_, pass, i, k, _, xm| {
             let p = &pass.points[i];
             let xa = p.nodes.map(|n| at(positions, x, n));
-            let allowance = pass.interference[i] * left;
-            if let Some(c) = point_response(&xa, &p.shape, xm, pass.penalty[i], allowance) {
+            let law = pass.law(i, left);
+            if let Some(c) = blended_point_response(&xa, &p.shape, xm, &law) {
                 let m = pass.candidates[k];
                 energy += c.energy;
                 let nodes = [p.nodes[0], p.nodes[1], p.nodes[2], m[0], m[1], m[2]];
@@ -313,8 +318,8 @@ impl ContactSet {
                 }
                 let sp = &pass.points[i];
                 let xa = sp.nodes.map(|m| at(positions, x, m));
-                let allowance = pass.interference[i] * left;
-                if let Some(c) = point_response(&xa, &sp.shape, xm, pass.penalty[i], allowance) {
+                let law = pass.law(i, left);
+                if let Some(c) = blended_point_response(&xa, &sp.shape, xm, &law) {
                     for a in 0..3 {
                         if sp.shape[a] == 0.0 {
                             continue;
@@ -354,8 +359,8 @@ impl ContactSet {
     }
 
     /// Calls `f(pass index, pass, point, candidate index, x_p, x_m)` for each slave point's
-    /// partner at state `x` (the nearest candidate plane it projects into, crossed by less
-    /// than the depth limit).
+    /// partners at state `x` (the candidates it projects into or near, whose plane it has
+    /// crossed by less than the depth limit or approaches within the smoothing).
     fn for_each_touch<F>(&self, positions: &[[f64; 3]], x: &[f64], f: F)
     where
         F: FnMut(usize, &Pass, usize, usize, &Vector3<f64>, &[Vector3<f64>; 3]),
@@ -376,21 +381,15 @@ impl ContactSet {
                     .map(|a| at(positions, x, point.nodes[a]) * point.shape[a])
                     .sum();
                 let g0 = point.group;
-                let mut best: Option<(f64, usize, [Vector3<f64>; 3])> = None;
                 for k in pass.ptr[g0]..pass.ptr[g0 + 1] {
                     let xm = pass.candidates[k].map(|n| at(positions, x, n));
                     let Some((g, l)) = project(&xp, &xm) else {
                         continue;
                     };
-                    if l.iter().any(|&v| v < -INSIDE_TOL) {
+                    if l.iter().any(|&v| v <= -EDGE_BLEND) {
                         continue;
                     }
-                    if best.as_ref().is_none_or(|b| g.abs() < b.0.abs()) {
-                        best = Some((g, k, xm));
-                    }
-                }
-                if let Some((g, k, xm)) = best {
-                    if g <= 0.0 && g > -depth(pass, i) {
+                    if g <= pass.smoothing && g > -depth(pass, i) {
                         f(p, pass, i, k, &xp, &xm);
                     }
                 }
@@ -428,6 +427,7 @@ fn tributary_areas(
 /// What a pass is built with.
 struct PassSetup {
     stiffness: f64,
+    smoothing: f64,
     radius: f64,
     depth_limit: f64,
     points: SlavePoints,
@@ -452,6 +452,16 @@ fn facet_points(n: usize) -> Vec<[f64; 3]> {
 }
 
 impl Pass {
+    /// The penalty law of point `i` with the fraction `left` of its interference still
+    /// allowed.
+    fn law(&self, i: usize, left: f64) -> Penalty {
+        Penalty {
+            k: self.penalty[i],
+            allowance: self.interference[i] * left,
+            smoothing: self.smoothing,
+        }
+    }
+
     fn new(
         pair: usize,
         slave: &[[usize; 3]],
@@ -538,6 +548,7 @@ impl Pass {
             slave_triangles,
             point_slaves,
             depth_limit: setup.depth_limit,
+            smoothing: setup.smoothing,
             radius: setup.radius,
             interference: vec![0.0; n_points],
             ptr,

@@ -7,7 +7,7 @@
 //! ```text
 //! a = e_1 x e_2,  e_1 = x_2 - x_1,  e_2 = x_3 - x_1,  n = a / |a|,  d = x_s - x_1      (1)
 //! g = d . n                                                                            (2)
-//! W = k/2 g^2  where g < 0 (penetration), 0 otherwise                                  (3)
+//! W = k/2 g^2  where g < 0 (penetration), 0 otherwise (smoothed: Eq. 3a, [`Penalty`])  (3)
 //! r = k g dg/dx,   K = k (dg/dx dg/dx^T + g d2g/dx2)                                   (4)
 //! ```
 //!
@@ -24,6 +24,7 @@
 //! The pairing (which master triangle a slave node projects into) is decided outside, from the
 //! barycentric coordinates of the projection returned by [`project`].
 
+use crate::hyper_dual::Real;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Local unknowns: the slave node, then the three master nodes, 3 components each.
@@ -125,29 +126,65 @@ pub struct PairResponse {
     pub tangent: SMatrix<f64, NDOF, NDOF>,
 }
 
-/// The penalty `k` (mN/mm per slave node) response of a touching pair; `None` when the node
-/// is on the free side (`g + allowance > 0`) or the triangle is degenerate. A node exactly on
-/// the plane (`g = 0`, surfaces meshed in contact) carries no force but the contact
-/// stiffness, so a body that only contact holds has a regular tangent from the first
-/// iteration. `allowance` (mm, >= 0) is penetration that costs nothing (an interference the
-/// surfaces were generated with, being removed over the load ramp): Eqs. 3–4 with
-/// `g + allowance` for `g`. The reported `gap` is `g + allowance`.
+/// The penalty law of one slave point: stiffness `k` (mN/mm), an `allowance` of
+/// penetration that costs nothing (mm, >= 0: an interference the surfaces were generated
+/// with, being removed over the load ramp) and a `smoothing` width `eps` (mm, >= 0). With
+/// the penetration `h = -(g + allowance)` the energy is
+///
+/// ```text
+/// phi(h) = 0                          h <= -eps
+///        = k (h + eps)^3 / (12 eps)   |h| < eps                                   (3a)
+///        = k h^2 / 2 + k eps^2 / 6    h >= eps
+/// ```
+///
+/// which is Eq. 3 shifted by a constant beyond `eps`, and twice continuously differentiable:
+/// the stiffness `phi''` ramps from 0 to `k` over `|h| < eps` instead of jumping, so Newton
+/// does not cycle between a node's touching and free states. `eps = 0` is Eq. 3 itself; a
+/// node exactly on the plane (`h = 0`, surfaces meshed in contact) then carries no force
+/// but the contact stiffness, so a body that only contact holds has a regular tangent from
+/// the first iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Penalty {
+    pub k: f64,
+    pub allowance: f64,
+    pub smoothing: f64,
+}
+
+impl Penalty {
+    /// `(phi, phi', phi'')` at penetration `h`, or `None` where the point is free.
+    pub fn law(&self, h: f64) -> Option<(f64, f64, f64)> {
+        let (k, e) = (self.k, self.smoothing);
+        if !h.is_finite() || h < -e || (e == 0.0 && h < 0.0) {
+            return None;
+        }
+        if h >= e {
+            return Some((0.5 * k * h * h + k * e * e / 6.0, k * h, k));
+        }
+        let s = h + e;
+        Some((
+            k * s * s * s / (12.0 * e),
+            k * s * s / (4.0 * e),
+            k * s / (2.0 * e),
+        ))
+    }
+}
+
+/// The penalty response of a pair (Eqs. 3a, 4): `W = phi(h)`, `r = -phi'(h) dg/dx`,
+/// `K = phi''(h) dg/dx dg/dx^T - phi'(h) d2g/dx2`; `None` when the point is free or the
+/// triangle is degenerate. The reported `gap` is `g + allowance`.
 pub fn pair_response(
     xs: &Vector3<f64>,
     xm: &[Vector3<f64>; 3],
-    k: f64,
-    allowance: f64,
+    law: &Penalty,
 ) -> Option<PairResponse> {
     let (g, dg, hg) = gap_derivatives(xs, xm)?;
-    let g = g + allowance;
-    if g > 0.0 || !g.is_finite() {
-        return None;
-    }
+    let g = g + law.allowance;
+    let (w, w1, w2) = law.law(-g)?;
     Some(PairResponse {
         gap: g,
-        energy: 0.5 * k * g * g,
-        residual: dg * (k * g),
-        tangent: (dg * dg.transpose() + hg * g) * k,
+        energy: w,
+        residual: dg * (-w1),
+        tangent: dg * dg.transpose() * w2 - hg * w1,
     })
 }
 
@@ -172,11 +209,10 @@ pub fn point_response(
     xa: &[Vector3<f64>; 3],
     shape: &[f64; 3],
     xm: &[Vector3<f64>; 3],
-    k: f64,
-    allowance: f64,
+    law: &Penalty,
 ) -> Option<PointResponse> {
     let xp: Vector3<f64> = (0..3).map(|a| xa[a] * shape[a]).sum();
-    let c = pair_response(&xp, xm, k, allowance)?;
+    let c = pair_response(&xp, xm, law)?;
     // T (12 x 18): rows (x_p, x_m), columns (x_a, x_m)
     let mut t = SMatrix::<f64, NDOF, POINT_NDOF>::zeros();
     for a in 0..3 {
@@ -192,6 +228,118 @@ pub fn point_response(
         energy: c.energy,
         residual: t.transpose() * c.residual,
         tangent: t.transpose() * c.tangent * t,
+    })
+}
+
+/// Half-width, in barycentric coordinates, of the band across a master triangle's edges over
+/// which a point's contact with it fades ([`blended_point_response`]).
+pub const EDGE_BLEND: f64 = 0.1;
+
+/// The weight of a point whose projection has smallest barycentric coordinate `l`: 0 below
+/// `-EDGE_BLEND`, 1 above it, the quintic smoothstep between (twice differentiable, and
+/// `w(l) + w(-l) = 1`, so across an edge shared by two coplanar triangles the weights add
+/// up to one).
+fn edge_weight<S: Real>(l: S) -> S {
+    let lv = l.value();
+    if lv <= -EDGE_BLEND {
+        return S::from(0.0);
+    }
+    if lv >= EDGE_BLEND {
+        return S::from(1.0);
+    }
+    let s = (l + S::from(EDGE_BLEND)) / S::from(2.0 * EDGE_BLEND);
+    s * s * s * (s * (s * S::from(6.0) - S::from(15.0)) + S::from(10.0))
+}
+
+/// `phi(h)` of Eq. 3a for any [`Real`].
+fn penalty_energy<S: Real>(law: &Penalty, h: S) -> S {
+    let (k, e) = (S::from(law.k), law.smoothing);
+    let hv = h.value();
+    if hv >= e {
+        k * h * h * S::from(0.5) + S::from(law.k * e * e / 6.0)
+    } else if e > 0.0 && hv > -e {
+        let s = h + S::from(e);
+        k * s * s * s / S::from(12.0 * e)
+    } else {
+        S::from(0.0)
+    }
+}
+
+/// The blended energy `w(l_min) phi(-(g + allowance))` of a point `q[0..3]` against the
+/// triangle `q[3..12]`, for any [`Real`].
+fn blended_energy<S: Real>(q: &[S; 12], law: &Penalty) -> S {
+    let v = |i: usize| [q[3 * i], q[3 * i + 1], q[3 * i + 2]];
+    let sub = |a: [S; 3], b: [S; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let cross = |a: [S; 3], b: [S; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let dot = |a: [S; 3], b: [S; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (xp, x1) = (v(0), v(1));
+    let (e1, e2) = (sub(v(2), x1), sub(v(3), x1));
+    let a = cross(e1, e2);
+    let a2 = dot(a, a);
+    let d = sub(xp, x1);
+    let da = dot(d, a);
+    let g = da / a2.sqrt();
+    // the projection p = d - a (d.a)/|a|^2 and its barycentric coordinates
+    let f = da / a2;
+    let pr = [d[0] - a[0] * f, d[1] - a[1] * f, d[2] - a[2] * f];
+    let l1 = dot(cross(pr, e2), a) / a2;
+    let l2 = dot(cross(e1, pr), a) / a2;
+    let l0 = S::from(1.0) - l1 - l2;
+    let mut lmin = l0;
+    for l in [l1, l2] {
+        if l.value() < lmin.value() {
+            lmin = l;
+        }
+    }
+    edge_weight(lmin) * penalty_energy(law, -(g + S::from(law.allowance)))
+}
+
+/// [`point_response`] with the contact faded out across the master triangle's edges: the
+/// energy is `w(l_min) phi(h)` ([`edge_weight`] of the projection's smallest barycentric
+/// coordinate), so a point sliding off a free edge of the master (a band's rim) lets go
+/// smoothly instead of at once, and one sliding across an edge to the neighbouring triangle
+/// hands over from one to the other. Inside the band (`|l_min| < EDGE_BLEND`) the exact
+/// gradient and Hessian come from hyper-dual numbers; beyond it this is [`point_response`].
+pub fn blended_point_response(
+    xa: &[Vector3<f64>; 3],
+    shape: &[f64; 3],
+    xm: &[Vector3<f64>; 3],
+    law: &Penalty,
+) -> Option<PointResponse> {
+    let xp: Vector3<f64> = (0..3).map(|a| xa[a] * shape[a]).sum();
+    let (g, l) = project(&xp, xm)?;
+    let lmin = l.iter().copied().fold(f64::INFINITY, f64::min);
+    if lmin <= -EDGE_BLEND {
+        return None;
+    }
+    if lmin >= EDGE_BLEND {
+        return point_response(xa, shape, xm, law);
+    }
+    law.law(-(g + law.allowance))?;
+    let q: [f64; 12] = std::array::from_fn(|i| if i < 3 { xp[i] } else { xm[(i - 3) / 3][i % 3] });
+    let (w, r12, k12) = crate::hyper_dual::gradient_and_hessian(&q, |z| blended_energy(z, law));
+    let mut t = SMatrix::<f64, NDOF, POINT_NDOF>::zeros();
+    for a in 0..3 {
+        for i in 0..3 {
+            t[(i, 3 * a + i)] = shape[a];
+        }
+    }
+    for j in 0..9 {
+        t[(3 + j, 9 + j)] = 1.0;
+    }
+    let r = SVector::<f64, NDOF>::from_fn(|i, _| r12[i]);
+    let k = SMatrix::<f64, NDOF, NDOF>::from_fn(|i, j| k12[i][j]);
+    Some(PointResponse {
+        gap: g + law.allowance,
+        energy: w,
+        residual: t.transpose() * r,
+        tangent: t.transpose() * k * t,
     })
 }
 
@@ -228,7 +376,12 @@ mod tests {
         let k = 37.0;
         let (g, dg, hg) = gap_derivatives(&xs, &xm).unwrap();
         assert!(g < 0.0, "the test pair penetrates");
-        let c = pair_response(&xs, &xm, k, 0.1).unwrap();
+        let law = |allowance: f64| Penalty {
+            k,
+            allowance,
+            smoothing: 0.0,
+        };
+        let c = pair_response(&xs, &xm, &law(0.1)).unwrap();
         let h = 1e-6;
         for j in 0..NDOF {
             let (mut xp, mut xm_) = (x0, x0);
@@ -245,8 +398,8 @@ mod tests {
                 dg[j]
             );
             let (cp, cm) = (
-                pair_response(&sp, &mp, k, 0.1).unwrap(),
-                pair_response(&sm, &mm, k, 0.1).unwrap(),
+                pair_response(&sp, &mp, &law(0.1)).unwrap(),
+                pair_response(&sm, &mm, &law(0.1)).unwrap(),
             );
             let de = (cp.energy - cm.energy) / (2.0 * h);
             assert!((de - c.residual[j]).abs() < 1e-6 * c.residual.amax());
@@ -275,7 +428,18 @@ mod tests {
         ];
         let shape = [0.2, 0.5, 0.3];
         let k = 11.0;
-        let c = point_response(&xa, &shape, &xm, k, 0.05).unwrap();
+        // inside the smoothing band: the ramped stiffness is exact too
+        let law = Penalty {
+            k,
+            allowance: 0.05,
+            smoothing: 0.5,
+        };
+        let c = point_response(&xa, &shape, &xm, &law).unwrap();
+        let (g, _) = project(&xa.iter().zip(shape).map(|(x, n)| x * n).sum(), &xm).unwrap();
+        assert!(
+            (g + 0.05).abs() < 0.5,
+            "the test point sits in the smoothing band: {g}"
+        );
         let h = 1e-6;
         let at = |j: usize, d: f64| {
             let (mut a, mut m) = (xa, xm);
@@ -284,7 +448,7 @@ mod tests {
             } else {
                 m[(j - 9) / 3][j % 3] += d;
             }
-            point_response(&a, &shape, &m, k, 0.05).unwrap()
+            point_response(&a, &shape, &m, &law).unwrap()
         };
         for j in 0..POINT_NDOF {
             let (p, m) = (at(j, h), at(j, -h));
@@ -304,12 +468,83 @@ mod tests {
         }
     }
 
+    /// The blended response across an edge: FD-exact, continuous with the plain one where
+    /// the band ends, fading to nothing past the edge, and summing to the plain response
+    /// across an edge shared by two coplanar triangles.
+    #[test]
+    fn blended_contact_fades_across_edges_and_matches_finite_differences() {
+        let xm = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+        ];
+        // the neighbour across the edge x1-x2
+        let xn = [
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.0),
+            Vector3::new(0.0, 2.0, 0.0),
+        ];
+        let law = Penalty {
+            k: 5.0,
+            allowance: 0.0,
+            smoothing: 0.05,
+        };
+        let node = |x: f64, y: f64| [Vector3::new(x, y, -0.2); 3];
+        let shape = [1.0, 0.0, 0.0];
+        // in the band of the hypotenuse (l0 = 1 - (x + y)/2 small)
+        let xa = node(0.98, 0.97);
+        let c = blended_point_response(&xa, &shape, &xm, &law).unwrap();
+        let h = 1e-6;
+        for j in 0..POINT_NDOF {
+            let (mut ap, mut mp, mut am, mut mm) = (xa, xm, xa, xm);
+            if j < 9 {
+                ap[j / 3][j % 3] += h;
+                am[j / 3][j % 3] -= h;
+            } else {
+                mp[(j - 9) / 3][j % 3] += h;
+                mm[(j - 9) / 3][j % 3] -= h;
+            }
+            let p = blended_point_response(&ap, &shape, &mp, &law).unwrap();
+            let m = blended_point_response(&am, &shape, &mm, &law).unwrap();
+            let de = (p.energy - m.energy) / (2.0 * h);
+            assert!(
+                (de - c.residual[j]).abs() < 1e-6 * c.residual.amax(),
+                "r[{j}]"
+            );
+            for i in 0..POINT_NDOF {
+                let fk = (p.residual[i] - m.residual[i]) / (2.0 * h);
+                assert!(
+                    (fk - c.tangent[(i, j)]).abs() < 1e-6 * c.tangent.amax(),
+                    "K[{i},{j}]"
+                );
+            }
+        }
+        // the two triangles' shares add up to the plain response at any point of the band
+        for s in [0.9, 0.95, 1.0, 1.04] {
+            let xa = node(s, s);
+            let a = blended_point_response(&xa, &shape, &xm, &law).map_or(0.0, |c| c.energy);
+            let b = blended_point_response(&xa, &shape, &xn, &law).map_or(0.0, |c| c.energy);
+            let plain = point_response(&xa, &shape, &xm, &law).unwrap().energy;
+            assert!(
+                (a + b - plain).abs() < 1e-12 * plain,
+                "{s}: {a} + {b} vs {plain}"
+            );
+        }
+        // past the edge's band the point is free
+        assert!(blended_point_response(&node(1.2, 1.2), &shape, &xm, &law).is_none());
+    }
+
     /// The pair's forces balance (no net force or moment on the pair: the penalty is an
     /// internal interaction), and a node above the triangle feels nothing.
     #[test]
     fn forces_balance_and_the_free_side_is_free() {
         let (xs, xm) = pair();
-        let c = pair_response(&xs, &xm, 10.0, 0.0).unwrap();
+        let sharp = |allowance: f64| Penalty {
+            k: 10.0,
+            allowance,
+            smoothing: 0.0,
+        };
+        let c = pair_response(&xs, &xm, &sharp(0.0)).unwrap();
         let (fs, fm) = unpack(&c.residual);
         let net = fs + fm[0] + fm[1] + fm[2];
         assert!(net.norm() < 1e-12 * fs.norm(), "net force {net}");
@@ -319,10 +554,30 @@ mod tests {
             "net moment {moment}"
         );
         let above = Vector3::new(0.9, 0.8, 1.0);
-        assert!(pair_response(&above, &xm, 10.0, 0.0).is_none());
+        assert!(pair_response(&above, &xm, &sharp(0.0)).is_none());
         // an allowance deeper than the penetration frees the node
         let (g, _) = project(&xs, &xm).unwrap();
-        assert!(pair_response(&xs, &xm, 10.0, -g + 1e-9).is_none());
+        assert!(pair_response(&xs, &xm, &sharp(-g + 1e-9)).is_none());
+        // the smoothed law is C2 and equals Eq. 3 (plus a constant) beyond the band
+        let law = Penalty {
+            k: 10.0,
+            allowance: 0.0,
+            smoothing: 0.2,
+        };
+        for h in [-0.2, 0.2] {
+            let (a, b) = (law.law(h - 1e-12), law.law(h + 1e-12));
+            if let (Some(a), Some(b)) = (a, b) {
+                assert!(
+                    (a.0 - b.0).abs() < 1e-9
+                        && (a.1 - b.1).abs() < 1e-9
+                        && (a.2 - b.2).abs() < 1e-9
+                );
+            }
+        }
+        assert!(law.law(-0.2 - 1e-9).is_none());
+        let (w, w1, w2) = law.law(0.7).unwrap();
+        assert!((w1 - 7.0).abs() < 1e-12 && (w2 - 10.0).abs() < 1e-12);
+        assert!((w - (0.5 * 10.0 * 0.49 + 10.0 * 0.04 / 6.0)).abs() < 1e-12);
         let (g, l) = project(&xs, &xm).unwrap();
         assert!((g - gap_derivatives(&xs, &xm).unwrap().0).abs() < 1e-14);
         assert!(l.iter().all(|&v| (0.0..=1.0).contains(&v)));

@@ -117,6 +117,7 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
         search_radius_mm: 3.0,
         slave_points: mammasim_fe::model::SlavePoints::Nodes,
         depth_limit_mm: 3.0,
+        smoothing_mm: 0.0,
         two_pass: false,
     });
     let opts = StaticOptions {

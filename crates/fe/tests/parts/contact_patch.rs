@@ -113,6 +113,7 @@ fn solve(
         search_radius_mm: 1.0,
         slave_points: points,
         depth_limit_mm: 1.0,
+        smoothing_mm: 0.0,
         two_pass,
     });
     let opts = StaticOptions {

@@ -15,9 +15,10 @@
 //! ```
 //!
 //! (`d` the unit direction in the disk), so the chart is continuous at the rim (`phi = pi/2`
-//! lands on the base circle) and spreads the lattice evenly up the breast's side. Every node
-//! is then moved `offset_mm` out along its vertex normal, so the bra starts just clear of the
-//! faceted skin.
+//! lands on the base circle) and spreads the lattice evenly up the breast's side. Fabric
+//! does not follow the skin into the fold where breast meets chest: the bra's chart
+//! ([`bra_chart`]) bridges it straight. Every node is then moved `offset_mm` out along its
+//! vertex normal, so the bra starts just clear of the faceted skin.
 //!
 //! # Layout (chart coordinates, `R_c = R (1 + cup_margin)`)
 //!
@@ -68,7 +69,7 @@ impl Default for BraStyle {
             band_height_mm: 40.0,
             strap_width_mm: 18.0,
             strap_angle_deg: 10.0,
-            offset_mm: 0.5,
+            offset_mm: 2.0,
             edge_mm: 12.0,
         }
     }
@@ -155,6 +156,33 @@ pub fn skin_chart(g: &TorsoGeometry, u: f64, v: f64) -> [f64; 3] {
     };
     let p = g.breast_point([sn * dx, sn * dy, cs]);
     [side * p[0], p[1], p[2]]
+}
+
+/// Half-width of the annulus `|rho - 1| < FOLD_BRIDGE` (units of the base radius) about the
+/// breast's base rim over which the bra bridges the fold between breast and chest.
+pub const FOLD_BRIDGE: f64 = 0.2;
+
+/// The bra's chart: [`skin_chart`], except across the fold at the breast's rim, where fabric
+/// does not follow the skin into the corner: over the annulus `|rho - 1| < FOLD_BRIDGE` the
+/// surface is the straight line (along each radial direction) from the breast at
+/// `rho = 1 - FOLD_BRIDGE` to the chest at `rho = 1 + FOLD_BRIDGE`. Both ends lie on the
+/// skin and the breast's side is convex, so the bridge lies outside the body.
+pub fn bra_chart(g: &TorsoGeometry, u: f64, v: f64) -> [f64; 3] {
+    let (r, sc, yc) = (g.base_radius, g.breast_arc, g.breast_y);
+    let side = if u >= 0.0 { 1.0 } else { -1.0 };
+    let (du, dv) = (side * u - sc, v - yc);
+    let rho = (du * du + dv * dv).sqrt() / r;
+    if (rho - 1.0).abs() >= FOLD_BRIDGE || rho <= 0.0 {
+        return skin_chart(g, u, v);
+    }
+    let (lo, hi) = (1.0 - FOLD_BRIDGE, 1.0 + FOLD_BRIDGE);
+    let at = |q: f64| {
+        let f = q / rho;
+        skin_chart(g, side * (sc + du * f), yc + dv * f)
+    };
+    let (a, b) = (at(lo), at(hi));
+    let w = (rho - lo) / (hi - lo);
+    [0, 1, 2].map(|k| a[k] + w * (b[k] - a[k]))
 }
 
 /// The parametric bra on the phantom of geometry `g`.
@@ -279,7 +307,7 @@ pub fn parametric_bra(g: &TorsoGeometry, style: &BraStyle) -> Result<BraSurface,
         }
     }
     // positions: chart, then the offset along the bra's own vertex normals
-    let mut x: Vec<[f64; 3]> = chart.iter().map(|c| skin_chart(g, c[0], c[1])).collect();
+    let mut x: Vec<[f64; 3]> = chart.iter().map(|c| bra_chart(g, c[0], c[1])).collect();
     let mut normal = vec![[0.0f64; 3]; x.len()];
     for t in per.iter().flatten() {
         let n = area_normal(&x, t);
@@ -336,8 +364,8 @@ pub fn parametric_bra(g: &TorsoGeometry, style: &BraStyle) -> Result<BraSurface,
                     _ => [1.0, 0.0],
                 };
                 let eps = 0.25 * a;
-                let p0 = skin_chart(g, c[0] - eps * d[0], c[1] - eps * d[1]);
-                let p1 = skin_chart(g, c[0] + eps * d[0], c[1] + eps * d[1]);
+                let p0 = bra_chart(g, c[0] - eps * d[0], c[1] - eps * d[1]);
+                let p1 = bra_chart(g, c[0] + eps * d[0], c[1] + eps * d[1]);
                 let t3 = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
                 let l = (t3[0] * t3[0] + t3[1] * t3[1] + t3[2] * t3[2]).sqrt();
                 t3.map(|c| c / l)
