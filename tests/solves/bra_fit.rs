@@ -8,8 +8,8 @@
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin, NeoHookean};
 use mammasim::fe::mesh::generate::{parametric_bra, BraStyle, TorsoPhantom};
 use mammasim::fe::solver::Silent;
-use mammasim::fe::{Constraint, Formulation, Model};
-use mammasim::study::bra_fit::{run_bra_fit, BraFitSettings};
+use mammasim::fe::Formulation;
+use mammasim::study::bra_fit::{run_bra_fit, standing_body, BraFitSettings};
 
 #[test]
 fn the_parametric_bra_on_the_coarse_phantom_holds_the_breasts_up() {
@@ -36,22 +36,12 @@ fn the_parametric_bra_on_the_coarse_phantom_holds_the_breasts_up() {
         bulk_modulus_from_nu(20.0, 0.495),
         1000.0,
     );
-    let materials = mesh
-        .regions
-        .iter()
-        .map(|r| if r == "breast" { breast } else { chest })
-        .collect();
-    let skin = mesh.facet_sets["skin"].clone();
-    let posterior = mesh.node_sets["posterior"].clone();
-    let nipples = [
-        mesh.node_sets["nipple_left"][0],
-        mesh.node_sets["nipple_right"][0],
-    ];
-    let mut model = Model::new(mesh, materials, Formulation::Mini);
-    model
-        .constraints
-        .push(Constraint::fixed("posterior", posterior));
-    model.gravity_m_s2 = [0.0, -9.81, 0.0];
+    let body = standing_body(
+        mesh,
+        |r| Some(if r == "breast" { breast } else { chest }),
+        Formulation::Mini,
+    )
+    .expect("the phantom has the sets of a standing subject");
     let style = BraStyle {
         edge_mm: 20.0,
         strap_width_mm: 30.0,
@@ -60,7 +50,15 @@ fn the_parametric_bra_on_the_coarse_phantom_holds_the_breasts_up() {
     let bra = parametric_bra(&g, &style).unwrap();
     let mut settings = BraFitSettings::default();
     settings.solver.steps = 5;
-    let out = run_bra_fit(model, &skin, &bra, nipples, &settings, &Silent).unwrap();
+    let out = run_bra_fit(
+        body.model,
+        &body.skin,
+        &bra,
+        body.nipples,
+        &settings,
+        &Silent,
+    )
+    .unwrap();
     let r = &out.report;
     eprintln!("{r:#?}");
     assert!(r.max_pressure.pressure_kpa > 0.0);

@@ -12,10 +12,12 @@
 
 use mammasim_fe::contact::NodeTouch;
 use mammasim_fe::element::membrane::Fabric;
+use mammasim_fe::material::Material;
 use mammasim_fe::mesh::generate::{BraSurface, ComponentKind};
+use mammasim_fe::mesh::Mesh;
 use mammasim_fe::model::{ContactPair, ContactSurface, MembranePart, NodeRef};
 use mammasim_fe::solver::{solve_static, Observer, SolveError, StaticOptions, StaticSolution};
-use mammasim_fe::Model;
+use mammasim_fe::{Formulation, Model};
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -91,6 +93,56 @@ impl Default for BraFitSettings {
             bending: true,
         }
     }
+}
+
+/// A subject standing under gravity, with what a bra fit reads off it.
+#[derive(Debug, Clone)]
+pub struct StandingBody {
+    /// One material per region, the set `posterior` (the rib cage) fixed, gravity along -y.
+    pub model: Model,
+    /// The outer skin (facet set `skin`), outward.
+    pub skin: Vec<[usize; 3]>,
+    /// The bust points (one-node sets `nipple_left`, `nipple_right`).
+    pub nipples: [usize; 2],
+}
+
+/// The standing subject of a mesh with the named sets above; `material_of` gives each
+/// region's material by name. The error names what is missing.
+pub fn standing_body(
+    mesh: Mesh,
+    material_of: impl Fn(&str) -> Option<Material>,
+    formulation: Formulation,
+) -> Result<StandingBody, String> {
+    let set = |name: &str| {
+        mesh.node_sets
+            .get(name)
+            .filter(|s| !s.is_empty())
+            .cloned()
+            .ok_or_else(|| format!("the mesh has no node set `{name}`"))
+    };
+    let posterior = set("posterior")?;
+    let nipples = [set("nipple_left")?[0], set("nipple_right")?[0]];
+    let skin = mesh
+        .facet_sets
+        .get("skin")
+        .filter(|s| !s.is_empty())
+        .cloned()
+        .ok_or("the mesh has no facet set `skin`")?;
+    let materials = mesh
+        .regions
+        .iter()
+        .map(|r| material_of(r).ok_or_else(|| format!("no material for region `{r}`")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut model = Model::new(mesh, materials, formulation);
+    model
+        .constraints
+        .push(mammasim_fe::Constraint::fixed("posterior", posterior));
+    model.gravity_m_s2 = [0.0, -9.81, 0.0];
+    Ok(StandingBody {
+        model,
+        skin,
+        nipples,
+    })
 }
 
 /// Where the bra's parts are in a model.
