@@ -285,6 +285,17 @@ pub struct BlockSink<'a> {
     pub values: Option<&'a mut [f64]>,
 }
 
+/// Current position of displacement node `n`: its reference position plus its displacement
+/// in the state `x`.
+#[inline]
+pub fn current_position(positions: &[[f64; 3]], x: &[f64], n: usize) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(
+        positions[n][0] + x[3 * n],
+        positions[n][1] + x[3 * n + 1],
+        positions[n][2] + x[3 * n + 2],
+    )
+}
+
 impl BlockSink<'_> {
     /// Adds residual `r` and tangent `k` over global unknowns `g`.
     pub fn add<const M: usize>(

@@ -1,7 +1,7 @@
 //! The membrane parts of a model on the discrete system: each triangle's reference geometry
 //! and unknowns, its contribution at a state, and its strains and forces for the outputs.
 
-use crate::assembly::{BlockSink, COUPLING};
+use crate::assembly::{current_position, BlockSink, COUPLING};
 use crate::element::discrete_shell::{hinge, plate_stiffness, Hinge, NDOF as HINGE_NDOF};
 use crate::element::membrane::{membrane, membrane_stress, MembraneGeometry, NDOF};
 use crate::element::ElementOutput;
@@ -239,7 +239,7 @@ impl FabricSet {
         }
         let mut bend = ElementOutput::<HINGE_NDOF>::zeros();
         for h in &self.hinges {
-            let xc = h.nodes.map(|n| at(positions, x, n));
+            let xc = h.nodes.map(|n| current_position(positions, x, n));
             hinge(&h.hinge, &xc, &mut bend);
             energy += bend.energy;
             let g: [usize; HINGE_NDOF] = std::array::from_fn(|i| 3 * h.nodes[i / 3] + i % 3);
@@ -274,15 +274,7 @@ impl FabricSet {
 }
 
 fn current(positions: &[[f64; 3]], x: &[f64], nodes: &[usize; 3]) -> [Vector3<f64>; 3] {
-    nodes.map(|n| at(positions, x, n))
-}
-
-fn at(positions: &[[f64; 3]], x: &[f64], n: usize) -> Vector3<f64> {
-    Vector3::new(
-        positions[n][0] + x[3 * n],
-        positions[n][1] + x[3 * n + 1],
-        positions[n][2] + x[3 * n + 2],
-    )
+    nodes.map(|n| current_position(positions, x, n))
 }
 
 #[cfg(test)]

@@ -164,6 +164,28 @@ impl Real for HyperDual {
     }
 }
 
+/// `a - b` of 3-vectors of any [`Real`] (for energies written for hyper-duals).
+#[inline]
+pub fn sub<S: Real>(a: &[S; 3], b: &[S; 3]) -> [S; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a x b` of 3-vectors of any [`Real`].
+#[inline]
+pub fn cross<S: Real>(a: &[S; 3], b: &[S; 3]) -> [S; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// `a . b` of 3-vectors of any [`Real`].
+#[inline]
+pub fn dot<S: Real>(a: &[S; 3], b: &[S; 3]) -> S {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
 /// Value, gradient and Hessian of `f` at `x` (`N` unknowns), by `N (N + 1) / 2`
 /// hyper-dual evaluations.
 pub fn gradient_and_hessian<const N: usize>(

@@ -220,7 +220,7 @@ pub fn add_bra(
 }
 
 /// One component's numbers.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct ComponentReport {
     /// Skin area it presses on, cm^2.
     pub contact_area_cm2: f64,
@@ -310,16 +310,7 @@ pub fn run_bra_fit(
     let mut skin_pressure_kpa = vec![0.0f64; n];
     let mut components: BTreeMap<String, ComponentReport> = BTreeMap::new();
     for name in &parts.names {
-        components.insert(
-            name.clone(),
-            ComponentReport {
-                contact_area_cm2: 0.0,
-                max_pressure_kpa: 0.0,
-                normal_force_n: 0.0,
-                max_strain: 0.0,
-                max_force_n_per_m: 0.0,
-            },
-        );
+        components.insert(name.clone(), ComponentReport::default());
     }
     let mut peak: Option<&NodeTouch> = None;
     let component_of = |t: &NodeTouch| {

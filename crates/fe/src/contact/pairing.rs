@@ -16,7 +16,7 @@
 //! allowance shrinking linearly with the load.
 
 use super::segment::{blended_point_response, project, Penalty, EDGE_BLEND, POINT_NDOF};
-use crate::assembly::{BlockSink, COUPLING};
+use crate::assembly::{current_position, BlockSink, COUPLING};
 use crate::dofs::DofMap;
 use crate::model::{ContactSurface, Model, SlavePoints};
 use crate::spatial::ItemBox;
@@ -226,16 +226,18 @@ impl ContactSet {
             .iter()
             .map(|p| vec![0.0; p.points.len()])
             .collect();
-        set.for_each_touch_within(
-            positions,
-            &x0,
-            |p, _| p.radius,
-            |p, _, i, _, xp, xm| {
-                if let Some((g, _)) = project(xp, xm) {
-                    interference[p][i] = (-g).max(0.0);
-                }
-            },
-        );
+        for (pass, slot) in set.passes.iter().zip(&mut interference) {
+            pass.for_each_touch(
+                positions,
+                &x0,
+                |_| pass.radius,
+                |i, _, xa, xm| {
+                    if let Some((g, _)) = project(&pass.points[i].at(xa), xm) {
+                        slot[i] = (-g).max(0.0);
+                    }
+                },
+            );
+        }
         for (pass, a) in set.passes.iter_mut().zip(interference) {
             pass.interference = a;
         }
@@ -281,64 +283,70 @@ impl ContactSet {
         sink: &mut BlockSink,
     ) -> f64 {
         let mut energy = 0.0;
-        let left = (1.0 - t).clamp(0.0, 1.0);
-        self.for_each_touch(positions, x, |_, pass, i, k, _, xm| {
-            let p = &pass.points[i];
-            let xa = p.nodes.map(|n| at(positions, x, n));
-            let law = pass.law(i, left);
-            if let Some(c) = blended_point_response(&xa, &p.shape, xm, &law) {
-                let m = pass.candidates[k];
-                energy += c.energy;
-                let nodes = [p.nodes[0], p.nodes[1], p.nodes[2], m[0], m[1], m[2]];
-                let g: [usize; POINT_NDOF] = std::array::from_fn(|d| 3 * nodes[d / 3] + d % 3);
-                sink.add(&g, &c.residual, &c.tangent);
-            }
-        });
+        let left = interference_left(t);
+        for pass in &self.passes {
+            pass.for_each_touch(
+                positions,
+                x,
+                |i| pass.depth(i),
+                |i, k, xa, xm| {
+                    let p = &pass.points[i];
+                    if let Some(c) = blended_point_response(xa, &p.shape, xm, &pass.law(i, left)) {
+                        let m = pass.candidates[k];
+                        energy += c.energy;
+                        let nodes = [p.nodes[0], p.nodes[1], p.nodes[2], m[0], m[1], m[2]];
+                        let g: [usize; POINT_NDOF] =
+                            std::array::from_fn(|d| 3 * nodes[d / 3] + d % 3);
+                        sink.add(&g, &c.residual, &c.tangent);
+                    }
+                },
+            );
+        }
         energy
     }
 
     /// Every slave node in contact at state `x`, pseudo-time `t`: its pressure (the normal
     /// force its points put on it over its current tributary area), penetration and force.
     pub fn touches(&self, positions: &[[f64; 3]], x: &[f64], t: f64) -> Vec<NodeTouch> {
-        let left = (1.0 - t).clamp(0.0, 1.0);
+        let left = interference_left(t);
         let mut out = Vec::new();
-        for (pi, pass) in self.passes.iter().enumerate() {
+        for pass in &self.passes {
             let n = pass.slaves.len();
             let area = tributary_areas(&pass.slave_triangles, n, |i| {
-                at(positions, x, pass.slaves[i])
+                current_position(positions, x, pass.slaves[i])
             });
             // per slave node: force, deepest penetration, and the part of its largest share
             let mut force = vec![Vector3::zeros(); n];
             let mut depth = vec![0.0f64; n];
             let mut part: Vec<(f64, Option<usize>)> = vec![(0.0, None); n];
             let mut touched = vec![false; n];
-            self.for_each_touch(positions, x, |p, _, i, k, _, xm| {
-                if p != pi {
-                    return;
-                }
-                let sp = &pass.points[i];
-                let xa = sp.nodes.map(|m| at(positions, x, m));
-                let law = pass.law(i, left);
-                if let Some(c) = blended_point_response(&xa, &sp.shape, xm, &law) {
-                    for a in 0..3 {
-                        if sp.shape[a] == 0.0 {
-                            continue;
-                        }
-                        let s = pass.point_slaves[i][a];
-                        let f = -Vector3::new(
-                            c.residual[3 * a],
-                            c.residual[3 * a + 1],
-                            c.residual[3 * a + 2],
-                        );
-                        force[s] += f;
-                        depth[s] = depth[s].max(-c.gap);
-                        touched[s] = true;
-                        if f.norm() >= part[s].0 {
-                            part[s] = (f.norm(), pass.parts[k]);
+            pass.for_each_touch(
+                positions,
+                x,
+                |i| pass.depth(i),
+                |i, k, xa, xm| {
+                    let sp = &pass.points[i];
+                    if let Some(c) = blended_point_response(xa, &sp.shape, xm, &pass.law(i, left)) {
+                        for a in 0..3 {
+                            if sp.shape[a] == 0.0 {
+                                continue;
+                            }
+                            let s = pass.point_slaves[i][a];
+                            let f = -Vector3::new(
+                                c.residual[3 * a],
+                                c.residual[3 * a + 1],
+                                c.residual[3 * a + 2],
+                            );
+                            force[s] += f;
+                            depth[s] = depth[s].max(-c.gap);
+                            touched[s] = true;
+                            if f.norm() >= part[s].0 {
+                                part[s] = (f.norm(), pass.parts[k]);
+                            }
                         }
                     }
-                }
-            });
+                },
+            );
             for s in (0..n).filter(|&s| touched[s]) {
                 let f = force[s];
                 out.push(NodeTouch {
@@ -357,53 +365,11 @@ impl ContactSet {
         }
         out
     }
-
-    /// Calls `f(pass index, pass, point, candidate index, x_p, x_m)` for each slave point's
-    /// partners at state `x` (the candidates it projects into or near, whose plane it has
-    /// crossed by less than the depth limit or approaches within the smoothing).
-    fn for_each_touch<F>(&self, positions: &[[f64; 3]], x: &[f64], f: F)
-    where
-        F: FnMut(usize, &Pass, usize, usize, &Vector3<f64>, &[Vector3<f64>; 3]),
-    {
-        let depth = |p: &Pass, i: usize| p.depth_limit + p.interference[i];
-        self.for_each_touch_within(positions, x, depth, f);
-    }
-
-    /// [`Self::for_each_touch`] with the depth limit of point `i` of a pass given by `depth`.
-    fn for_each_touch_within<D, F>(&self, positions: &[[f64; 3]], x: &[f64], depth: D, mut f: F)
-    where
-        D: Fn(&Pass, usize) -> f64,
-        F: FnMut(usize, &Pass, usize, usize, &Vector3<f64>, &[Vector3<f64>; 3]),
-    {
-        for (p, pass) in self.passes.iter().enumerate() {
-            for (i, point) in pass.points.iter().enumerate() {
-                let xp: Vector3<f64> = (0..3)
-                    .map(|a| at(positions, x, point.nodes[a]) * point.shape[a])
-                    .sum();
-                let g0 = point.group;
-                for k in pass.ptr[g0]..pass.ptr[g0 + 1] {
-                    let xm = pass.candidates[k].map(|n| at(positions, x, n));
-                    let Some((g, l)) = project(&xp, &xm) else {
-                        continue;
-                    };
-                    if l.iter().any(|&v| v <= -EDGE_BLEND) {
-                        continue;
-                    }
-                    if g <= pass.smoothing && g > -depth(pass, i) {
-                        f(p, pass, i, k, &xp, &xm);
-                    }
-                }
-            }
-        }
-    }
 }
 
-fn at(positions: &[[f64; 3]], x: &[f64], n: usize) -> Vector3<f64> {
-    Vector3::new(
-        positions[n][0] + x[3 * n],
-        positions[n][1] + x[3 * n + 1],
-        positions[n][2] + x[3 * n + 2],
-    )
+/// The fraction of a point's reference interference still allowed at pseudo-time `t`.
+fn interference_left(t: f64) -> f64 {
+    (1.0 - t).clamp(0.0, 1.0)
 }
 
 /// A third of the area of each triangle (over local node indices, positions from `at`) at
@@ -451,7 +417,44 @@ fn facet_points(n: usize) -> Vec<[f64; 3]> {
     out
 }
 
+impl SlavePoint {
+    /// `x_p` from the positions `xa` of its facet's nodes.
+    fn at(&self, xa: &[Vector3<f64>; 3]) -> Vector3<f64> {
+        (0..3).map(|a| xa[a] * self.shape[a]).sum()
+    }
+}
+
 impl Pass {
+    /// How deep point `i` may be behind a master plane and still touch it.
+    fn depth(&self, i: usize) -> f64 {
+        self.depth_limit + self.interference[i]
+    }
+
+    /// Calls `f(point, candidate index, x_a, x_m)` for each slave point's partners at state
+    /// `x`: the candidates it projects into or near (barycentric coordinates above
+    /// `-EDGE_BLEND`) whose plane it has crossed by less than `depth(point)`, or approaches
+    /// within the smoothing. `x_a` are the positions of the point's facet nodes.
+    fn for_each_touch<D, F>(&self, positions: &[[f64; 3]], x: &[f64], depth: D, mut f: F)
+    where
+        D: Fn(usize) -> f64,
+        F: FnMut(usize, usize, &[Vector3<f64>; 3], &[Vector3<f64>; 3]),
+    {
+        for (i, point) in self.points.iter().enumerate() {
+            let xa = point.nodes.map(|n| current_position(positions, x, n));
+            let xp = point.at(&xa);
+            let g0 = point.group;
+            for k in self.ptr[g0]..self.ptr[g0 + 1] {
+                let xm = self.candidates[k].map(|n| current_position(positions, x, n));
+                let Some((g, l)) = project(&xp, &xm) else {
+                    continue;
+                };
+                if l.iter().all(|&v| v > -EDGE_BLEND) && g <= self.smoothing && g > -depth(i) {
+                    f(i, k, &xa, &xm);
+                }
+            }
+        }
+    }
+
     /// The penalty law of point `i` with the fraction `left` of its interference still
     /// allowed.
     fn law(&self, i: usize, left: f64) -> Penalty {

@@ -24,7 +24,7 @@
 //! The pairing (which master triangle a slave node projects into) is decided outside, from the
 //! barycentric coordinates of the projection returned by [`project`].
 
-use crate::hyper_dual::Real;
+use crate::hyper_dual::{cross, dot, sub, Real};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Local unknowns: the slave node, then the three master nodes, 3 components each.
@@ -201,6 +201,21 @@ pub struct PointResponse {
     pub tangent: SMatrix<f64, POINT_NDOF, POINT_NDOF>,
 }
 
+/// `T` (12 x 18) carrying a pair's unknowns `(x_p, x_m)` to a facet point's `(x_a, x_m)`:
+/// `dx_p / dx_a = N_a I`, the master nodes unchanged.
+fn facet_map(shape: &[f64; 3]) -> SMatrix<f64, NDOF, POINT_NDOF> {
+    let mut t = SMatrix::<f64, NDOF, POINT_NDOF>::zeros();
+    for a in 0..3 {
+        for i in 0..3 {
+            t[(i, 3 * a + i)] = shape[a];
+        }
+    }
+    for j in 0..9 {
+        t[(3 + j, 9 + j)] = 1.0;
+    }
+    t
+}
+
 /// The penalty response of a point `x_p = sum_a N_a x_a` of a slave facet (nodes `xa`,
 /// shape values `shape`) against a master triangle: [`pair_response`] at `x_p`, carried to
 /// the facet's nodes by `dx_p / dx_a = N_a I`. A node-to-segment pair is the point
@@ -214,15 +229,7 @@ pub fn point_response(
     let xp: Vector3<f64> = (0..3).map(|a| xa[a] * shape[a]).sum();
     let c = pair_response(&xp, xm, law)?;
     // T (12 x 18): rows (x_p, x_m), columns (x_a, x_m)
-    let mut t = SMatrix::<f64, NDOF, POINT_NDOF>::zeros();
-    for a in 0..3 {
-        for i in 0..3 {
-            t[(i, 3 * a + i)] = shape[a];
-        }
-    }
-    for j in 0..9 {
-        t[(3 + j, 9 + j)] = 1.0;
-    }
+    let t = facet_map(shape);
     Some(PointResponse {
         gap: c.gap,
         energy: c.energy,
@@ -269,27 +276,18 @@ fn penalty_energy<S: Real>(law: &Penalty, h: S) -> S {
 /// triangle `q[3..12]`, for any [`Real`].
 fn blended_energy<S: Real>(q: &[S; 12], law: &Penalty) -> S {
     let v = |i: usize| [q[3 * i], q[3 * i + 1], q[3 * i + 2]];
-    let sub = |a: [S; 3], b: [S; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |a: [S; 3], b: [S; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let dot = |a: [S; 3], b: [S; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let (xp, x1) = (v(0), v(1));
-    let (e1, e2) = (sub(v(2), x1), sub(v(3), x1));
-    let a = cross(e1, e2);
-    let a2 = dot(a, a);
-    let d = sub(xp, x1);
-    let da = dot(d, a);
+    let (e1, e2) = (sub(&v(2), &x1), sub(&v(3), &x1));
+    let a = cross(&e1, &e2);
+    let a2 = dot(&a, &a);
+    let d = sub(&xp, &x1);
+    let da = dot(&d, &a);
     let g = da / a2.sqrt();
     // the projection p = d - a (d.a)/|a|^2 and its barycentric coordinates
     let f = da / a2;
     let pr = [d[0] - a[0] * f, d[1] - a[1] * f, d[2] - a[2] * f];
-    let l1 = dot(cross(pr, e2), a) / a2;
-    let l2 = dot(cross(e1, pr), a) / a2;
+    let l1 = dot(&cross(&pr, &e2), &a) / a2;
+    let l2 = dot(&cross(&e1, &pr), &a) / a2;
     let l0 = S::from(1.0) - l1 - l2;
     let mut lmin = l0;
     for l in [l1, l2] {
@@ -324,15 +322,7 @@ pub fn blended_point_response(
     law.law(-(g + law.allowance))?;
     let q: [f64; 12] = std::array::from_fn(|i| if i < 3 { xp[i] } else { xm[(i - 3) / 3][i % 3] });
     let (w, r12, k12) = crate::hyper_dual::gradient_and_hessian(&q, |z| blended_energy(z, law));
-    let mut t = SMatrix::<f64, NDOF, POINT_NDOF>::zeros();
-    for a in 0..3 {
-        for i in 0..3 {
-            t[(i, 3 * a + i)] = shape[a];
-        }
-    }
-    for j in 0..9 {
-        t[(3 + j, 9 + j)] = 1.0;
-    }
+    let t = facet_map(shape);
     let r = SVector::<f64, NDOF>::from_fn(|i, _| r12[i]);
     let k = SMatrix::<f64, NDOF, NDOF>::from_fn(|i, j| k12[i][j]);
     Some(PointResponse {

@@ -21,7 +21,7 @@
 //! increment (Crisfield and Jelenić 1999); a curved wire is meshed with straight elements
 //! whose frames differ, and the shared nodal rotation carries the bend across them.
 
-use crate::hyper_dual::{gradient_and_hessian, Real};
+use crate::hyper_dual::{cross, dot, gradient_and_hessian, Real};
 use nalgebra::{Matrix3, Vector3};
 
 /// Local unknowns: per node `(u_x, u_y, u_z, psi_x, psi_y, psi_z)`, node 1 then node 2.
@@ -105,20 +105,6 @@ impl BeamGeometry {
 }
 
 type V<S> = [S; 3];
-
-#[inline]
-fn cross<S: Real>(a: &V<S>, b: &V<S>) -> V<S> {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-#[inline]
-fn dot<S: Real>(a: &V<S>, b: &V<S>) -> S {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 
 /// `(sin th / th, (1 - cos th) / th^2, (th - sin th) / th^3)` from `th^2`, by series near 0.
 fn rotation_coefficients<S: Real>(th2: S) -> (S, S, S) {

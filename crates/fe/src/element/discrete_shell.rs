@@ -30,7 +30,7 @@
 //! hyper-dual numbers ([`crate::hyper_dual`]).
 
 use super::ElementOutput;
-use crate::hyper_dual::{gradient_and_hessian, Real};
+use crate::hyper_dual::{cross, dot, gradient_and_hessian, sub, Real};
 use nalgebra::Vector3;
 
 /// `c` of Eq. 3: the free equilateral lattice's bending stiffness relative to the same
@@ -80,22 +80,13 @@ pub fn plate_stiffness(young_kpa: f64, poisson: f64, thickness_mm: f64) -> f64 {
 /// `theta` of Eq. 2 for nodes `x` (node-major).
 pub fn dihedral_angle<S: Real>(x: &[S; NDOF]) -> S {
     let p = |a: usize| [x[3 * a], x[3 * a + 1], x[3 * a + 2]];
-    let sub = |a: [S; 3], b: [S; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |a: [S; 3], b: [S; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let dot = |a: [S; 3], b: [S; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let (x0, x1, x2, x3) = (p(0), p(1), p(2), p(3));
-    let e = sub(x1, x0);
-    let a1 = cross(e, sub(x2, x0));
-    let a2 = cross(sub(x0, x1), sub(x3, x1));
-    let sin = dot(cross(a1, a2), e) / dot(e, e).sqrt();
-    let cos = dot(a1, a2);
-    let norms = (dot(a1, a1) * dot(a2, a2)).sqrt();
+    let e = sub(&x1, &x0);
+    let a1 = cross(&e, &sub(&x2, &x0));
+    let a2 = cross(&sub(&x0, &x1), &sub(&x3, &x1));
+    let sin = dot(&cross(&a1, &a2), &e) / dot(&e, &e).sqrt();
+    let cos = dot(&a1, &a2);
+    let norms = (dot(&a1, &a1) * dot(&a2, &a2)).sqrt();
     S::from(2.0) * (sin / (norms + cos)).atan()
 }
 

@@ -124,11 +124,9 @@ fn solve(
     (sol.contact, mesh, nb, sol.displacement)
 }
 
-#[test]
-fn block_on_slab_carries_uniform_pressure_either_pass() {
-    // slave = the block's bottom: the pressure at every slave node
-    let (touch, mesh, nb, u) = solve(Some(true), SlavePoints::Nodes);
-    // the bottom's current area from its corners (it stays a square)
+/// The exact contact pressure: the load `p0 A_0` over the block bottom's current area, from
+/// its corners (it stays a square).
+fn exact_pressure(mesh: &Mesh, nb: usize, u: &[[f64; 3]]) -> f64 {
     let corner = |x: f64, y: f64| {
         (0..nb)
             .find(|&n| {
@@ -139,7 +137,14 @@ fn block_on_slab_carries_uniform_pressure_either_pass() {
     };
     let (a, b) = (corner(2.0, 2.0), corner(10.0, 10.0));
     let side = |k: usize| 8.0 + u[b][k] - u[a][k];
-    let p_exact = P0 * 64.0 / (side(0) * side(1));
+    P0 * 64.0 / (side(0) * side(1))
+}
+
+#[test]
+fn block_on_slab_carries_uniform_pressure_either_pass() {
+    // slave = the block's bottom: the pressure at every slave node
+    let (touch, mesh, nb, u) = solve(Some(true), SlavePoints::Nodes);
+    let p_exact = exact_pressure(&mesh, nb, &u);
     assert_eq!(touch.len(), 25, "every bottom node of the block touches");
     for t in &touch {
         assert!(t.node < nb);
@@ -202,18 +207,8 @@ fn facet_points_carry_uniform_pressure_for_either_side_and_both_passes() {
         ("two passes", None),
     ] {
         let (touch, mesh, nb, u) = solve(slave_is_block, SlavePoints::Facets(3));
-        let corner = |x: f64, y: f64| {
-            (0..nb)
-                .find(|&n| {
-                    let p = mesh.nodes[n];
-                    (p[0] - x).abs() + (p[1] - y).abs() + p[2].abs() < 1e-9
-                })
-                .expect("corner node")
-        };
-        let (a, b) = (corner(2.0, 2.0), corner(10.0, 10.0));
-        let side = |k: usize| 8.0 + u[b][k] - u[a][k];
         let per_pass = if slave_is_block.is_none() { 0.5 } else { 1.0 };
-        let p_exact = per_pass * P0 * 64.0 / (side(0) * side(1));
+        let p_exact = per_pass * exact_pressure(&mesh, nb, &u);
         // inner nodes: the block's bottom at 4, 6, 8; the slab's top at 4.8, 7.2
         let inner = |n: usize| {
             let p = mesh.nodes[n];

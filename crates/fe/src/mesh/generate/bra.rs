@@ -407,16 +407,8 @@ impl BraSurface {
     pub fn check_joined(&self) -> Result<(), String> {
         let n = self.components.len();
         let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], i: usize) -> usize {
-            let mut r = i;
-            while p[r] != r {
-                r = p[r];
-            }
-            p[i] = r;
-            r
-        }
         for (k, c) in self.components.iter().enumerate() {
-            if let Some(piece) = pieces(&c.triangles, c.nodes.len()).get(1) {
+            if let Some(piece) = pieces(&c.triangles).get(1) {
                 return Err(format!(
                     "component `{}` is in more than one piece (triangle {} is not joined to \
                      triangle 0)",
@@ -440,22 +432,23 @@ impl BraSurface {
     }
 }
 
+/// The root of `i` in a union-find forest `p` (with path shortening).
+fn find(p: &mut [usize], i: usize) -> usize {
+    let mut r = i;
+    while p[r] != r {
+        r = p[r];
+    }
+    p[i] = r;
+    r
+}
+
 /// The first triangle of each edge-connected piece of a triangle set.
-fn pieces(triangles: &[[usize; 3]], n_nodes: usize) -> Vec<usize> {
+fn pieces(triangles: &[[usize; 3]]) -> Vec<usize> {
     // union of triangles through shared nodes (a vertex-connected piece is joined enough to
     // carry load through a membrane seam of one node only in bending, so use edges)
     let mut by_edge: std::collections::HashMap<(usize, usize), usize> =
         std::collections::HashMap::new();
     let mut parent: Vec<usize> = (0..triangles.len()).collect();
-    fn find(p: &mut [usize], i: usize) -> usize {
-        let mut r = i;
-        while p[r] != r {
-            r = p[r];
-        }
-        p[i] = r;
-        r
-    }
-    let _ = n_nodes;
     for (t, tri) in triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
@@ -558,19 +551,15 @@ mod tests {
             .map(|p| p[1])
             .fold(f64::MIN, f64::max);
         assert!(top < g.nipple_left()[1]);
-        // a strap too narrow to reach the cup through the lattice is named
+        // a strap narrower than the lattice falls apart into pieces, and is named
         let bad = BraStyle {
-            coverage: 0.9,
-            edge_mm: 30.0,
-            strap_width_mm: 8.0,
+            edge_mm: 20.0,
+            strap_width_mm: 18.0,
             ..Default::default()
         };
-        if let Err(e) = parametric_bra(&g, &bad) {
-            assert!(
-                e.reason.contains("strap") || e.reason.contains("cup"),
-                "{e}"
-            );
-        }
+        let e = parametric_bra(&g, &bad).unwrap_err();
+        assert_eq!(e.field, "strap_width_mm");
+        assert!(e.reason.contains("`strap_left`"), "{e}");
         assert_eq!(
             parametric_bra(
                 &g,
