@@ -418,6 +418,28 @@ fn summarize(report: &Report) {
             println!("  wall time {:.1} s", r.calibration.timings.total_s);
         }
         Report::Dynamic(r) => println!("dynamic: {:.1} s", r.wall_s),
+        Report::BraFit(r) => {
+            let p = &r.max_pressure;
+            println!(
+                "bra fit converged: {} increments, {} Newton iterations, {:.1} s",
+                r.increments, r.newton_iterations, r.seconds
+            );
+            println!(
+                "  max pressure {:.2} kPa under the {} at [{:.0}, {:.0}, {:.0}] mm",
+                p.pressure_kpa, p.component, p.position_mm[0], p.position_mm[1], p.position_mm[2]
+            );
+            for (name, c) in &r.components {
+                println!(
+                    "  {name}: contact {:.1} cm^2, max {:.2} kPa, {:.2} N",
+                    c.contact_area_cm2, c.max_pressure_kpa, c.normal_force_n
+                );
+            }
+            let b = &r.bust;
+            println!(
+                "  uplift {:.1} / {:.1} mm (left / right), nipple distance {:.1} mm ({:.1} without)",
+                b.uplift_mm[0], b.uplift_mm[1], b.nipple_distance_mm, b.nipple_distance_without_bra_mm
+            );
+        }
     }
 }
 

@@ -602,3 +602,99 @@ async fn a_calibrate_job_reports_how_well_alpha_is_known() {
     );
     server.stop().await;
 }
+
+/// A `bra_fit` job as a bra designer's form submits it: each bad value is refused with a 422
+/// at its pointer before anything is queued (the style, the fabrics, the subject, the
+/// phantom's measurements, a lattice too coarse for the straps), and a good one is stored
+/// with its plan (the body and the bra's fabric counted in its equations).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bra_fit_job_names_each_bad_field() {
+    let server = Server::start_with(|c| c.workers = 0).await;
+    let good: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/bra_fit.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let with = |pointer: &str, value: Value| {
+        let mut j = good.clone();
+        *j.pointer_mut(pointer)
+            .unwrap_or_else(|| panic!("{pointer}")) = value;
+        j
+    };
+    let cases = [
+        (
+            with("/bra/style/strap_width_mm", json!(60)),
+            "/bra/style/strap_width_mm",
+        ),
+        // a strap narrower than the lattice's edge has no cells across it
+        (
+            with("/bra/style/strap_width_mm", json!(18)),
+            "/bra/style/strap_width_mm",
+        ),
+        (with("/bra/pre_tension", json!(-0.1)), "/bra/pre_tension"),
+        (
+            with(
+                "/bra/fabrics",
+                json!({"cup": {"thickness_mm": 0, "young_kpa": 3500, "poisson": 0.3}}),
+            ),
+            "/bra/fabrics/cup/thickness_mm",
+        ),
+        (
+            with("/subject/mesh", json!("breast_on_slab")),
+            "/subject/mesh",
+        ),
+        (
+            with("/subject/mesh", json!({"phantom": {"cup": "Z"}})),
+            "/subject/mesh/phantom/cup",
+        ),
+        (
+            with("/subject/materials/chestwall/nu", json!(0.7)),
+            "/subject/materials/chestwall/nu",
+        ),
+        (
+            with("/contact/search_radius_mm", json!(-1)),
+            "/contact/search_radius_mm",
+        ),
+    ];
+    for (spec, pointer) in cases {
+        let (status, p) = server.post_json("/v1/jobs", &spec).await;
+        assert_eq!(status, 422, "{pointer}: {p}");
+        assert_eq!(p["pointer"], pointer, "{p}");
+    }
+    // a chest wall without a material: the region is named
+    let mut no_chest = good.clone();
+    no_chest["subject"]["materials"]
+        .as_object_mut()
+        .unwrap()
+        .remove("chestwall");
+    let (status, p) = server.post_json("/v1/jobs", &no_chest).await;
+    assert_eq!(status, 422);
+    assert_eq!(p["pointer"], "/subject/materials", "{p}");
+    assert!(p["detail"].as_str().unwrap().contains("chestwall"), "{p}");
+
+    let r = server.post("/v1/jobs", &good).await;
+    assert_eq!(r.status, 202);
+    let job = r.json();
+    assert_eq!(job["kind"], "bra_fit");
+    let plan = &job["plan"];
+    assert_eq!(plan["tets"], 2880, "{plan}");
+    // the body's MINI unknowns alone are fewer than the equations with the bra
+    let body_only = server
+        .post_json(
+            "/v1/jobs",
+            &json!({"kind": "static", "mesh": "phantom_coarse",
+                "materials": good["subject"]["materials"], "gravity_m_s2": [0, -9.81, 0],
+                "fixed": ["posterior"]}),
+        )
+        .await
+        .1;
+    assert!(
+        plan["equations"].as_u64().unwrap() > body_only["plan"]["equations"].as_u64().unwrap(),
+        "{plan} vs {}",
+        body_only["plan"]
+    );
+    server.stop().await;
+}

@@ -1,86 +1,94 @@
-//! The bra fit of seed 001 on the coarse torso phantom (40 mm, four cells per breast-patch
-//! side): the parametric bra (15 mm fabric lattice), 20 % pre-tension in band and straps,
-//! gravity standing, frictionless contact at facet points. It converges, presses, and
-//! holds the breasts up: every component in contact carries pressure, the band presses
-//! hardest where the chest is most curved (its sides), and both nipples sit higher than
-//! without the bra, the two sides alike (the phantom and the bra are mirror images).
+//! The bra fit of seed 001 as a user runs it: `examples/bra_fit.json` through the command
+//! line, as the README shows. The coarse torso phantom (40 mm, four cells per breast-patch
+//! side), the parametric bra (20 mm fabric lattice), 20 % pre-tension in band and straps,
+//! gravity standing, frictionless contact at facet points. It converges, presses, and holds
+//! the breasts up: every component in contact carries pressure, the band presses hardest
+//! where the chest is most curved (its sides), both nipples sit higher than without the bra,
+//! the two sides alike (the phantom and the bra are mirror images), and the files carry the
+//! same pressure map as the report.
 
-use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin, NeoHookean};
-use mammasim::fe::mesh::generate::{parametric_bra, BraStyle, TorsoPhantom};
-use mammasim::fe::solver::Silent;
-use mammasim::fe::Formulation;
-use mammasim::study::bra_fit::{run_bra_fit, standing_body, BraFitSettings};
+use crate::common::{mammasim, succeeds, TempDir};
+use mammasim::fe::mesh::generate::TorsoPhantom;
+use serde_json::Value;
 
 #[test]
-fn the_parametric_bra_on_the_coarse_phantom_holds_the_breasts_up() {
-    let phantom = TorsoPhantom {
-        edge_mm: 40.0,
-        ..Default::default()
-    };
-    let mesh = phantom.coarse_mesh(4).unwrap();
-    let g = phantom.geometry().unwrap();
-    let breast = Material::new(
-        Law::NeoHookean(NeoHookean { c10: 0.54 }),
-        bulk_modulus_from_nu(1.08, 0.495),
-        1000.0,
-    );
-    let layer = MooneyRivlin {
-        c10: 5.0,
-        c01: 5.0,
-        c11: 0.0,
-        c20: 0.0,
-        c02: 0.0,
-    };
-    let chest = Material::new(
-        Law::MooneyRivlin(layer),
-        bulk_modulus_from_nu(20.0, 0.495),
-        1000.0,
-    );
-    let body = standing_body(
-        mesh,
-        |r| Some(if r == "breast" { breast } else { chest }),
-        Formulation::Mini,
-    )
-    .expect("the phantom has the sets of a standing subject");
-    let style = BraStyle {
-        edge_mm: 20.0,
-        strap_width_mm: 30.0,
-        ..Default::default()
-    };
-    let bra = parametric_bra(&g, &style).unwrap();
-    let mut settings = BraFitSettings::default();
-    settings.solver.steps = 5;
-    let out = run_bra_fit(
-        body.model,
-        &body.skin,
-        &bra,
-        body.nipples,
-        &settings,
-        &Silent,
-    )
-    .unwrap();
-    let r = &out.report;
-    eprintln!("{r:#?}");
-    assert!(r.max_pressure.pressure_kpa > 0.0);
+fn the_bra_fit_example_holds_the_breasts_up_and_writes_the_pressure_map() {
+    let out = TempDir::new("bra-fit");
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/bra_fit.json");
+    succeeds(mammasim().args(["run", spec, "--out", out.0.to_str().unwrap()]));
+    let read =
+        |name: &str| std::fs::read(out.0.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let r: Value = serde_json::from_slice(&read("result.json")).unwrap();
+    eprintln!("{r:#}");
+    assert_eq!(r["kind"], "bra_fit");
+    let peak = r["max_pressure"]["pressure_kpa"].as_f64().unwrap();
+    assert!(peak > 0.0);
     for name in ["band", "cup_left", "cup_right"] {
-        let c = &r.components[name];
+        let c = &r["components"][name];
         assert!(
-            c.contact_area_cm2 > 0.0 && c.max_pressure_kpa > 0.0,
-            "{name}: {c:?}"
+            c["contact_area_cm2"].as_f64().unwrap() > 0.0
+                && c["max_pressure_kpa"].as_f64().unwrap() > 0.0,
+            "{name}: {c}"
         );
     }
-    assert_eq!(r.max_pressure.component, "band");
-    assert!(
-        r.max_pressure.position_mm[0].abs() > 0.5 * g.half_width,
-        "{:?}",
-        r.max_pressure
-    );
-    let [l, rt] = r.bust.uplift_mm;
+    assert_eq!(r["max_pressure"]["component"], "band");
+    let g = TorsoPhantom {
+        edge_mm: 40.0,
+        ..Default::default()
+    }
+    .geometry()
+    .unwrap();
+    let x = r["max_pressure"]["position_mm"][0].as_f64().unwrap();
+    assert!(x.abs() > 0.5 * g.half_width, "{}", r["max_pressure"]);
+    let uplift = |k: usize| r["bust"]["uplift_mm"][k].as_f64().unwrap();
+    let (l, rt) = (uplift(0), uplift(1));
     assert!(l > 1.0 && rt > 1.0, "uplift {l} {rt}");
     assert!((l - rt).abs() < 0.05 * l, "uplift {l} vs {rt}");
+
     // the pressure field: zero off the skin, the peak where the report says
+    let m: Value = serde_json::from_slice(&read("deformed.json")).unwrap();
+    let p: Vec<f64> = m["contact_pressure_kpa"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(p.len(), m["nodes"].as_array().unwrap().len());
+    assert_eq!(p.iter().cloned().fold(0.0, f64::max), peak);
+    let node = r["max_pressure"]["node"].as_u64().unwrap() as usize;
+    assert_eq!(p[node], peak);
+    let touching = p.iter().filter(|&&v| v > 0.0).count();
+    assert_eq!(touching as u64, r["nodes_in_contact"].as_u64().unwrap());
+    // the bra: every component's triangles, a strain per triangle, stretched band and straps
+    let bra = &m["bra"];
+    let components: Vec<&str> = bra["components"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
     assert_eq!(
-        out.skin_pressure_kpa.iter().cloned().fold(0.0, f64::max),
-        r.max_pressure.pressure_kpa
+        components,
+        ["band", "cup_left", "cup_right", "strap_left", "strap_right"]
     );
+    let n_tri = bra["triangles"].as_array().unwrap().len();
+    assert_eq!(bra["green_strain"].as_array().unwrap().len(), n_tri);
+    assert_eq!(bra["triangle_component"].as_array().unwrap().len(), n_tri);
+    for name in ["band", "strap_left", "strap_right"] {
+        let c = &r["components"][name];
+        assert!(
+            c["max_force_n_per_m"].as_f64().unwrap() > 0.0,
+            "{name}: {c}"
+        );
+    }
+    for name in [
+        "deformed.vtu",
+        "skin.vtu",
+        "bra.vtu",
+        "deformed_surface.stl",
+        "bra.stl",
+        "residual.csv",
+    ] {
+        assert!(!read(name).is_empty(), "{name}");
+    }
 }

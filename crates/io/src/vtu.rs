@@ -1,4 +1,5 @@
-//! VTK XML UnstructuredGrid (`.vtu`) writer for linear tetrahedra, readable by ParaView.
+//! VTK XML UnstructuredGrid (`.vtu`) writer for linear tetrahedra (and triangles, for
+//! surfaces), readable by ParaView.
 //!
 //! Every `DataArray` is inline `format="binary"`: the base64 encoding (standard alphabet, one
 //! continuous stream) of a little-endian `UInt64` byte count followed by the little-endian
@@ -13,6 +14,8 @@ use base64::Engine as _;
 
 /// VTK cell type id of the linear tetrahedron.
 pub const VTK_TETRA: u8 = 10;
+/// VTK cell type id of the linear triangle.
+pub const VTK_TRIANGLE: u8 = 5;
 
 /// A named point or cell array: `values.len() == components * n` (`n` = number of points or
 /// cells), stored entity-major (`values[i * components + c]`).
@@ -161,14 +164,46 @@ pub fn write_vtu(
     point_data: &[VtuField],
     cell_data: &[VtuField],
 ) -> io::Result<()> {
+    write_cells(w, points, tets, VTK_TETRA, "tet", point_data, cell_data)
+}
+
+/// The same with triangles (`VTK_TRIANGLE`) as cells: a surface such as a skin or a bra's
+/// fabric, its normals by the node order.
+pub fn write_vtu_triangles(
+    w: &mut impl Write,
+    points: &[[f64; 3]],
+    triangles: &[[usize; 3]],
+    point_data: &[VtuField],
+    cell_data: &[VtuField],
+) -> io::Result<()> {
+    write_cells(
+        w,
+        points,
+        triangles,
+        VTK_TRIANGLE,
+        "triangle",
+        point_data,
+        cell_data,
+    )
+}
+
+fn write_cells<const N: usize>(
+    w: &mut impl Write,
+    points: &[[f64; 3]],
+    cells: &[[usize; N]],
+    vtk_type: u8,
+    what: &str,
+    point_data: &[VtuField],
+    cell_data: &[VtuField],
+) -> io::Result<()> {
     check_fields(point_data, points.len(), "point")?;
-    check_fields(cell_data, tets.len(), "cell")?;
-    if let Some(e) = tets
+    check_fields(cell_data, cells.len(), "cell")?;
+    if let Some(e) = cells
         .iter()
         .position(|t| t.iter().any(|&n| n >= points.len()))
     {
         return Err(invalid(format!(
-            "tet {e} references a point >= {}",
+            "{what} {e} references a point >= {}",
             points.len()
         )));
     }
@@ -183,7 +218,7 @@ pub fn write_vtu(
         w,
         "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
         points.len(),
-        tets.len()
+        cells.len()
     )?;
     write_fields(w, "PointData", point_data)?;
     write_fields(w, "CellData", cell_data)?;
@@ -206,9 +241,10 @@ pub fn write_vtu(
     data_array(
         w,
         "type=\"Int64\" Name=\"connectivity\"",
-        32 * tets.len() as u64,
+        8 * (N * cells.len()) as u64,
         |enc| {
-            tets.iter()
+            cells
+                .iter()
                 .flatten()
                 .try_for_each(|&n| enc.push(&(n as i64).to_le_bytes()))
         },
@@ -216,14 +252,14 @@ pub fn write_vtu(
     data_array(
         w,
         "type=\"Int64\" Name=\"offsets\"",
-        8 * tets.len() as u64,
-        |enc| (1..=tets.len()).try_for_each(|e| enc.push(&(4 * e as i64).to_le_bytes())),
+        8 * cells.len() as u64,
+        |enc| (1..=cells.len()).try_for_each(|e| enc.push(&((N * e) as i64).to_le_bytes())),
     )?;
     data_array(
         w,
         "type=\"UInt8\" Name=\"types\"",
-        tets.len() as u64,
-        |enc| (0..tets.len()).try_for_each(|_| enc.push(&[VTK_TETRA])),
+        cells.len() as u64,
+        |enc| (0..cells.len()).try_for_each(|_| enc.push(&[vtk_type])),
     )?;
     writeln!(w, "      </Cells>")?;
     writeln!(w, "    </Piece>")?;
@@ -393,6 +429,38 @@ mod tests {
         assert!(pos("<PointData>") < pos("<CellData>"));
         assert!(pos("</CellData>") < pos("<Points>"));
         assert!(pos("</Points>") < pos("<Cells>"));
+    }
+
+    #[test]
+    fn triangles_carry_their_own_cell_type_and_offsets() {
+        let points = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
+        let tris = [[0, 1, 2], [1, 3, 2]];
+        let mut buf = Vec::new();
+        let cell = [VtuField {
+            name: "component",
+            components: 1,
+            values: &[0.0, 1.0],
+        }];
+        write_vtu_triangles(&mut buf, &points, &tris, &[], &cell).expect("write");
+        let xml = String::from_utf8(buf).expect("utf8");
+        assert_balanced(&xml);
+        let arrays = parse_arrays(&xml);
+        let by_name: BTreeMap<&str, &Array> = arrays
+            .iter()
+            .map(|a| (a.attrs["Name"].as_str(), a))
+            .collect();
+        assert_eq!(i64s(&by_name["connectivity"].data), vec![0, 1, 2, 1, 3, 2]);
+        assert_eq!(i64s(&by_name["offsets"].data), vec![3, 6]);
+        assert_eq!(by_name["types"].data, vec![VTK_TRIANGLE, VTK_TRIANGLE]);
+        let mut bad = Vec::new();
+        let err = write_vtu_triangles(&mut bad, &points, &[[0, 1, 4]], &[], &[]).unwrap_err();
+        assert!(err.to_string().contains("triangle 0"), "{err}");
+        assert!(bad.is_empty());
     }
 
     #[test]

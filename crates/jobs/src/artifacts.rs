@@ -8,6 +8,7 @@
 //! | compression | the static ones, and `lesion.vtu`, `lesion.stl`, `lesion.json` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
 //! | dynamic | `nipple_distance.csv` (lean) or `walking.csv` |
 //! | calibrate | `rmse.csv`, `dl_curves.csv`, `trajectories.csv` |
+//! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `residual.csv` |
 //!
 //! A `.csv` artifact is a curve: `/v1/jobs/{id}/curves/{name}` serves `{name}.csv`.
 
@@ -15,7 +16,8 @@ use mammasim_fe::solver::IterationRecord;
 use mammasim_fe::surface::Surface;
 use mammasim_io::curves::write_curves_csv;
 use mammasim_io::surface::write_stl_binary;
-use mammasim_io::vtu::{write_vtu, VtuField};
+use mammasim_io::vtu::{write_vtu, write_vtu_triangles, VtuField};
+use mammasim_study::bra_fit::BraFitOutcome;
 use mammasim_study::lesion_compression::{CompressionOutcome, PartialCompression};
 use mammasim_study::StaticOutcome;
 
@@ -181,5 +183,162 @@ pub fn partial_compression(
     Ok(vec![
         Artifact::new("partial.vtu", VTU, vtu_bytes(nodes, tets, &point, &[])?),
         Artifact::new("partial.json", JSON, json),
+    ])
+}
+
+/// The bra's fabric as one triangle surface in its deformed place: nodes (all components,
+/// component by component), triangles, the component of each triangle and its displacement.
+struct BraMesh {
+    nodes: Vec<[f64; 3]>,
+    displacement: Vec<[f64; 3]>,
+    triangles: Vec<[usize; 3]>,
+    component: Vec<usize>,
+}
+
+fn bra_mesh(o: &BraFitOutcome) -> BraMesh {
+    let mut m = BraMesh {
+        nodes: Vec::new(),
+        displacement: Vec::new(),
+        triangles: Vec::new(),
+        component: Vec::new(),
+    };
+    for (k, &p) in o.bra.parts.iter().enumerate() {
+        let part = &o.model.membranes[p];
+        let first = m.nodes.len();
+        m.nodes.extend_from_slice(&part.nodes);
+        m.displacement
+            .extend_from_slice(&o.with_bra.part_displacement[p]);
+        m.triangles
+            .extend(part.triangles.iter().map(|t| t.map(|v| v + first)));
+        m.component
+            .extend(std::iter::repeat_n(k, part.triangles.len()));
+    }
+    m
+}
+
+/// The fabric stress of each bra triangle, in [`bra_mesh`]'s order.
+fn bra_stresses(o: &BraFitOutcome) -> Vec<mammasim_fe::fabric::TriangleStress> {
+    let mut offsets = Vec::with_capacity(o.model.membranes.len());
+    let mut offset = 0;
+    for part in &o.model.membranes {
+        offsets.push(offset);
+        offset += part.triangles.len();
+    }
+    o.bra
+        .parts
+        .iter()
+        .flat_map(|&p| {
+            let n = o.model.membranes[p].triangles.len();
+            o.with_bra.fabric[offsets[p]..offsets[p] + n]
+                .iter()
+                .copied()
+        })
+        .collect()
+}
+
+/// A bra fit's files: the body with and without the bra and the contact pressure per node
+/// (`deformed.vtu`), the skin with the pressure per node and per face (the mean of its
+/// corners', `skin.vtu`), the bra with its component, strain and membrane forces per
+/// triangle (`bra.vtu`, reference positions with displacement, as ParaView warps them), the
+/// same for scripts (`deformed.json`), the deformed skin and bra as STL, and the Newton log
+/// of the solve with the bra.
+pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Artifact>> {
+    let mesh = &o.model.mesh;
+    let f = |name, components, values| VtuField {
+        name,
+        components,
+        values,
+    };
+    let u: Vec<f64> = o.with_bra.displacement.iter().flatten().copied().collect();
+    let u0: Vec<f64> = o
+        .without_bra
+        .displacement
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
+    let p = &o.skin_pressure_kpa;
+    let region: Vec<f64> = mesh.tet_region.iter().map(|&r| r as f64).collect();
+    let deformed = vtu_bytes(
+        &mesh.nodes,
+        &mesh.tets,
+        &[
+            f("displacement", 3, &u[..]),
+            f("displacement_without_bra", 3, &u0[..]),
+            f("contact_pressure_kpa", 1, &p[..]),
+        ],
+        &[f("region", 1, &region[..])],
+    )?;
+    let face_pressure: Vec<f64> = skin
+        .iter()
+        .map(|t| t.iter().map(|&v| p[v]).sum::<f64>() / 3.0)
+        .collect();
+    let mut skin_vtu = Vec::new();
+    write_vtu_triangles(
+        &mut skin_vtu,
+        &mesh.nodes,
+        skin,
+        &[
+            f("displacement", 3, &u[..]),
+            f("contact_pressure_kpa", 1, &p[..]),
+        ],
+        &[f("contact_pressure_kpa", 1, &face_pressure[..])],
+    )?;
+    let bra = bra_mesh(o);
+    let stress = bra_stresses(o);
+    let bu: Vec<f64> = bra.displacement.iter().flatten().copied().collect();
+    let component: Vec<f64> = bra.component.iter().map(|&c| c as f64).collect();
+    let strain: Vec<f64> = stress.iter().map(|s| s.strain).collect();
+    let force: Vec<f64> = stress.iter().flat_map(|s| s.force_n_per_m).collect();
+    let mut bra_vtu = Vec::new();
+    write_vtu_triangles(
+        &mut bra_vtu,
+        &bra.nodes,
+        &bra.triangles,
+        &[f("displacement", 3, &bu[..])],
+        &[
+            f("component", 1, &component[..]),
+            f("green_strain", 1, &strain[..]),
+            f("membrane_force_n_per_m", 2, &force[..]),
+        ],
+    )?;
+    let bra_now = Surface {
+        vertices: bra
+            .nodes
+            .iter()
+            .zip(&bra.displacement)
+            .map(|(x, d)| [x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+            .collect(),
+        triangles: bra.triangles.clone(),
+    };
+    let json = serde_json::json!({
+        "nodes": mesh.nodes,
+        "tets": mesh.tets,
+        "regions": mesh.regions,
+        "tet_region": mesh.tet_region,
+        "displacement_mm": o.with_bra.displacement,
+        "displacement_without_bra_mm": o.without_bra.displacement,
+        "contact_pressure_kpa": p,
+        "skin_triangles": skin,
+        "skin_face_pressure_kpa": face_pressure,
+        "bra": {
+            "components": o.bra.names,
+            "nodes": bra.nodes,
+            "displacement_mm": bra.displacement,
+            "triangles": bra.triangles,
+            "triangle_component": bra.component,
+            "green_strain": strain,
+            "membrane_force_n_per_m": stress.iter().map(|s| s.force_n_per_m).collect::<Vec<_>>(),
+        },
+    });
+    let skin_now = Surface::deformed_boundary(mesh, &o.with_bra.displacement);
+    Ok(vec![
+        Artifact::new("deformed.vtu", VTU, deformed),
+        Artifact::new("skin.vtu", VTU, skin_vtu),
+        Artifact::new("bra.vtu", VTU, bra_vtu),
+        Artifact::new("deformed.json", JSON, json.to_string().into_bytes()),
+        Artifact::new("deformed_surface.stl", STL, write_stl_binary(&skin_now)),
+        Artifact::new("bra.stl", STL, write_stl_binary(&bra_now)),
+        Artifact::csv("residual.csv", residual_csv(&o.with_bra.log)),
     ])
 }

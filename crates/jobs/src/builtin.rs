@@ -24,6 +24,10 @@ pub const NAMES: [&str; 7] = [
     "lesion_phantom_lesion",
 ];
 
+/// Edge length and breast-patch cells of `"phantom_coarse"`.
+pub const COARSE_PHANTOM_EDGE_MM: f64 = 40.0;
+pub const COARSE_PHANTOM_RIM_CELLS: usize = 4;
+
 /// Elements across the independent lesion mesh of `"lesion_phantom_lesion"`.
 pub const LESION_CELLS: usize = 6;
 
@@ -32,10 +36,10 @@ pub fn builtin_mesh(name: &str) -> Option<Mesh> {
     match name {
         "phantom" => TorsoPhantom::default().mesh().ok(),
         "phantom_coarse" => TorsoPhantom {
-            edge_mm: 40.0,
+            edge_mm: COARSE_PHANTOM_EDGE_MM,
             ..Default::default()
         }
-        .coarse_mesh(4)
+        .coarse_mesh(COARSE_PHANTOM_RIM_CELLS)
         .ok(),
         "breast_on_slab" => Some(breast_on_slab(&Default::default())),
         "twin_breasts_on_slab" => Some(twin_breasts_on_slab(&BreastOnSlab {

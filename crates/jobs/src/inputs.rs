@@ -102,6 +102,7 @@ impl Inputs for Resolver<'_> {
                 mammasim_io::json_mesh::read_json_mesh(&inline.to_string())
                     .map_err(|e| SpecError::new(format!("{pointer}/inline"), e.to_string()))
             }
+            MeshSource::Phantom { phantom } => phantom.mesh(pointer),
             MeshSource::Uploaded { id } => self.meshes.get(id).cloned().ok_or_else(|| {
                 SpecError::new(
                     format!("{pointer}/id"),

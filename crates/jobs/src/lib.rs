@@ -7,6 +7,8 @@
 //! ```
 
 pub mod artifacts;
+pub mod bra_fit_job;
+pub mod bra_fit_spec;
 pub mod builtin;
 pub mod compression_job;
 pub mod compression_spec;

@@ -6,6 +6,7 @@ use crate::lean_report::{CalibrateReport, DynamicReport};
 use crate::spec_error::SpecError;
 use mammasim_fe::solver::SolveError;
 use mammasim_fe::Model;
+use mammasim_study::bra_fit::BraFitReport;
 use mammasim_study::lesion_compression::CompressionReport;
 use mammasim_study::StaticReport;
 use serde::{Deserialize, Serialize};
@@ -53,6 +54,7 @@ pub enum Report {
     Compression(CompressionReport),
     Dynamic(DynamicReport),
     Calibrate(CalibrateReport),
+    BraFit(BraFitReport),
 }
 
 /// What a job produces: its report and its files.

@@ -1,6 +1,7 @@
 //! A compiled job: everything validated and prepared, ready to run by whoever runs it (the
 //! command line, a service worker), with the same report and artifacts.
 
+use crate::bra_fit_job::BraFitPlan;
 use crate::compression_job::CompressionPlan;
 use crate::lean_jobs::{CalibratePlan, DynamicPlan};
 use crate::outcome::{JobOutput, PlanFacts, RunError};
@@ -12,6 +13,7 @@ pub(crate) enum Work {
     Compression(Box<CompressionPlan>),
     Dynamic(Box<DynamicPlan>),
     Calibrate(Box<CalibratePlan>),
+    BraFit(Box<BraFitPlan>),
 }
 
 /// A job ready to run ([`crate::JobSpec::compile`]).
@@ -34,6 +36,7 @@ impl Plan {
             Work::Compression(p) => p.run(observer, None),
             Work::Dynamic(p) => p.run(observer),
             Work::Calibrate(p) => p.run(observer),
+            Work::BraFit(p) => p.run(observer),
         }
     }
 

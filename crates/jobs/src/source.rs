@@ -2,6 +2,9 @@
 //! file (the command line), by upload id (the service) or inline. [`crate::inputs`] resolves
 //! them.
 
+use crate::spec_error::SpecError;
+use mammasim_fe::mesh::generate::TorsoPhantom;
+use mammasim_fe::mesh::Mesh;
 use mammasim_study::twin::LeanProfile;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -18,6 +21,84 @@ pub enum MeshSource {
     Inline { inline: serde_json::Value },
     /// `{"id": "..."}`: a mesh uploaded to the service (`POST /v1/meshes`).
     Uploaded { id: String },
+    /// `{"phantom": {"band_cm": 75, "cup": "D", "ptosis": 0.2, "edge_mm": 20}}`: the torso
+    /// phantom generated to these measurements (each field defaults to the built-in
+    /// `"phantom"`'s).
+    Phantom { phantom: PhantomSpec },
+}
+
+/// The torso phantom's measurements (see `mammasim_fe::mesh::generate::TorsoPhantom`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhantomSpec {
+    /// Underbust band circumference, cm (65..=100).
+    pub band_cm: f64,
+    /// Cup letter, "A".."E".
+    pub cup: char,
+    /// Ptosis 0..=1.
+    pub ptosis: f64,
+    /// Element edge length, mm (2.5..=40).
+    pub edge_mm: f64,
+    /// Cells along each side of the breast patch for a deliberately coarse mesh (>= 4; omit
+    /// for the regular mesh, at least 10).
+    pub rim_cells: Option<usize>,
+}
+
+impl Default for PhantomSpec {
+    fn default() -> Self {
+        let p = TorsoPhantom::default();
+        Self {
+            band_cm: p.band_cm,
+            cup: p.cup,
+            ptosis: p.ptosis,
+            edge_mm: p.edge_mm,
+            rim_cells: None,
+        }
+    }
+}
+
+impl PhantomSpec {
+    pub fn phantom(&self) -> TorsoPhantom {
+        TorsoPhantom {
+            band_cm: self.band_cm,
+            cup: self.cup,
+            ptosis: self.ptosis,
+            edge_mm: self.edge_mm,
+        }
+    }
+
+    /// The mesh, or the out-of-range field under `pointer` (the source's own pointer).
+    pub fn mesh(&self, pointer: &str) -> Result<Mesh, SpecError> {
+        let p = self.phantom();
+        let mesh = match self.rim_cells {
+            Some(n) if n < 4 => {
+                return Err(SpecError::new(
+                    format!("{pointer}/phantom/rim_cells"),
+                    format!("{n} is less than 4"),
+                ))
+            }
+            Some(n) => p.coarse_mesh(n),
+            None => p.mesh(),
+        };
+        mesh.map_err(|e| SpecError::new(format!("{pointer}/phantom/{}", e.field), e.reason))
+    }
+}
+
+impl MeshSource {
+    /// The torso phantom this source names, if it names one: a `{"phantom": ...}` source or
+    /// the built-in `"phantom"` and `"phantom_coarse"`.
+    pub fn torso_phantom(&self) -> Option<PhantomSpec> {
+        match self {
+            MeshSource::Phantom { phantom } => Some(*phantom),
+            MeshSource::Named(name) if name == "phantom" => Some(PhantomSpec::default()),
+            MeshSource::Named(name) if name == "phantom_coarse" => Some(PhantomSpec {
+                edge_mm: crate::builtin::COARSE_PHANTOM_EDGE_MM,
+                rim_cells: Some(crate::builtin::COARSE_PHANTOM_RIM_CELLS),
+                ..Default::default()
+            }),
+            _ => None,
+        }
+    }
 }
 
 /// A surface given by file (STL, OBJ; command line only) or inline.

@@ -1,6 +1,7 @@
 //! The tagged job specification: parsed from `mammasim run spec.json` and `POST /v1/jobs`,
 //! compiled once into a [`Plan`].
 
+use crate::bra_fit_spec::BraFitSpec;
 use crate::compression_spec::{CompressionSpec, LesionSpec};
 use crate::inputs::{Inputs, Upload};
 use crate::lean_spec::{CalibrateSpec, DynamicSpec};
@@ -19,6 +20,7 @@ pub enum JobSpec {
     Dynamic(DynamicSpec),
     Calibrate(CalibrateSpec),
     Compression(CompressionSpec),
+    BraFit(BraFitSpec),
 }
 
 impl JobSpec {
@@ -28,6 +30,7 @@ impl JobSpec {
             JobSpec::Dynamic(_) => "dynamic",
             JobSpec::Calibrate(_) => "calibrate",
             JobSpec::Compression(_) => "compression",
+            JobSpec::BraFit(_) => "bra_fit",
         }
     }
 
@@ -52,6 +55,10 @@ impl JobSpec {
                 let (p, f) = c.compile(inputs)?;
                 (Work::Calibrate(Box::new(p)), f)
             }
+            JobSpec::BraFit(b) => {
+                let (p, f) = b.compile(inputs)?;
+                (Work::BraFit(Box::new(p)), f)
+            }
         };
         Ok(Plan { facts, work })
     }
@@ -62,6 +69,7 @@ impl JobSpec {
             JobSpec::Static(s) => vec![(&s.mesh, "/mesh")],
             JobSpec::Dynamic(d) => vec![(&d.subject.mesh, "/subject/mesh")],
             JobSpec::Calibrate(c) => vec![(&c.subject.mesh, "/subject/mesh")],
+            JobSpec::BraFit(b) => vec![(&b.subject.mesh, "/subject/mesh")],
             JobSpec::Compression(c) => {
                 let mut v = vec![(&c.breast.mesh, "/breast/mesh")];
                 if let LesionSpec::Embedded { mesh, .. } = &c.lesion {
@@ -81,7 +89,7 @@ impl JobSpec {
     /// Every trace the job reads, with its pointer.
     pub fn traces(&self) -> Vec<(&TraceSource, &'static str)> {
         match self {
-            JobSpec::Static(_) | JobSpec::Compression(_) => Vec::new(),
+            JobSpec::Static(_) | JobSpec::Compression(_) | JobSpec::BraFit(_) => Vec::new(),
             JobSpec::Dynamic(d) => d
                 .motion
                 .trace()

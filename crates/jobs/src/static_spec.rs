@@ -269,7 +269,7 @@ impl SolverSpec {
     }
 
     /// Checks every knob's range; pointers below `/solver`.
-    fn check(&self) -> Result<(), SpecError> {
+    pub(crate) fn check(&self) -> Result<(), SpecError> {
         let bad = |field: &str, msg: &str| Err(SpecError::new(format!("/solver/{field}"), msg));
         if !(0.0..=1.0).contains(&self.stabilization) {
             return bad(

@@ -272,6 +272,10 @@ pub struct BraFitReport {
     pub newton_iterations: usize,
     pub increments: usize,
     pub without_bra_newton_iterations: usize,
+    /// Wall-clock time of both solves, s.
+    pub seconds: f64,
+    /// What the inputs' conversion noted (materials clamped, defaults assumed).
+    pub warnings: Vec<String>,
 }
 
 /// Both solves and the report.
@@ -298,6 +302,7 @@ pub fn run_bra_fit(
 ) -> Result<BraFitOutcome, SolveError> {
     let span = tracing::info_span!("bra_fit", tets = body.mesh.n_tets());
     let _guard = span.enter();
+    let start = std::time::Instant::now();
     let without_bra = solve_static(&body, &settings.solver, observer)?;
     let mut model = body;
     let parts = add_bra(&mut model, skin, bra, settings);
@@ -406,6 +411,8 @@ pub fn run_bra_fit(
         newton_iterations: with_bra.newton_iterations,
         increments: with_bra.increments,
         without_bra_newton_iterations: without_bra.newton_iterations,
+        seconds: start.elapsed().as_secs_f64(),
+        warnings: Vec::new(),
     };
     Ok(BraFitOutcome {
         report,

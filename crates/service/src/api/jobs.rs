@@ -285,15 +285,19 @@ pub async fn mesh(
         ("lesion", "stl") => "lesion.stl",
         ("partial", "vtu") => "partial.vtu",
         ("partial", "json") => "partial.json",
-        ("breast" | "lesion" | "partial", other) => {
+        ("bra", "vtu") => "bra.vtu",
+        ("bra", "stl") => "bra.stl",
+        ("skin", "vtu") => "skin.vtu",
+        ("breast" | "lesion" | "partial" | "bra" | "skin", other) => {
             return Err(Problem::unprocessable(
                 "/query/format",
                 format!(
                     "unknown format '{other}' for part '{part}' ({})",
-                    if part == "partial" {
-                        "vtu, json"
-                    } else {
-                        "vtu, json, stl"
+                    match part {
+                        "partial" => "vtu, json",
+                        "bra" => "vtu, stl",
+                        "skin" => "vtu",
+                        _ => "vtu, json, stl",
                     }
                 ),
             ))
@@ -301,7 +305,7 @@ pub async fn mesh(
         (other, _) => {
             return Err(Problem::unprocessable(
                 "/query/part",
-                format!("unknown part '{other}' (breast, lesion, partial)"),
+                format!("unknown part '{other}' (breast, lesion, partial, bra, skin)"),
             ))
         }
     };

@@ -1,0 +1,324 @@
+//! The `bra_fit` experiment (seed 001): a subject standing under gravity in a bra whose band
+//! and straps are pre-tensioned; where and how hard the bra presses, and how it holds the
+//! breasts, against the same subject without a bra.
+//!
+//! ```json
+//! {"kind": "bra_fit",
+//!  "subject": {"mesh": {"phantom": {"band_cm": 80, "cup": "C", "edge_mm": 20}},
+//!              "materials": {"breast": {...}, "chestwall": {...}}},
+//!  "bra": {"style": {"coverage": 0.6, "strap_width_mm": 18, "edge_mm": 12},
+//!          "pre_tension": 0.2},
+//!  "steps": 5}
+//! ```
+//!
+//! `subject.mesh` is a torso phantom (`"phantom"`, `"phantom_coarse"` or `{"phantom": ...}`):
+//! the parametric bra is generated on its analytic shape. The subject stands (gravity along
+//! -y) with the set `posterior` (the rib cage) fixed; its bust points are the sets
+//! `nipple_left` and `nipple_right`, its skin the facet set `skin`. `bra.fabrics` defaults to
+//! seed 001's Table 1; `contact` to a frictionless penalty of 10 kPa/mm.
+
+use crate::material_spec::MaterialSpec;
+use crate::source::MeshSource;
+use crate::spec_error::SpecError;
+use crate::static_spec::{ElementChoice, SolverSpec};
+use mammasim_fe::element::membrane::Fabric;
+use mammasim_fe::mesh::generate::BraStyle;
+use mammasim_study::bra_fit::{
+    BraFabrics, BraFitSettings, DEFAULT_BRA_PENALTY_KPA_PER_MM, DEFAULT_BRA_SEARCH_RADIUS_MM,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BraFitSpec {
+    pub subject: BraSubjectSpec,
+    #[serde(default)]
+    pub bra: BraSpec,
+    #[serde(default)]
+    pub contact: BraContactSpec,
+    /// Initial load steps of the ramp that brings in gravity and the pre-tension together.
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+    #[serde(default)]
+    pub solver: SolverSpec,
+}
+
+/// Default initial load steps of a bra fit (the solver cuts them where contact needs it).
+pub const DEFAULT_BRA_FIT_STEPS: usize = 5;
+
+fn default_steps() -> usize {
+    DEFAULT_BRA_FIT_STEPS
+}
+
+/// The standing subject.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BraSubjectSpec {
+    pub mesh: MeshSource,
+    #[serde(default)]
+    pub element: ElementChoice,
+    /// Materials keyed by region name.
+    pub materials: BTreeMap<String, MaterialSpec>,
+}
+
+/// The bra: the parametric design's style, its fabrics and the pre-tension.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BraSpec {
+    pub style: BraStyleSpec,
+    pub fabrics: BraFabricsSpec,
+    /// Initial strain of band and straps, along their length (seed 001: 0.2), 0..=0.5.
+    pub pre_tension: f64,
+    /// Discrete-shell bending in the fabric (off: membranes only).
+    pub bending: bool,
+}
+
+impl Default for BraSpec {
+    fn default() -> Self {
+        let s = BraFitSettings::default();
+        Self {
+            style: BraStyleSpec::default(),
+            fabrics: BraFabricsSpec::default(),
+            pre_tension: s.pre_tension,
+            bending: s.bending,
+        }
+    }
+}
+
+/// The parametric bra's style ([`BraStyle`]; each field defaults to its default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BraStyleSpec {
+    /// Fraction of the cup disk's height the cup covers from its bottom (0.3..=0.9).
+    pub coverage: f64,
+    /// How far the cup extends past the breast's base rim, fraction of its radius (0..=0.3).
+    pub cup_margin: f64,
+    /// Band height, mm (15..=80).
+    pub band_height_mm: f64,
+    /// Strap width, mm (8..=40).
+    pub strap_width_mm: f64,
+    /// Outward lean of the straps from vertical, degrees (-30..=30).
+    pub strap_angle_deg: f64,
+    /// Distance the bra starts outside the skin, mm (0..=10).
+    pub offset_mm: f64,
+    /// Fabric lattice edge length, mm (3..=30).
+    pub edge_mm: f64,
+}
+
+impl Default for BraStyleSpec {
+    fn default() -> Self {
+        let s = BraStyle::default();
+        Self {
+            coverage: s.coverage,
+            cup_margin: s.cup_margin,
+            band_height_mm: s.band_height_mm,
+            strap_width_mm: s.strap_width_mm,
+            strap_angle_deg: s.strap_angle_deg,
+            offset_mm: s.offset_mm,
+            edge_mm: s.edge_mm,
+        }
+    }
+}
+
+impl From<BraStyleSpec> for BraStyle {
+    fn from(s: BraStyleSpec) -> Self {
+        BraStyle {
+            coverage: s.coverage,
+            cup_margin: s.cup_margin,
+            band_height_mm: s.band_height_mm,
+            strap_width_mm: s.strap_width_mm,
+            strap_angle_deg: s.strap_angle_deg,
+            offset_mm: s.offset_mm,
+            edge_mm: s.edge_mm,
+        }
+    }
+}
+
+/// One fabric: thickness, Young's modulus and Poisson's ratio (a St. Venant–Kirchhoff
+/// membrane).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FabricSpec {
+    pub thickness_mm: f64,
+    pub young_kpa: f64,
+    pub poisson: f64,
+}
+
+impl From<Fabric> for FabricSpec {
+    fn from(f: Fabric) -> Self {
+        Self {
+            thickness_mm: f.thickness_mm,
+            young_kpa: f.young_kpa,
+            poisson: f.poisson,
+        }
+    }
+}
+
+impl FabricSpec {
+    /// The fabric, each constant checked under `at`.
+    fn fabric(&self, at: &str) -> Result<Fabric, SpecError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(SpecError::new(
+                    format!("{at}/{field}"),
+                    format!("{v} must be a positive number"),
+                ))
+            }
+        };
+        let thickness_mm = positive("thickness_mm", self.thickness_mm)?;
+        let young_kpa = positive("young_kpa", self.young_kpa)?;
+        if !(self.poisson.is_finite() && (0.0..0.5).contains(&self.poisson)) {
+            return Err(SpecError::new(
+                format!("{at}/poisson"),
+                format!("{} is not in 0..0.5", self.poisson),
+            ));
+        }
+        Ok(Fabric {
+            young_kpa,
+            poisson: self.poisson,
+            thickness_mm,
+        })
+    }
+}
+
+/// The fabric of each kind of component (default: seed 001's Table 1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BraFabricsSpec {
+    pub cup: FabricSpec,
+    pub band: FabricSpec,
+    pub strap: FabricSpec,
+}
+
+impl Default for BraFabricsSpec {
+    fn default() -> Self {
+        let f = BraFabrics::default();
+        Self {
+            cup: f.cup.into(),
+            band: f.band.into(),
+            strap: f.strap.into(),
+        }
+    }
+}
+
+/// Skin–bra contact: frictionless penalty at points over the skin's facets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BraContactSpec {
+    /// Contact pressure per mm of penetration, kPa/mm.
+    pub penalty_kpa_per_mm: f64,
+    /// How far skin and bra may slide along each other, mm.
+    pub search_radius_mm: f64,
+    /// Also keep the bra's nodes out of the skin (two-pass contact).
+    pub two_pass: bool,
+}
+
+impl Default for BraContactSpec {
+    fn default() -> Self {
+        Self {
+            penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
+            search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
+            two_pass: false,
+        }
+    }
+}
+
+impl BraFitSpec {
+    /// The study's settings of this spec, each field checked under its pointer.
+    pub fn settings(&self) -> Result<BraFitSettings, SpecError> {
+        if self.steps == 0 || self.steps > 10_000 {
+            return Err(SpecError::new("/steps", "steps must be in 1..=10000"));
+        }
+        self.solver.check()?;
+        let b = &self.bra;
+        if !(b.pre_tension.is_finite() && (0.0..=0.5).contains(&b.pre_tension)) {
+            return Err(SpecError::new(
+                "/bra/pre_tension",
+                format!("{} is not in 0..=0.5", b.pre_tension),
+            ));
+        }
+        let c = &self.contact;
+        if !(c.penalty_kpa_per_mm.is_finite() && c.penalty_kpa_per_mm > 0.0) {
+            return Err(SpecError::new(
+                "/contact/penalty_kpa_per_mm",
+                "the penalty must be a positive number of kPa per mm",
+            ));
+        }
+        if !(c.search_radius_mm.is_finite() && c.search_radius_mm > 0.0) {
+            return Err(SpecError::new(
+                "/contact/search_radius_mm",
+                "the search radius must be a positive number of mm",
+            ));
+        }
+        Ok(BraFitSettings {
+            solver: self.solver.options(self.steps),
+            fabrics: BraFabrics {
+                cup: b.fabrics.cup.fabric("/bra/fabrics/cup")?,
+                band: b.fabrics.band.fabric("/bra/fabrics/band")?,
+                strap: b.fabrics.strap.fabric("/bra/fabrics/strap")?,
+            },
+            pre_tension: b.pre_tension,
+            penalty_kpa_per_mm: c.penalty_kpa_per_mm,
+            search_radius_mm: c.search_radius_mm,
+            two_pass: c.two_pass,
+            bending: b.bending,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(extra: serde_json::Value) -> BraFitSpec {
+        let mut j = serde_json::json!({
+            "subject": {"mesh": "phantom_coarse", "materials": {
+                "breast": {"model": "neo_hookean", "c10_kpa": 0.54, "nu": 0.495}}},
+        });
+        for (k, v) in extra.as_object().unwrap() {
+            j[k] = v.clone();
+        }
+        serde_json::from_value(j).unwrap()
+    }
+
+    #[test]
+    fn the_defaults_are_seed_001s() {
+        let s = spec(serde_json::json!({})).settings().unwrap();
+        assert_eq!(s.pre_tension, 0.2);
+        assert_eq!(s.fabrics.cup.young_kpa, 3500.0);
+        assert_eq!(s.fabrics.band.thickness_mm, 0.75);
+        assert_eq!(s.solver.steps, DEFAULT_BRA_FIT_STEPS);
+    }
+
+    #[test]
+    fn each_bad_setting_is_named_by_its_pointer() {
+        let cases = [
+            (serde_json::json!({"steps": 0}), "/steps"),
+            (
+                serde_json::json!({"bra": {"pre_tension": 0.9}}),
+                "/bra/pre_tension",
+            ),
+            (
+                serde_json::json!({"bra": {"fabrics": {"cup": {
+                    "thickness_mm": 1.0, "young_kpa": -5.0, "poisson": 0.3}}}}),
+                "/bra/fabrics/cup/young_kpa",
+            ),
+            (
+                serde_json::json!({"bra": {"fabrics": {"strap": {
+                    "thickness_mm": 1.0, "young_kpa": 5.0, "poisson": 0.5}}}}),
+                "/bra/fabrics/strap/poisson",
+            ),
+            (
+                serde_json::json!({"contact": {"penalty_kpa_per_mm": 0.0}}),
+                "/contact/penalty_kpa_per_mm",
+            ),
+        ];
+        for (extra, pointer) in cases {
+            let e = spec(extra.clone()).settings().unwrap_err();
+            assert_eq!(e.pointer, pointer, "{extra}: {e}");
+        }
+    }
+}
