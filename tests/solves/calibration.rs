@@ -12,7 +12,7 @@ use mammasim::study::lean::{DynamicsSettings, Subject};
 use mammasim::study::trace_processing::process_lean;
 use mammasim::study::trace_processing::LeanMarkers;
 use mammasim::study::twin::{synthetic_lean, Gaussian, LeanProfile, TorsoMarkers};
-use mammasim::study::uncertainty::Objective;
+use mammasim::study::uncertainty::{Objective, UncertaintySettings};
 use mammasim::study::unloaded::{UnloadMethod, UnloadOptions};
 use mammasim::study::walking::{simulate_walking, WalkingTrace};
 
@@ -132,10 +132,16 @@ fn exact_unloading_reproduces_the_scan() {
 #[test]
 fn twin_experiment_recovers_the_true_compensation_factor() {
     let s = subject();
-    // The paper's settings, with a 40 ms time step to keep the test short.
+    // The paper's settings, with a 40 ms time step to keep the test short; the drive-noise
+    // re-simulations only widen the interval, which `alpha_interval_of_the_twin_and_its_coverage`
+    // tests, so they are left out here.
     let settings = CalibrationSettings {
         dynamics: DynamicsSettings {
             dt_s: 0.04,
+            ..Default::default()
+        },
+        uncertainty: UncertaintySettings {
+            drive_draws: 0,
             ..Default::default()
         },
         ..Default::default()
@@ -459,7 +465,11 @@ fn forward_pointing_phantom_is_not_identifiable_from_nipple_distance() {
         n_breast: 3,
         ..Default::default()
     }));
-    let settings = refinement_settings();
+    // alpha every 0.5 over the interval: flat is flat at any spacing
+    let settings = CalibrationSettings {
+        refinement_step: 0.5,
+        ..refinement_settings()
+    };
     let (times, clean) = clean_twin(&s, &settings);
     let lean = process_lean(&times, &noisy(&clean, 7), settings.filter_window).unwrap();
     let report = calibrate(&s, &lean, &settings, &solver(), &Silent).unwrap();

@@ -188,3 +188,116 @@ fn stabilized_squeeze_between_two_plates_settles_on_the_equilibrium() {
         assert!(left < -0.5 && (left + right).abs() < 1e-4 * left.abs());
     }
 }
+
+/// Hertz: an elastic body with a spherical face (radius `R`) pressed onto a rigid flat,
+/// frictionless, in the small-strain limit (contact radius a twelfth of `R`). A quarter of a
+/// square column (6 contact radii wide, 7 deep) whose bottom is the sphere's cap, the top
+/// held, graded towards the axis; neo-Hookean at nu = 0.3. Measured: force 4.2 % under
+/// Hertz, contact radius 2.7 %, central pressure 4.3 %. Hertz ties the force to the contact radius and the central
+/// pressure, `a^3 = 3 F R / (4 E*)`, `p0 = 3 F / (2 pi a^2)` with `E* = E / (1 - nu^2)`;
+/// the contact radius is read off the pressure's second moment (`<r^2> = 2 a^2 / 5` under
+/// Hertz's `p0 sqrt(1 - r^2 / a^2)`) and, coarser, off the outermost node in contact. The
+/// force is compared with Hertz's `F = 4/3 E* sqrt(R) d^(3/2)` for the approach `d` of the
+/// plate less the column's own compression beyond the Hertz field: Boussinesq's on-axis
+/// displacement at the held top's depth `H`, `(1 + nu)(3 - 2 nu) F / (2 pi E H)`.
+#[test]
+fn a_sphere_on_a_flat_follows_hertz() {
+    use mammasim::fe::mesh::generate::{merge_blocks, structured_block};
+    const R: f64 = 50.0; // sphere radius, mm
+    const L: f64 = 25.0; // half-width of the column, mm
+    const H: f64 = 30.0; // height of the column above the pole, mm
+    const GRADING: f64 = 1.7; // cells shrink towards the axis and the cap as s^1.7
+    const D: f64 = 0.32; // plate travel, mm (Hertz: a = sqrt(R d) = 4 mm)
+    const NU: f64 = 0.3;
+    let (n, nh) = (20, 12);
+    let block = structured_block(n, nh, n, |u, w, v| {
+        let (x, z) = (L * u.powf(GRADING), L * v.powf(GRADING));
+        let ys = R - (R * R - x * x - z * z).sqrt();
+        [x, ys + (H - ys) * w.powf(GRADING), z]
+    });
+    let mesh = merge_blocks(vec![block], 1e-9);
+    let mu = 2.0 * C10;
+    let e = 2.0 * mu * (1.0 + NU);
+    let e_star = e / (1.0 - NU * NU);
+    let mat = Material::new(
+        Law::NeoHookean(NeoHookean { c10: C10 }),
+        bulk_modulus_from_nu(mu, NU),
+        1000.0,
+    );
+    let on = |k: usize, v: f64| nodes_where(&mesh, move |p| (p[k] - v).abs() < 1e-9);
+    let (x0, z0, top) = (on(0, 0.0), on(2, 0.0), on(1, H));
+    let bottom = nodes_where(&mesh, |p| {
+        (p[1] - (R - (R * R - p[0] * p[0] - p[2] * p[2]).sqrt())).abs() < 1e-9
+    });
+    // MINI: the plain tet's pressure at the pole is 9 % under Hertz's on this mesh (its
+    // constant-strain cells are thin there), MINI's 4 %
+    let mut m = Model::new(mesh.clone(), vec![mat], Formulation::Mini);
+    m.constraints.push(roller("x0", x0, 0));
+    m.constraints.push(roller("z0", z0, 2));
+    m.constraints.push(Constraint::fixed("top", top));
+    m.plates.push(RigidPlate {
+        name: "flat".into(),
+        nodes: bottom.clone(),
+        point_mm: [0.0, 0.0, 0.0],
+        normal: [0.0, 1.0, 0.0],
+        travel_mm: [0.0, D, 0.0],
+        curve: Default::default(),
+        penalty_mn_per_mm: 100.0,
+    });
+    let sol = solve_static(
+        &m,
+        &StaticOptions {
+            steps: 4,
+            ..Default::default()
+        },
+        &Silent,
+    )
+    .unwrap();
+    let x = deformed_positions(&mesh.nodes, &sol.displacement);
+    // each bottom node's force (mN, along +y onto the body) and distance from the axis (mm)
+    let touches: Vec<(f64, f64, usize)> = bottom
+        .iter()
+        .filter_map(|&v| {
+            let c = m.plates[0].node_response(&x[v], 1.0)?;
+            Some((-c.residual[1], x[v][0].hypot(x[v][2]), v))
+        })
+        .collect();
+    let quarter: f64 = touches.iter().map(|t| t.0).sum();
+    let force = 4.0 * quarter; // mN
+    let a_hertz = (3.0 * force * R / (4.0 * e_star)).cbrt();
+    let second_moment = touches.iter().map(|t| t.0 * t.1 * t.1).sum::<f64>() / quarter;
+    let a_moment = (2.5 * second_moment).sqrt();
+    let a_outer = touches.iter().map(|t| t.1).fold(0.0, f64::max);
+    // the central node's pressure: its force over a third of its bottom facets' area
+    let centre = touches
+        .iter()
+        .find(|t| t.1 < 1e-9)
+        .expect("the pole touches");
+    let facets = mammasim::fe::mesh::generate::facets_where(&mesh, |p| {
+        (p[1] - (R - (R * R - p[0] * p[0] - p[2] * p[2]).sqrt())).abs() < 1e-9
+    });
+    let area: f64 = facets
+        .iter()
+        .filter(|f| f.contains(&centre.2))
+        .map(|f| {
+            let [a, b, c] = f.map(|v| x[v]);
+            0.5 * (b - a).cross(&(c - a)).norm() / 3.0
+        })
+        .sum();
+    let p_centre = centre.0 / area;
+    let p0_hertz = 3.0 * force / (2.0 * std::f64::consts::PI * a_hertz * a_hertz);
+    let column = (1.0 + NU) * (3.0 - 2.0 * NU) * force / (2.0 * std::f64::consts::PI * e * H);
+    let f_hertz = 4.0 / 3.0 * e_star * R.sqrt() * (D + column).powf(1.5);
+    println!(
+        "Hertz: F {force:.4} mN (Hertz at d + column {:.4} mm: {f_hertz:.4}), a {a_moment:.3} mm \
+         from the second moment, {a_outer:.3} outermost node (Hertz {a_hertz:.3}), p0 \
+         {p_centre:.4} kPa (Hertz {p0_hertz:.4}), {} nodes touch",
+        D + column,
+        touches.len()
+    );
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(rel(a_moment, a_hertz) < 0.10, "{a_moment} vs {a_hertz}");
+    assert!(rel(p_centre, p0_hertz) < 0.10, "{p_centre} vs {p0_hertz}");
+    assert!(rel(force, f_hertz) < 0.10, "{force} vs {f_hertz}");
+    assert!(a_outer < 1.25 * a_hertz && a_outer > 0.75 * a_hertz);
+}
