@@ -1,12 +1,14 @@
 //! Every file of `examples/` through the command line and through the service: both compile
 //! it to the same plan (the facts the service stores with the job equal what `mammasim
-//! check` prints), and the examples that solve in well under a minute run to the same
+//! check` prints), and the two quickest (a posture and a lean, 6 s and 26 s) run to the same
 //! artifacts, byte for byte, and the same result document (timings aside). A lab that moves
 //! a spec from `mammasim run` to `POST /v1/jobs` gets the same files.
 //!
-//! The other examples (the calibrations, the conformal lesion model and the NiftySim case:
-//! 4 to 55 minutes each) are compiled here and solved by their own tests; they run the same
-//! `Plan::run` as the quick ones, so what is compared here holds for them by construction.
+//! The other examples (the embedded-lesion compression and the bra fit, 20 to 45 s; the
+//! calibrations, the conformal lesion model and the NiftySim case, 4 to 55 minutes) are
+//! compiled here and solved by their own tests (the bra fit through the command line); they
+//! run the same `Plan::run` and store their artifacts through the same list as the quick
+//! ones, so what is compared here holds for them by construction.
 
 use crate::common::{Server, TempDir};
 use serde_json::Value;
@@ -16,11 +18,7 @@ use std::time::Duration;
 const EXAMPLES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples");
 
 /// The examples solved by both front ends here.
-const QUICK: [&str; 3] = [
-    "breast_gravity.json",
-    "compression_embedded.json",
-    "lean_dynamic.json",
-];
+const QUICK: [&str; 2] = ["breast_gravity.json", "lean_dynamic.json"];
 
 fn examples() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(EXAMPLES)

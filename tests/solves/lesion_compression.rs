@@ -8,7 +8,7 @@ use mammasim::fe::solver::Silent;
 use mammasim::io::surface::Surface;
 use mammasim::jobs::builtin::Builtins;
 use mammasim::jobs::compression_spec::CompressionSpec;
-use mammasim::jobs::{Resolver, SpecError};
+use mammasim::jobs::{JobSpec, Resolver, SpecError};
 use mammasim::study::lesion::LesionGeometry;
 use mammasim::study::lesion_compression::{
     CompressionError, CompressionOutcome, CompressionProblem, CompressionReport,
@@ -97,16 +97,30 @@ fn solve(spec: &CompressionSpec) -> CompressionReport {
 fn table_1_the_four_lesion_models_under_61_mm_of_compression() {
     let p = LesionPhantom::default();
     let centre = json!(p.center);
+    // the embedded model is `examples/compression_embedded.json` (the same plates, host,
+    // materials and steps as the others here)
+    let example = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/compression_embedded.json"
+    ))
+    .unwrap();
+    let JobSpec::Compression(embedded_spec) = serde_json::from_str(&example).unwrap() else {
+        panic!("the example is a compression");
+    };
+    assert_eq!(
+        embedded_spec,
+        spec(
+            json!({"model": "embedded", "mesh": "lesion_phantom_lesion", "material": material(4.2)}),
+            false
+        )
+    );
     // the conformal mesh (24 458 equations) would take the lagged tangent; under the plates'
     // changing contact its GMRES mostly fails and refactorizes, so the full tangent reaches
     // the same equilibrium sooner (measured: 340 s against 477 s, the same centroid)
     let mut conformal_spec = spec(json!({"model": "conformal", "region": "lesion"}), true);
     conformal_spec.breast.solver.tangent = mammasim::fe::solver::TangentUpdate::Full;
     let conformal = solve(&conformal_spec);
-    let embedded = solve(&spec(
-        json!({"model": "embedded", "mesh": "lesion_phantom_lesion", "material": material(4.2)}),
-        false,
-    ));
+    let embedded = solve(&embedded_spec);
     // the sphere of the lesion's volume (10 mm cube: r = 6.2 mm)
     let elements = solve(&spec(
         json!({"model": "specific_elements", "center_mm": centre, "radius_mm": 6.2,
