@@ -658,6 +658,15 @@ async fn a_bra_fit_job_names_each_bad_field() {
             with("/contact/search_radius_mm", json!(-1)),
             "/contact/search_radius_mm",
         ),
+        (
+            {
+                let mut j = good.clone();
+                j["subject"]["skin"] = json!({"surface": "dermis", "thickness_mm": 1,
+                                              "young_kpa": 650, "poisson": 0.3});
+                j
+            },
+            "/subject/skin/surface",
+        ),
     ];
     for (spec, pointer) in cases {
         let (status, p) = server.post_json("/v1/jobs", &spec).await;

@@ -275,4 +275,20 @@ impl Model {
     pub fn material_of(&self, tet: usize) -> &Material {
         &self.materials[self.mesh.tet_region[tet]]
     }
+
+    /// Moves the stress-free reference of the mesh to `nodes` (an unloaded shape), and with
+    /// it the rest position of every membrane node tied to a mesh node (a skin on the
+    /// surface), so that the reference stays stress-free for the membranes too.
+    pub fn set_reference_nodes(&mut self, nodes: Vec<[f64; 3]>) {
+        self.mesh.nodes = nodes;
+        for part in &mut self.membranes {
+            for &(i, to) in &part.tied {
+                if let NodeRef::Mesh(v) = to {
+                    if let (Some(x), Some(rest)) = (self.mesh.nodes.get(v), part.nodes.get_mut(i)) {
+                        *rest = *x;
+                    }
+                }
+            }
+        }
+    }
 }

@@ -61,12 +61,16 @@ impl BraFitSpec {
                 ),
             ));
         }
-        let body = standing_body(
+        let mut body = standing_body(
             mesh,
             |r| by_name.get(r).copied(),
             self.subject.element.formulation(),
         )
         .map_err(|e| SpecError::new("/subject/mesh", e))?;
+        if let Some(sk) = &self.subject.skin {
+            let skin = sk.membrane(&body.model.mesh, "/subject")?;
+            body.model.membranes.push(skin);
+        }
         let bra = parametric_bra(&geometry, &style)
             .map_err(|e| SpecError::new(format!("/bra/style/{}", e.field), e.reason))?;
         let mut with_bra = body.model.clone();

@@ -20,7 +20,7 @@
 use crate::material_spec::MaterialSpec;
 use crate::source::MeshSource;
 use crate::spec_error::SpecError;
-use crate::static_spec::{ElementChoice, SolverSpec};
+use crate::static_spec::{ElementChoice, SkinSpec, SolverSpec};
 use mammasim_fe::element::membrane::Fabric;
 use mammasim_fe::mesh::generate::BraStyle;
 use mammasim_study::bra_fit::{
@@ -60,6 +60,10 @@ pub struct BraSubjectSpec {
     pub element: ElementChoice,
     /// Materials keyed by region name.
     pub materials: BTreeMap<String, MaterialSpec>,
+    /// A skin membrane over a surface of the mesh (default surface `skin`, the one the bra
+    /// touches), as in a `static` job.
+    #[serde(default)]
+    pub skin: Option<SkinSpec>,
 }
 
 /// The bra: the parametric design's style, its fabrics and the pre-tension.

@@ -17,7 +17,7 @@
 use crate::material_spec::{convert_materials, MaterialSpec};
 use crate::source::{MeshSource, TraceSource};
 use crate::spec_error::SpecError;
-use crate::static_spec::ElementChoice;
+use crate::static_spec::{ElementChoice, SkinSpec};
 use mammasim_fe::mesh::Mesh;
 use mammasim_fe::{Constraint, Model};
 use mammasim_study::calibrate::CalibrationSettings;
@@ -49,6 +49,10 @@ pub struct SubjectSpec {
     /// Landmarks of the lean axis (L1 = midpoint of the PSIS) and the back line.
     #[serde(default = "default_back")]
     pub back_landmarks: BackLandmarks,
+    /// A skin membrane over a surface of the mesh, as in a `static` job (not scaled by
+    /// alpha; its rest shape follows the unloaded reference).
+    #[serde(default)]
+    pub skin: Option<SkinSpec>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -161,7 +165,12 @@ impl SubjectSpec {
             mark("t7", &b.t7)?,
         );
         let l1: [f64; 3] = std::array::from_fn(|k| 0.5 * (lpsis[k] + rpsis[k]));
+        let skin = match &self.skin {
+            Some(sk) => Some(sk.membrane(&mesh, "/subject")?),
+            None => None,
+        };
         let mut model = Model::new(mesh, materials, self.element.formulation());
+        model.membranes.extend(skin);
         if model.formulation == mammasim_fe::Formulation::Tet10 {
             return Err(SpecError::new(
                 "/subject/element",
@@ -388,5 +397,46 @@ impl CalibrateSpec {
             check_trace("/walking/trace", &w.trace)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn subject(skin: serde_json::Value) -> Result<(Subject, Vec<String>), SpecError> {
+        let spec: SubjectSpec = serde_json::from_value(serde_json::json!({
+            "mesh": "phantom_coarse",
+            "materials": {
+                "breast": {"model": "neo_hookean", "c10_kpa": 0.3, "nu": 0.495},
+                "chestwall": {"model": "neo_hookean", "c10_kpa": 5.0, "nu": 0.495}},
+            "skin": skin,
+        }))
+        .unwrap();
+        let mesh = crate::builtin::builtin_mesh("phantom_coarse").unwrap();
+        spec.to_subject(mesh)
+    }
+
+    #[test]
+    fn a_lean_subject_may_wear_a_skin_and_its_bad_fields_are_named() {
+        let (s, _) = subject(serde_json::json!(
+            {"thickness_mm": 1.0, "young_kpa": 650, "poisson": 0.3}))
+        .unwrap();
+        let skin = &s.model.membranes[0];
+        assert_eq!(skin.triangles.len(), s.model.mesh.facet_sets["skin"].len());
+        assert_eq!(skin.fabric.young_kpa, 650.0);
+        for (bad, pointer) in [
+            (
+                serde_json::json!({"thickness_mm": 1.0, "young_kpa": -1, "poisson": 0.3}),
+                "/subject/skin/young_kpa",
+            ),
+            (
+                serde_json::json!({"surface": "dermis", "thickness_mm": 1.0, "young_kpa": 650,
+                                   "poisson": 0.3}),
+                "/subject/skin/surface",
+            ),
+        ] {
+            assert_eq!(subject(bad).unwrap_err().pointer, pointer);
+        }
     }
 }

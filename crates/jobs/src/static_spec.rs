@@ -14,6 +14,7 @@ use crate::source::MeshSource;
 use crate::spec_error::{pointer_key, SpecError};
 use mammasim_fe::load_curve::LoadCurve;
 use mammasim_fe::mesh::Mesh;
+use mammasim_fe::model::MembranePart;
 use mammasim_fe::solver::TangentUpdate;
 use mammasim_fe::{Constraint, Formulation, Model, Pressure, StaticOptions, Traction};
 use serde::{Deserialize, Serialize};
@@ -210,6 +211,27 @@ impl SkinSpec {
             poisson: self.poisson,
             thickness_mm: positive("thickness_mm", self.thickness_mm)?,
         })
+    }
+
+    /// The skin membrane on `mesh`; errors at their pointer below `at` (the pointer of the
+    /// value that holds `skin`: `""` in a static job, `/subject` in a lean or bra fit).
+    pub fn membrane(&self, mesh: &Mesh, at: &str) -> Result<MembranePart, SpecError> {
+        let fabric = self.fabric().map_err(|e| e.within(at))?;
+        let surface = mesh
+            .facet_sets
+            .get(&self.surface)
+            .filter(|f| !f.is_empty())
+            .ok_or_else(|| {
+                SpecError::new(
+                    format!("{at}/skin/surface"),
+                    format!(
+                        "unknown facet set '{}'; the mesh has {:?}",
+                        self.surface,
+                        mesh.facet_sets.keys().collect::<Vec<_>>()
+                    ),
+                )
+            })?;
+        Ok(MembranePart::on_surface("skin", mesh, surface, fabric))
     }
 }
 
@@ -526,13 +548,7 @@ impl StaticSpec {
             }
         }
         let skin = match &self.skin {
-            Some(sk) => {
-                let fabric = sk.fabric()?;
-                let surface = facets("/skin/surface".into(), &sk.surface)?;
-                Some(mammasim_fe::model::MembranePart::on_surface(
-                    "skin", &mesh, &surface, fabric,
-                ))
-            }
+            Some(sk) => Some(sk.membrane(&mesh, "")?),
             None => None,
         };
         let mut model = Model::new(mesh, materials, self.element.formulation());

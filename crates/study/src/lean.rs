@@ -286,7 +286,7 @@ impl Subject {
         scanned.gravity_m_s2 = [0.0, -G, 0.0];
         let u = unload(&scanned, unload_opts, solver, observer)?;
         let mut model = scanned;
-        model.mesh = u.mesh;
+        model.set_reference_nodes(u.mesh.nodes);
         Ok(Prepared {
             alpha,
             model,

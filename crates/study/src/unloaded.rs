@@ -162,7 +162,7 @@ pub fn unload(
     solves += 1;
     let x_ig = deformed(&scanned.mesh, &sol_up.displacement);
     let mut model = scanned.clone();
-    model.mesh.nodes = x_ig.clone();
+    model.set_reference_nodes(x_ig.clone());
     model.mesh.validate()?;
     // Re-load it: the approximation's mismatch (and the first exact iterate).
     let mut sol = solve_static_from(&model, solver, None, observer)?;
@@ -204,11 +204,15 @@ pub fn unload(
             });
         }
         let x = deformed(&model.mesh, &sol.displacement);
-        for ((p, xs), xc) in model.mesh.nodes.iter_mut().zip(&scan).zip(&x) {
-            for k in 0..3 {
-                p[k] += xs[k] - xc[k];
-            }
-        }
+        let next: Vec<[f64; 3]> = model
+            .mesh
+            .nodes
+            .iter()
+            .zip(&scan)
+            .zip(&x)
+            .map(|((p, xs), xc)| std::array::from_fn(|k| p[k] + xs[k] - xc[k]))
+            .collect();
+        model.set_reference_nodes(next);
         model.mesh.validate()?;
         sol = solve_static_from(&model, &warm, Some(&sol.state), observer)?;
         solves += 1;
@@ -232,4 +236,109 @@ pub fn unload(
         mesh: model.mesh,
         loaded_state: sol.state,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
+    use mammasim_fe::mesh::boundary_faces;
+    use mammasim_fe::mesh::generate::{breast_on_slab, BreastOnSlab};
+    use mammasim_fe::model::{Fabric, MembranePart};
+    use mammasim_fe::solver::Silent;
+    use mammasim_fe::{Constraint, Formulation};
+
+    /// A breast on a slab with a stiff skin membrane on its whole surface, hanging under
+    /// gravity as scanned.
+    fn scanned_with_skin() -> Model {
+        let mesh = breast_on_slab(&BreastOnSlab {
+            n: 6,
+            n_breast: 3,
+            ..Default::default()
+        });
+        let skin: Vec<[usize; 3]> = boundary_faces(&mesh).iter().map(|f| f.nodes).collect();
+        let tissue = Material::new(
+            Law::NeoHookean(NeoHookean { c10: 0.5 }),
+            bulk_modulus_from_nu(1.0, 0.45),
+            1000.0,
+        );
+        let fabric = Fabric {
+            young_kpa: 100.0,
+            poisson: 0.3,
+            thickness_mm: 1.0,
+        };
+        let skin = MembranePart::on_surface("skin", &mesh, &skin, fabric);
+        let posterior = mesh.node_sets["posterior"].clone();
+        let materials = vec![tissue; mesh.regions.len()];
+        let mut m = Model::new(mesh, materials, Formulation::Tet4);
+        m.membranes.push(skin);
+        m.constraints
+            .push(Constraint::fixed("posterior", posterior));
+        m.gravity_m_s2 = [0.0, -9.81, 0.0];
+        m
+    }
+
+    fn largest(u: &[[f64; 3]]) -> f64 {
+        u.iter()
+            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+            .fold(0.0, f64::max)
+    }
+
+    /// The unloaded reference is stress-free for the skin too: with gravity off nothing
+    /// moves, and with it on the body hangs back into the scan. Moving the mesh's nodes
+    /// alone (the skin left at the scanned shape) would leave the skin pulling.
+    #[test]
+    fn a_skin_follows_the_unloaded_reference() {
+        let scanned = scanned_with_skin();
+        let opts = StaticOptions {
+            steps: 2,
+            ..Default::default()
+        };
+        let u = unload(&scanned, &UnloadOptions::default(), &opts, &Silent).unwrap();
+        assert!(u.report.max_unloading_mm > 1.0, "{:?}", u.report);
+        assert!(u.report.exact_mismatch_mm.unwrap() <= 0.01);
+        // the out-of-balance force at zero displacement without gravity, mN
+        let unbalanced = |m: &Model| {
+            let mut sys = mammasim_fe::system::System::new(m).unwrap();
+            let x = vec![0.0; sys.dofs.n_dofs];
+            let mut state = sys.initial_state();
+            let mut r = vec![0.0; sys.dofs.n_dofs];
+            sys.evaluate(&x, &mut state, 1.0, &mut r, None).unwrap();
+            sys.dofs.free_norms(&r).0
+        };
+        let mut free = scanned.clone();
+        free.set_reference_nodes(u.mesh.nodes.clone());
+        free.gravity_m_s2 = [0.0; 3];
+        let mut stale = free.clone();
+        stale.membranes[0].nodes = scanned.membranes[0].nodes.clone();
+        let weight = {
+            let mut w = free.clone();
+            w.gravity_m_s2 = scanned.gravity_m_s2;
+            unbalanced(&w)
+        };
+        let (synced, pulled) = (unbalanced(&free), unbalanced(&stale));
+        println!("unbalanced force: synced {synced:.3e}, stale skin {pulled:.3e}, gravity {weight:.3e} mN");
+        assert!(synced < 1e-9 * weight, "{synced} vs {weight}");
+        assert!(pulled > 0.1 * weight, "{pulled} vs {weight}");
+        // and the body hangs back into the scan
+        let hung = mammasim_fe::solve_static(
+            &{
+                let mut w = free.clone();
+                w.gravity_m_s2 = scanned.gravity_m_s2;
+                w
+            },
+            &opts,
+            &Silent,
+        )
+        .unwrap();
+        let miss = free
+            .mesh
+            .nodes
+            .iter()
+            .zip(&hung.displacement)
+            .zip(&scanned.mesh.nodes)
+            .map(|((x, u), s)| [x[0] + u[0] - s[0], x[1] + u[1] - s[1], x[2] + u[2] - s[2]])
+            .collect::<Vec<_>>();
+        assert!(largest(&miss) < 0.02, "{}", largest(&miss));
+    }
 }
