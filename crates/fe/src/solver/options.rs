@@ -15,8 +15,9 @@ pub const DEFAULT_MIN_INCREMENT: f64 = 1e-4;
 pub const DEFAULT_MAX_ITERATIONS: usize = 20;
 /// Default of [`StaticOptions::residual_tol`].
 pub const DEFAULT_RESIDUAL_TOL: f64 = 1e-8;
-/// Default of [`StaticOptions::energy_tol`].
-pub const DEFAULT_ENERGY_TOL: f64 = 1e-14;
+/// Default of [`StaticOptions::energy_tol`]: the residual criterion decides; at 1e-14 the
+/// energy was met one iteration after the residual in nearly every increment.
+pub const DEFAULT_ENERGY_TOL: f64 = 1e-6;
 /// Default of [`StaticOptions::line_search`].
 pub const DEFAULT_LINE_SEARCH: bool = true;
 /// Default of [`StaticOptions::divergence_ratio`].
@@ -25,8 +26,10 @@ pub const DEFAULT_DIVERGENCE_RATIO: f64 = 1e8;
 pub const DEFAULT_TANGENT: TangentUpdate = TangentUpdate::Auto;
 /// Default of [`StaticOptions::stabilization`] (off).
 pub const DEFAULT_STABILIZATION: f64 = 0.0;
-/// Default of [`StaticOptions::predictor`].
-pub const DEFAULT_PREDICTOR: bool = false;
+/// Default of [`StaticOptions::predictor`]: on (measured: the conformal lesion compression
+/// 207 -> 69 Newton iterations, the embedded one 141 -> 54, the coarse bra fit 363 -> 282,
+/// each to the same equilibrium within 1e-9 mm).
+pub const DEFAULT_PREDICTOR: bool = true;
 
 /// The knobs of the static solver. Every field, its default, unit and when it matters are
 /// listed in [`KNOBS`].
