@@ -402,6 +402,7 @@ pub fn solve_dynamic(
         );
         match res {
             Ok(pot) => {
+                sys.commit(&xs, 1.0);
                 x = xs;
                 v = vs;
                 a = acc;

@@ -201,7 +201,8 @@ pub enum ContactSurface {
     Membranes(Vec<usize>),
 }
 
-/// Frictionless penalty contact (see [`super::contact::segment`]): the points of `slave`
+/// Penalty contact (see [`super::contact::segment`]), frictionless or with Coulomb friction:
+/// the points of `slave`
 /// ([`SlavePoints`]) may not cross the triangles of `master` against their normal. With
 /// `two_pass` the roles are also swapped, and each pass carries half the penalty.
 #[derive(Debug, Clone, PartialEq)]
@@ -225,6 +226,8 @@ pub struct ContactPair {
     /// ([`super::contact::segment::Penalty`]).
     pub smoothing_mm: f64,
     pub two_pass: bool,
+    /// Coulomb friction coefficient (0: frictionless), its tangential penalty the normal one.
+    pub friction: f64,
 }
 
 /// Where a contact pair's slave side is kept out of the master surface.

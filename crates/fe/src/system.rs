@@ -3,7 +3,7 @@
 
 use super::assembly::{Assembler, BlockSink};
 use super::beams::{BeamError, BeamSet, SectionForces};
-use super::contact::{ContactError, ContactSet, NodeTouch};
+use super::contact::{ContactError, ContactSet, FrictionState, NodeTouch};
 use super::dofs::DofMap;
 use super::element::embedded::{self, embedded_tet, EmbeddedTet};
 use super::element::mini::{mini_linearized, BubbleState};
@@ -360,6 +360,28 @@ impl<'m> System<'m> {
     /// Every slave node in contact at state `x`, pseudo-time `t`.
     pub fn contact_touches(&self, x: &[f64], t: f64) -> Vec<NodeTouch> {
         self.contact.touches(&self.positions, x, t)
+    }
+
+    /// Ends an increment converged at state `x`, pseudo-time `t`: the friction anchors and
+    /// normal forces of the contact pairs move on to it ([`ContactSet::commit`]). Returns
+    /// the relative change of the normal forces (0 without friction).
+    pub fn commit(&mut self, x: &[f64], t: f64) -> f64 {
+        self.contact.commit(&self.positions, x, t)
+    }
+
+    /// Friction's staggering within an increment: the anchored points' normal forces become
+    /// those of state `x` ([`ContactSet::refresh_normal_forces`]); their relative change.
+    pub fn refresh_normal_forces(&mut self, x: &[f64], t: f64) -> f64 {
+        self.contact.refresh_normal_forces(&self.positions, x, t)
+    }
+
+    /// The contact pairs' friction anchors, to go back to with [`System::restore`].
+    pub fn friction_state(&self) -> FrictionState {
+        self.contact.friction_state()
+    }
+
+    pub fn restore(&mut self, state: FrictionState) {
+        self.contact.restore(state);
     }
 
     /// Strain and membrane force of every membrane triangle at state `x`, pseudo-time `t`.

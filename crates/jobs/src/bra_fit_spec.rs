@@ -208,7 +208,8 @@ impl Default for BraFabricsSpec {
     }
 }
 
-/// Skin–bra contact: frictionless penalty at points over the skin's facets.
+/// Skin–bra contact: penalty at points over the skin's facets, frictionless unless a Coulomb
+/// coefficient is given.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BraContactSpec {
@@ -218,6 +219,8 @@ pub struct BraContactSpec {
     pub search_radius_mm: f64,
     /// Also keep the bra's nodes out of the skin (two-pass contact).
     pub two_pass: bool,
+    /// Coulomb friction coefficient between skin and fabric (0: frictionless).
+    pub friction: f64,
 }
 
 impl Default for BraContactSpec {
@@ -226,6 +229,7 @@ impl Default for BraContactSpec {
             penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
             search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
             two_pass: false,
+            friction: 0.0,
         }
     }
 }
@@ -257,6 +261,12 @@ impl BraFitSpec {
                 "the search radius must be a positive number of mm",
             ));
         }
+        if !(c.friction.is_finite() && (0.0..=2.0).contains(&c.friction)) {
+            return Err(SpecError::new(
+                "/contact/friction",
+                format!("{} is not a friction coefficient in 0..=2", c.friction),
+            ));
+        }
         Ok(BraFitSettings {
             solver: self.solver.options(self.steps),
             fabrics: BraFabrics {
@@ -268,6 +278,7 @@ impl BraFitSpec {
             penalty_kpa_per_mm: c.penalty_kpa_per_mm,
             search_radius_mm: c.search_radius_mm,
             two_pass: c.two_pass,
+            friction: c.friction,
             bending: b.bending,
         })
     }

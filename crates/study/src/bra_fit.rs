@@ -64,6 +64,8 @@ pub struct BraFitSettings {
     pub search_radius_mm: f64,
     /// Also keep the bra's nodes out of the skin (two-pass contact).
     pub two_pass: bool,
+    /// Coulomb coefficient between skin and fabric (0: frictionless).
+    pub friction: f64,
     /// Discrete-shell bending in the fabric (cups, band and straps).
     pub bending: bool,
 }
@@ -90,6 +92,7 @@ impl Default for BraFitSettings {
             penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
             search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
             two_pass: false,
+            friction: 0.0,
             bending: true,
         }
     }
@@ -210,6 +213,7 @@ pub fn add_bra(
         depth_limit_mm: BRA_DEPTH_LIMIT_MM,
         smoothing_mm: BRA_SMOOTHING_MM,
         two_pass: s.two_pass,
+        friction: s.friction,
     });
     BraParts {
         parts,

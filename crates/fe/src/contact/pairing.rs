@@ -14,8 +14,16 @@
 //! interpenetrating (a bra generated on faceted skin) are eased apart: a point's penetration
 //! in the reference state is free at `t = 0` and costs its full penalty at `t = 1`, the
 //! allowance shrinking linearly with the load.
+//!
+//! With a Coulomb coefficient, each touching point also sticks to an anchor on the master
+//! triangle it presses on most ([`super::segment::friction_response`]): while Newton solves
+//! an increment, the anchor, the normal force and the slip plane are those of the last
+//! converged state; [`ContactSet::commit`] then returns the anchors of slipping points onto
+//! the slip surface and records the new normal forces (a staggered return mapping).
 
-use super::segment::{blended_point_response, project, Penalty, EDGE_BLEND, POINT_NDOF};
+use super::segment::{
+    blended_point_response, friction_response, project, Friction, Penalty, EDGE_BLEND, POINT_NDOF,
+};
 use crate::assembly::{current_position, BlockSink, COUPLING};
 use crate::dofs::DofMap;
 use crate::model::{ContactSurface, Model, SlavePoints};
@@ -53,6 +61,11 @@ struct Pass {
     slave_triangles: Vec<[usize; 3]>,
     /// Index in `slaves` of each point's nodes.
     point_slaves: Vec<[usize; 3]>,
+    /// Coulomb coefficient (0: frictionless).
+    mu: f64,
+    /// Per point: the candidate it sticks to and its friction state, when it touched at the
+    /// last converged state.
+    stick: Vec<Option<(usize, Friction)>>,
     depth_limit: f64,
     /// Width of the penalty's smoothing, mm ([`Penalty`]).
     smoothing: f64,
@@ -80,6 +93,8 @@ pub struct NodeTouch {
     pub node: usize,
     /// Contact pressure (the normal force over the node's current tributary area), kPa.
     pub pressure_kpa: f64,
+    /// Friction traction (the tangential force over the same area), kPa.
+    pub shear_kpa: f64,
     /// Penetration, mm (positive; the largest of its points').
     pub penetration_mm: f64,
     /// Force on the slave node, mN.
@@ -87,6 +102,10 @@ pub struct NodeTouch {
     /// The membrane part of the master triangle it meets (`None`: a mesh facet).
     pub master_part: Option<usize>,
 }
+
+/// The friction anchors of a contact set at one converged state.
+#[derive(Debug, Clone, Default)]
+pub struct FrictionState(Vec<Vec<Option<(usize, Friction)>>>);
 
 /// Every contact pass of a model.
 #[derive(Debug, Clone, Default)]
@@ -171,15 +190,19 @@ impl ContactSet {
                 && pair.search_radius_mm > 0.0
                 && pair.depth_limit_mm > 0.0
                 && pair.smoothing_mm >= 0.0
-                && pair.smoothing_mm < pair.depth_limit_mm)
+                && pair.smoothing_mm < pair.depth_limit_mm
+                && pair.friction >= 0.0
+                && pair.friction.is_finite())
             {
                 return Err(fail(format!(
                     "penalty {} kPa/mm, search radius {} mm and depth limit {} mm must be \
-                     positive, and the smoothing {} mm in [0, depth limit)",
+                     positive, the smoothing {} mm in [0, depth limit) and the friction \
+                     coefficient {} finite and >= 0",
                     pair.penalty_kpa_per_mm,
                     pair.search_radius_mm,
                     pair.depth_limit_mm,
-                    pair.smoothing_mm
+                    pair.smoothing_mm,
+                    pair.friction
                 )));
             }
             if let SlavePoints::Facets(n) = pair.slave_points {
@@ -200,6 +223,7 @@ impl ContactSet {
                 radius: pair.search_radius_mm,
                 depth_limit: pair.depth_limit_mm,
                 points: pair.slave_points,
+                mu: pair.friction,
             };
             passes.push(Pass::new(
                 c,
@@ -301,8 +325,145 @@ impl ContactSet {
                     }
                 },
             );
+            pass.for_each_stick(positions, x, |i, k, c| {
+                let (p, m) = (&pass.points[i], pass.candidates[k]);
+                energy += c.energy;
+                let nodes = [p.nodes[0], p.nodes[1], p.nodes[2], m[0], m[1], m[2]];
+                let g: [usize; POINT_NDOF] = std::array::from_fn(|d| 3 * nodes[d / 3] + d % 3);
+                sink.add(&g, &c.residual, &c.tangent);
+            });
         }
         energy
+    }
+
+    /// The friction anchors of every pass (to go back to when an increment is cut back).
+    pub fn friction_state(&self) -> FrictionState {
+        FrictionState(self.passes.iter().map(|p| p.stick.clone()).collect())
+    }
+
+    /// Goes back to anchors taken by [`ContactSet::friction_state`].
+    pub fn restore(&mut self, state: FrictionState) {
+        for (p, s) in self.passes.iter_mut().zip(state.0) {
+            p.stick = s;
+        }
+    }
+
+    /// Ends an increment converged at state `x`, pseudo-time `t`, for friction: every
+    /// touching point is anchored on the master triangle it presses on most, where it
+    /// stuck or, when its slip passed `mu F_N / k`, where the return to the slip surface
+    /// leaves it (Eq. 7); its normal force and that triangle's normal are recorded for the
+    /// next increment. A point that let go forgets its anchor. Returns how much the normal
+    /// forces changed from those the increment was solved with: `sum |F_N - F_N,old|` over
+    /// `sum F_N` (0 without friction).
+    pub fn commit(&mut self, positions: &[[f64; 3]], x: &[f64], t: f64) -> f64 {
+        self.update_friction(positions, x, t, true)
+    }
+
+    /// The staggering within an increment: the normal force of every anchored point becomes
+    /// that of state `x` (its anchor and slip plane those of the increment's start), and a
+    /// point that touches for the first time is anchored where it is. Returns the relative
+    /// change of the normal forces, as [`ContactSet::commit`].
+    pub fn refresh_normal_forces(&mut self, positions: &[[f64; 3]], x: &[f64], t: f64) -> f64 {
+        self.update_friction(positions, x, t, false)
+    }
+
+    fn update_friction(
+        &mut self,
+        positions: &[[f64; 3]],
+        x: &[f64],
+        t: f64,
+        return_map: bool,
+    ) -> f64 {
+        let left = interference_left(t);
+        let (mut changed, mut total) = (0.0, 0.0);
+        for pass in self.passes.iter_mut().filter(|p| p.mu > 0.0) {
+            let n = pass.points.len();
+            // per point: total normal force and the candidate carrying most of it
+            let mut normal = vec![0.0f64; n];
+            let mut best: Vec<(f64, usize)> = vec![(0.0, usize::MAX); n];
+            pass.for_each_touch(
+                positions,
+                x,
+                |i| pass.depth(i),
+                |i, k, xa, xm| {
+                    let p = &pass.points[i];
+                    if let Some(c) = blended_point_response(xa, &p.shape, xm, &pass.law(i, left)) {
+                        let f = (0..3).fold(Vector3::zeros(), |acc, a| {
+                            acc + Vector3::new(
+                                c.residual[3 * a],
+                                c.residual[3 * a + 1],
+                                c.residual[3 * a + 2],
+                            )
+                        });
+                        let f = f.norm();
+                        normal[i] += f;
+                        if f > best[i].0 {
+                            best[i] = (f, k);
+                        }
+                    }
+                },
+            );
+            let mut next = vec![None; n];
+            for i in 0..n {
+                let old = pass.stick[i].map_or(0.0, |(_, f)| f.normal_force);
+                changed += (normal[i] - old).abs();
+                total += normal[i];
+                let (_, k) = best[i];
+                if normal[i] <= 0.0 || k == usize::MAX {
+                    continue;
+                }
+                if let (false, Some((k0, f))) = (return_map, pass.stick[i]) {
+                    next[i] = Some((
+                        k0,
+                        Friction {
+                            normal_force: normal[i],
+                            ..f
+                        },
+                    ));
+                    continue;
+                }
+                let p = &pass.points[i];
+                let xa = p.nodes.map(|m| current_position(positions, x, m));
+                let xp = p.at(&xa);
+                // where the point is held now: its old anchor, returned onto the slip
+                // surface when it slipped; a new contact holds where it is
+                let held = match pass.stick[i] {
+                    Some((k0, f)) => {
+                        let xm = pass.candidates[k0].map(|m| current_position(positions, x, m));
+                        let anchor: Vector3<f64> = (0..3).map(|j| xm[j] * f.anchor[j]).sum();
+                        let s = (xp - anchor) - f.normal * f.normal.dot(&(xp - anchor));
+                        let sc = f.mu * f.normal_force / f.k;
+                        if s.norm() > sc {
+                            anchor + s * (1.0 - sc / s.norm())
+                        } else {
+                            anchor
+                        }
+                    }
+                    None => xp,
+                };
+                let xm = pass.candidates[k].map(|m| current_position(positions, x, m));
+                let Some((_, bary)) = project(&held, &xm) else {
+                    continue;
+                };
+                let nrm = (xm[1] - xm[0]).cross(&(xm[2] - xm[0])).normalize();
+                next[i] = Some((
+                    k,
+                    Friction {
+                        mu: pass.mu,
+                        k: pass.penalty[i],
+                        normal_force: normal[i],
+                        anchor: bary,
+                        normal: nrm,
+                    },
+                ));
+            }
+            pass.stick = next;
+        }
+        if total > 0.0 {
+            changed / total
+        } else {
+            0.0
+        }
     }
 
     /// Every slave node in contact at state `x`, pseudo-time `t`: its pressure (the normal
@@ -320,6 +481,20 @@ impl ContactSet {
             let mut depth = vec![0.0f64; n];
             let mut part: Vec<(f64, Option<usize>)> = vec![(0.0, None); n];
             let mut touched = vec![false; n];
+            let mut shear = vec![Vector3::zeros(); n];
+            pass.for_each_stick(positions, x, |i, _, c| {
+                let sp = &pass.points[i];
+                for a in 0..3 {
+                    if sp.shape[a] != 0.0 {
+                        let f = Vector3::new(
+                            c.residual[3 * a],
+                            c.residual[3 * a + 1],
+                            c.residual[3 * a + 2],
+                        );
+                        shear[pass.point_slaves[i][a]] -= f;
+                    }
+                }
+            });
             pass.for_each_touch(
                 positions,
                 x,
@@ -348,15 +523,13 @@ impl ContactSet {
                 },
             );
             for s in (0..n).filter(|&s| touched[s]) {
-                let f = force[s];
+                let per_area = |f: f64| if area[s] > 0.0 { f / area[s] } else { 0.0 };
+                let f = force[s] + shear[s];
                 out.push(NodeTouch {
                     pair: pass.pair,
                     node: pass.slaves[s],
-                    pressure_kpa: if area[s] > 0.0 {
-                        f.norm() / area[s]
-                    } else {
-                        0.0
-                    },
+                    pressure_kpa: per_area(force[s].norm()),
+                    shear_kpa: per_area(shear[s].norm()),
                     penetration_mm: depth[s],
                     force_mn: [f[0], f[1], f[2]],
                     master_part: part[s].1,
@@ -397,6 +570,7 @@ struct PassSetup {
     radius: f64,
     depth_limit: f64,
     points: SlavePoints,
+    mu: f64,
 }
 
 /// Barycentric shape values and area fractions of the centroids of the `n x n`
@@ -451,6 +625,23 @@ impl Pass {
                 if l.iter().all(|&v| v > -EDGE_BLEND) && g <= self.smoothing && g > -depth(i) {
                     f(i, k, &xa, &xm);
                 }
+            }
+        }
+    }
+
+    /// Calls `f(point, candidate, response)` with the friction response of every point
+    /// anchored at the last converged state.
+    fn for_each_stick<F>(&self, positions: &[[f64; 3]], x: &[f64], mut f: F)
+    where
+        F: FnMut(usize, usize, &super::segment::PointResponse),
+    {
+        for (i, stick) in self.stick.iter().enumerate() {
+            let Some((k, fr)) = stick else { continue };
+            let p = &self.points[i];
+            let xa = p.nodes.map(|n| current_position(positions, x, n));
+            let xm = self.candidates[*k].map(|n| current_position(positions, x, n));
+            if let Some(c) = friction_response(&xa, &p.shape, &xm, fr) {
+                f(i, *k, &c);
             }
         }
     }
@@ -543,6 +734,7 @@ impl Pass {
         }
         let point_slaves = points.iter().map(|p| p.nodes.map(|n| index[&n])).collect();
         let n_points = points.len();
+        let mu = setup.mu;
         Self {
             pair,
             penalty: weight.iter().map(|w| setup.stiffness * w).collect(),
@@ -554,6 +746,8 @@ impl Pass {
             smoothing: setup.smoothing,
             radius: setup.radius,
             interference: vec![0.0; n_points],
+            mu,
+            stick: vec![None; n_points],
             ptr,
             candidates,
             parts,

@@ -1,5 +1,6 @@
 //! Node-to-segment penalty contact between two deformable surfaces: a slave node `x_s` and a
-//! master triangle `(x_1, x_2, x_3)`, frictionless.
+//! master triangle `(x_1, x_2, x_3)`; the normal penalty (Eqs. 1–5) and Coulomb friction
+//! (Eqs. 6–8, [`friction_response`]).
 //!
 //! The gap is the signed distance of the slave node from the master triangle's plane,
 //! positive on the side its (outward) normal points to:
@@ -333,6 +334,82 @@ pub fn blended_point_response(
     })
 }
 
+/// The state of Coulomb friction at one slave point over one increment, held fixed while
+/// Newton solves it (the normal force and the slip plane lagged, the return mapping done at
+/// the increment's end: [`super::pairing::ContactSet::commit`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Coulomb coefficient.
+    pub mu: f64,
+    /// Tangential penalty, mN/mm (the point's normal penalty).
+    pub k: f64,
+    /// Normal force of the last converged state, mN.
+    pub normal_force: f64,
+    /// Where the point sticks, as barycentric coordinates on the master triangle.
+    pub anchor: [f64; 3],
+    /// The master triangle's unit normal at the last converged state.
+    pub normal: Vector3<f64>,
+}
+
+/// Regularized Coulomb friction of a facet point against the master triangle it is anchored
+/// on. With the anchor `X_a = sum_i xi_i x_i` moving with the master and the lagged normal
+/// `n`, the slip since the anchor and the increment's friction potential are
+///
+/// ```text
+/// s = (I - n n^T) (x_p - X_a)                                                         (6)
+/// W = k/2 |s|^2                       |s| <= s_c = mu F_N / k   (stick)               (7)
+///   = mu F_N (|s| - s_c / 2)          |s| >  s_c                (slip)
+/// r = B^T W'(s),  K = B^T W''(s) B,  B = ds/dx = (I - n n^T) [I, -xi_1 I, -xi_2 I, -xi_3 I] (8)
+/// ```
+///
+/// with `W' = k s` or `mu F_N s/|s|`, `W'' = k I` or `(mu F_N / |s|) (I - s s^T/|s|^2)`:
+/// the traction is the elastic one while it is below `mu F_N` and `mu F_N` along the slip
+/// beyond (the return mapping of Coulomb's law with a tangential penalty, in potential
+/// form, so the tangent is symmetric and the line search sees an energy). The normal force
+/// and plane are lagged by one increment, the usual staggering for penalty friction.
+pub fn friction_response(
+    xa: &[Vector3<f64>; 3],
+    shape: &[f64; 3],
+    xm: &[Vector3<f64>; 3],
+    f: &Friction,
+) -> Option<PointResponse> {
+    if !(f.mu > 0.0 && f.k > 0.0 && f.normal_force > 0.0) {
+        return None;
+    }
+    let xp: Vector3<f64> = (0..3).map(|a| xa[a] * shape[a]).sum();
+    let anchor: Vector3<f64> = (0..3).map(|i| xm[i] * f.anchor[i]).sum();
+    let proj = Matrix3::identity() - f.normal * f.normal.transpose();
+    let s = proj * (xp - anchor);
+    let norm = s.norm();
+    let limit = f.mu * f.normal_force;
+    let sc = limit / f.k;
+    let (energy, w1, w2) = if norm <= sc {
+        (0.5 * f.k * norm * norm, s * f.k, Matrix3::identity() * f.k)
+    } else {
+        let u = s / norm;
+        (
+            limit * (norm - 0.5 * sc),
+            u * limit,
+            (Matrix3::identity() - u * u.transpose()) * (limit / norm),
+        )
+    };
+    let mut b = SMatrix::<f64, 3, NDOF>::zeros();
+    b.fixed_view_mut::<3, 3>(0, 0).copy_from(&proj);
+    for i in 0..3 {
+        b.fixed_view_mut::<3, 3>(0, 3 + 3 * i)
+            .copy_from(&(proj * -f.anchor[i]));
+    }
+    let t = facet_map(shape);
+    let bt = b * t;
+    let g = project(&xp, xm).map_or(0.0, |(g, _)| g);
+    Some(PointResponse {
+        gap: g,
+        energy,
+        residual: bt.transpose() * w1,
+        tangent: bt.transpose() * w2 * bt,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -522,6 +599,72 @@ mod tests {
         }
         // past the edge's band the point is free
         assert!(blended_point_response(&node(1.2, 1.2), &shape, &xm, &law).is_none());
+    }
+
+    /// Friction: residual and tangent against central differences in stick and in slip,
+    /// the traction bounded by `mu F_N`, and the forces balanced between the two sides.
+    #[test]
+    fn friction_matches_finite_differences_and_coulomb() {
+        let (_, xm) = pair();
+        let xa = [
+            Vector3::new(0.2, 0.3, -0.5),
+            Vector3::new(1.9, 0.6, -0.1),
+            Vector3::new(0.7, 1.5, -0.4),
+        ];
+        let shape = [0.2, 0.5, 0.3];
+        let n = (xm[1] - xm[0]).cross(&(xm[2] - xm[0])).normalize();
+        for (label, mu) in [("stick", 50.0), ("slip", 0.3)] {
+            let f = Friction {
+                mu,
+                k: 7.0,
+                normal_force: 2.0,
+                anchor: [0.5, 0.2, 0.3],
+                normal: n,
+            };
+            let c = friction_response(&xa, &shape, &xm, &f).unwrap();
+            let h = 1e-6;
+            let at = |j: usize, d: f64| {
+                let (mut a, mut m) = (xa, xm);
+                if j < 9 {
+                    a[j / 3][j % 3] += d;
+                } else {
+                    m[(j - 9) / 3][j % 3] += d;
+                }
+                friction_response(&a, &shape, &m, &f).unwrap()
+            };
+            for j in 0..POINT_NDOF {
+                let (p, m) = (at(j, h), at(j, -h));
+                let de = (p.energy - m.energy) / (2.0 * h);
+                assert!(
+                    (de - c.residual[j]).abs() < 1e-6 * c.residual.amax(),
+                    "{label} r[{j}]"
+                );
+                for i in 0..POINT_NDOF {
+                    let fk = (p.residual[i] - m.residual[i]) / (2.0 * h);
+                    assert!(
+                        (fk - c.tangent[(i, j)]).abs() < 1e-6 * c.tangent.amax(),
+                        "{label} K[{i},{j}] {fk} vs {}",
+                        c.tangent[(i, j)]
+                    );
+                }
+            }
+            // the force on the point (the sum over its facet's nodes) is tangential, at most
+            // mu F_N, and the master carries its opposite
+            let on = |r: &SVector<f64, POINT_NDOF>, from: usize| {
+                (from..from + 3).fold(Vector3::zeros(), |acc, a| {
+                    acc + Vector3::new(r[3 * a], r[3 * a + 1], r[3 * a + 2])
+                })
+            };
+            let (fp, fm) = (on(&c.residual, 0), on(&c.residual, 3));
+            assert!((fp + fm).norm() < 1e-12 * fp.norm());
+            assert!(fp.dot(&n).abs() < 1e-12 * fp.norm());
+            let limit = mu * f.normal_force;
+            if label == "slip" {
+                assert!((fp.norm() - limit).abs() < 1e-12 * limit, "{}", fp.norm());
+            } else {
+                assert!(fp.norm() < limit);
+            }
+        }
     }
 
     /// The pair's forces balance (no net force or moment on the pair: the penalty is an

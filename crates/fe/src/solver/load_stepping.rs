@@ -22,8 +22,8 @@ use super::options::StaticOptions;
 use super::progress::Observer;
 use super::report::{SolveError, StaticSolution};
 use super::rules::{
-    CUTBACK, END_OF_PATH, FINAL_INCREMENT, GROWTH_FACTOR, GROWTH_ITERATIONS, SNAP_TO_END,
-    STALL_CUTBACK,
+    CUTBACK, END_OF_PATH, FINAL_INCREMENT, FRICTION_PASSES, FRICTION_TOLERANCE, GROWTH_FACTOR,
+    GROWTH_ITERATIONS, SNAP_TO_END, STALL_CUTBACK,
 };
 use crate::linear::{Factorization, SparseSolver};
 use crate::model::{Formulation, Model};
@@ -266,6 +266,43 @@ impl<'a> StaticSolve<'a> {
         Ok((iterations, std::mem::replace(&mut self.current, trial)))
     }
 
+    /// Friction's staggering at the end of an increment converged at `t`: while the normal
+    /// forces of the converged state differ from those it was solved with by more than
+    /// [`FRICTION_TOLERANCE`], the increment is solved again with them (the anchors of its
+    /// start kept; at most [`FRICTION_PASSES`] times), so that Coulomb's law holds with the
+    /// normal force of the state it is applied at; then the anchors move on to the state
+    /// (the return mapping). A re-solve that fails leaves the state it started from, its
+    /// normal forces those it was solved with: the staggering then lags by one increment.
+    pub(super) fn settle_friction(&mut self, t: f64) -> Result<(), StepFailure> {
+        let mut solved_with = self.sys.friction_state();
+        let mut change = self.sys.refresh_normal_forces(&self.current.x, t);
+        for _ in 0..FRICTION_PASSES {
+            if change <= FRICTION_TOLERANCE {
+                break;
+            }
+            let inc = self.next_attempt(t, t);
+            if let Some(st) = self.newton.stabilizer.as_mut() {
+                st.anchor(&self.current.x);
+            }
+            self.newton.predicted = false;
+            self.newton.restart = true;
+            let result = self.attempt(self.current.clone(), inc);
+            self.newton.restart = false;
+            if result.is_err() {
+                self.sys.restore(solved_with);
+                tracing::debug!(t, change, "friction: a re-solve failed; lagging");
+                break;
+            }
+            solved_with = self.sys.friction_state();
+            change = self.sys.refresh_normal_forces(&self.current.x, t);
+        }
+        if change > FRICTION_TOLERANCE {
+            tracing::debug!(t, change, "friction: normal forces still changing");
+        }
+        self.sys.commit(&self.current.x, t);
+        Ok(())
+    }
+
     /// One increment of the load path: the springs tied to the current state, the start
     /// predicted when the predictor is on, Newton.
     fn load_increment(&mut self, inc: Increment) -> Result<usize, StepFailure> {
@@ -276,7 +313,14 @@ impl<'a> StaticSolve<'a> {
         self.newton.predicted = self
             .predictor
             .predict(&self.current.x, &mut trial.x, inc.length());
+        let anchors = self.sys.friction_state();
         let (iterations, before) = self.attempt(trial, inc)?;
+        if let Err(failure) = self.settle_friction(inc.t) {
+            // back to the start of the increment, to be cut back
+            self.sys.restore(anchors);
+            self.current = before;
+            return Err(failure);
+        }
         self.predictor.previous = Some((before.x, inc.length()));
         self.predictor.armed = self.opts.predictor;
         self.tally.increments += 1;

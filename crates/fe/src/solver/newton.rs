@@ -151,6 +151,14 @@ pub(super) struct Newton<'a> {
     /// Largest nodal move of one correction, mm (settling increments only; see
     /// [`cap_nodal_step`]).
     pub step_cap: Option<f64>,
+    /// Whether this increment re-solves a converged state at the same load (friction's
+    /// staggering): its start is nearly in equilibrium, so its energy norm is taken against
+    /// the first correction of a start with the scale's residual, `(scale / ‖R_0‖)^2` times
+    /// its own (the energy goes as the square of the force), and its force scale is that of
+    /// the increment it continues.
+    pub restart: bool,
+    /// The force scale of the last increment solved.
+    last_force_scale: f64,
 }
 
 /// What the residual of an iteration says about the increment.
@@ -178,9 +186,11 @@ struct Monitor {
     history: Vec<f64>,
     best: f64,
     first: f64,
-    /// `|Δx_0 · R_0|` and the last `e_k`.
+    /// `|Δx_0 · R_0|` (times `energy_scale`) and the last `e_k`.
     energy0: f64,
     energy: f64,
+    /// Factor on the first correction's energy norm as the reference (1 but on a restart).
+    energy_scale: f64,
     /// Whether the stall rule applies (not in the settling, whose steps are capped).
     stall_rule: bool,
     /// Whether this is the spring-free settling, given up when its residual grows.
@@ -201,7 +211,7 @@ impl Monitor {
     /// the first.
     fn record_energy(&mut self, it: usize, e: f64) {
         if it == 0 {
-            self.energy0 = e.max(NONZERO);
+            self.energy0 = (e * self.energy_scale).max(NONZERO);
         }
         self.energy = e / self.energy0;
     }
@@ -312,6 +322,8 @@ impl<'a> Newton<'a> {
             predicted: false,
             stabilizer: Stabilizer::for_options(sys, opts.stabilization),
             step_cap: None,
+            restart: false,
+            last_force_scale: 0.0,
         }
     }
 
@@ -405,9 +417,20 @@ impl<'a> Newton<'a> {
     fn monitor(&mut self, sys: &System, inc: Increment) -> Monitor {
         let (f0, _) = self.norms(sys, &self.residual);
         let settling = self.step_cap.is_some();
+        let force_scale = if self.restart {
+            f0.max(self.last_force_scale).max(NONZERO)
+        } else {
+            self.force_scale(f0, inc)
+        };
+        self.last_force_scale = force_scale;
         Monitor {
             f0,
-            force_scale: self.force_scale(f0, inc),
+            force_scale,
+            energy_scale: if self.restart && f0 > 0.0 {
+                (force_scale / f0).powi(2)
+            } else {
+                1.0
+            },
             volume_ref: self.volume_ref,
             history: vec![1.0],
             best: f64::INFINITY,

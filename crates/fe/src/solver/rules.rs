@@ -37,6 +37,8 @@
 //! | [`SETTLING_FACTORS`] | stabilization: the springs of the settling increments |
 //! | [`SETTLING_GROWTH`] | stabilization: the spring-free settling gives up |
 //! | [`SETTLING_CHECK_FROM`] | stabilization: ... from this iteration |
+//! | [`FRICTION_PASSES`] | friction: re-solves of an increment for its normal forces |
+//! | [`FRICTION_TOLERANCE`] | friction: when the normal forces have settled |
 //! | [`NONZERO`] | everywhere: floor of norms that divide |
 
 // ---------------------------------------------------------------------------------------
@@ -165,3 +167,11 @@ pub const SETTLING_CHECK_FROM: usize = 2;
 /// A floor for norms that divide (`1e-300`): a zero first residual or energy then gives
 /// ratios of 0 or ∞ instead of NaN.
 pub const NONZERO: f64 = 1e-300;
+
+/// Friction: at most this many re-solves of a converged increment with the normal forces and
+/// anchors it ended with (the staggering's fixed point; the usual case needs one or two).
+pub const FRICTION_PASSES: usize = 4;
+
+/// Friction: the normal forces have settled when they changed by less than this fraction of
+/// their sum over a pass (Coulomb's law then holds pointwise to about this fraction).
+pub const FRICTION_TOLERANCE: f64 = 1e-3;

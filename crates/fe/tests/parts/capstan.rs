@@ -1,16 +1,19 @@
-//! A pre-tensioned band over a rigid cylinder (the capstan problem, frictionless): a band of
+//! A pre-tensioned band over a rigid cylinder (the capstan problem). Frictionless, a band of
 //! membrane force `N` (per unit width) wrapped on a cylinder of radius `R` presses on it
 //! with `p = N / R` (`= T / (R w)` for the band's tension `T` and width `w`), uniform along
-//! the wrap.
+//! the wrap. With Coulomb friction `mu` and one end pulled until the band slides over the
+//! whole wrap, the tension falls from the pulled end to the held one as `exp(mu theta)`.
 //!
 //! The band is a fabric membrane part (seed 001's strap: 0.75 mm, 1318 kPa, nu 0.34), 15 mm
 //! wide, laid over the top half of a 50 mm cylinder and down both sides, its ends held; a 5 %
 //! pre-stretch along its length tensions it. The cylinder is a tet mesh whose every node is
-//! held (rigid), its outer surface the master side of a node-to-segment contact pair.
+//! held (rigid), its outer surface the master side of a node-to-segment contact pair; the
+//! pulled end is tied to a small rigid handle moved down.
 
+use mammasim_fe::load_curve::LoadCurve;
 use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim_fe::mesh::generate::{facets_where, merge_blocks, structured_block};
-use mammasim_fe::model::{ContactPair, ContactSurface, Fabric, MembranePart};
+use mammasim_fe::model::{ContactPair, ContactSurface, Fabric, MembranePart, NodeRef};
 use mammasim_fe::solver::Silent;
 use mammasim_fe::{solve_static, Constraint, Formulation, Model, StaticOptions};
 use std::f64::consts::PI;
@@ -39,21 +42,39 @@ fn band_line(n_side: usize, n_arc: usize) -> Vec<([f64; 2], [f64; 2])> {
     line
 }
 
-#[test]
-fn band_on_cylinder_presses_with_tension_over_radius() {
+/// The band over the rigid cylinder: the model and the band's reference nodes; `mu` the
+/// Coulomb coefficient. Both ends are held; with `pull` the right one, once the
+/// pre-stretch is on (`t = 0.3`), is pulled down by that many mm (at `t = 1`): it is tied
+/// to a small rigid handle whose nodes move so.
+fn band_model(mu: f64, pull: Option<f64>) -> (Model, Vec<[f64; 3]>) {
     // the rigid cylinder: a half annulus of 1-degree facets from -20.5 to 199.5 degrees (the
-    // band's nodes, every 3 degrees, sit over facet middles, not on their ridges)
+    // band's nodes, every 3 degrees, sit over facet middles, not on their ridges); the
+    // handle: a 2 x 15 x 2 mm block whose inner edge holds the band's right end
     let cyl = merge_blocks(
-        vec![structured_block(220, 1, 3, |u, v, w| {
-            let th = (-20.5 + 220.0 * u) * PI / 180.0;
-            let r = R - 4.0 + 4.0 * v;
-            [r * th.cos(), -15.0 + 30.0 * w, r * th.sin()]
-        })],
+        vec![
+            structured_block(220, 1, 3, |u, v, w| {
+                let th = (-20.5 + 220.0 * u) * PI / 180.0;
+                let r = R - 4.0 + 4.0 * v;
+                [r * th.cos(), -15.0 + 30.0 * w, r * th.sin()]
+            }),
+            structured_block(1, 2, 1, |u, v, w| {
+                [R + 2.0 * u, WIDTH * (v - 0.5), -DROP - 2.0 * w]
+            }),
+        ],
         1e-9,
     );
+    let on_handle = |p: [f64; 3]| p[2] < -DROP + 1e-9;
     let outer = facets_where(&cyl, |p| (p[0].hypot(p[2]) - R).abs() < 1e-6);
     assert!(!outer.is_empty());
-    let all: Vec<usize> = (0..cyl.n_nodes()).collect();
+    let (handle, all): (Vec<usize>, Vec<usize>) =
+        (0..cyl.n_nodes()).partition(|&n| on_handle(cyl.nodes[n]));
+    let handle_at = |p: [f64; 3]| {
+        handle
+            .iter()
+            .copied()
+            .find(|&n| (0..3).all(|k| (cyl.nodes[n][k] - p[k]).abs() < 1e-9))
+            .expect("a handle node under the band's end")
+    };
     // the band: 3 nodes across, 3-degree segments over the arc
     let line = band_line(8, 60);
     let across = [-WIDTH / 2.0, 0.0, WIDTH / 2.0];
@@ -77,14 +98,12 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
         }
     }
     let last = line.len() - 1;
-    let fixed = vec![
-        id(0, 0),
-        id(0, 1),
-        id(0, 2),
-        id(last, 0),
-        id(last, 1),
-        id(last, 2),
-    ];
+    // the left end (the line's last row) is held; the right (its first) is tied to the
+    // handle
+    let fixed = vec![id(last, 0), id(last, 1), id(last, 2)];
+    let tied: Vec<(usize, NodeRef)> = (0..3)
+        .map(|j| (id(0, j), NodeRef::Mesh(handle_at(nodes[id(0, j)]))))
+        .collect();
     let fabric = Fabric {
         young_kpa: 1318.0,
         poisson: 0.34,
@@ -97,6 +116,15 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
     );
     let mut model = Model::new(cyl, vec![stiff], Formulation::Tet4);
     model.constraints.push(Constraint::fixed("cylinder", all));
+    model.constraints.push(Constraint {
+        name: "handle".into(),
+        nodes: handle,
+        components: [true; 3],
+        displacement_mm: [0.0, 0.0, -pull.unwrap_or(0.0)],
+        curve: LoadCurve {
+            points: vec![[0.0, 0.0], [0.3, 0.0], [1.0, 1.0]],
+        },
+    });
     model.membranes.push(MembranePart {
         name: "band".into(),
         nodes: nodes.clone(),
@@ -104,9 +132,15 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
         fabric,
         pre_stretch: 1.05,
         pre_stretch_directions: directions,
-        pre_stretch_curve: mammasim_fe::load_curve::LoadCurve::ramp(),
+        pre_stretch_curve: if pull.is_some() {
+            LoadCurve {
+                points: vec![[0.0, 0.0], [0.3, 1.0]],
+            }
+        } else {
+            LoadCurve::ramp()
+        },
         fixed,
-        tied: Vec::new(),
+        tied,
         bending: false,
     });
     model.contacts.push(ContactPair {
@@ -114,33 +148,49 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
         slave: ContactSurface::Membrane(0),
         master: ContactSurface::Mesh(outer),
         penalty_kpa_per_mm: 1000.0,
-        search_radius_mm: 3.0,
+        search_radius_mm: if pull.is_some() { 20.0 } else { 3.0 },
         slave_points: mammasim_fe::model::SlavePoints::Nodes,
         depth_limit_mm: 3.0,
         smoothing_mm: 0.0,
         two_pass: false,
+        friction: mu,
     });
+    (model, nodes)
+}
+
+/// Mean membrane force along the band (N/m) over its triangles whose centroid passes `keep`.
+fn band_force(
+    model: &Model,
+    nodes: &[[f64; 3]],
+    fabric: &[mammasim_fe::fabric::TriangleStress],
+    keep: impl Fn([f64; 3]) -> bool,
+) -> Vec<f64> {
+    model.membranes[0]
+        .triangles
+        .iter()
+        .zip(fabric)
+        .filter(|(t, _)| {
+            keep(t.iter().map(|&n| nodes[n]).fold([0.0; 3], |a, p| {
+                [a[0] + p[0] / 3.0, a[1] + p[1] / 3.0, a[2] + p[2] / 3.0]
+            }))
+        })
+        .map(|(_, s)| s.force_n_per_m[0])
+        .collect()
+}
+
+#[test]
+fn band_on_cylinder_presses_with_tension_over_radius() {
+    let (model, nodes) = band_model(0.0, None);
     let opts = StaticOptions {
         steps: 4,
         ..StaticOptions::default()
     };
     let sol = solve_static(&model, &opts, &Silent).expect("the band settles on the cylinder");
     // the band's membrane force along its length over the middle of the wrap
-    let n_arc_tri: Vec<f64> = {
-        let part = &model.membranes[0];
-        part.triangles
-            .iter()
-            .zip(&sol.fabric)
-            .filter(|(t, _)| {
-                let c = t.iter().map(|&n| nodes[n]).fold([0.0; 3], |a, p| {
-                    [a[0] + p[0] / 3.0, a[1] + p[1] / 3.0, a[2] + p[2] / 3.0]
-                });
-                let th = c[2].atan2(c[0]).to_degrees();
-                c[2] > 0.0 && (30.0..150.0).contains(&th)
-            })
-            .map(|(_, s)| s.force_n_per_m[0])
-            .collect()
-    };
+    let n_arc_tri = band_force(&model, &nodes, &sol.fabric, |c| {
+        let th = c[2].atan2(c[0]).to_degrees();
+        c[2] > 0.0 && (30.0..150.0).contains(&th)
+    });
     let n_mean = n_arc_tri.iter().sum::<f64>() / n_arc_tri.len() as f64;
     let spread = n_arc_tri
         .iter()
@@ -181,4 +231,36 @@ fn band_on_cylinder_presses_with_tension_over_radius() {
             "contact pressure {p} kPa vs N/R = {p_exact} kPa"
         );
     }
+}
+
+/// The capstan equation: the pre-stretched band's right end pulled down 12 mm over a rigid
+/// cylinder with Coulomb friction (mu 0.2), its left end held. Once the whole wrap slides,
+/// the tension falls along the half turn as `T_1 / T_0 = exp(mu pi)` (1.874): measured
+/// between the band's two straight, free-hanging parts, within 5 %.
+#[test]
+fn a_band_sliding_on_a_cylinder_follows_the_capstan_equation() {
+    let mu = 0.2;
+    let (model, nodes) = band_model(mu, Some(12.0));
+    let opts = StaticOptions {
+        steps: 20,
+        ..StaticOptions::default()
+    };
+    let sol = solve_static(&model, &opts, &Silent).expect("the band slides on the cylinder");
+    let hanging = |right: bool| {
+        let f = band_force(&model, &nodes, &sol.fabric, |c| {
+            c[2] < -2.0 && (c[0] > 0.0) == right
+        });
+        f.iter().sum::<f64>() / f.len() as f64
+    };
+    let (t1, t0) = (hanging(true), hanging(false));
+    let ratio = t1 / t0;
+    let exact = (mu * PI).exp();
+    println!(
+        "capstan with friction: N = {t1:.3} N/m pulled, {t0:.3} N/m held, ratio {ratio:.4} \
+         vs exp(mu pi) = {exact:.4}"
+    );
+    assert!(
+        (ratio - exact).abs() < 0.05 * exact,
+        "tension ratio {ratio} vs exp(mu theta) {exact}"
+    );
 }

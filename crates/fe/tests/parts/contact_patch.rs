@@ -6,6 +6,7 @@
 //! the slave side; in total force for the slab as the slave side and for two passes.
 
 use mammasim_fe::contact::NodeTouch;
+use mammasim_fe::load_curve::LoadCurve;
 use mammasim_fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim_fe::mesh::generate::{merge_blocks, structured_block};
 use mammasim_fe::mesh::{boundary_faces, Mesh};
@@ -45,6 +46,37 @@ fn solve(
     slave_is_block: Option<bool>,
     points: SlavePoints,
 ) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64; 3]>) {
+    solve_rubbing(slave_is_block, points, Rub::default())
+}
+
+/// Friction in a patch test: the Coulomb coefficient and how far the block's top is pushed
+/// along x once the load is on (0: not pushed).
+#[derive(Debug, Clone, Copy, Default)]
+struct Rub {
+    mu: f64,
+    slide_mm: f64,
+    /// The block's Poisson ratio instead of 0.3.
+    block_nu: Option<f64>,
+}
+
+/// The pressing load's curve: on over the first 30 % of the path, then held while the top is
+/// pushed.
+fn press_then_push() -> [LoadCurve; 2] {
+    [
+        LoadCurve {
+            points: vec![[0.0, 0.0], [0.3, 1.0]],
+        },
+        LoadCurve {
+            points: vec![[0.0, 0.0], [0.3, 0.0], [1.0, 1.0]],
+        },
+    ]
+}
+
+fn solve_rubbing(
+    slave_is_block: Option<bool>,
+    points: SlavePoints,
+    rub: Rub,
+) -> (Vec<NodeTouch>, Mesh, usize, Vec<[f64; 3]>) {
     let (mesh, nb) = block_on_slab();
     let faces = boundary_faces(&mesh);
     let on = |f: &[usize; 3], block: bool, z: f64| {
@@ -70,7 +102,7 @@ fn solve(
     assert_eq!(top.len(), 50);
     let soft = Material::new(
         Law::NeoHookean(NeoHookean { c10: 1.0 }),
-        bulk_modulus_from_nu(2.0, 0.3),
+        bulk_modulus_from_nu(2.0, rub.block_nu.unwrap_or(0.3)),
         1000.0,
     );
     let stiff = Material::new(
@@ -85,8 +117,26 @@ fn solve(
     model
         .constraints
         .push(Constraint::fixed("slab bottom", slab_bottom));
-    // symmetry planes of the block hold its sliding and spinning, not its expansion
+    // symmetry planes of the block hold its sliding and spinning, not its expansion; a
+    // pushed block slides along x, its top held there
+    let pushed = rub.slide_mm != 0.0;
+    let [press, push] = press_then_push();
+    if pushed {
+        let top: Vec<usize> = (0..nb)
+            .filter(|&n| (mesh.nodes[n][2] - 6.0).abs() < 1e-9)
+            .collect();
+        model.constraints.push(Constraint {
+            name: "top pushed".into(),
+            nodes: top,
+            components: [true, false, false],
+            displacement_mm: [rub.slide_mm, 0.0, 0.0],
+            curve: push,
+        });
+    }
     for (axis, name) in [(0, "x = 6"), (1, "y = 6")] {
+        if pushed && axis == 0 {
+            continue;
+        }
         let nodes: Vec<usize> = (0..nb)
             .filter(|&n| (mesh.nodes[n][axis] - 6.0).abs() < 1e-9)
             .collect();
@@ -98,7 +148,7 @@ fn solve(
         name: "top".into(),
         facets: loaded,
         traction_kpa: [0.0, 0.0, -P0],
-        curve: mammasim_fe::load_curve::LoadCurve::ramp(),
+        curve: if pushed { press } else { LoadCurve::ramp() },
     });
     let (slave, master, two_pass) = match slave_is_block {
         Some(true) => (bottom, top, false),
@@ -115,9 +165,10 @@ fn solve(
         depth_limit_mm: 1.0,
         smoothing_mm: 0.0,
         two_pass,
+        friction: rub.mu,
     });
     let opts = StaticOptions {
-        steps: 2,
+        steps: if pushed { 10 } else { 2 },
         ..StaticOptions::default()
     };
     let sol = solve_static(&model, &opts, &Silent).expect("the patch test converges");
@@ -241,5 +292,115 @@ fn facet_points_carry_uniform_pressure_for_either_side_and_both_passes() {
                 t.pressure_kpa
             );
         }
+    }
+}
+
+/// With Coulomb friction on (mu 0.3) the patch test still holds: a block that does not
+/// expand sideways as it is pressed (Poisson 0, so the exact state is uniform with no slip
+/// and no friction) carries the same uniform pressure within 2 % at every inner slave node,
+/// block or slab as the slave side, and the friction stays far below its limit (what there
+/// is holds the finite-strain remnant of the sideways expansion). With two passes the
+/// pressure is carried by both, and how it splits between them at a node is set by
+/// penetrations of 1e-4 mm that friction's 1e-6 mm shifts move: the two passes' mean
+/// pressures add up to the exact one within 2 %, each node within 3 % of its half.
+/// (With Poisson 0.3 the slab's friction holds the block's bottom from spreading and the
+/// pressure rises toward the rim: 6 % at the inner nodes, physics, not the patch test.)
+#[test]
+fn friction_keeps_the_patch_test() {
+    let rub = Rub {
+        mu: 0.3,
+        slide_mm: 0.0,
+        block_nu: Some(0.0),
+    };
+    for (label, slave_is_block) in [
+        ("block as slave", Some(true)),
+        ("slab as slave", Some(false)),
+        ("two passes", None),
+    ] {
+        let (touch, mesh, nb, u) = solve_rubbing(slave_is_block, SlavePoints::Facets(3), rub);
+        let per_pass = if slave_is_block.is_none() { 0.5 } else { 1.0 };
+        let p_exact = per_pass * exact_pressure(&mesh, nb, &u);
+        let inner = |n: usize| {
+            let p = mesh.nodes[n];
+            let r = if n < nb { 3.0..=9.0 } else { 4.0..=8.0 };
+            r.contains(&p[0]) && r.contains(&p[1])
+        };
+        let (mut worst, mut shear) = (0.0f64, 0.0f64);
+        let mut means = [(0.0, 0); 2];
+        for t in touch.iter().filter(|t| inner(t.node)) {
+            worst = worst.max((t.pressure_kpa - p_exact).abs() / p_exact);
+            shear = shear.max(t.shear_kpa / t.pressure_kpa);
+            let m = &mut means[usize::from(t.node >= nb)];
+            *m = (m.0 + t.pressure_kpa, m.1 + 1);
+        }
+        println!(
+            "{label}: worst pressure error {:.3} %, largest shear / pressure {shear:.2e}",
+            100.0 * worst
+        );
+        if slave_is_block.is_none() {
+            let sum: f64 = means.iter().map(|(p, n)| p / *n as f64).sum();
+            assert!(
+                (sum - 2.0 * p_exact).abs() < 0.02 * 2.0 * p_exact,
+                "{label}: the passes' mean pressures add up to {sum}"
+            );
+            assert!(worst < 0.03, "{label}: {worst}");
+        } else {
+            assert!(worst < 0.02, "{label}: {worst}");
+        }
+        assert!(shear < 0.1 * rub.mu, "{label}: spurious friction {shear}");
+    }
+}
+
+/// The block pushed 0.5 mm along the slab under the pressing load (mu 0.3): the whole
+/// bottom slides, so at every slave node the friction traction is mu times the pressure
+/// (Coulomb's law in slip) within 2 %, opposing the sliding, and the push's reaction is mu
+/// times the pressing force.
+#[test]
+fn a_pushed_block_slides_with_coulomb_friction() {
+    let mu = 0.3;
+    let rub = Rub {
+        mu,
+        slide_mm: 0.5,
+        block_nu: None,
+    };
+    for (label, slave_is_block) in [("block as slave", Some(true)), ("two passes", None)] {
+        let (touch, _, nb, u) = solve_rubbing(slave_is_block, SlavePoints::Facets(3), rub);
+        // the block slid: its bottom moved along x by most of the push
+        let on_block: Vec<&NodeTouch> = touch.iter().filter(|t| t.node < nb).collect();
+        assert!(!on_block.is_empty());
+        let slid = on_block
+            .iter()
+            .map(|t| u[t.node][0])
+            .fold(f64::INFINITY, f64::min);
+        assert!(slid > 0.3, "{label}: the bottom slid only {slid} mm");
+        let (mut normal, mut tangential) = (0.0, 0.0);
+        let mut worst = 0.0f64;
+        for t in &on_block {
+            if t.pressure_kpa > 0.2 * P0 {
+                worst = worst.max((t.shear_kpa / t.pressure_kpa - mu).abs() / mu);
+            }
+            normal += t.force_mn[2];
+            tangential += t.force_mn[0];
+        }
+        // the slab's slave nodes (two passes) push back on the block
+        for t in touch.iter().filter(|t| t.node >= nb) {
+            normal -= t.force_mn[2];
+            tangential -= t.force_mn[0];
+        }
+        println!(
+            "{label}: shear / pressure within {:.3} % of mu; friction {tangential:.4} mN \
+             on a normal force {normal:.4} mN",
+            100.0 * worst
+        );
+        assert!(
+            worst < 0.02,
+            "{label}: shear over pressure off mu by {worst}"
+        );
+        assert!(tangential < 0.0, "friction opposes the sliding");
+        assert!(
+            (-tangential / normal - mu).abs() < 0.02 * mu,
+            "{label}: {tangential} / {normal}"
+        );
+        assert!((normal - P0 * 64.0).abs() < 0.02 * P0 * 64.0);
     }
 }
