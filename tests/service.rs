@@ -658,6 +658,7 @@ async fn a_bra_fit_job_names_each_bad_field() {
             with("/contact/search_radius_mm", json!(-1)),
             "/contact/search_radius_mm",
         ),
+        (with("/contact/friction", json!(-0.3)), "/contact/friction"),
         (
             {
                 let mut j = good.clone();
