@@ -27,7 +27,7 @@
 //! Supported elements: the linear tet and the MINI mixed tet (the consistent mass of
 //! [`NodalMass`]); the quadratic tet needs its own mass matrix and is refused.
 
-use super::dofs::NONE;
+use super::dofs::{DofMap, NONE};
 use super::element::ElementFailure;
 use super::linear::{Factorization, LinearError, SparseSolver};
 use super::mass::NodalMass;
@@ -243,9 +243,33 @@ pub struct InitialState {
     pub velocity: Option<Vec<[f64; 3]>>,
 }
 
+/// The held nodes of the membrane and beam parts (a strap's shoulder end, a band's hooks):
+/// their displacement nodes and reference positions. They are anchored on the rigid torso,
+/// so in a dynamic solve they move with the base (massless, as the parts are: a fabric's
+/// inertia is negligible beside the breast's).
+fn part_anchors(model: &Model, dofs: &DofMap) -> Vec<(usize, Vector3<f64>)> {
+    let mut out = Vec::new();
+    for (part, map) in model.membranes.iter().zip(&dofs.part_nodes) {
+        for &i in &part.fixed {
+            if let (Some(&n), Some(p)) = (map.get(i), part.nodes.get(i)) {
+                out.push((n, Vector3::from(*p)));
+            }
+        }
+    }
+    for (part, map) in model.beams.iter().zip(&dofs.beam_nodes) {
+        for &i in &part.fixed {
+            if let (Some(&n), Some(p)) = (map.get(i), part.nodes.get(i)) {
+                out.push((n, Vector3::from(*p)));
+            }
+        }
+    }
+    out
+}
+
 /// Solves the dynamic problem from `opts.t_start` to `opts.t_end`. Dead loads (gravity,
-/// tractions) act at their full value (load-curve value at 1). The observer's
-/// `increment_converged` is called after every step with the physical time.
+/// tractions) act at their full value (load-curve value at 1); the parts' held nodes move
+/// with the base ([`part_anchors`]). The observer's `increment_converged` is called after
+/// every step with the physical time.
 pub fn solve_dynamic(
     model: &Model,
     base: &RigidBaseMotion,
@@ -297,11 +321,18 @@ pub fn solve_dynamic(
     let pattern = sys.assembler.pattern.clone();
     // Value positions of the free–free mass entries, and which entries are disp–disp.
     let mass_pos = mass.value_positions(&dofs.eq, &pattern);
-    let disp_eq = &dofs.is_displacement_eq;
+    // The stiffness-proportional damping acts on the mesh's displacements (the parts are
+    // massless and carry none): its tangent scales the mesh–mesh block only.
+    let mut mesh_eq = vec![false; dofs.n_eq];
+    for &q in &dofs.eq[..nd] {
+        if q != NONE {
+            mesh_eq[q as usize] = true;
+        }
+    }
     let mut uu_entry = vec![false; pattern.nnz()];
     for j in 0..pattern.n {
         for p in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
-            uu_entry[p] = disp_eq[j] && disp_eq[pattern.row_idx[p]];
+            uu_entry[p] = mesh_eq[j] && mesh_eq[pattern.row_idx[p]];
         }
     }
     let is_base = {
@@ -312,6 +343,7 @@ pub fn solve_dynamic(
         b
     };
     let positions0: Vec<Vector3<f64>> = mesh.nodes.iter().map(|p| Vector3::from(*p)).collect();
+    let anchors = part_anchors(model, &dofs);
 
     // Initial kinematics.
     let mut x = initial.state.clone();
@@ -389,6 +421,7 @@ pub fn solve_dynamic(
                 uu_entry: &uu_entry,
                 is_base: &is_base,
                 positions0: &positions0,
+                anchors: &anchors,
                 volume_ref,
             },
             opts,
@@ -483,6 +516,8 @@ struct StepData<'a> {
     uu_entry: &'a [bool],
     is_base: &'a [bool],
     positions0: &'a [Vector3<f64>],
+    /// Held nodes of membrane and beam parts (displacement node, reference position).
+    anchors: &'a [(usize, Vector3<f64>)],
     volume_ref: f64,
 }
 
@@ -523,6 +558,13 @@ impl StepContext {
         for i in 0..nd {
             if eq[i] != NONE {
                 x[i] = x0[i] + h * v0[i] + 0.5 * h * h * a0[i];
+            }
+        }
+        // the parts' held nodes (strap ends, hooks) are anchored on the rigid torso
+        for &(n, p0) in d.anchors {
+            let (u, _, _) = pose.attached(p0);
+            for k in 0..3 {
+                x[3 * n + k] = u[k];
             }
         }
         let mut base_v = vec![[0.0; 3]; nn];

@@ -37,6 +37,10 @@ pub struct WalkingReport {
     /// Measured nipple displacement (from its first frame), mm.
     pub nipple_exp_displacement_mm: Option<Vec<[f64; 3]>>,
     pub rmse: Option<DirectionRmse>,
+    /// Peak kinetic energy over the first and over the second half of the motion, uJ (mN
+    /// mm): under a steady gait the second is not above the first when the time stepping is
+    /// stable.
+    pub peak_kinetic_energy_uj: [f64; 2],
     pub steps: usize,
     pub newton_iterations: usize,
     pub wall_s: f64,
@@ -89,6 +93,32 @@ pub fn simulate_walking(
     dynamics: &DynamicsSettings,
     observer: &dyn Observer,
 ) -> Result<WalkingReport, LeanError> {
+    let body = WalkingBody {
+        model: &prepared.model,
+        upright: &prepared.scan_state,
+        base_nodes: &subject.base_nodes,
+        nipples: subject.nipples,
+    };
+    walk(&body, trace, filter_window, dynamics, observer)
+}
+
+/// What walking moves: a model (its base nodes constrained), its upright equilibrium
+/// (all unknowns), the torso's nodes and the nipples.
+pub struct WalkingBody<'a> {
+    pub model: &'a mammasim_fe::Model,
+    pub upright: &'a [f64],
+    pub base_nodes: &'a [usize],
+    pub nipples: [usize; 2],
+}
+
+/// Walking on any [`WalkingBody`] (a prepared subject, or a standing body in a bra).
+pub fn walk(
+    body: &WalkingBody,
+    trace: &WalkingTrace,
+    filter_window: usize,
+    dynamics: &DynamicsSettings,
+    observer: &dyn Observer,
+) -> Result<WalkingReport, LeanError> {
     let n = trace.times.len();
     if n < 3 || trace.clavicle_mm.len() != n {
         return Err(LeanError::History(format!(
@@ -111,7 +141,7 @@ pub fn simulate_walking(
     let [sx, sy, sz] = splines;
     let to_err = |e: mammasim_fe::time_series::SplineError| LeanError::History(e.to_string());
     let motion = RigidBaseMotion::translation(
-        subject.base_nodes.clone(),
+        body.base_nodes.to_vec(),
         [
             sx.map_err(to_err)?,
             sy.map_err(to_err)?,
@@ -121,16 +151,18 @@ pub fn simulate_walking(
     // Start from the upright equilibrium shifted by the torso's initial displacement.
     let (t0, t1) = (trace.times[0], trace.times[n - 1]);
     let pose0 = motion.pose(t0);
-    let mut state = prepared.scan_state.clone();
-    for node in 0..prepared.model.mesh.n_nodes() {
+    let mut state = body.upright.to_vec();
+    // every displacement node (the mesh's, and a bra's own) moves with the torso
+    let n_disp = mammasim_fe::dofs::DofMap::new(body.model).n_disp_nodes;
+    for node in 0..n_disp {
         for k in 0..3 {
             state[3 * node + k] += pose0.translation[k];
         }
     }
-    let mut model = prepared.model.clone();
+    let mut model = body.model.clone();
     model.gravity_m_s2 = [0.0, -super::lean::G, 0.0];
     let which = trace.nipple.as_ref().map_or(1, |(w, _)| *w).min(1);
-    let node = subject.nipples[which];
+    let node = body.nipples[which];
     let x_start = [state[3 * node], state[3 * node + 1], state[3 * node + 2]];
     let recorder = Recorder {
         node,
@@ -183,7 +215,16 @@ pub fn simulate_walking(
             z_pct: direction(2),
         }
     });
+    let mid = 0.5 * (t0 + t1);
+    let peak = |first: bool| {
+        sol.energy
+            .iter()
+            .filter(|e| (e.t <= mid) == first)
+            .map(|e| e.kinetic)
+            .fold(0.0, f64::max)
+    };
     Ok(WalkingReport {
+        peak_kinetic_energy_uj: [peak(true), peak(false)],
         times: trace.times.clone(),
         clavicle_displacement_mm: (0..n).map(|i| [d[0][i], d[1][i], d[2][i]]).collect(),
         nipple_fem_displacement_mm: fem,
