@@ -131,7 +131,7 @@ paths:
         - {$ref: "#/components/parameters/id"}
         - {name: format, in: query, schema: {enum: [vtu, json, stl], default: vtu}}
         - {name: frame, in: query, schema: {type: integer, default: 0}}
-        - {name: part, in: query, description: "breast; the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl); partial: the state a compression stopped by its budget reached (vtu, json); bra: a bra fit's fabric with strain and membrane force per triangle (vtu, stl); skin: a bra fit's skin with the contact pressure per node and face (vtu)", schema: {enum: [breast, lesion, partial, bra, skin], default: breast}}
+        - {name: part, in: query, description: "breast; the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl); partial: the state a compression stopped by its budget reached (vtu, json); bra: a bra fit's fabric with strain and membrane force per triangle (vtu, stl); skin: a bra fit's skin with the contact pressure per node and face (vtu); wires: a bra fit's under-wires and gore with axial force and bending moment per beam (vtu)", schema: {enum: [breast, lesion, partial, bra, skin, wires], default: breast}}
       responses:
         "200": {description: model/vtu+xml, application/json or model/stl}
         "404": {$ref: "#/components/responses/Problem"}

@@ -434,6 +434,12 @@ fn summarize(report: &Report) {
                     c.contact_area_cm2, c.max_pressure_kpa, c.normal_force_n
                 );
             }
+            for (name, w) in &r.wires {
+                println!(
+                    "  {name}: tension up to {:.2} N, compression up to {:.2} N, moment up to {:.1} N mm",
+                    w.max_tension_n, w.max_compression_n, w.max_moment_n_mm
+                );
+            }
             let b = &r.bust;
             println!(
                 "  uplift {:.1} / {:.1} mm (left / right), nipple distance {:.1} mm ({:.1} without)",

@@ -14,6 +14,17 @@ pub struct Surface {
     pub triangles: Vec<[usize; 3]>,
 }
 
+/// A triangle surface whose triangles belong to named groups (a bra's components, from OBJ
+/// `g` or `o` statements).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GroupedSurface {
+    pub surface: Surface,
+    /// Group names in order of first appearance (`default` for faces before any group).
+    pub groups: Vec<String>,
+    /// Group of each triangle (index in `groups`).
+    pub group: Vec<usize>,
+}
+
 impl Surface {
     /// The boundary of a tet mesh moved by nodal displacements (mm), outward oriented;
     /// vertices are the boundary nodes, renumbered in increasing node order.
@@ -46,9 +57,15 @@ impl Surface {
     /// docs), drops collapsed triangles, and returns the number of vertices removed.
     /// Vertices keep their first-seen order. Non-finite coordinates are only merged when equal.
     pub fn weld(&mut self, rel_tol: f64) -> usize {
+        self.weld_tracked(rel_tol).0
+    }
+
+    /// [`Surface::weld`], also returning the original index of every triangle kept (so that
+    /// per-triangle data, such as a group, follows the welding).
+    pub fn weld_tracked(&mut self, rel_tol: f64) -> (usize, Vec<usize>) {
         let n = self.vertices.len();
         if n == 0 {
-            return 0;
+            return (0, (0..self.triangles.len()).collect());
         }
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -117,13 +134,15 @@ impl Surface {
         let removed = n - out.len();
         self.vertices = out;
         let map = |v: usize| remap.get(v).copied().unwrap_or(v);
-        self.triangles = self
+        let (kept, triangles): (Vec<usize>, Vec<[usize; 3]>) = self
             .triangles
             .iter()
             .map(|t| [map(t[0]), map(t[1]), map(t[2])])
-            .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-            .collect();
-        removed
+            .enumerate()
+            .filter(|(_, t)| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+            .unzip();
+        self.triangles = triangles;
+        (removed, kept)
     }
 
     /// Unit normal of triangle `t` (zero for a degenerate or invalid one).

@@ -7,15 +7,16 @@
 //! is exactly `84 + 50 n`, `n` being the little-endian `u32` at byte 80; otherwise it must be
 //! ASCII (`solid ... endsolid`). OBJ `f` statements take `v`, `v/vt`, `v//vn` and `v/vt/vn`
 //! references (1-based, or negative = relative to the last vertex read); polygons are
-//! fan-triangulated `(0, i, i + 1)`. Other OBJ statements (`vt`, `vn`, `g`, `usemtl`, ...) are
-//! ignored; an unknown statement is an error.
+//! fan-triangulated `(0, i, i + 1)`. `g` and `o` name the group of the faces after them
+//! ([`read_obj_groups`]: a bra's components); other OBJ statements (`vt`, `vn`, `usemtl`,
+//! ...) are ignored; an unknown statement is an error.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::diagnostics::{read_by_extension, show, FileError};
 
-pub use mammasim_fe::surface::{Surface, WELD_TOLERANCE};
+pub use mammasim_fe::surface::{GroupedSurface, Surface, WELD_TOLERANCE};
 
 /// Where in the input a problem is: a 1-based line (text formats) or a byte offset (binary).
 pub use crate::diagnostics::LineOrByte as Pos;
@@ -270,7 +271,17 @@ const OBJ_IGNORED: [&str; 35] = [
 
 /// Reads a Wavefront OBJ surface (see the module docs) and welds it.
 pub fn read_obj(bytes: &[u8]) -> Result<Surface, SurfaceError> {
+    Ok(read_obj_groups(bytes)?.surface)
+}
+
+/// Reads a Wavefront OBJ surface with its groups: each face belongs to the group of the
+/// last `g` (its first name) or `o` statement before it. Welded as [`read_obj`], seams
+/// between groups shared.
+pub fn read_obj_groups(bytes: &[u8]) -> Result<GroupedSurface, SurfaceError> {
     let mut s = Surface::default();
+    let mut groups: Vec<String> = Vec::new();
+    let mut current: Option<usize> = None;
+    let mut face_group: Vec<usize> = Vec::new();
     // (line, vertex index or unresolved positive 1-based index) per polygon corner.
     let mut pending: Vec<(usize, [i64; 3])> = Vec::new();
     for (line, raw_toks) in lines(bytes) {
@@ -329,9 +340,31 @@ pub fn read_obj(bytes: &[u8]) -> Result<Surface, SurfaceError> {
                     };
                     ids.push(idx);
                 }
+                let g = match current {
+                    Some(g) => g,
+                    None => {
+                        groups.push("default".into());
+                        current = Some(groups.len() - 1);
+                        groups.len() - 1
+                    }
+                };
                 for k in 1..ids.len() - 1 {
                     pending.push((line, [ids[0], ids[k], ids[k + 1]]));
+                    face_group.push(g);
                 }
+            }
+            b"g" | b"o" => {
+                let name = toks.get(1).map_or_else(
+                    || "default".to_string(),
+                    |t| String::from_utf8_lossy(t).into(),
+                );
+                current = Some(match groups.iter().position(|g| *g == name) {
+                    Some(i) => i,
+                    None => {
+                        groups.push(name);
+                        groups.len() - 1
+                    }
+                });
             }
             other => {
                 let name = String::from_utf8_lossy(other);
@@ -360,8 +393,12 @@ pub fn read_obj(bytes: &[u8]) -> Result<Surface, SurfaceError> {
         }
         s.triangles.push(tri);
     }
-    s.weld(WELD_TOLERANCE);
-    Ok(s)
+    let (_, kept) = s.weld_tracked(WELD_TOLERANCE);
+    Ok(GroupedSurface {
+        group: kept.iter().map(|&t| face_group[t]).collect(),
+        surface: s,
+        groups,
+    })
 }
 
 /// Binary STL: 80-byte header, `u32` triangle count, 50 bytes per triangle (normal and corners
@@ -467,5 +504,27 @@ mod tests {
         assert!(read_obj(b"v 0 0\n").is_err());
         assert!(read_obj(b"bogus 1 2 3\n").is_err());
         assert!(read_obj(b"f 1 2\n").is_err());
+    }
+
+    /// Groups follow their faces through the welding: two groups exported with their own
+    /// copies of the seam's vertices share them after it, and a collapsed face's group goes.
+    #[test]
+    fn obj_groups_survive_welding() {
+        let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\n\
+            g cup_left\nf 1 2 3\n\
+            v 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 1 0\n\
+            g band extra\nf 4 5 6\nf 6 7 4\n\
+            o cup_left\nf 2 5 3\n";
+        let g = read_obj_groups(text).unwrap();
+        assert_eq!(g.groups, ["cup_left", "band"]);
+        assert_eq!(g.surface.vertices.len(), 4, "the seam welded");
+        // the face 6-7-4 collapsed (6 and 7 coincide) and went with its group entry
+        assert_eq!(g.surface.triangles.len(), 3);
+        assert_eq!(g.group, [0, 1, 0]);
+        assert_eq!(g.surface.triangles[1], [1, 3, 2]);
+        // faces before any group are `default`
+        let d = read_obj_groups(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        assert_eq!(d.groups, ["default"]);
+        assert_eq!(d.group, [0]);
     }
 }

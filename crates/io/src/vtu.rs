@@ -16,6 +16,8 @@ use base64::Engine as _;
 pub const VTK_TETRA: u8 = 10;
 /// VTK cell type id of the linear triangle.
 pub const VTK_TRIANGLE: u8 = 5;
+/// VTK's cell type of a 2-node line.
+pub const VTK_LINE: u8 = 3;
 
 /// A named point or cell array: `values.len() == components * n` (`n` = number of points or
 /// cells), stored entity-major (`values[i * components + c]`).
@@ -165,6 +167,17 @@ pub fn write_vtu(
     cell_data: &[VtuField],
 ) -> io::Result<()> {
     write_cells(w, points, tets, VTK_TETRA, "tet", point_data, cell_data)
+}
+
+/// The same with 2-node lines (`VTK_LINE`) as cells: beams such as a bra's under-wires.
+pub fn write_vtu_lines(
+    w: &mut impl Write,
+    points: &[[f64; 3]],
+    lines: &[[usize; 2]],
+    point_data: &[VtuField],
+    cell_data: &[VtuField],
+) -> io::Result<()> {
+    write_cells(w, points, lines, VTK_LINE, "line", point_data, cell_data)
 }
 
 /// The same with triangles (`VTK_TRIANGLE`) as cells: a surface such as a skin or a bra's
@@ -461,6 +474,21 @@ mod tests {
         let err = write_vtu_triangles(&mut bad, &points, &[[0, 1, 4]], &[], &[]).unwrap_err();
         assert!(err.to_string().contains("triangle 0"), "{err}");
         assert!(bad.is_empty());
+        // lines likewise
+        let mut buf = Vec::new();
+        write_vtu_lines(&mut buf, &points, &[[0, 1], [1, 3]], &[], &[]).expect("write");
+        let xml = String::from_utf8(buf).expect("utf8");
+        assert_balanced(&xml);
+        let arrays = parse_arrays(&xml);
+        let by_name: BTreeMap<&str, &Array> = arrays
+            .iter()
+            .map(|a| (a.attrs["Name"].as_str(), a))
+            .collect();
+        assert_eq!(i64s(&by_name["connectivity"].data), vec![0, 1, 1, 3]);
+        assert_eq!(i64s(&by_name["offsets"].data), vec![2, 4]);
+        assert_eq!(by_name["types"].data, vec![VTK_LINE, VTK_LINE]);
+        let err = write_vtu_lines(&mut Vec::new(), &points, &[[0, 9]], &[], &[]).unwrap_err();
+        assert!(err.to_string().contains("line 0"), "{err}");
     }
 
     #[test]

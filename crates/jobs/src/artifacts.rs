@@ -8,7 +8,7 @@
 //! | compression | the static ones, and `lesion.vtu`, `lesion.stl`, `lesion.json` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
 //! | dynamic | `nipple_distance.csv` (lean) or `walking.csv` |
 //! | calibrate | `rmse.csv`, `dl_curves.csv`, `trajectories.csv` |
-//! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `residual.csv` |
+//! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `wires.vtu` (with wires: axial force and moment per beam), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `residual.csv` |
 //!
 //! A `.csv` artifact is a curve: `/v1/jobs/{id}/curves/{name}` serves `{name}.csv`.
 
@@ -16,7 +16,7 @@ use mammasim_fe::solver::IterationRecord;
 use mammasim_fe::surface::Surface;
 use mammasim_io::curves::write_curves_csv;
 use mammasim_io::surface::write_stl_binary;
-use mammasim_io::vtu::{write_vtu, write_vtu_triangles, VtuField};
+use mammasim_io::vtu::{write_vtu, write_vtu_lines, write_vtu_triangles, VtuField};
 use mammasim_study::bra_fit::BraFitOutcome;
 use mammasim_study::lesion_compression::{CompressionOutcome, PartialCompression};
 use mammasim_study::StaticOutcome;
@@ -216,6 +216,50 @@ fn bra_mesh(o: &BraFitOutcome) -> BraMesh {
     m
 }
 
+/// The bra's wires as one line mesh: nodes (wire by wire), their displacement, the
+/// elements, the wire of each element, and its axial force (N) and bending moment (N mm).
+struct WireMesh {
+    nodes: Vec<[f64; 3]>,
+    displacement: Vec<[f64; 3]>,
+    lines: Vec<[usize; 2]>,
+    wire: Vec<usize>,
+    axial_n: Vec<f64>,
+    moment_n_mm: Vec<f64>,
+}
+
+fn wire_mesh(o: &BraFitOutcome) -> WireMesh {
+    let mut m = WireMesh {
+        nodes: Vec::new(),
+        displacement: Vec::new(),
+        lines: Vec::new(),
+        wire: Vec::new(),
+        axial_n: Vec::new(),
+        moment_n_mm: Vec::new(),
+    };
+    let mut offsets = Vec::with_capacity(o.model.beams.len());
+    let mut offset = 0;
+    for part in &o.model.beams {
+        offsets.push(offset);
+        offset += part.elements.len();
+    }
+    for (k, &p) in o.bra.wires.iter().enumerate() {
+        let part = &o.model.beams[p];
+        let first = m.nodes.len();
+        m.nodes.extend_from_slice(&part.nodes);
+        m.displacement
+            .extend(o.with_bra.beam_state[p].iter().map(|(u, _)| *u));
+        m.lines
+            .extend(part.elements.iter().map(|e| e.map(|v| v + first)));
+        m.wire.extend(std::iter::repeat_n(k, part.elements.len()));
+        for f in &o.with_bra.beam_forces[offsets[p]..offsets[p] + part.elements.len()] {
+            m.axial_n.push(f.force_mn[0] / 1000.0);
+            m.moment_n_mm
+                .push(f.moment_mn_mm[1].hypot(f.moment_mn_mm[2]) / 1000.0);
+        }
+    }
+    m
+}
+
 /// The fabric stress of each bra triangle, in [`bra_mesh`]'s order.
 fn bra_stresses(o: &BraFitOutcome) -> Vec<mammasim_fe::fabric::TriangleStress> {
     let mut offsets = Vec::with_capacity(o.model.membranes.len());
@@ -240,8 +284,9 @@ fn bra_stresses(o: &BraFitOutcome) -> Vec<mammasim_fe::fabric::TriangleStress> {
 /// (`deformed.vtu`), the skin with the pressure per node and per face (the mean of its
 /// corners', `skin.vtu`), the bra with its component, strain and membrane forces per
 /// triangle (`bra.vtu`, reference positions with displacement, as ParaView warps them), the
-/// same for scripts (`deformed.json`), the deformed skin and bra as STL, and the Newton log
-/// of the solve with the bra.
+/// wires' axial force and bending moment per beam (`wires.vtu`, when the bra has wires),
+/// the same for scripts (`deformed.json`), the deformed skin and bra as STL, and the Newton
+/// log of the solve with the bra.
 pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Artifact>> {
     let mesh = &o.model.mesh;
     let f = |name, components, values| VtuField {
@@ -311,6 +356,26 @@ pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Ar
             .collect(),
         triangles: bra.triangles.clone(),
     };
+    let wires = wire_mesh(o);
+    let wire_vtu = if wires.lines.is_empty() {
+        None
+    } else {
+        let wu: Vec<f64> = wires.displacement.iter().flatten().copied().collect();
+        let which: Vec<f64> = wires.wire.iter().map(|&w| w as f64).collect();
+        let mut buf = Vec::new();
+        write_vtu_lines(
+            &mut buf,
+            &wires.nodes,
+            &wires.lines,
+            &[f("displacement", 3, &wu[..])],
+            &[
+                f("wire", 1, &which[..]),
+                f("axial_force_n", 1, &wires.axial_n[..]),
+                f("bending_moment_n_mm", 1, &wires.moment_n_mm[..]),
+            ],
+        )?;
+        Some(buf)
+    };
     let json = serde_json::json!({
         "nodes": mesh.nodes,
         "tets": mesh.tets,
@@ -330,9 +395,18 @@ pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Ar
             "green_strain": strain,
             "membrane_force_n_per_m": stress.iter().map(|s| s.force_n_per_m).collect::<Vec<_>>(),
         },
+        "wires": {
+            "names": o.bra.wire_names,
+            "nodes": wires.nodes,
+            "displacement_mm": wires.displacement,
+            "elements": wires.lines,
+            "element_wire": wires.wire,
+            "axial_force_n": wires.axial_n,
+            "bending_moment_n_mm": wires.moment_n_mm,
+        },
     });
     let skin_now = Surface::deformed_boundary(mesh, &o.with_bra.displacement);
-    Ok(vec![
+    let mut out = vec![
         Artifact::new("deformed.vtu", VTU, deformed),
         Artifact::new("skin.vtu", VTU, skin_vtu),
         Artifact::new("bra.vtu", VTU, bra_vtu),
@@ -340,5 +414,9 @@ pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Ar
         Artifact::new("deformed_surface.stl", STL, write_stl_binary(&skin_now)),
         Artifact::new("bra.stl", STL, write_stl_binary(&bra_now)),
         Artifact::csv("residual.csv", residual_csv(&o.with_bra.log)),
-    ])
+    ];
+    if let Some(w) = wire_vtu {
+        out.push(Artifact::new("wires.vtu", VTU, w));
+    }
+    Ok(out)
 }

@@ -287,8 +287,9 @@ pub async fn mesh(
         ("partial", "json") => "partial.json",
         ("bra", "vtu") => "bra.vtu",
         ("bra", "stl") => "bra.stl",
+        ("wires", "vtu") => "wires.vtu",
         ("skin", "vtu") => "skin.vtu",
-        ("breast" | "lesion" | "partial" | "bra" | "skin", other) => {
+        ("breast" | "lesion" | "partial" | "bra" | "skin" | "wires", other) => {
             return Err(Problem::unprocessable(
                 "/query/format",
                 format!(
@@ -296,7 +297,7 @@ pub async fn mesh(
                     match part {
                         "partial" => "vtu, json",
                         "bra" => "vtu, stl",
-                        "skin" => "vtu",
+                        "skin" | "wires" => "vtu",
                         _ => "vtu, json, stl",
                     }
                 ),
@@ -305,7 +306,7 @@ pub async fn mesh(
         (other, _) => {
             return Err(Problem::unprocessable(
                 "/query/part",
-                format!("unknown part '{other}' (breast, lesion, partial, bra, skin)"),
+                format!("unknown part '{other}' (breast, lesion, partial, bra, skin, wires)"),
             ))
         }
     };

@@ -37,6 +37,16 @@
 //! node belongs to the first component (in the order band, cups, straps) that uses it; the
 //! later ones tie to it. Triangles are oriented with their normals into the body (the side
 //! the skin is on, for contact).
+//!
+//! # Wires (`wire: true`)
+//!
+//! An under-wire follows each cup's seam with the band (the lattice nodes the two share, the
+//! lower arc of the cup disk), ordered around the cup from its medial to its lateral end;
+//! the gore joins the two wires' medial ends straight across the front midline and runs on
+//! over each wire's first element (so its chain bends at both ends and cannot spin about its
+//! own axis). Both are
+//! beams whose nodes sit on the seam's nodes and share their motion (pinned: the fabric
+//! carries no moment into them); the gore's interior nodes are its own.
 
 use super::torso::TorsoGeometry;
 use std::f64::consts::FRAC_PI_2;
@@ -59,6 +69,8 @@ pub struct BraStyle {
     pub offset_mm: f64,
     /// Lattice edge length, mm (3..=30).
     pub edge_mm: f64,
+    /// Under-wires along the cups' lower seams, and the gore between them.
+    pub wire: bool,
 }
 
 impl Default for BraStyle {
@@ -71,6 +83,7 @@ impl Default for BraStyle {
             strap_angle_deg: 10.0,
             offset_mm: 2.0,
             edge_mm: 12.0,
+            wire: false,
         }
     }
 }
@@ -110,10 +123,33 @@ pub struct BraComponent {
     pub anchors: Vec<usize>,
 }
 
-/// The bra: its components in the order band, cups, straps.
+/// What a beam of the bra is (its section follows from it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum WireKind {
+    /// Along a cup's lower seam.
+    UnderWire,
+    /// Between the two under-wires' medial ends.
+    Gore,
+}
+
+/// One beam of the bra: a chain of nodes, some of which sit on fabric nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BraWire {
+    /// `wire_left`, `wire_right`, `gore`.
+    pub name: String,
+    pub kind: WireKind,
+    /// Node positions along the chain, mm (element `i` joins nodes `i` and `i + 1`).
+    pub nodes: Vec<[f64; 3]>,
+    /// `(node, (component, node))`: chain nodes on a fabric node (the node's owner).
+    pub tied: Vec<(usize, (usize, usize))>,
+}
+
+/// The bra: its components in the order band, cups, straps, and its wires.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BraSurface {
     pub components: Vec<BraComponent>,
+    /// Under-wires and gore (empty without `wire`).
+    pub wires: Vec<BraWire>,
 }
 
 impl BraStyle {
@@ -329,6 +365,8 @@ pub fn parametric_bra(g: &TorsoGeometry, style: &BraStyle) -> Result<BraSurface,
     // components with their own numbering; a lattice node belongs to its first component
     let mut owner: Vec<Option<(usize, usize)>> = vec![None; x.len()];
     let mut components = Vec::with_capacity(names.len());
+    // per cup: its seam with the band, (angle about the cup centre, lattice node)
+    let mut seams: Vec<Vec<(f64, usize)>> = vec![Vec::new(); names.len()];
     for (k, tris) in per.iter().enumerate() {
         let mut local: Vec<usize> = vec![usize::MAX; x.len()];
         let mut nodes = Vec::new();
@@ -341,7 +379,15 @@ pub fn parametric_bra(g: &TorsoGeometry, style: &BraStyle) -> Result<BraSurface,
             local[n] = nodes.len();
             nodes.push(x[n]);
             match owner[n] {
-                Some(o) => tied.push((local[n], o)),
+                Some(o) => {
+                    tied.push((local[n], o));
+                    if kinds[k] == ComponentKind::Cup && o.0 == 0 {
+                        let side = if k == 1 { 1.0 } else { -1.0 };
+                        // medial (angle 0 at the midline side) round the bottom to lateral
+                        let (du, dv) = (side * chart[n][0] - sc, chart[n][1] - yc);
+                        seams[k].push(((-dv).atan2(-du), n));
+                    }
+                }
                 None => owner[n] = Some((k, local[n])),
             }
             let [u, v] = chart[n];
@@ -381,12 +427,90 @@ pub fn parametric_bra(g: &TorsoGeometry, style: &BraStyle) -> Result<BraSurface,
             anchors,
         });
     }
-    let bra = BraSurface { components };
-    bra.check_joined().map_err(|reason| BraError {
+    let wires = if style.wire {
+        bra_wires(&x, &owner, &mut seams)?
+    } else {
+        Vec::new()
+    };
+    let bra = BraSurface { components, wires };
+    bra.check_joined().map_err(|(_, reason)| BraError {
         field: "strap_width_mm",
         reason,
     })?;
     Ok(bra)
+}
+
+/// Beams of the gore between the wires' medial ends.
+const GORE_ELEMENTS: usize = 4;
+
+/// The under-wires along the cups' seams (`seams[k]`: angle and lattice node of cup `k`'s
+/// seam nodes) and the gore between their medial ends; `x` the lattice positions, `owner`
+/// the component node each lattice node is.
+fn bra_wires(
+    x: &[[f64; 3]],
+    owner: &[Option<(usize, usize)>],
+    seams: &mut [Vec<(f64, usize)>],
+) -> Result<Vec<BraWire>, BraError> {
+    let mut wires = Vec::new();
+    let (mut medial, mut second) = (Vec::new(), Vec::new());
+    for (k, name) in [(1, "wire_left"), (2, "wire_right")] {
+        let seam = &mut seams[k];
+        seam.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if seam.len() < 3 {
+            return Err(BraError {
+                field: "wire",
+                reason: format!(
+                    "the cup's seam with the band has {} nodes at this edge length; `{name}` \
+                     needs 3",
+                    seam.len()
+                ),
+            });
+        }
+        let nodes: Vec<[f64; 3]> = seam.iter().map(|&(_, n)| x[n]).collect();
+        let tied = seam
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &(_, n))| owner[n].map(|o| (i, o)))
+            .collect();
+        medial.push(seam[0].1);
+        second.push(seam[1].1);
+        wires.push(BraWire {
+            name: name.into(),
+            kind: WireKind::UnderWire,
+            nodes,
+            tied,
+        });
+    }
+    // the gore: straight between the medial ends, and on over each wire's first element, so
+    // that the chain bends at both ends (a straight chain pinned at its ends would spin
+    // freely about its axis)
+    let (a, b) = (x[medial[0]], x[medial[1]]);
+    let mut nodes = vec![x[second[0]]];
+    let mut at = vec![second[0]];
+    for i in 0..=GORE_ELEMENTS {
+        let f = i as f64 / GORE_ELEMENTS as f64;
+        nodes.push([0, 1, 2].map(|c| a[c] + f * (b[c] - a[c])));
+        at.push(match i {
+            0 => medial[0],
+            i if i == GORE_ELEMENTS => medial[1],
+            _ => usize::MAX,
+        });
+    }
+    nodes.push(x[second[1]]);
+    at.push(second[1]);
+    let tied = at
+        .iter()
+        .enumerate()
+        .filter(|(_, &n)| n != usize::MAX)
+        .filter_map(|(i, &n)| owner[n].map(|o| (i, o)))
+        .collect();
+    wires.push(BraWire {
+        name: "gore".into(),
+        kind: WireKind::Gore,
+        nodes,
+        tied,
+    });
+    Ok(wires)
 }
 
 fn area_normal(x: &[[f64; 3]], t: &[usize; 3]) -> [f64; 3] {
@@ -403,16 +527,19 @@ fn area_normal(x: &[[f64; 3]], t: &[usize; 3]) -> [f64; 3] {
 impl BraSurface {
     /// Every component is joined to the first (through shared seam nodes) and its triangles
     /// are edge-connected: a strap that misses its cup, or a cup in two pieces, is an error
-    /// naming the component.
-    pub fn check_joined(&self) -> Result<(), String> {
+    /// naming the component (its index and the reason).
+    pub fn check_joined(&self) -> Result<(), (usize, String)> {
         let n = self.components.len();
         let mut parent: Vec<usize> = (0..n).collect();
         for (k, c) in self.components.iter().enumerate() {
             if let Some(piece) = pieces(&c.triangles).get(1) {
-                return Err(format!(
-                    "component `{}` is in more than one piece (triangle {} is not joined to \
-                     triangle 0)",
-                    c.name, piece
+                return Err((
+                    k,
+                    format!(
+                        "component `{}` is in more than one piece (triangle {} is not joined \
+                         to triangle 0)",
+                        c.name, piece
+                    ),
                 ));
             }
             for &(_, (other, _)) in &c.tied {
@@ -422,9 +549,12 @@ impl BraSurface {
         }
         for k in 1..n {
             if find(&mut parent, k) != find(&mut parent, 0) {
-                return Err(format!(
-                    "component `{}` shares no node with the rest of the bra",
-                    self.components[k].name
+                return Err((
+                    k,
+                    format!(
+                        "component `{}` shares no node with the rest of the bra",
+                        self.components[k].name
+                    ),
                 ));
             }
         }
@@ -551,6 +681,52 @@ mod tests {
             .map(|p| p[1])
             .fold(f64::MIN, f64::max);
         assert!(top < g.nipple_left()[1]);
+        assert!(bra.wires.is_empty(), "no wires unless asked");
+        // with wires: one along each cup's lower seam, every node on a band node, running
+        // from the midline outward below the nipple; the gore joins their medial ends
+        let wired = parametric_bra(
+            &g,
+            &BraStyle {
+                wire: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let names: Vec<&str> = wired.wires.iter().map(|w| w.name.as_str()).collect();
+        assert_eq!(names, ["wire_left", "wire_right", "gore"]);
+        for (side, w) in [(1.0, &wired.wires[0]), (-1.0, &wired.wires[1])] {
+            assert!(w.nodes.len() >= 3);
+            assert_eq!(w.tied.len(), w.nodes.len(), "{}: every node sewn", w.name);
+            assert!(
+                w.tied.iter().all(|&(_, (c, _))| c == 0),
+                "on the band's nodes"
+            );
+            for &(i, (c, n)) in &w.tied {
+                assert_eq!(wired.components[c].nodes[n], w.nodes[i]);
+            }
+            assert!(w.nodes.iter().all(|p| p[1] < g.nipple_left()[1]));
+            let (first, last) = (w.nodes[0][0] * side, w.nodes[w.nodes.len() - 1][0] * side);
+            assert!(first < last, "{}: medial {first} to lateral {last}", w.name);
+            // consecutive nodes are lattice neighbours, not jumps across the cup
+            for p in w.nodes.windows(2) {
+                let d = (0..3)
+                    .map(|k| (p[1][k] - p[0][k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                assert!(
+                    d < 2.0 * BraStyle::default().edge_mm,
+                    "{}: a {d} mm step",
+                    w.name
+                );
+            }
+        }
+        let gore = &wired.wires[2];
+        assert_eq!(gore.nodes.len(), GORE_ELEMENTS + 3);
+        assert_eq!(gore.nodes[0], wired.wires[0].nodes[1]);
+        assert_eq!(gore.nodes[1], wired.wires[0].nodes[0]);
+        assert_eq!(gore.nodes[GORE_ELEMENTS + 1], wired.wires[1].nodes[0]);
+        assert_eq!(gore.nodes[GORE_ELEMENTS + 2], wired.wires[1].nodes[1]);
+        assert_eq!(gore.tied.len(), 4, "pinned at both wires' first two nodes");
         // a strap narrower than the lattice falls apart into pieces, and is named
         let bad = BraStyle {
             edge_mm: 20.0,

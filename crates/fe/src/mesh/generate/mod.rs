@@ -11,8 +11,8 @@ mod sphere;
 mod torso;
 
 pub use bra::{
-    bra_chart, parametric_bra, skin_chart, BraComponent, BraError, BraStyle, BraSurface,
-    ComponentKind,
+    bra_chart, parametric_bra, skin_chart, BraComponent, BraError, BraStyle, BraSurface, BraWire,
+    ComponentKind, WireKind,
 };
 pub use breast::{breast_on_slab, twin_breasts_on_slab, BreastOnSlab};
 pub use cook::cooks_membrane;
