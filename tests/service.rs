@@ -607,6 +607,183 @@ async fn a_calibrate_job_reports_how_well_alpha_is_known() {
 /// at its pointer before anything is queued (the style, the fabrics, the subject, the
 /// phantom's measurements, a lattice too coarse for the straps), and a good one is stored
 /// with its plan (the body and the bra's fabric counted in its equations).
+/// The parametric bra of the coarse phantom as a designer would upload it: one surface,
+/// a group per component, seams shared.
+fn uploaded_bra_json() -> (Value, Vec<String>) {
+    use mammasim::fe::mesh::generate::{parametric_bra, BraStyle, TorsoPhantom};
+    let g = TorsoPhantom {
+        edge_mm: 40.0,
+        ..Default::default()
+    }
+    .geometry()
+    .unwrap();
+    let bra = parametric_bra(
+        &g,
+        &BraStyle {
+            strap_width_mm: 30.0,
+            edge_mm: 20.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut global: Vec<Vec<usize>> = Vec::new();
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    for c in &bra.components {
+        let mut ids = vec![usize::MAX; c.nodes.len()];
+        for &(i, (k, n)) in &c.tied {
+            ids[i] = global[k][n];
+        }
+        for (i, p) in c.nodes.iter().enumerate() {
+            if ids[i] == usize::MAX {
+                vertices.push(*p);
+                ids[i] = vertices.len() - 1;
+            }
+        }
+        global.push(ids);
+    }
+    let (mut triangles, mut groups) = (Vec::new(), Vec::new());
+    for (c, ids) in bra.components.iter().zip(&global) {
+        for t in &c.triangles {
+            triangles.push(t.map(|v| ids[v]));
+            groups.push(c.name.clone());
+        }
+    }
+    let mut anchors = serde_json::Map::new();
+    for c in &bra.components {
+        if !c.anchors.is_empty() {
+            anchors.insert(
+                c.name.clone(),
+                json!(c.anchors.iter().map(|&a| c.nodes[a]).collect::<Vec<_>>()),
+            );
+        }
+    }
+    let kinds: serde_json::Map<String, Value> = bra
+        .components
+        .iter()
+        .map(|c| {
+            let k = match c.kind {
+                mammasim::fe::mesh::generate::ComponentKind::Band => "band",
+                mammasim::fe::mesh::generate::ComponentKind::Cup => "cup",
+                mammasim::fe::mesh::generate::ComponentKind::Strap => "strap",
+            };
+            (c.name.clone(), json!(k))
+        })
+        .collect();
+    (
+        json!({"surface": {"vertices": vertices, "triangles": triangles, "groups": groups},
+               "components": kinds, "anchors": anchors, "pre_tension": 0.2}),
+        bra.components.iter().map(|c| c.name.clone()).collect(),
+    )
+}
+
+/// A designer's bra given inline is accepted (202) and each fault in it is a 422 naming
+/// the component: a group without a kind, normals facing out of the body or disagreeing
+/// across an edge, a bra far from the body, a strap cut loose, an anchor off its strap.
+#[tokio::test]
+async fn an_uploaded_bra_names_each_bad_component() {
+    let server = Server::start_with(|c| c.workers = 0).await;
+    let mut good: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/bra_fit.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let (bra, names) = uploaded_bra_json();
+    good["bra"] = bra;
+    let r = server.post("/v1/jobs", &good).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let groups: Vec<String> = good["bra"]["surface"]["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g.as_str().unwrap().to_string())
+        .collect();
+    let of =
+        |name: &str| -> Vec<usize> { (0..groups.len()).filter(|&t| groups[t] == name).collect() };
+    let mut cases: Vec<(Value, &str, &str)> = Vec::new();
+    // a group without a kind
+    let mut j = good.clone();
+    j["bra"]["components"]
+        .as_object_mut()
+        .unwrap()
+        .remove("strap_right");
+    cases.push((j, "/bra/components/strap_right", "strap_right"));
+    // the left cup's normals facing out of the body
+    let mut j = good.clone();
+    for t in of("cup_left") {
+        let tri = &mut j["bra"]["surface"]["triangles"][t];
+        let (a, b) = (tri[1].clone(), tri[2].clone());
+        tri[1] = b;
+        tri[2] = a;
+    }
+    cases.push((j, "/bra/surface", "cup_left"));
+    // one triangle of the right cup flipped: its normals disagree
+    let mut j = good.clone();
+    let t = of("cup_right")[3];
+    let tri = &mut j["bra"]["surface"]["triangles"][t];
+    let (a, b) = (tri[1].clone(), tri[2].clone());
+    tri[1] = b;
+    tri[2] = a;
+    cases.push((j, "/bra/surface", "cup_right"));
+    // the whole bra 200 mm in front of the body
+    let mut j = good.clone();
+    for v in j["bra"]["surface"]["vertices"].as_array_mut().unwrap() {
+        v[2] = json!(v[2].as_f64().unwrap() + 200.0);
+    }
+    cases.push((j, "/bra/surface", "band"));
+    // the left strap cut loose: its own copies of the seam's nodes
+    let mut j = good.clone();
+    {
+        let surface = &mut j["bra"]["surface"];
+        let used_elsewhere: std::collections::HashSet<u64> = (0..groups.len())
+            .filter(|&t| groups[t] != "strap_left")
+            .flat_map(|t| {
+                surface["triangles"][t]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_u64().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut copies = std::collections::HashMap::new();
+        for t in of("strap_left") {
+            for k in 0..3 {
+                let v = surface["triangles"][t][k].as_u64().unwrap();
+                if used_elsewhere.contains(&v) {
+                    let n = surface["vertices"].as_array().unwrap().len() as u64;
+                    let id = *copies.entry(v).or_insert_with(|| {
+                        let p = surface["vertices"][v as usize].clone();
+                        surface["vertices"].as_array_mut().unwrap().push(p);
+                        n
+                    });
+                    surface["triangles"][t][k] = json!(id);
+                }
+            }
+        }
+    }
+    cases.push((j, "/bra/surface", "strap_left"));
+    // an anchor 50 mm off the right strap
+    let mut j = good.clone();
+    let a = &mut j["bra"]["anchors"]["strap_right"][0];
+    a[1] = json!(a[1].as_f64().unwrap() + 50.0);
+    cases.push((j, "/bra/anchors/strap_right/0", "strap_right"));
+    // a parametric style with a surface
+    let mut j = good.clone();
+    j["bra"]["style"] = json!({"edge_mm": 15});
+    cases.push((j, "/bra/style", "style"));
+    for (job, pointer, name) in cases {
+        let (status, p) = server.post_json("/v1/jobs", &job).await;
+        assert_eq!(status, 422, "{pointer}: {p}");
+        assert_eq!(p["pointer"], pointer, "{p}");
+        assert!(p["detail"].as_str().unwrap().contains(name), "{name}: {p}");
+    }
+    assert_eq!(names.len(), 5);
+    server.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_bra_fit_job_names_each_bad_field() {
     let server = Server::start_with(|c| c.workers = 0).await;
@@ -658,7 +835,14 @@ async fn a_bra_fit_job_names_each_bad_field() {
             with("/contact/search_radius_mm", json!(-1)),
             "/contact/search_radius_mm",
         ),
-        (with("/contact/friction", json!(-0.3)), "/contact/friction"),
+        (
+            {
+                let mut j = good.clone();
+                j["contact"]["friction"] = json!(-0.3);
+                j
+            },
+            "/contact/friction",
+        ),
         (
             {
                 let mut j = good.clone();

@@ -18,11 +18,11 @@
 //! seed 001's Table 1; `contact` to a frictionless penalty of 10 kPa/mm.
 
 use crate::material_spec::MaterialSpec;
-use crate::source::MeshSource;
+use crate::source::{GroupedSurfaceSource, MeshSource};
 use crate::spec_error::SpecError;
 use crate::static_spec::{ElementChoice, SkinSpec, SolverSpec};
 use mammasim_fe::element::membrane::Fabric;
-use mammasim_fe::mesh::generate::BraStyle;
+use mammasim_fe::mesh::generate::{BraStyle, ComponentKind};
 use mammasim_study::bra_fit::{
     BraFabrics, BraFitSettings, DEFAULT_BRA_PENALTY_KPA_PER_MM, DEFAULT_BRA_SEARCH_RADIUS_MM,
 };
@@ -66,7 +66,8 @@ pub struct BraSubjectSpec {
     pub skin: Option<SkinSpec>,
 }
 
-/// The bra: the parametric design's style, its fabrics and the pre-tension.
+/// The bra: the parametric design's style (or a designer's surface), its fabrics and the
+/// pre-tension.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BraSpec {
@@ -76,6 +77,35 @@ pub struct BraSpec {
     pub pre_tension: f64,
     /// Discrete-shell bending in the fabric (off: membranes only).
     pub bending: bool,
+    /// A designer's bra instead of the parametric one: a surface with a group per component
+    /// (`{"file": "bra.obj"}` on the command line, or inline `vertices`, `triangles` and a
+    /// group name per triangle), drawn on the subject as it is meshed, normals into the body.
+    pub surface: Option<GroupedSurfaceSource>,
+    /// The kind of each group of `surface`: `band`, `cup` or `strap` (its fabric and
+    /// pre-tension follow).
+    pub components: BTreeMap<String, ComponentKindSpec>,
+    /// Held points of each component (hook ends, shoulder points), mm: each the component's
+    /// node nearest to it.
+    pub anchors: BTreeMap<String, Vec<[f64; 3]>>,
+}
+
+/// What a component of an uploaded bra is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ComponentKindSpec {
+    Band,
+    Cup,
+    Strap,
+}
+
+impl From<ComponentKindSpec> for ComponentKind {
+    fn from(k: ComponentKindSpec) -> Self {
+        match k {
+            ComponentKindSpec::Band => ComponentKind::Band,
+            ComponentKindSpec::Cup => ComponentKind::Cup,
+            ComponentKindSpec::Strap => ComponentKind::Strap,
+        }
+    }
 }
 
 impl Default for BraSpec {
@@ -86,6 +116,9 @@ impl Default for BraSpec {
             fabrics: BraFabricsSpec::default(),
             pre_tension: s.pre_tension,
             bending: s.bending,
+            surface: None,
+            components: BTreeMap::new(),
+            anchors: BTreeMap::new(),
         }
     }
 }
@@ -108,6 +141,9 @@ pub struct BraStyleSpec {
     pub offset_mm: f64,
     /// Fabric lattice edge length, mm (3..=30).
     pub edge_mm: f64,
+    /// Under-wires along the cups' lower seams and the gore between them (seed 001: steel,
+    /// 3 mm, 200 GPa).
+    pub wire: bool,
 }
 
 impl Default for BraStyleSpec {
@@ -121,6 +157,7 @@ impl Default for BraStyleSpec {
             strap_angle_deg: s.strap_angle_deg,
             offset_mm: s.offset_mm,
             edge_mm: s.edge_mm,
+            wire: s.wire,
         }
     }
 }
@@ -135,6 +172,7 @@ impl From<BraStyleSpec> for BraStyle {
             strap_angle_deg: s.strap_angle_deg,
             offset_mm: s.offset_mm,
             edge_mm: s.edge_mm,
+            wire: s.wire,
         }
     }
 }

@@ -5,10 +5,10 @@
 
 use crate::builtin::{Builtins, NAMES};
 use crate::marker_trace::MarkerTrace;
-use crate::source::{MeshSource, SurfaceSource, TraceSource};
+use crate::source::{GroupedSurfaceSource, MeshSource, SurfaceSource, TraceSource};
 use crate::spec_error::SpecError;
 use mammasim_fe::mesh::Mesh;
-use mammasim_fe::surface::Surface;
+use mammasim_fe::surface::{GroupedSurface, Surface};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -17,6 +17,12 @@ use std::path::PathBuf;
 pub trait Inputs {
     fn mesh(&self, source: &MeshSource, pointer: &str) -> Result<Mesh, SpecError>;
     fn surface(&self, source: &SurfaceSource, pointer: &str) -> Result<Surface, SpecError>;
+    /// A grouped surface (a designer's bra).
+    fn grouped_surface(
+        &self,
+        source: &GroupedSurfaceSource,
+        pointer: &str,
+    ) -> Result<GroupedSurface, SpecError>;
     /// A recorded trace (not a synthetic one: that is made when the job runs).
     fn trace(&self, source: &TraceSource, pointer: &str) -> Result<MarkerTrace, SpecError>;
 }
@@ -130,6 +136,83 @@ impl Inputs for Resolver<'_> {
                 vertices: vertices.clone(),
                 triangles: triangles.clone(),
             }),
+        }
+    }
+
+    fn grouped_surface(
+        &self,
+        source: &GroupedSurfaceSource,
+        pointer: &str,
+    ) -> Result<GroupedSurface, SpecError> {
+        match source {
+            GroupedSurfaceSource::File { file } => {
+                let path = self.file(file, pointer, "surface")?;
+                let bytes = std::fs::read(&path).map_err(|e| {
+                    SpecError::new(
+                        format!("{pointer}/file"),
+                        format!("{}: {e}", path.display()),
+                    )
+                })?;
+                mammasim_io::surface::read_obj_groups(&bytes).map_err(|e| {
+                    SpecError::new(
+                        format!("{pointer}/file"),
+                        format!("{}: {e}", path.display()),
+                    )
+                })
+            }
+            GroupedSurfaceSource::Inline {
+                vertices,
+                triangles,
+                groups,
+            } => {
+                if groups.len() != triangles.len() {
+                    return Err(SpecError::new(
+                        format!("{pointer}/groups"),
+                        format!(
+                            "{} group names for {} triangles: give one per triangle",
+                            groups.len(),
+                            triangles.len()
+                        ),
+                    ));
+                }
+                if let Some(i) = triangles
+                    .iter()
+                    .position(|t| t.iter().any(|&v| v >= vertices.len()))
+                {
+                    return Err(SpecError::new(
+                        format!("{pointer}/triangles/{i}"),
+                        format!("names a vertex beyond the {} given", vertices.len()),
+                    ));
+                }
+                if let Some(i) = vertices
+                    .iter()
+                    .position(|p| p.iter().any(|c| !c.is_finite()))
+                {
+                    return Err(SpecError::new(
+                        format!("{pointer}/vertices/{i}"),
+                        "coordinates must be finite numbers",
+                    ));
+                }
+                let mut names: Vec<String> = Vec::new();
+                let group = groups
+                    .iter()
+                    .map(|g| match names.iter().position(|n| n == g) {
+                        Some(i) => i,
+                        None => {
+                            names.push(g.clone());
+                            names.len() - 1
+                        }
+                    })
+                    .collect();
+                Ok(GroupedSurface {
+                    surface: Surface {
+                        vertices: vertices.clone(),
+                        triangles: triangles.clone(),
+                    },
+                    groups: names,
+                    group,
+                })
+            }
         }
     }
 

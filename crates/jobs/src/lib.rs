@@ -31,7 +31,7 @@ pub use artifacts::Artifact;
 pub use inputs::{Inputs, Resolver, Upload};
 pub use outcome::{JobOutput, PlanFacts, Report, RunError};
 pub use plan::Plan;
-pub use source::{MeshSource, SurfaceSource, TraceSource};
+pub use source::{GroupedSurfaceSource, MeshSource, SurfaceSource, TraceSource};
 pub use spec::JobSpec;
 pub use spec_error::{pointer_key, SpecError};
 pub use static_spec::StaticSpec;

@@ -114,6 +114,22 @@ pub enum SurfaceSource {
     },
 }
 
+/// A surface whose triangles are grouped (a designer's bra, a group per component): an OBJ
+/// file with `g` groups (command line only), or inline with a group name per triangle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum GroupedSurfaceSource {
+    File {
+        file: String,
+    },
+    Inline {
+        vertices: Vec<[f64; 3]>,
+        triangles: Vec<[usize; 3]>,
+        /// Group of each triangle, by name.
+        groups: Vec<String>,
+    },
+}
+
 /// Where a motion-capture trace comes from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]

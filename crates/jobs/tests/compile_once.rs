@@ -3,10 +3,13 @@
 //! none), so a run cannot resolve or validate them again.
 
 use mammasim_fe::mesh::Mesh;
-use mammasim_fe::surface::Surface;
+use mammasim_fe::surface::{GroupedSurface, Surface};
 use mammasim_jobs::builtin::Builtins;
 use mammasim_jobs::marker_trace::MarkerTrace;
-use mammasim_jobs::{Inputs, JobSpec, MeshSource, Resolver, SpecError, SurfaceSource, TraceSource};
+use mammasim_jobs::{
+    GroupedSurfaceSource, Inputs, JobSpec, MeshSource, Resolver, SpecError, SurfaceSource,
+    TraceSource,
+};
 use serde_json::json;
 use std::cell::RefCell;
 
@@ -24,6 +27,14 @@ impl Inputs for Counting<'_> {
     fn surface(&self, source: &SurfaceSource, pointer: &str) -> Result<Surface, SpecError> {
         self.asked.borrow_mut().push(format!("surface {pointer}"));
         self.inner.surface(source, pointer)
+    }
+    fn grouped_surface(
+        &self,
+        source: &GroupedSurfaceSource,
+        pointer: &str,
+    ) -> Result<GroupedSurface, SpecError> {
+        self.asked.borrow_mut().push(format!("surface {pointer}"));
+        self.inner.grouped_surface(source, pointer)
     }
     fn trace(&self, source: &TraceSource, pointer: &str) -> Result<MarkerTrace, SpecError> {
         self.asked.borrow_mut().push(format!("trace {pointer}"));

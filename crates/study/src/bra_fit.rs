@@ -10,12 +10,15 @@
 //! at a seam meets one triangle, not one per component. Two solves: without the bra (the
 //! reference shape) and with it; [`BraFitReport`] holds what a designer reads off them.
 
+use super::lean::{DynamicsSettings, LeanError};
+use super::walking::{walk, WalkingBody, WalkingReport, WalkingTrace};
 use mammasim_fe::contact::NodeTouch;
+use mammasim_fe::element::beam::BeamSection;
 use mammasim_fe::element::membrane::Fabric;
 use mammasim_fe::material::Material;
-use mammasim_fe::mesh::generate::{BraSurface, ComponentKind};
+use mammasim_fe::mesh::generate::{BraSurface, ComponentKind, WireKind};
 use mammasim_fe::mesh::Mesh;
-use mammasim_fe::model::{ContactPair, ContactSurface, MembranePart, NodeRef};
+use mammasim_fe::model::{BeamPart, ContactPair, ContactSurface, MembranePart, NodeRef};
 use mammasim_fe::solver::{solve_static, Observer, SolveError, StaticOptions, StaticSolution};
 use mammasim_fe::{Formulation, Model};
 use nalgebra::Vector3;
@@ -158,6 +161,46 @@ pub struct BraParts {
     pub kinds: Vec<ComponentKind>,
     /// The contact pair skin–bra.
     pub pair: usize,
+    /// Beam part of each wire (under-wires, gore) and its name.
+    pub wires: Vec<usize>,
+    pub wire_names: Vec<String>,
+}
+
+/// The under-wire (seed 001, Table 1): a steel rod, mm, kPa.
+pub const WIRE_DIAMETER_MM: f64 = 3.0;
+pub const WIRE_YOUNG_KPA: f64 = 2.0e8;
+pub const WIRE_POISSON: f64 = 0.3;
+/// The gore: seed 001 gives its width (6 mm at the top, 16 at the bottom) and steel; its
+/// thickness is not given, 1 mm is a plausible stiffener, and the 16 mm width is taken (the
+/// gore is far stiffer than the fabric either way: a rigid-enough link).
+pub const GORE_WIDTH_MM: f64 = 16.0;
+pub const GORE_THICKNESS_MM: f64 = 1.0;
+
+/// Axial and shear stiffness of the bra's beams, mN: a rigid-enough link. Steel's (1.4e9 mN
+/// for the 3 mm wire) is a million times the fabric's; at 1e6 mN the wire still stretches
+/// less than 1e-3 under the bra's forces (about 1 N), while the bending and torsion stay
+/// steel's, and Newton is not thrown by the geometric stiffness of a slack start.
+pub const WIRE_LINK_MN: f64 = 1.0e6;
+
+/// The section of a bra beam (bending and torsion from the cross-section, axial and shear
+/// capped at [`WIRE_LINK_MN`]).
+pub fn wire_section(kind: WireKind) -> BeamSection {
+    let s = match kind {
+        WireKind::UnderWire => {
+            BeamSection::circular(WIRE_DIAMETER_MM, WIRE_YOUNG_KPA, WIRE_POISSON)
+        }
+        WireKind::Gore => BeamSection::rectangular(
+            GORE_WIDTH_MM,
+            GORE_THICKNESS_MM,
+            WIRE_YOUNG_KPA,
+            WIRE_POISSON,
+        ),
+    };
+    BeamSection {
+        ea: s.ea.min(WIRE_LINK_MN),
+        kga: s.kga.min(WIRE_LINK_MN),
+        ..s
+    }
 }
 
 /// Adds the bra's components as membrane parts of `model` and the skin–bra contact pair
@@ -215,11 +258,41 @@ pub fn add_bra(
         two_pass: s.two_pass,
         friction: s.friction,
     });
+    let mut wires = Vec::new();
+    for w in &bra.wires {
+        wires.push(model.beams.len());
+        model.beams.push(BeamPart {
+            name: w.name.clone(),
+            nodes: w.nodes.clone(),
+            elements: (0..w.nodes.len().saturating_sub(1))
+                .map(|i| [i, i + 1])
+                .collect(),
+            section: wire_section(w.kind),
+            // the section's axis d2 toward the front (the wires lie about the chest's plane)
+            up: [0.0, 0.0, 1.0],
+            fixed: Vec::new(),
+            tied: w
+                .tied
+                .iter()
+                .map(|&(i, (k, n))| {
+                    (
+                        i,
+                        NodeRef::Membrane {
+                            part: first + k,
+                            node: n,
+                        },
+                    )
+                })
+                .collect(),
+        });
+    }
     BraParts {
         parts,
         names: bra.components.iter().map(|c| c.name.clone()).collect(),
         kinds: bra.components.iter().map(|c| c.kind).collect(),
         pair,
+        wires,
+        wire_names: bra.wires.iter().map(|w| w.name.clone()).collect(),
     }
 }
 
@@ -235,6 +308,16 @@ pub struct ComponentReport {
     /// Largest principal fabric strain from rest (Green), and largest membrane force, N/m.
     pub max_strain: f64,
     pub max_force_n_per_m: f64,
+}
+
+/// One wire's numbers (section forces at element middles).
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct WireReport {
+    /// Largest axial force, N (tension positive) and largest compression, N.
+    pub max_tension_n: f64,
+    pub max_compression_n: f64,
+    /// Largest bending moment, N mm.
+    pub max_moment_n_mm: f64,
 }
 
 /// The largest skin pressure and where it is.
@@ -267,6 +350,8 @@ pub struct BraFitReport {
     pub max_pressure: PeakPressure,
     /// Per component, by name.
     pub components: BTreeMap<String, ComponentReport>,
+    /// Per wire (under-wires, gore), by name; empty without wires.
+    pub wires: BTreeMap<String, WireReport>,
     pub bust: BustPoints,
     /// Largest distance between a cup and the skin where the cup does not touch, mm, per
     /// cup.
@@ -334,7 +419,13 @@ pub fn run_bra_fit(
     {
         skin_pressure_kpa[t.node] = skin_pressure_kpa[t.node].max(t.pressure_kpa);
         if let Some(c) = component_of(t).and_then(|name| components.get_mut(&name)) {
-            let f = Vector3::from(t.force_mn).norm();
+            // the normal part of the force (friction, when on, is the rest)
+            let total = Vector3::from(t.force_mn).norm();
+            let f = if t.shear_kpa > 0.0 {
+                total * t.pressure_kpa / t.pressure_kpa.hypot(t.shear_kpa)
+            } else {
+                total
+            };
             if t.pressure_kpa > 0.0 {
                 c.contact_area_cm2 += f / t.pressure_kpa / 100.0;
             }
@@ -370,6 +461,24 @@ pub fn run_bra_fit(
                     c.max_force_n_per_m = c.max_force_n_per_m.max(s.force_n_per_m[0]);
                 }
             }
+        }
+        offset += count;
+    }
+    // wires: section forces (elements in part order)
+    let mut wires = BTreeMap::new();
+    let mut offset = 0;
+    for (p, part) in model.beams.iter().enumerate() {
+        let count = part.elements.len();
+        if let Some(k) = parts.wires.iter().position(|&q| q == p) {
+            let mut w = WireReport::default();
+            for f in with_bra.beam_forces.iter().skip(offset).take(count) {
+                let axial = f.force_mn[0] / 1000.0;
+                w.max_tension_n = w.max_tension_n.max(axial);
+                w.max_compression_n = w.max_compression_n.max(-axial);
+                let m = f.moment_mn_mm[1].hypot(f.moment_mn_mm[2]) / 1000.0;
+                w.max_moment_n_mm = w.max_moment_n_mm.max(m);
+            }
+            wires.insert(parts.wire_names[k].clone(), w);
         }
         offset += count;
     }
@@ -409,6 +518,7 @@ pub fn run_bra_fit(
     let report = BraFitReport {
         max_pressure,
         components,
+        wires,
         bust,
         cup_gap_mm,
         nodes_in_contact: skin_pressure_kpa.iter().filter(|&&p| p > 0.0).count(),
@@ -432,17 +542,25 @@ pub fn run_bra_fit(
 /// edges and corners included), signed positive on the side the nearest triangle's normal
 /// points to; `None` for an empty surface.
 fn distance_to_surface(x: &Vector3<f64>, surface: &[[Vector3<f64>; 3]]) -> Option<f64> {
-    let mut best: Option<(f64, f64)> = None; // (distance, signed)
+    signed_distance_to_surface(x, surface).map(|(d, _)| d)
+}
+
+/// [`distance_to_surface`] with the nearest triangle's (area-weighted) normal.
+pub(crate) fn signed_distance_to_surface(
+    x: &Vector3<f64>,
+    surface: &[[Vector3<f64>; 3]],
+) -> Option<(f64, Vector3<f64>)> {
+    let mut best: Option<(f64, f64, Vector3<f64>)> = None; // (distance, signed, normal)
     for t in surface {
         let c = closest_point_on_triangle(x, t);
         let d = (x - c).norm();
-        if best.is_none_or(|b| d < b.0) {
+        if best.as_ref().is_none_or(|b| d < b.0) {
             let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
             let sign = if (x - c).dot(&n) >= 0.0 { 1.0 } else { -1.0 };
-            best = Some((d, sign * d));
+            best = Some((d, sign * d, n));
         }
     }
-    best.map(|b| b.1)
+    best.map(|b| (b.1, b.2))
 }
 
 /// The point of triangle `t` closest to `p` (by the Voronoi regions of its corners, edges
@@ -505,4 +623,106 @@ mod tests {
         let d = distance_to_surface(&Vector3::new(0.5, 0.5, -3.0), &[t]).unwrap();
         assert!((d + 3.0).abs() < 1e-12);
     }
+}
+
+/// The same bra in motion: the body walking without and with it (seed 001's question, which
+/// its paper does not answer: how much does the bra hold the breast).
+#[derive(Debug, Clone, Serialize)]
+pub struct BraMotionReport {
+    pub without_bra: WalkingReport,
+    pub with_bra: WalkingReport,
+    /// Peak-to-peak displacement of the nipple relative to the torso (its motion minus the
+    /// drive's) per axis (x, y, z), mm: the breast's own bounce, as bra studies measure it.
+    pub amplitude_without_bra_mm: [f64; 3],
+    pub amplitude_with_bra_mm: [f64; 3],
+    /// How much less the nipple moves in the bra, per axis, % of its motion without.
+    pub reduction_pct: [f64; 3],
+}
+
+/// Peak-to-peak of each axis of a displacement history.
+pub fn peak_to_peak(d: &[[f64; 3]]) -> [f64; 3] {
+    std::array::from_fn(|k| {
+        let (lo, hi) = d
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[k]), hi.max(p[k]))
+            });
+        if hi >= lo {
+            hi - lo
+        } else {
+            0.0
+        }
+    })
+}
+
+/// Walks the standing `body` (its `posterior` set the torso) under `trace` without and with
+/// the bra: each from its standing equilibrium (the bra's pre-tension and contact on), the
+/// bra's anchors riding on the torso. Reports the nipple's motion per axis and how much the
+/// bra reduces it.
+pub fn walk_in_bra(
+    body: &StandingBody,
+    bra: &BraSurface,
+    settings: &BraFitSettings,
+    trace: &WalkingTrace,
+    filter_window: usize,
+    dynamics: &DynamicsSettings,
+    observer: &dyn Observer,
+) -> Result<BraMotionReport, LeanError> {
+    let base: Vec<usize> = body
+        .model
+        .constraints
+        .iter()
+        .find(|c| c.name == "posterior")
+        .map(|c| c.nodes.clone())
+        .unwrap_or_default();
+    let bare = solve_static(&body.model, &settings.solver, observer)?;
+    let without_bra = walk(
+        &WalkingBody {
+            model: &body.model,
+            upright: &bare.state,
+            base_nodes: &base,
+            nipples: body.nipples,
+        },
+        trace,
+        filter_window,
+        dynamics,
+        observer,
+    )?;
+    let mut model = body.model.clone();
+    add_bra(&mut model, &body.skin, bra, settings);
+    let dressed = solve_static(&model, &settings.solver, observer)?;
+    let with_bra = walk(
+        &WalkingBody {
+            model: &model,
+            upright: &dressed.state,
+            base_nodes: &base,
+            nipples: body.nipples,
+        },
+        trace,
+        filter_window,
+        dynamics,
+        observer,
+    )?;
+    let relative = |w: &WalkingReport| -> Vec<[f64; 3]> {
+        w.nipple_fem_displacement_mm
+            .iter()
+            .zip(&w.clavicle_displacement_mm)
+            .map(|(n, c)| std::array::from_fn(|k| n[k] - c[k]))
+            .collect()
+    };
+    let a0 = peak_to_peak(&relative(&without_bra));
+    let a1 = peak_to_peak(&relative(&with_bra));
+    Ok(BraMotionReport {
+        reduction_pct: std::array::from_fn(|k| {
+            if a0[k] > 0.0 {
+                100.0 * (a0[k] - a1[k]) / a0[k]
+            } else {
+                0.0
+            }
+        }),
+        amplitude_without_bra_mm: a0,
+        amplitude_with_bra_mm: a1,
+        without_bra,
+        with_bra,
+    })
 }

@@ -6,6 +6,7 @@
 
 pub mod body_frame;
 pub mod bra_fit;
+pub mod bra_upload;
 pub mod budget;
 pub mod calibrate;
 pub mod compression;
