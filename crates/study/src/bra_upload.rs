@@ -15,7 +15,8 @@
 //! * normals pointing away from the body (most triangles facing the way the skin's
 //!   outward normal does: they must face into the body, the side the skin is on);
 //! * a component whose nearest node is further than [`FAR_FROM_BODY_MM`] from the skin;
-//! * an anchor point further than [`ANCHOR_TOLERANCE_MM`] from every node of its component.
+//! * an anchor point further than [`ANCHOR_TOLERANCE_MM`] from every node of its component,
+//!   or a component held at one node only (it would spin about it).
 
 use super::bra_fit::signed_distance_to_surface;
 use mammasim_fe::mesh::generate::{BraComponent, BraSurface, ComponentKind};
@@ -217,6 +218,15 @@ pub fn bra_from_upload(
         }
         held.sort_unstable();
         held.dedup();
+        if held.len() == 1 {
+            return Err(fail(
+                name,
+                UploadFault::Anchor(0),
+                "held at one node only, the component can spin about it (the solve does not \
+                 converge): give two or more anchor points across its end"
+                    .into(),
+            ));
+        }
         out.push(BraComponent {
             name: name.clone(),
             kind: *kind,
