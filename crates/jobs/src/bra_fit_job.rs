@@ -11,11 +11,11 @@ use crate::outcome::{facts, solve_error, JobOutput, PlanFacts, Report, RunError}
 use crate::spec_error::{pointer_key, SpecError};
 use mammasim_fe::mesh::generate::{parametric_bra, BraStyle, BraSurface, ComponentKind};
 use mammasim_fe::solver::Observer;
-use mammasim_fe::surface::GroupedSurface;
+use mammasim_fe::surface::{GroupedSurface, Surface};
 use mammasim_fe::Model;
 use mammasim_study::bra_fit::{add_bra, run_bra_fit, standing_body, BraFitSettings, StandingBody};
 use mammasim_study::bra_upload::{bra_from_upload, UploadFault};
-use nalgebra::Vector3;
+use mammasim_study::target_surface::TargetSurface;
 
 pub(crate) struct BraFitPlan {
     body: Model,
@@ -164,12 +164,11 @@ fn uploaded_bra(
         .iter()
         .map(|(n, a)| (n.clone(), a.clone()))
         .collect();
-    let nodes = &body.model.mesh.nodes;
-    let skin: Vec<[Vector3<f64>; 3]> = body
-        .skin
-        .iter()
-        .map(|f| f.map(|v| Vector3::from(nodes[v])))
-        .collect();
+    let skin = TargetSurface::new(&Surface {
+        vertices: body.model.mesh.nodes.clone(),
+        triangles: body.skin.clone(),
+    })
+    .map_err(|e| SpecError::new("/subject/mesh", format!("the skin: {e}")))?;
     bra_from_upload(surface, &kinds, &anchors, &skin).map_err(|e| {
         let name = pointer_key(&e.component);
         let pointer = match e.fault {

@@ -203,6 +203,22 @@ pub fn wire_section(kind: WireKind) -> BeamSection {
     }
 }
 
+/// Ties `(node, (component, node))` of the bra as ties to the membrane parts of the
+/// components, the first of which is part `first` of the model.
+fn sewn_to(first: usize, tied: &[(usize, (usize, usize))]) -> Vec<(usize, NodeRef)> {
+    tied.iter()
+        .map(|&(i, (k, n))| {
+            (
+                i,
+                NodeRef::Membrane {
+                    part: first + k,
+                    node: n,
+                },
+            )
+        })
+        .collect()
+}
+
 /// Adds the bra's components as membrane parts of `model` and the skin–bra contact pair
 /// (`skin`: the outward skin facets of the mesh).
 pub fn add_bra(
@@ -229,19 +245,7 @@ pub fn add_bra(
             pre_stretch_directions: c.directions.clone(),
             pre_stretch_curve: model.gravity_curve.clone(),
             fixed: c.anchors.clone(),
-            tied: c
-                .tied
-                .iter()
-                .map(|&(i, (k, n))| {
-                    (
-                        i,
-                        NodeRef::Membrane {
-                            part: first + k,
-                            node: n,
-                        },
-                    )
-                })
-                .collect(),
+            tied: sewn_to(first, &c.tied),
             bending: s.bending,
         });
     }
@@ -271,19 +275,7 @@ pub fn add_bra(
             // the section's axis d2 toward the front (the wires lie about the chest's plane)
             up: [0.0, 0.0, 1.0],
             fixed: Vec::new(),
-            tied: w
-                .tied
-                .iter()
-                .map(|&(i, (k, n))| {
-                    (
-                        i,
-                        NodeRef::Membrane {
-                            part: first + k,
-                            node: n,
-                        },
-                    )
-                })
-                .collect(),
+            tied: sewn_to(first, &w.tied),
         });
     }
     BraParts {
@@ -542,25 +534,17 @@ pub fn run_bra_fit(
 /// edges and corners included), signed positive on the side the nearest triangle's normal
 /// points to; `None` for an empty surface.
 fn distance_to_surface(x: &Vector3<f64>, surface: &[[Vector3<f64>; 3]]) -> Option<f64> {
-    signed_distance_to_surface(x, surface).map(|(d, _)| d)
-}
-
-/// [`distance_to_surface`] with the nearest triangle's (area-weighted) normal.
-pub(crate) fn signed_distance_to_surface(
-    x: &Vector3<f64>,
-    surface: &[[Vector3<f64>; 3]],
-) -> Option<(f64, Vector3<f64>)> {
-    let mut best: Option<(f64, f64, Vector3<f64>)> = None; // (distance, signed, normal)
+    let mut best: Option<(f64, f64)> = None; // (distance, signed)
     for t in surface {
         let c = closest_point_on_triangle(x, t);
         let d = (x - c).norm();
-        if best.as_ref().is_none_or(|b| d < b.0) {
+        if best.is_none_or(|b| d < b.0) {
             let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
             let sign = if (x - c).dot(&n) >= 0.0 { 1.0 } else { -1.0 };
-            best = Some((d, sign * d, n));
+            best = Some((d, sign * d));
         }
     }
-    best.map(|b| (b.1, b.2))
+    best.map(|b| b.1)
 }
 
 /// The point of triangle `t` closest to `p` (by the Voronoi regions of its corners, edges

@@ -18,7 +18,7 @@
 //! * an anchor point further than [`ANCHOR_TOLERANCE_MM`] from every node of its component,
 //!   or a component held at one node only (it would spin about it).
 
-use super::bra_fit::signed_distance_to_surface;
+use super::target_surface::TargetSurface;
 use mammasim_fe::mesh::generate::{BraComponent, BraSurface, ComponentKind};
 use mammasim_fe::surface::GroupedSurface;
 use nalgebra::Vector3;
@@ -56,13 +56,13 @@ pub enum UploadFault {
 }
 
 /// The uploaded bra: `components` the kind of each group by name, `anchors` the held points
-/// of each component by name, `skin` the body's outer skin (deformed or not: the positions
-/// the bra is drawn against).
+/// of each component by name, `skin` the body's outer skin, outward, indexed for closest
+/// points (deformed or not: the positions the bra is drawn against).
 pub fn bra_from_upload(
     surface: &GroupedSurface,
     components: &[(String, ComponentKind)],
     anchors: &[(String, Vec<[f64; 3]>)],
-    skin: &[[Vector3<f64>; 3]],
+    skin: &TargetSurface,
 ) -> Result<BraSurface, BraUploadError> {
     let fail = |component: &str, fault, reason: String| BraUploadError {
         component: component.to_string(),
@@ -152,9 +152,7 @@ pub fn bra_from_upload(
         // against the skin: how far, and which way the triangles face
         let (mut nearest, mut facing_in) = (f64::INFINITY, 0usize);
         for p in &nodes {
-            if let Some((d, _)) = signed_distance_to_surface(&Vector3::from(*p), skin) {
-                nearest = nearest.min(d.abs());
-            }
+            nearest = nearest.min(skin.closest_point(*p).distance_mm);
         }
         if nearest > FAR_FROM_BODY_MM {
             return Err(fail(
@@ -171,10 +169,9 @@ pub fn bra_from_upload(
             let p = t.map(|v| Vector3::from(nodes[v]));
             let n = (p[1] - p[0]).cross(&(p[2] - p[0]));
             let centre = (p[0] + p[1] + p[2]) / 3.0;
-            if let Some((_, skin_normal)) = signed_distance_to_surface(&centre, skin) {
-                if n.dot(&skin_normal) < 0.0 {
-                    facing_in += 1;
-                }
+            let on_skin = skin.closest_point([centre[0], centre[1], centre[2]]);
+            if n.dot(&Vector3::from(skin.triangle_normal(on_skin.triangle))) < 0.0 {
+                facing_in += 1;
             }
             directions.push(length_direction(*kind, &n, &centre));
         }
@@ -290,19 +287,17 @@ mod tests {
 
     /// A flat 'body' (the skin the plane z = 0, facing +z) and a bra of two strips above it
     /// (band below, strap above, sharing a seam), facing -z (into the body).
-    fn setup() -> (GroupedSurface, Vec<[Vector3<f64>; 3]>) {
-        let skin = vec![
-            [
-                Vector3::new(-100.0, -100.0, 0.0),
-                Vector3::new(100.0, -100.0, 0.0),
-                Vector3::new(100.0, 100.0, 0.0),
+    fn setup() -> (GroupedSurface, TargetSurface) {
+        let skin = TargetSurface::new(&Surface {
+            vertices: vec![
+                [-100.0, -100.0, 0.0],
+                [100.0, -100.0, 0.0],
+                [100.0, 100.0, 0.0],
+                [-100.0, 100.0, 0.0],
             ],
-            [
-                Vector3::new(-100.0, -100.0, 0.0),
-                Vector3::new(100.0, 100.0, 0.0),
-                Vector3::new(-100.0, 100.0, 0.0),
-            ],
-        ];
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+        })
+        .unwrap();
         // nodes on a 3 x 3 grid at z = 2: rows y = 0, 10, 20
         let mut vertices = Vec::new();
         for j in 0..3 {

@@ -162,6 +162,23 @@ impl TargetSurface {
     ///
     /// `p` should be finite: for a non-finite `p` the point and distance are NaN and the
     /// triangle is the lowest indexed one.
+    /// The (area-weighted, not normalized) normal of triangle `t` by its node order.
+    pub fn triangle_normal(&self, t: usize) -> [f64; 3] {
+        let Some(tri) = self.triangles.get(t) else {
+            return [0.0; 3];
+        };
+        let [a, b, c] = tri.map(|v| self.vertices[v]);
+        let (e1, e2) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ]
+    }
+
     pub fn closest_point(&self, p: [f64; 3]) -> ClosestPoint {
         if !p.iter().all(|c| c.is_finite()) {
             let triangle = self.tree.iter().map(|b| b.item).min().unwrap_or(0);

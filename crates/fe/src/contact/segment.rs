@@ -483,6 +483,44 @@ mod tests {
         }
     }
 
+    /// A point response `c` at `(xa, xm)` against central differences of `eval` over all 18
+    /// unknowns: the residual is the energy's gradient and the tangent the residual's
+    /// (relative error below 1e-6).
+    fn assert_matches_finite_differences(
+        label: &str,
+        xa: &[Vector3<f64>; 3],
+        xm: &[Vector3<f64>; 3],
+        c: &PointResponse,
+        eval: impl Fn(&[Vector3<f64>; 3], &[Vector3<f64>; 3]) -> PointResponse,
+    ) {
+        let h = 1e-6;
+        let at = |j: usize, d: f64| {
+            let (mut a, mut m) = (*xa, *xm);
+            if j < 9 {
+                a[j / 3][j % 3] += d;
+            } else {
+                m[(j - 9) / 3][j % 3] += d;
+            }
+            eval(&a, &m)
+        };
+        for j in 0..POINT_NDOF {
+            let (p, m) = (at(j, h), at(j, -h));
+            let de = (p.energy - m.energy) / (2.0 * h);
+            assert!(
+                (de - c.residual[j]).abs() < 1e-6 * c.residual.amax(),
+                "{label} r[{j}]"
+            );
+            for i in 0..POINT_NDOF {
+                let fk = (p.residual[i] - m.residual[i]) / (2.0 * h);
+                assert!(
+                    (fk - c.tangent[(i, j)]).abs() < 1e-6 * c.tangent.amax(),
+                    "{label} K[{i},{j}] {fk} vs {}",
+                    c.tangent[(i, j)]
+                );
+            }
+        }
+    }
+
     /// A facet point's residual and tangent against central differences over all 18
     /// unknowns.
     #[test]
@@ -507,32 +545,9 @@ mod tests {
             (g + 0.05).abs() < 0.5,
             "the test point sits in the smoothing band: {g}"
         );
-        let h = 1e-6;
-        let at = |j: usize, d: f64| {
-            let (mut a, mut m) = (xa, xm);
-            if j < 9 {
-                a[j / 3][j % 3] += d;
-            } else {
-                m[(j - 9) / 3][j % 3] += d;
-            }
-            point_response(&a, &shape, &m, &law).unwrap()
-        };
-        for j in 0..POINT_NDOF {
-            let (p, m) = (at(j, h), at(j, -h));
-            let de = (p.energy - m.energy) / (2.0 * h);
-            assert!(
-                (de - c.residual[j]).abs() < 1e-6 * c.residual.amax(),
-                "r[{j}]"
-            );
-            for i in 0..POINT_NDOF {
-                let fk = (p.residual[i] - m.residual[i]) / (2.0 * h);
-                assert!(
-                    (fk - c.tangent[(i, j)]).abs() < 1e-6 * c.tangent.amax(),
-                    "K[{i},{j}] {fk} vs {}",
-                    c.tangent[(i, j)]
-                );
-            }
-        }
+        assert_matches_finite_differences("point", &xa, &xm, &c, |a, m| {
+            point_response(a, &shape, m, &law).unwrap()
+        });
     }
 
     /// The blended response across an edge: FD-exact, continuous with the plain one where
@@ -622,32 +637,9 @@ mod tests {
                 normal: n,
             };
             let c = friction_response(&xa, &shape, &xm, &f).unwrap();
-            let h = 1e-6;
-            let at = |j: usize, d: f64| {
-                let (mut a, mut m) = (xa, xm);
-                if j < 9 {
-                    a[j / 3][j % 3] += d;
-                } else {
-                    m[(j - 9) / 3][j % 3] += d;
-                }
-                friction_response(&a, &shape, &m, &f).unwrap()
-            };
-            for j in 0..POINT_NDOF {
-                let (p, m) = (at(j, h), at(j, -h));
-                let de = (p.energy - m.energy) / (2.0 * h);
-                assert!(
-                    (de - c.residual[j]).abs() < 1e-6 * c.residual.amax(),
-                    "{label} r[{j}]"
-                );
-                for i in 0..POINT_NDOF {
-                    let fk = (p.residual[i] - m.residual[i]) / (2.0 * h);
-                    assert!(
-                        (fk - c.tangent[(i, j)]).abs() < 1e-6 * c.tangent.amax(),
-                        "{label} K[{i},{j}] {fk} vs {}",
-                        c.tangent[(i, j)]
-                    );
-                }
-            }
+            assert_matches_finite_differences(label, &xa, &xm, &c, |a, m| {
+                friction_response(a, &shape, m, &f).unwrap()
+            });
             // the force on the point (the sum over its facet's nodes) is tangential, at most
             // mu F_N, and the master carries its opposite
             let on = |r: &SVector<f64, POINT_NDOF>, from: usize| {

@@ -273,7 +273,7 @@ impl<'a> StaticSolve<'a> {
     /// normal force of the state it is applied at; then the anchors move on to the state
     /// (the return mapping). A re-solve that fails leaves the state it started from, its
     /// normal forces those it was solved with: the staggering then lags by one increment.
-    pub(super) fn settle_friction(&mut self, t: f64) -> Result<(), StepFailure> {
+    pub(super) fn settle_friction(&mut self, t: f64) {
         let mut solved_with = self.sys.friction_state();
         let mut change = self.sys.refresh_normal_forces(&self.current.x, t);
         for _ in 0..FRICTION_PASSES {
@@ -300,7 +300,6 @@ impl<'a> StaticSolve<'a> {
             tracing::debug!(t, change, "friction: normal forces still changing");
         }
         self.sys.commit(&self.current.x, t);
-        Ok(())
     }
 
     /// One increment of the load path: the springs tied to the current state, the start
@@ -313,14 +312,8 @@ impl<'a> StaticSolve<'a> {
         self.newton.predicted = self
             .predictor
             .predict(&self.current.x, &mut trial.x, inc.length());
-        let anchors = self.sys.friction_state();
         let (iterations, before) = self.attempt(trial, inc)?;
-        if let Err(failure) = self.settle_friction(inc.t) {
-            // back to the start of the increment, to be cut back
-            self.sys.restore(anchors);
-            self.current = before;
-            return Err(failure);
-        }
+        self.settle_friction(inc.t);
         self.predictor.previous = Some((before.x, inc.length()));
         self.predictor.armed = self.opts.predictor;
         self.tally.increments += 1;

@@ -57,8 +57,7 @@ impl StaticSolve<'_> {
         let inc = self.next_attempt(1.0, 1.0);
         match self.attempt(self.current.clone(), inc) {
             Ok((iterations, _)) => {
-                // (a settling whose friction does not settle keeps its converged state)
-                let _ = self.settle_friction(1.0);
+                self.settle_friction(1.0);
                 self.tally.increments += 1;
                 tracing::debug!(factor, iterations, "stabilization settled");
                 Ok(true)
