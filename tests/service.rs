@@ -852,6 +852,28 @@ async fn a_bra_fit_job_names_each_bad_field() {
             },
             "/subject/skin/surface",
         ),
+        // the bra in motion: a trace without the clavicle that drives the torso
+        (
+            {
+                let mut j = good.clone();
+                j["motion"] = json!({"walking": {"trace": {"inline": {
+                    "times_s": [0.0, 0.01, 0.02],
+                    "markers": {"sternum": [[0, 0, 0], [0, 1, 0], [0, 2, 0]]}}}}});
+                j
+            },
+            "/motion/walking/markers/clavicle",
+        ),
+        (
+            {
+                let mut j = good.clone();
+                j["motion"] = json!({"walking": {"trace": {"inline": {
+                    "times_s": [0.0, 0.01, 0.02],
+                    "markers": {"clavicle": [[0, 0, 0], [0, 1, 0], [0, 2, 0]]}}}},
+                    "dynamics": {"dt_s": -1}});
+                j
+            },
+            "/motion/dynamics/dt_s",
+        ),
     ];
     for (spec, pointer) in cases {
         let (status, p) = server.post_json("/v1/jobs", &spec).await;

@@ -113,123 +113,70 @@ fn the_bra_fit_example_holds_the_breasts_up_and_writes_the_pressure_map() {
     }
 }
 
-/// The bra in motion: the coarse phantom walking (vertical bounce of 24 mm at the step
-/// frequency 1.6 Hz, lateral sway 16 mm at half of it, for 0.65 s: one bounce) without and
-/// with the example's bra (no wires; its anchors riding on the torso, contact on). The bra
-/// holds the breast: the nipple's vertical motion relative to the torso is smaller in it;
-/// both runs stay stable (the second half's peak kinetic energy no larger than the first's,
-/// beyond 10 %, under the steady drive).
+/// The walking example (`examples/bra_walking.json`: the bra fit of the coarse example
+/// without wires, then 0.65 s of a walking drive, the clavicle swaying 8 mm sideways at
+/// 0.8 Hz and bouncing 12 mm at 1.6 Hz) through the command line: both fits walk from their
+/// standing equilibria, the bra's anchors riding on the torso. The bra holds the breast:
+/// the nipple's vertical motion relative to the torso is smaller in it; both runs stay
+/// stable (the second half's peak kinetic energy no larger than the first's, beyond 10 %,
+/// under the steady drive); `walking.csv` carries the curves the amplitudes come from.
 #[test]
 fn a_bra_holds_the_breast_when_walking() {
-    use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin, NeoHookean};
-    use mammasim::fe::mesh::generate::{parametric_bra, BraStyle};
-    use mammasim::fe::solver::Silent;
-    use mammasim::fe::Formulation;
-    use mammasim::study::bra_fit::{standing_body, walk_in_bra, BraFitSettings};
-    use mammasim::study::lean::DynamicsSettings;
-    use mammasim::study::walking::WalkingTrace;
-
-    let phantom = TorsoPhantom {
-        edge_mm: 40.0,
-        ..Default::default()
+    let out = TempDir::new("bra-walking");
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/bra_walking.json");
+    succeeds(mammasim().args(["run", spec, "--out", out.0.to_str().unwrap()]));
+    let r: Value =
+        serde_json::from_slice(&std::fs::read(out.0.join("result.json")).unwrap()).unwrap();
+    let m = &r["motion"];
+    let v = |x: &Value| -> Vec<f64> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a.as_f64().unwrap())
+            .collect()
     };
-    let mesh = phantom.coarse_mesh(4).unwrap();
-    let g = phantom.geometry().unwrap();
-    let breast = Material::new(
-        Law::NeoHookean(NeoHookean { c10: 0.54 }),
-        bulk_modulus_from_nu(1.08, 0.495),
-        1000.0,
+    let (a0, a1, red) = (
+        v(&m["amplitude_without_bra_mm"]),
+        v(&m["amplitude_with_bra_mm"]),
+        v(&m["reduction_pct"]),
     );
-    let chest = Material::new(
-        Law::MooneyRivlin(MooneyRivlin {
-            c10: 5.0,
-            c01: 5.0,
-            c11: 0.0,
-            c20: 0.0,
-            c02: 0.0,
-        }),
-        bulk_modulus_from_nu(20.0, 0.495),
-        1000.0,
-    );
-    let body = standing_body(
-        mesh,
-        |r| match r {
-            "breast" => Some(breast),
-            "chestwall" => Some(chest),
-            _ => None,
-        },
-        Formulation::Mini,
-    )
-    .unwrap();
-    let bra = parametric_bra(
-        &g,
-        &BraStyle {
-            strap_width_mm: 30.0,
-            edge_mm: 20.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let times: Vec<f64> = (0..=65).map(|i| i as f64 * 0.01).collect();
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let clavicle: Vec<[f64; 3]> = times
-        .iter()
-        .map(|&t| {
-            [
-                8.0 * (two_pi * 0.8 * t).sin(),
-                12.0 * (1.0 - (two_pi * 1.6 * t).cos()),
-                0.0,
-            ]
-        })
-        .collect();
-    let trace = WalkingTrace {
-        times,
-        clavicle_mm: clavicle,
-        nipple: None,
-    };
-    let dynamics = DynamicsSettings {
-        dt_s: 0.01,
-        drive_knot_s: 0.05,
-        ..Default::default()
-    };
-    let settings = BraFitSettings {
-        solver: mammasim::fe::StaticOptions {
-            steps: 5,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let r =
-        walk_in_bra(&body, &bra, &settings, &trace, 5, &dynamics, &Silent).expect("both walks run");
     println!(
-        "walking: nipple peak-to-peak without the bra {:.2?} mm, with {:.2?} mm, reduction \
-         {:.1?} %; peak kinetic energy (first, second half) {:.1?} / {:.1?} uJ; {} + {} steps \
-         in {:.1} + {:.1} s",
-        r.amplitude_without_bra_mm,
-        r.amplitude_with_bra_mm,
-        r.reduction_pct,
-        r.without_bra.peak_kinetic_energy_uj,
-        r.with_bra.peak_kinetic_energy_uj,
-        r.without_bra.steps,
-        r.with_bra.steps,
-        r.without_bra.wall_s,
-        r.with_bra.wall_s
+        "walking: nipple peak-to-peak without the bra {a0:.2?} mm, with {a1:.2?} mm, reduction \
+         {red:.1?} %; peak kinetic energy (first, second half) {} / {} uJ; {} + {} steps",
+        m["without_bra"]["peak_kinetic_energy_uj"],
+        m["with_bra"]["peak_kinetic_energy_uj"],
+        m["without_bra"]["steps"],
+        m["with_bra"]["steps"],
     );
-    assert!(
-        r.amplitude_without_bra_mm[1] > 1.0,
-        "the breast bounces without a bra: {:?}",
-        r.amplitude_without_bra_mm
-    );
-    assert!(
-        r.reduction_pct[1] > 0.0,
-        "the bra reduces the vertical motion: {:?}",
-        r.reduction_pct
-    );
-    for (label, w) in [("without", &r.without_bra), ("with", &r.with_bra)] {
-        let [first, second] = w.peak_kinetic_energy_uj;
+    assert!(a0[1] > 1.0, "the breast bounces without a bra: {a0:?}");
+    assert!(red[1] > 0.0, "the bra reduces the vertical motion: {red:?}");
+    assert!((red[1] - 100.0 * (a0[1] - a1[1]) / a0[1]).abs() < 1e-9);
+    for label in ["without_bra", "with_bra"] {
+        let e = v(&m[label]["peak_kinetic_energy_uj"]);
         assert!(
-            second <= 1.1 * first,
-            "{label} the bra: kinetic energy grows ({first} then {second} uJ)"
+            e[1] <= 1.1 * e[0],
+            "{label}: kinetic energy grows ({} then {} uJ)",
+            e[0],
+            e[1]
         );
     }
+    // the curves: the vertical bounce of walking.csv is the reported amplitude
+    let csv = std::fs::read_to_string(out.0.join("walking.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "nipple_rel_y_with_bra_mm")
+        .unwrap();
+    let y: Vec<f64> = lines
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(y.len(), 66);
+    let p2p =
+        y.iter().cloned().fold(f64::MIN, f64::max) - y.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(
+        (p2p - a1[1]).abs() < 1e-6 * a1[1].max(1.0),
+        "{p2p} vs {}",
+        a1[1]
+    );
 }

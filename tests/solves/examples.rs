@@ -4,9 +4,10 @@
 //! artifacts, byte for byte, and the same result document (timings aside). A lab that moves
 //! a spec from `mammasim run` to `POST /v1/jobs` gets the same files.
 //!
-//! The other examples (the embedded-lesion compression and the bra fit, 20 to 45 s; the
-//! calibrations, the conformal lesion model and the NiftySim case, 4 to 55 minutes) are
-//! compiled here and solved by their own tests (the bra fit through the command line); they
+//! The other examples (the bra fit, 10 s; the bra fit walking and the embedded-lesion
+//! compression, about a minute; the calibrations, the conformal lesion model and the NiftySim
+//! case, 4 to 55 minutes) are compiled here and solved by their own tests (the bra fits
+//! through the command line); they
 //! run the same `Plan::run` and store their artifacts through the same list as the quick
 //! ones, so what is compared here holds for them by construction.
 

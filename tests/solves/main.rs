@@ -16,7 +16,12 @@ mod examples;
 mod global_tangent;
 mod gravity_breast;
 mod lesion_compression;
-mod niftysim_case;
+// `a_`: libtest runs a binary's tests in name order, two at a time here; the longest solve
+// (the NiftySim case, about 6 minutes) then starts first and the others share the second
+// core beside it, instead of it running alone at the end (measured: 749 s for the binary
+// in name order).
+#[path = "niftysim_case.rs"]
+mod a_niftysim_case;
 mod patch_test;
 mod phantom;
 mod solver_failures;

@@ -3,9 +3,10 @@
 //! built once; the run solves without and with the bra
 //! and writes the pressure map, the bra and the report.
 
-use crate::artifacts;
-use crate::bra_fit_spec::{BraFitSpec, BraSpec, BraStyleSpec};
+use crate::artifacts::{self, Artifact};
+use crate::bra_fit_spec::{BraFitSpec, BraMotionSpec, BraSpec, BraStyleSpec};
 use crate::inputs::Inputs;
+use crate::lean_jobs::{lean_error, walking_trace};
 use crate::material_spec::convert_materials;
 use crate::outcome::{facts, solve_error, JobOutput, PlanFacts, Report, RunError};
 use crate::spec_error::{pointer_key, SpecError};
@@ -13,9 +14,13 @@ use mammasim_fe::mesh::generate::{parametric_bra, BraStyle, BraSurface, Componen
 use mammasim_fe::solver::Observer;
 use mammasim_fe::surface::{GroupedSurface, Surface};
 use mammasim_fe::Model;
-use mammasim_study::bra_fit::{add_bra, run_bra_fit, standing_body, BraFitSettings, StandingBody};
+use mammasim_io::curves::write_curves_csv;
+use mammasim_study::bra_fit::{
+    add_bra, run_bra_fit, standing_body, walk_in_bra, BraFitSettings, BraMotionReport, StandingBody,
+};
 use mammasim_study::bra_upload::{bra_from_upload, UploadFault};
 use mammasim_study::target_surface::TargetSurface;
+use mammasim_study::walking::WalkingTrace;
 
 pub(crate) struct BraFitPlan {
     body: Model,
@@ -24,6 +29,8 @@ pub(crate) struct BraFitPlan {
     bra: BraSurface,
     settings: BraFitSettings,
     warnings: Vec<String>,
+    /// The walking drive and its settings, when the spec asks for the bra in motion.
+    motion: Option<(WalkingTrace, BraMotionSpec)>,
 }
 
 impl BraFitSpec {
@@ -108,6 +115,13 @@ impl BraFitSpec {
                 ))
             }
         };
+        let motion = match &self.motion {
+            Some(m) => Some((
+                walking_trace(inputs, &m.walking, "/motion/walking")?,
+                m.clone(),
+            )),
+            None => None,
+        };
         let mut with_bra = body.model.clone();
         add_bra(&mut with_bra, &body.skin, &bra, &settings);
         let facts = facts("bra_fit", &with_bra, &warnings);
@@ -119,6 +133,7 @@ impl BraFitSpec {
                 bra,
                 settings,
                 warnings,
+                motion,
             },
             facts,
         ))
@@ -127,6 +142,7 @@ impl BraFitSpec {
 
 impl BraFitPlan {
     pub(crate) fn run(self, observer: &dyn Observer) -> Result<JobOutput, RunError> {
+        let bare = self.motion.as_ref().map(|_| self.body.clone());
         let mut outcome = run_bra_fit(
             self.body,
             &self.skin,
@@ -137,8 +153,22 @@ impl BraFitPlan {
         )
         .map_err(solve_error)?;
         outcome.report.warnings = self.warnings;
-        let artifacts = artifacts::bra_fit(&outcome, &self.skin)
+        let mut artifacts = artifacts::bra_fit(&outcome, &self.skin)
             .map_err(|e| RunError::Failed(e.to_string()))?;
+        if let (Some((trace, m)), Some(bare)) = (&self.motion, &bare) {
+            let r = walk_in_bra(
+                bare,
+                &outcome,
+                self.nipples,
+                trace,
+                m.filter_window,
+                &m.dynamics,
+                observer,
+            )
+            .map_err(lean_error)?;
+            artifacts.push(Artifact::csv("walking.csv", bra_walking_csv(&r)));
+            outcome.report.motion = Some(r);
+        }
         Ok(JobOutput {
             kind: "bra_fit",
             report: Report::BraFit(outcome.report),
@@ -181,4 +211,32 @@ fn uploaded_bra(
         };
         SpecError::new(pointer, e.to_string())
     })
+}
+
+/// `walking.csv` of a bra in motion: the drive, and the nipple's displacement relative to
+/// the torso without and with the bra (what [`BraMotionReport`]'s amplitudes are taken of).
+fn bra_walking_csv(r: &BraMotionReport) -> String {
+    let clav = &r.with_bra.clavicle_displacement_mm;
+    let relative = |fem: &[[f64; 3]], k: usize| -> Vec<f64> {
+        fem.iter().zip(clav).map(|(n, c)| n[k] - c[k]).collect()
+    };
+    let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<_>>();
+    let (bare, dressed) = (
+        &r.without_bra.nipple_fem_displacement_mm,
+        &r.with_bra.nipple_fem_displacement_mm,
+    );
+    let cols: Vec<(&str, Vec<f64>)> = vec![
+        ("t_s", r.with_bra.times.clone()),
+        ("clavicle_x_mm", col(clav, 0)),
+        ("clavicle_y_mm", col(clav, 1)),
+        ("clavicle_z_mm", col(clav, 2)),
+        ("nipple_rel_x_without_bra_mm", relative(bare, 0)),
+        ("nipple_rel_y_without_bra_mm", relative(bare, 1)),
+        ("nipple_rel_z_without_bra_mm", relative(bare, 2)),
+        ("nipple_rel_x_with_bra_mm", relative(dressed, 0)),
+        ("nipple_rel_y_with_bra_mm", relative(dressed, 1)),
+        ("nipple_rel_z_with_bra_mm", relative(dressed, 2)),
+    ];
+    let refs: Vec<(&str, &[f64])> = cols.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+    write_curves_csv(&refs)
 }

@@ -8,8 +8,13 @@
 //!              "materials": {"breast": {...}, "chestwall": {...}}},
 //!  "bra": {"style": {"coverage": 0.6, "strap_width_mm": 18, "edge_mm": 12},
 //!          "pre_tension": 0.2},
-//!  "steps": 5}
+//!  "steps": 5,
+//!  "motion": {"walking": {"trace": {"file": "walk.trc"}}, "dynamics": {"dt_s": 0.01}}}
 //! ```
+//!
+//! With `motion`, both fits then walk under the trace's clavicle track (seed 000 §4.3's
+//! drive; a running trace drives it the same way): the nipple's bounce per axis without and
+//! with the bra, and against the measured nipple (seed 001's Eq. 1) when the trace has it.
 //!
 //! `subject.mesh` is a torso phantom (`"phantom"`, `"phantom_coarse"` or `{"phantom": ...}`):
 //! the parametric bra is generated on its analytic shape. The subject stands (gravity along
@@ -17,15 +22,18 @@
 //! `nipple_left` and `nipple_right`, its skin the facet set `skin`. `bra.fabrics` defaults to
 //! seed 001's Table 1; `contact` to a frictionless penalty of 10 kPa/mm.
 
+use crate::lean_spec::WalkingSpec;
 use crate::material_spec::MaterialSpec;
-use crate::source::{GroupedSurfaceSource, MeshSource};
+use crate::source::{GroupedSurfaceSource, MeshSource, TraceSource};
 use crate::spec_error::SpecError;
 use crate::static_spec::{ElementChoice, SkinSpec, SolverSpec};
 use mammasim_fe::element::membrane::Fabric;
 use mammasim_fe::mesh::generate::{BraStyle, ComponentKind};
 use mammasim_study::bra_fit::{
-    BraFabrics, BraFitSettings, DEFAULT_BRA_PENALTY_KPA_PER_MM, DEFAULT_BRA_SEARCH_RADIUS_MM,
+    BraFabrics, BraFitSettings, BRA_FIT_STABILIZATION, DEFAULT_BRA_PENALTY_KPA_PER_MM,
+    DEFAULT_BRA_SEARCH_RADIUS_MM,
 };
+use mammasim_study::lean::DynamicsSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -42,6 +50,50 @@ pub struct BraFitSpec {
     pub steps: usize,
     #[serde(default)]
     pub solver: SolverSpec,
+    /// The bra in motion: the subject walking (or running) under a recorded clavicle track,
+    /// without and with the bra, from the two standing fits.
+    #[serde(default)]
+    pub motion: Option<BraMotionSpec>,
+}
+
+/// The `motion` section of a bra fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BraMotionSpec {
+    /// The drive: a trace with the clavicle marker (and the right nipple's, for the
+    /// comparison with the measured motion).
+    pub walking: WalkingSpec,
+    #[serde(default)]
+    pub dynamics: DynamicsSettings,
+    /// Frames of the centred moving average on the recorded tracks (1: none).
+    #[serde(default = "default_filter_window")]
+    pub filter_window: usize,
+}
+
+fn default_filter_window() -> usize {
+    5
+}
+
+impl BraMotionSpec {
+    /// Checks what needs no trace; pointers below `/motion`.
+    pub(crate) fn check(&self) -> Result<(), SpecError> {
+        self.dynamics
+            .validate()
+            .map_err(|e| SpecError::field("/motion/dynamics", e))?;
+        if self.filter_window == 0 || self.filter_window > 101 {
+            return Err(SpecError::new(
+                "/motion/filter_window",
+                "must be in 1..=101",
+            ));
+        }
+        if let TraceSource::Synthetic { .. } = self.walking.trace {
+            return Err(SpecError::new(
+                "/motion/walking/trace/synthetic",
+                "a synthetic trace is a lean; walking needs a recorded clavicle track",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Default initial load steps of a bra fit (the solver cuts them where contact needs it).
@@ -279,6 +331,9 @@ impl BraFitSpec {
             return Err(SpecError::new("/steps", "steps must be in 1..=10000"));
         }
         self.solver.check()?;
+        if let Some(m) = &self.motion {
+            m.check()?;
+        }
         let b = &self.bra;
         if !(b.pre_tension.is_finite() && (0.0..=0.5).contains(&b.pre_tension)) {
             return Err(SpecError::new(
@@ -306,7 +361,7 @@ impl BraFitSpec {
             ));
         }
         Ok(BraFitSettings {
-            solver: self.solver.options(self.steps),
+            solver: self.solver.options_with(self.steps, BRA_FIT_STABILIZATION),
             fabrics: BraFabrics {
                 cup: b.fabrics.cup.fabric("/bra/fabrics/cup")?,
                 band: b.fabrics.band.fabric("/bra/fabrics/band")?,
@@ -344,6 +399,16 @@ mod tests {
         assert_eq!(s.fabrics.cup.young_kpa, 3500.0);
         assert_eq!(s.fabrics.band.thickness_mm, 0.75);
         assert_eq!(s.solver.steps, DEFAULT_BRA_FIT_STEPS);
+        // slack fabric: stabilized unless the spec says otherwise, also under a partial
+        // `solver` section
+        assert_eq!(s.solver.stabilization, BRA_FIT_STABILIZATION);
+        let partial = spec(serde_json::json!({"solver": {"tangent": "full"}}));
+        assert_eq!(
+            partial.settings().unwrap().solver.stabilization,
+            BRA_FIT_STABILIZATION
+        );
+        let off = spec(serde_json::json!({"solver": {"stabilization": 0.0}}));
+        assert_eq!(off.settings().unwrap().solver.stabilization, 0.0);
     }
 
     #[test]
@@ -367,6 +432,20 @@ mod tests {
             (
                 serde_json::json!({"contact": {"penalty_kpa_per_mm": 0.0}}),
                 "/contact/penalty_kpa_per_mm",
+            ),
+            (
+                serde_json::json!({"motion": {"walking": {"trace": {"id": "t"}},
+                    "dynamics": {"dt_s": 0.0}}}),
+                "/motion/dynamics/dt_s",
+            ),
+            (
+                serde_json::json!({"motion": {"walking": {"trace": {"id": "t"}},
+                    "filter_window": 0}}),
+                "/motion/filter_window",
+            ),
+            (
+                serde_json::json!({"motion": {"walking": {"trace": {"synthetic": {"alpha": 2.0}}}}}),
+                "/motion/walking/trace/synthetic",
             ),
         ];
         for (extra, pointer) in cases {

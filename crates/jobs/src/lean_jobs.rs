@@ -5,7 +5,9 @@
 use crate::artifacts::Artifact;
 use crate::inputs::Inputs;
 use crate::lean_report::{CalibrateReport, DynamicReport, LeanReport, MotionReport};
-use crate::lean_spec::{CalibrateSpec, DynamicSpec, MarkerMap, MotionSpec, SubjectSpec};
+use crate::lean_spec::{
+    CalibrateSpec, DynamicSpec, MarkerMap, MotionSpec, SubjectSpec, WalkingSpec,
+};
 use crate::marker_trace::MarkerTrace;
 use crate::outcome::{facts, JobOutput, PlanFacts, Report, RunError};
 use crate::source::{SyntheticSpec, TraceSource};
@@ -34,7 +36,7 @@ fn solver() -> StaticOptions {
     }
 }
 
-fn lean_error(e: LeanError) -> RunError {
+pub(crate) fn lean_error(e: LeanError) -> RunError {
     match e {
         LeanError::Static(SolveError::Cancelled)
         | LeanError::Unload(UnloadError::Solve(SolveError::Cancelled))
@@ -164,6 +166,17 @@ impl LeanData {
 }
 
 /// A walking drive: the clavicle track (and a measured nipple) of a recorded trace.
+/// The walking drive of `spec` (its trace and markers under `at`, e.g. `/motion/walking`).
+pub(crate) fn walking_trace(
+    inputs: &dyn Inputs,
+    spec: &WalkingSpec,
+    at: &str,
+) -> Result<WalkingTrace, SpecError> {
+    let trace_at = format!("{at}/trace");
+    let t = resolve_trace(inputs, &spec.trace, &trace_at)?;
+    walking_data(t, &spec.markers, &trace_at, &format!("{at}/markers"))
+}
+
 fn walking_data(
     trace: TraceData,
     map: &MarkerMap,

@@ -163,7 +163,7 @@ pub fn static_spec_from_niftysim(
         steps,
         solver: SolverSpec {
             // the breast is held in y by the plates alone, which first touch it at a point
-            stabilization: 0.01,
+            stabilization: Some(0.01),
             predictor: true,
             // most increments then converge in 4-6 iterations; from 0.1 on about half of
             // them stalled and were cut back (measured on the public case)
@@ -269,7 +269,7 @@ mod tests {
         assert!((travel - 61.638).abs() < 1e-9);
         // NiftySim's T4 is mammasim's tet4
         assert_eq!(model.formulation, mammasim_fe::Formulation::Tet4);
-        assert!(spec.solver.stabilization > 0.0);
+        assert!(spec.solver.stabilization.is_some_and(|c| c > 0.0));
         // as a compression job: the centroid tracked, the peer's answer as the reference
         let job = compression_spec_from_niftysim(&m, CASE, Some("compressed.vtk"), 20).unwrap();
         job.check().unwrap();

@@ -250,7 +250,9 @@ pub struct SolverSpec {
     pub line_search: bool,
     pub divergence_ratio: f64,
     pub tangent: TangentUpdate,
-    pub stabilization: f64,
+    /// Absent: the job kind's default (`bra_fit`:
+    /// [`mammasim_study::bra_fit::BRA_FIT_STABILIZATION`], otherwise the solver's).
+    pub stabilization: Option<f64>,
     pub predictor: bool,
 }
 
@@ -266,7 +268,7 @@ impl Default for SolverSpec {
             line_search: o.line_search,
             divergence_ratio: o.divergence_ratio,
             tangent: o.tangent,
-            stabilization: o.stabilization,
+            stabilization: None,
             predictor: o.predictor,
         }
     }
@@ -275,6 +277,11 @@ impl Default for SolverSpec {
 impl SolverSpec {
     /// The solver's options with `steps` initial increments.
     pub fn options(&self, steps: usize) -> StaticOptions {
+        self.options_with(steps, StaticOptions::default().stabilization)
+    }
+
+    /// [`Self::options`] with the kind's default `stabilization` where the spec has none.
+    pub fn options_with(&self, steps: usize, stabilization: f64) -> StaticOptions {
         StaticOptions {
             steps,
             max_increment: self.max_increment,
@@ -285,7 +292,7 @@ impl SolverSpec {
             line_search: self.line_search,
             divergence_ratio: self.divergence_ratio,
             tangent: self.tangent,
-            stabilization: self.stabilization,
+            stabilization: self.stabilization.unwrap_or(stabilization),
             predictor: self.predictor,
         }
     }
@@ -293,7 +300,10 @@ impl SolverSpec {
     /// Checks every knob's range; pointers below `/solver`.
     pub(crate) fn check(&self) -> Result<(), SpecError> {
         let bad = |field: &str, msg: &str| Err(SpecError::new(format!("/solver/{field}"), msg));
-        if !(0.0..=1.0).contains(&self.stabilization) {
+        if self
+            .stabilization
+            .is_some_and(|c| !(0.0..=1.0).contains(&c))
+        {
             return bad(
                 "stabilization",
                 "must be in 0..=1 (a fraction of the element stiffness mu h)",

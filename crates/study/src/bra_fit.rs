@@ -83,13 +83,21 @@ pub const BRA_DEPTH_LIMIT_MM: f64 = 5.0;
 /// Width of the penalty's smoothing, mm: the contact stiffness ramps up over the last
 /// tenth of a millimetre of approach, so Newton does not cycle between touching and free.
 pub const BRA_SMOOTHING_MM: f64 = 0.1;
+/// The `bra_fit` kind's default stabilization: a slack fabric is held by nothing until the
+/// pre-tension and the breast's weight stretch it (measured on the 20 mm fit: 309 -> 92 Newton
+/// iterations, 255 -> 83 s, the same equilibrium within 0.006 mm of uplift and 1e-4 of the
+/// peak pressure).
+pub const BRA_FIT_STABILIZATION: f64 = 0.01;
 /// Default sliding range of the bra over the skin, mm.
 pub const DEFAULT_BRA_SEARCH_RADIUS_MM: f64 = 25.0;
 
 impl Default for BraFitSettings {
     fn default() -> Self {
         Self {
-            solver: StaticOptions::default(),
+            solver: StaticOptions {
+                stabilization: BRA_FIT_STABILIZATION,
+                ..Default::default()
+            },
             fabrics: BraFabrics::default(),
             pre_tension: 0.2,
             penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
@@ -357,6 +365,8 @@ pub struct BraFitReport {
     pub seconds: f64,
     /// What the inputs' conversion noted (materials clamped, defaults assumed).
     pub warnings: Vec<String>,
+    /// The bra in motion ([`walk_in_bra`]), when asked for.
+    pub motion: Option<BraMotionReport>,
 }
 
 /// Both solves and the report.
@@ -519,6 +529,7 @@ pub fn run_bra_fit(
         without_bra_newton_iterations: without_bra.newton_iterations,
         seconds: start.elapsed().as_secs_f64(),
         warnings: Vec::new(),
+        motion: None,
     };
     Ok(BraFitOutcome {
         report,
@@ -611,7 +622,7 @@ mod tests {
 
 /// The same bra in motion: the body walking without and with it (seed 001's question, which
 /// its paper does not answer: how much does the bra hold the breast).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BraMotionReport {
     pub without_bra: WalkingReport,
     pub with_bra: WalkingReport,
@@ -639,48 +650,43 @@ pub fn peak_to_peak(d: &[[f64; 3]]) -> [f64; 3] {
     })
 }
 
-/// Walks the standing `body` (its `posterior` set the torso) under `trace` without and with
-/// the bra: each from its standing equilibrium (the bra's pre-tension and contact on), the
-/// bra's anchors riding on the torso. Reports the nipple's motion per axis and how much the
-/// bra reduces it.
+/// Walks the standing body (`body`, its `posterior` set the torso) under `trace` without
+/// and with the bra of `fit` (a [`run_bra_fit`] of that body): each from its standing
+/// equilibrium (the bra's pre-tension and contact on), the bra's anchors riding on the
+/// torso. Reports the nipple's motion per axis and how much the bra reduces it.
 pub fn walk_in_bra(
-    body: &StandingBody,
-    bra: &BraSurface,
-    settings: &BraFitSettings,
+    body: &Model,
+    fit: &BraFitOutcome,
+    nipples: [usize; 2],
     trace: &WalkingTrace,
     filter_window: usize,
     dynamics: &DynamicsSettings,
     observer: &dyn Observer,
 ) -> Result<BraMotionReport, LeanError> {
     let base: Vec<usize> = body
-        .model
         .constraints
         .iter()
         .find(|c| c.name == "posterior")
         .map(|c| c.nodes.clone())
         .unwrap_or_default();
-    let bare = solve_static(&body.model, &settings.solver, observer)?;
     let without_bra = walk(
         &WalkingBody {
-            model: &body.model,
-            upright: &bare.state,
+            model: body,
+            upright: &fit.without_bra.state,
             base_nodes: &base,
-            nipples: body.nipples,
+            nipples,
         },
         trace,
         filter_window,
         dynamics,
         observer,
     )?;
-    let mut model = body.model.clone();
-    add_bra(&mut model, &body.skin, bra, settings);
-    let dressed = solve_static(&model, &settings.solver, observer)?;
     let with_bra = walk(
         &WalkingBody {
-            model: &model,
-            upright: &dressed.state,
+            model: &fit.model,
+            upright: &fit.with_bra.state,
             base_nodes: &base,
-            nipples: body.nipples,
+            nipples,
         },
         trace,
         filter_window,

@@ -644,9 +644,52 @@ pub fn rmse_pct_of_range(exp: &[f64], fem: &[f64]) -> f64 {
     ms.sqrt() / range * 100.0
 }
 
+/// Seed 001's Eq. 1 for one direction (`N_d = 1`):
+/// `RMS = 100 / N_t · sqrt(Σ_j ((D^E_j − D^F_j) / D^E_j)²)`, a relative error per sample.
+/// Samples whose measured displacement is under [`RELATIVE_RMS_FLOOR`] of the measured
+/// peak-to-peak range are left out (the ratio is undefined where the marker passes its
+/// starting point); `N_t` counts the samples kept. NaN when nothing is kept or the inputs
+/// differ in length.
+pub fn relative_rms_pct(exp: &[f64], fem: &[f64]) -> f64 {
+    if exp.is_empty() || exp.len() != fem.len() {
+        return f64::NAN;
+    }
+    let max = exp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min = exp.iter().copied().fold(f64::INFINITY, f64::min);
+    let floor = RELATIVE_RMS_FLOOR * (max - min);
+    let (mut sum, mut kept) = (0.0, 0usize);
+    for (e, f) in exp.iter().zip(fem) {
+        if e.abs() > floor && e.abs() > 0.0 {
+            sum += ((e - f) / e).powi(2);
+            kept += 1;
+        }
+    }
+    if kept == 0 {
+        return f64::NAN;
+    }
+    100.0 / kept as f64 * sum.sqrt()
+}
+
+/// Measured displacements below this fraction of their peak-to-peak range are left out of
+/// [`relative_rms_pct`].
+pub const RELATIVE_RMS_FLOOR: f64 = 0.1;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seed_001_rms_is_the_relative_error_over_the_samples_kept() {
+        // every kept sample off by 2 %: 100 / N sqrt(N 0.02^2) = 2 / sqrt(N)
+        let exp = [0.0, 5.0, 10.0, -10.0, -5.0];
+        let fem: Vec<f64> = exp.iter().map(|e| e * 0.98).collect();
+        let rms = relative_rms_pct(&exp, &fem);
+        assert!(close(rms, 2.0 / 2.0, 1e-12), "{rms}");
+        // the sample at 0 is left out, not divided by
+        assert!(relative_rms_pct(&exp, &exp) == 0.0);
+        assert!(relative_rms_pct(&[0.0, 0.0], &[1.0, 1.0]).is_nan());
+        assert!(relative_rms_pct(&exp, &fem[..3]).is_nan());
+    }
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol

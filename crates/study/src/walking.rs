@@ -3,7 +3,7 @@
 //! predicts the nipple displacement, compared per direction with the measured nipple.
 
 use super::lean::{DynamicsSettings, LeanError, Prepared, Subject};
-use super::trace_processing::{moving_average_centred, rmse_pct_of_range};
+use super::trace_processing::{moving_average_centred, relative_rms_pct, rmse_pct_of_range};
 use mammasim_fe::dynamics::{solve_dynamic, InitialState, RigidBaseMotion};
 use mammasim_fe::solver::{Observer, Progress};
 use serde::Serialize;
@@ -20,14 +20,14 @@ pub struct WalkingTrace {
 
 /// Per-direction RMSE of the nipple displacement, percent of the measured peak-to-peak
 /// range in that direction (Table 4 reports x and y; z depends on the arms, §4.3).
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct DirectionRmse {
     pub x_pct: f64,
     pub y_pct: f64,
     pub z_pct: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WalkingReport {
     pub times: Vec<f64>,
     /// Filtered clavicle displacement driving the torso, mm.
@@ -37,6 +37,9 @@ pub struct WalkingReport {
     /// Measured nipple displacement (from its first frame), mm.
     pub nipple_exp_displacement_mm: Option<Vec<[f64; 3]>>,
     pub rmse: Option<DirectionRmse>,
+    /// Seed 001's Eq. 1 per direction (the error relative to the measured displacement,
+    /// sample by sample; see [`relative_rms_pct`]), when the trace has the nipple.
+    pub relative_rms: Option<DirectionRmse>,
     /// Peak kinetic energy over the first and over the second half of the motion, uJ (mN
     /// mm): under a steady gait the second is not above the first when the time stepping is
     /// stable.
@@ -215,6 +218,15 @@ pub fn walk(
             z_pct: direction(2),
         }
     });
+    let relative_rms = exp.as_ref().map(|e| {
+        let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<_>>();
+        let direction = |k: usize| relative_rms_pct(&col(e, k), &col(&fem, k));
+        DirectionRmse {
+            x_pct: direction(0),
+            y_pct: direction(1),
+            z_pct: direction(2),
+        }
+    });
     let mid = 0.5 * (t0 + t1);
     let peak = |first: bool| {
         sol.energy
@@ -230,6 +242,7 @@ pub fn walk(
         nipple_fem_displacement_mm: fem,
         nipple_exp_displacement_mm: exp,
         rmse,
+        relative_rms,
         steps: sol.steps,
         newton_iterations: sol.newton_iterations,
         wall_s: sol.timings.total_s,

@@ -298,7 +298,9 @@ impl<'a> Newton<'a> {
     ) -> Self {
         let n_dofs = sys.dofs.n_dofs;
         let nnz = sys.assembler.pattern.nnz();
-        let lagged = opts.tangent.is_lagged(sys.dofs.n_eq);
+        let lagged = opts
+            .tangent
+            .is_lagged(sys.dofs.n_eq, !sys.model.contacts.is_empty());
         let n_pressure = sys.dofs.pressure_node.len().max(1) as f64;
         Newton {
             opts,

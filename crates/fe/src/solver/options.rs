@@ -99,11 +99,15 @@ pub enum TangentUpdate {
 
 impl TangentUpdate {
     /// Whether a system of `n_eq` free unknowns is solved with the lagged tangent.
-    pub fn is_lagged(self, n_eq: usize) -> bool {
+    /// `deformable_contact`: the model has contact pairs between deformable surfaces, whose
+    /// tangent changes with the set of touching points from one iteration to the next, so
+    /// that the last factorization preconditions GMRES poorly (measured on the 20 mm bra
+    /// fit: `auto` lagged 303 s, full 255 s, the same equilibrium).
+    pub fn is_lagged(self, n_eq: usize, deformable_contact: bool) -> bool {
         match self {
             TangentUpdate::Full => false,
             TangentUpdate::Lagged => true,
-            TangentUpdate::Auto => n_eq >= LAGGED_FROM_EQUATIONS,
+            TangentUpdate::Auto => n_eq >= LAGGED_FROM_EQUATIONS && !deformable_contact,
         }
     }
 
@@ -220,14 +224,14 @@ pub const KNOBS: &[Knob] = &[
         default: KnobDefault::Tangent(DEFAULT_TANGENT),
         unit: "auto, full or lagged",
         doc: "Large systems: lagged (GMRES on the last factorization) saves factorizations; auto \
-              picks it from 20 000 equations.",
+              picks it from 20 000 equations unless surfaces are in deformable contact.",
     },
     Knob {
         name: "stabilization",
         default: KnobDefault::Real(DEFAULT_STABILIZATION),
         unit: "mu_max * h per node (mN/mm)",
-        doc: "Bodies held only by contact (between frictionless plates): springs to the last \
-              increment hold what contact does not yet; 0 is off.",
+        doc: "Bodies held only by contact (between frictionless plates), slack fabric: springs to \
+              the last increment hold what contact does not yet; 0 is off (bra_fit: 0.01).",
     },
     Knob {
         name: "predictor",
@@ -320,14 +324,15 @@ mod tests {
 
     #[test]
     fn auto_lags_the_tangent_from_the_threshold_on() {
-        assert!(!TangentUpdate::Auto.is_lagged(LAGGED_FROM_EQUATIONS - 1));
-        assert!(TangentUpdate::Auto.is_lagged(LAGGED_FROM_EQUATIONS));
-        assert!(TangentUpdate::Lagged.is_lagged(1));
+        assert!(!TangentUpdate::Auto.is_lagged(LAGGED_FROM_EQUATIONS - 1, false));
+        assert!(TangentUpdate::Auto.is_lagged(LAGGED_FROM_EQUATIONS, false));
+        assert!(!TangentUpdate::Auto.is_lagged(LAGGED_FROM_EQUATIONS, true));
+        assert!(TangentUpdate::Lagged.is_lagged(1, true));
         // the table states the threshold in words
         assert_eq!(LAGGED_FROM_EQUATIONS, 20_000);
         assert!(KNOBS
             .iter()
             .any(|k| k.name == "tangent" && k.doc.contains("20 000")));
-        assert!(!TangentUpdate::Full.is_lagged(1_000_000));
+        assert!(!TangentUpdate::Full.is_lagged(1_000_000, false));
     }
 }

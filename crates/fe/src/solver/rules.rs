@@ -151,9 +151,13 @@ pub const CORRECTION_ACCURACY: f64 = 1e-10;
 /// proportional to the last increment's motion, and the settling has less to remove.
 pub const FINAL_INCREMENT: f64 = 0.01;
 /// The spring stiffness of the settling increments at full load, as fractions of the
-/// stabilization: none, then a tenth as stiff (when none did not converge), then none again.
-/// Past that the state with the weak springs is kept and its unstabilized residual reported.
-pub const SETTLING_FACTORS: [f64; 3] = [0.0, 0.1, 0.0];
+/// stabilization: none; when that does not converge, a tenth as stiff, then a hundredth, a
+/// thousandth and none again, each tied to the state the one before settled in. Past a
+/// failure the last settled state is kept and its unstabilized residual reported. The
+/// gradual steps let a slack fabric that only the springs held find its spring-free
+/// equilibrium in stages (the 20 mm bra fit: none fails, growing the residual; the
+/// sequence settles, with 4 to 9 iterations each).
+pub const SETTLING_FACTORS: [f64; 5] = [0.0, 0.1, 0.01, 0.001, 0.0];
 /// The spring-free settling is given up when the residual grows past `SETTLING_GROWTH` times
 /// its start: dropping the springs can only remove the residual they leave, so growth means
 /// the body walks off along a mode nothing but the springs held (an unstable one).

@@ -1,6 +1,6 @@
 //! The settling at full load of a stabilized solve: increments at `t = 1` that drop the
-//! springs of [`Stabilizer`](super::stabilization::Stabilizer), or keep a tenth of them when
-//! the body is not stable without them (see `stabilization.rs` for the method).
+//! springs of [`Stabilizer`](super::stabilization::Stabilizer), or step them down when the
+//! body does not settle without them at once (see `stabilization.rs` for the method).
 
 use super::load_stepping::StaticSolve;
 use super::newton::StepFailure;

@@ -2,10 +2,12 @@
 //! while the load is applied, and the settling at full load that removes them.
 //!
 //! A breast squeezed between frictionless plates is held along some modes (a sideways shear,
-//! a rigid slide) by nothing but contact, and only once the contact has grown. With
+//! a rigid slide) by nothing but contact, and only once the contact has grown; a bra's
+//! fabric is slack until its pre-tension and the breast's weight stretch it. With
 //! [`StaticOptions::stabilization`](super::StaticOptions::stabilization) `= c > 0` every free
 //! displacement unknown carries a spring `k = c μ_max h` (mN/mm; `μ_max` the largest initial
-//! shear modulus, `h` the mean edge length) to its position at the start of the increment:
+//! shear modulus, `h` the mean edge length) to its position at the start of the increment (the
+//! mesh's vertices and the parts' own nodes):
 //!
 //! ```text
 //! R_k(x) = R(x) + k (x − x_ref),        K_k = K + k I,
@@ -15,9 +17,10 @@
 //! the last increment's motion (hence a short last increment,
 //! [`FINAL_INCREMENT`](super::rules::FINAL_INCREMENT)).
 //!
-//! **Settling** (`settling.rs`). At full load, increments at fixed `t = 1` drop the springs (`k = 0`), or if
-//! that does not converge keep a tenth of them and try dropping them again
-//! ([`SETTLING_FACTORS`](super::rules::SETTLING_FACTORS)). Their corrections are capped at one element length per node
+//! **Settling** (`settling.rs`). At full load, increments at fixed `t = 1` drop the springs
+//! (`k = 0`), or if that does not converge step them down (a tenth, a hundredth, a
+//! thousandth, none; [`SETTLING_FACTORS`](super::rules::SETTLING_FACTORS)). Their
+//! corrections are capped at one element length per node
 //! ([`cap_nodal_step`]): without the springs the tangent may be nearly singular or indefinite
 //! along the mode they held, and a full Newton step along it lands far outside where its
 //! contact set holds. When dropping the springs makes the residual grow
@@ -37,8 +40,13 @@ pub(super) struct Stabilizer {
     diagonal: Vec<usize>,
     /// The last converged state.
     x_ref: Vec<f64>,
-    /// Displacement unknowns (`3 * nodes`); pressures and bubbles are left alone.
+    /// The unknowns with springs: the vertices' displacements (`0..3 n_vertices`) and the
+    /// parts' own nodes' (fabric and wire nodes not tied to the mesh, `parts`): a slack
+    /// fabric has no stiffness across its surface until it is stretched or touches, and the
+    /// springs hold it as they hold the body. Pressures, edge nodes of quadratic elements and
+    /// rotations are left alone.
     n_displacement: usize,
+    parts: std::ops::Range<usize>,
 }
 
 impl Stabilizer {
@@ -70,6 +78,12 @@ impl Stabilizer {
             diagonal,
             x_ref: vec![0.0; n_dofs],
             n_displacement: 3 * sys.model.mesh.n_nodes(),
+            parts: 3 * sys
+                .dofs
+                .quadratic
+                .as_ref()
+                .map_or(sys.model.mesh.n_nodes(), |q| q.n_nodes())
+                ..3 * sys.dofs.n_disp_nodes,
         }
     }
 
@@ -83,7 +97,9 @@ impl Stabilizer {
         if self.k == 0.0 {
             return;
         }
-        for (d, &q) in eq.iter().enumerate().take(self.n_displacement) {
+        let springs = (0..self.n_displacement).chain(self.parts.clone());
+        for d in springs {
+            let q = eq[d];
             if q != NONE {
                 residual[d] += self.k * (x[d] - self.x_ref[d]);
                 values[self.diagonal[q as usize]] += self.k;
