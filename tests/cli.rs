@@ -47,6 +47,26 @@ fn run_writes_result_json_and_vtu() {
     );
 }
 
+/// A log written to a pipe (or a file) is plain text: no terminal colour codes.
+#[test]
+fn logs_to_a_pipe_carry_no_colour_codes() {
+    let out = TempDir::new("cli-logs");
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/breast_gravity.json");
+    let o = succeeds(
+        mammasim()
+            .env("RUST_LOG", "debug")
+            .env_remove("NO_COLOR")
+            .args(["run", spec, "--out"])
+            .arg(&out.0),
+    );
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(log.contains("DEBUG"), "the run logs: {log}");
+    assert!(
+        !log.contains('\u{1b}'),
+        "colour codes in a piped log: {log}"
+    );
+}
+
 #[test]
 fn relative_mesh_paths_resolve_against_the_spec_folder() {
     let dir = TempDir::new("cli-rel");

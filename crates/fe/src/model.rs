@@ -228,6 +228,10 @@ pub struct ContactPair {
     pub two_pass: bool,
     /// Coulomb friction coefficient (0: frictionless), its tangential penalty the normal one.
     pub friction: f64,
+    /// Augmented Lagrangian (Uzawa) at full load: the converged state is re-solved with each
+    /// point's multiplier raised by its penalty force until no point penetrates deeper than
+    /// this, mm (0: penalty only).
+    pub augmentation_tol_mm: f64,
 }
 
 /// Where a contact pair's slave side is kept out of the master surface.

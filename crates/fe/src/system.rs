@@ -375,6 +375,25 @@ impl<'m> System<'m> {
         self.contact.refresh_normal_forces(&self.positions, x, t)
     }
 
+    /// One Uzawa update of the contact pairs' augmented multipliers at state `x`
+    /// ([`ContactSet::augment`]): the deepest penetration there, `None` without augmentation.
+    pub fn augment(&mut self, x: &[f64], t: f64) -> Option<f64> {
+        self.contact.augment(&self.positions, x, t)
+    }
+
+    /// Whether a penetration is within the augmented pairs' tolerances.
+    pub fn augmented_within(&self, penetration: f64) -> bool {
+        self.contact.augmented_within(penetration)
+    }
+
+    pub fn contact_multipliers(&self) -> Vec<Vec<f64>> {
+        self.contact.multipliers()
+    }
+
+    pub fn set_contact_multipliers(&mut self, m: Vec<Vec<f64>>) {
+        self.contact.set_multipliers(m);
+    }
+
     /// The contact pairs' friction anchors, to go back to with [`System::restore`].
     pub fn friction_state(&self) -> FrictionState {
         self.contact.friction_state()

@@ -311,15 +311,20 @@ pub struct BraContactSpec {
     pub two_pass: bool,
     /// Coulomb friction coefficient between skin and fabric (0: frictionless).
     pub friction: f64,
+    /// Augmented Lagrangian at full load: re-solved until no skin point sinks deeper into the
+    /// bra than this, mm (0: penalty only).
+    pub augmentation_tol_mm: f64,
 }
 
 impl Default for BraContactSpec {
     fn default() -> Self {
+        let s = BraFitSettings::default();
         Self {
             penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
             search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
-            two_pass: false,
-            friction: 0.0,
+            two_pass: s.two_pass,
+            friction: s.friction,
+            augmentation_tol_mm: s.augmentation_tol_mm,
         }
     }
 }
@@ -354,6 +359,15 @@ impl BraFitSpec {
                 "the search radius must be a positive number of mm",
             ));
         }
+        if !(c.augmentation_tol_mm.is_finite() && (0.0..=1.0).contains(&c.augmentation_tol_mm)) {
+            return Err(SpecError::new(
+                "/contact/augmentation_tol_mm",
+                format!(
+                    "{} is not a penetration in 0..=1 mm (0: penalty only)",
+                    c.augmentation_tol_mm
+                ),
+            ));
+        }
         if !(c.friction.is_finite() && (0.0..=2.0).contains(&c.friction)) {
             return Err(SpecError::new(
                 "/contact/friction",
@@ -372,6 +386,7 @@ impl BraFitSpec {
             search_radius_mm: c.search_radius_mm,
             two_pass: c.two_pass,
             friction: c.friction,
+            augmentation_tol_mm: c.augmentation_tol_mm,
             bending: b.bending,
         })
     }
@@ -432,6 +447,10 @@ mod tests {
             (
                 serde_json::json!({"contact": {"penalty_kpa_per_mm": 0.0}}),
                 "/contact/penalty_kpa_per_mm",
+            ),
+            (
+                serde_json::json!({"contact": {"augmentation_tol_mm": -0.1}}),
+                "/contact/augmentation_tol_mm",
             ),
             (
                 serde_json::json!({"motion": {"walking": {"trace": {"id": "t"}},

@@ -69,6 +69,9 @@ pub struct BraFitSettings {
     pub two_pass: bool,
     /// Coulomb coefficient between skin and fabric (0: frictionless).
     pub friction: f64,
+    /// Augmented Lagrangian at full load: re-solved until no skin point is deeper in the
+    /// bra than this, mm (0: penalty only, the skin sinking `pressure / penalty`).
+    pub augmentation_tol_mm: f64,
     /// Discrete-shell bending in the fabric (cups, band and straps).
     pub bending: bool,
 }
@@ -104,6 +107,7 @@ impl Default for BraFitSettings {
             search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
             two_pass: false,
             friction: 0.0,
+            augmentation_tol_mm: 0.0,
             bending: true,
         }
     }
@@ -269,6 +273,7 @@ pub fn add_bra(
         smoothing_mm: BRA_SMOOTHING_MM,
         two_pass: s.two_pass,
         friction: s.friction,
+        augmentation_tol_mm: s.augmentation_tol_mm,
     });
     let mut wires = Vec::new();
     for w in &bra.wires {
@@ -358,6 +363,10 @@ pub struct BraFitReport {
     pub cup_gap_mm: BTreeMap<String, f64>,
     /// Skin nodes in contact.
     pub nodes_in_contact: usize,
+    /// The deepest a skin node sinks into the bra, mm: about `pressure / penalty`, less with
+    /// the augmentation on (a node past a free edge of the bra, where the contact fades out
+    /// by design, may sit deeper than its tolerance).
+    pub max_penetration_mm: f64,
     pub newton_iterations: usize,
     pub increments: usize,
     pub without_bra_newton_iterations: usize,
@@ -524,6 +533,12 @@ pub fn run_bra_fit(
         bust,
         cup_gap_mm,
         nodes_in_contact: skin_pressure_kpa.iter().filter(|&&p| p > 0.0).count(),
+        max_penetration_mm: with_bra
+            .contact
+            .iter()
+            .filter(|t| t.pair == parts.pair && t.node < n)
+            .map(|t| t.penetration_mm)
+            .fold(0.0, f64::max),
         newton_iterations: with_bra.newton_iterations,
         increments: with_bra.increments,
         without_bra_newton_iterations: without_bra.newton_iterations,

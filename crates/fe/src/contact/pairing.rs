@@ -22,7 +22,8 @@
 //! the slip surface and records the new normal forces (a staggered return mapping).
 
 use super::segment::{
-    blended_point_response, friction_response, project, Friction, Penalty, EDGE_BLEND, POINT_NDOF,
+    blended_point_response, edge_weight, friction_response, project, Friction, Penalty, EDGE_BLEND,
+    POINT_NDOF,
 };
 use crate::assembly::{current_position, BlockSink, COUPLING};
 use crate::dofs::DofMap;
@@ -74,6 +75,12 @@ struct Pass {
     /// Penetration of each point in the reference state (the interference the surfaces
     /// were generated with), mm; removed linearly over the load ramp.
     interference: Vec<f64>,
+    /// Per point, the augmented Lagrangian multiplier as a penetration (its pressure over
+    /// the penalty), mm: the point presses as if that much deeper. 0 until
+    /// [`ContactSet::augment`].
+    shift: Vec<f64>,
+    /// Penetration the augmentation stops at, mm (0: off).
+    augmentation_tol: f64,
     /// Candidates of group `g`: `candidates[ptr[g]..ptr[g + 1]]`, master triangles as
     /// displacement nodes, with the membrane part of each (`parts`, same indexing), and the
     /// group's slave nodes.
@@ -224,6 +231,7 @@ impl ContactSet {
                 depth_limit: pair.depth_limit_mm,
                 points: pair.slave_points,
                 mu: pair.friction,
+                augmentation_tol: pair.augmentation_tol_mm.max(0.0),
             };
             passes.push(Pass::new(
                 c,
@@ -339,6 +347,74 @@ impl ContactSet {
     /// The friction anchors of every pass (to go back to when an increment is cut back).
     pub fn friction_state(&self) -> FrictionState {
         FrictionState(self.passes.iter().map(|p| p.stick.clone()).collect())
+    }
+
+    /// One Uzawa update of the augmented Lagrangian at state `x`, pseudo-time `t`: every
+    /// point's multiplier becomes its penalty force there, `lambda <- max(0, lambda + k h)`
+    /// (kept as a penetration, `s <- max(0, s + h)`, `h` the point's penetration beyond its
+    /// allowed interference), and a point that touches nothing drops its multiplier. Returns
+    /// the deepest penetration at `x` over the passes with augmentation, mm, or `None` when
+    /// none has it.
+    pub fn augment(&mut self, positions: &[[f64; 3]], x: &[f64], t: f64) -> Option<f64> {
+        let left = interference_left(t);
+        let mut deepest: Option<f64> = None;
+        for pass in self.passes.iter_mut().filter(|p| p.augmentation_tol > 0.0) {
+            // per point: the smallest gap of its touches (with its present multiplier) and
+            // how much of the contact it carries (the touches' edge weights: 1 inside the
+            // master, fading past a free edge)
+            let n = pass.points.len();
+            let (mut gap, mut weight) = (vec![f64::INFINITY; n], vec![0.0f64; n]);
+            pass.for_each_touch(
+                positions,
+                x,
+                |i| pass.depth(i),
+                |i, _, xa, xm| {
+                    let p = &pass.points[i];
+                    if let Some(c) = blended_point_response(xa, &p.shape, xm, &pass.law(i, left)) {
+                        gap[i] = gap[i].min(c.gap);
+                        if let Some((_, l)) = project(&p.at(xa), xm) {
+                            weight[i] +=
+                                edge_weight(l.iter().copied().fold(f64::INFINITY, f64::min));
+                        }
+                    }
+                },
+            );
+            // the penetration that counts is the carried one: a point hanging past a free
+            // edge (a band's rim) is let go by design, not a contact to close
+            let mut worst = 0.0f64;
+            for i in 0..n {
+                if gap[i].is_finite() {
+                    // the reported gap carries the allowance: g = g_true + a - s
+                    let h = -gap[i] - pass.shift[i];
+                    worst = worst.max(weight[i].min(1.0) * h);
+                    pass.shift[i] = (-gap[i]).max(0.0);
+                } else {
+                    pass.shift[i] = 0.0;
+                }
+            }
+            deepest = Some(deepest.map_or(worst, |d: f64| d.max(worst)));
+        }
+        deepest
+    }
+
+    /// Whether `penetration` (from [`ContactSet::augment`]) is within every augmented
+    /// pass's tolerance.
+    pub fn augmented_within(&self, penetration: f64) -> bool {
+        self.passes
+            .iter()
+            .filter(|p| p.augmentation_tol > 0.0)
+            .all(|p| penetration <= p.augmentation_tol)
+    }
+
+    /// The multipliers of every pass, to go back to with [`ContactSet::set_multipliers`].
+    pub fn multipliers(&self) -> Vec<Vec<f64>> {
+        self.passes.iter().map(|p| p.shift.clone()).collect()
+    }
+
+    pub fn set_multipliers(&mut self, m: Vec<Vec<f64>>) {
+        for (p, s) in self.passes.iter_mut().zip(m) {
+            p.shift = s;
+        }
     }
 
     /// Goes back to anchors taken by [`ContactSet::friction_state`].
@@ -513,7 +589,8 @@ impl ContactSet {
                                 c.residual[3 * a + 2],
                             );
                             force[s] += f;
-                            depth[s] = depth[s].max(-c.gap);
+                            // the true penetration (the gap carries the multiplier)
+                            depth[s] = depth[s].max(-c.gap - pass.shift[i]);
                             touched[s] = true;
                             if f.norm() >= part[s].0 {
                                 part[s] = (f.norm(), pass.parts[k]);
@@ -571,6 +648,7 @@ struct PassSetup {
     depth_limit: f64,
     points: SlavePoints,
     mu: f64,
+    augmentation_tol: f64,
 }
 
 /// Barycentric shape values and area fractions of the centroids of the `n x n`
@@ -607,7 +685,7 @@ impl Pass {
     /// Calls `f(point, candidate index, x_a, x_m)` for each slave point's partners at state
     /// `x`: the candidates it projects into or near (barycentric coordinates above
     /// `-EDGE_BLEND`) whose plane it has crossed by less than `depth(point)`, or approaches
-    /// within the smoothing. `x_a` are the positions of the point's facet nodes.
+    /// within the smoothing (plus its augmented multiplier). `x_a` are the positions of the point's facet nodes.
     fn for_each_touch<D, F>(&self, positions: &[[f64; 3]], x: &[f64], depth: D, mut f: F)
     where
         D: Fn(usize) -> f64,
@@ -622,7 +700,9 @@ impl Pass {
                 let Some((g, l)) = project(&xp, &xm) else {
                     continue;
                 };
-                if l.iter().all(|&v| v > -EDGE_BLEND) && g <= self.smoothing && g > -depth(i) {
+                // a point with an augmented multiplier presses until it is that far off
+                let reach = self.smoothing + self.shift[i];
+                if l.iter().all(|&v| v > -EDGE_BLEND) && g <= reach && g > -depth(i) {
                     f(i, k, &xa, &xm);
                 }
             }
@@ -651,7 +731,7 @@ impl Pass {
     fn law(&self, i: usize, left: f64) -> Penalty {
         Penalty {
             k: self.penalty[i],
-            allowance: self.interference[i] * left,
+            allowance: self.interference[i] * left - self.shift[i],
             smoothing: self.smoothing,
         }
     }
@@ -746,6 +826,8 @@ impl Pass {
             smoothing: setup.smoothing,
             radius: setup.radius,
             interference: vec![0.0; n_points],
+            shift: vec![0.0; n_points],
+            augmentation_tol: setup.augmentation_tol,
             mu,
             stick: vec![None; n_points],
             ptr,

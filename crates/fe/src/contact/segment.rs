@@ -247,7 +247,7 @@ pub const EDGE_BLEND: f64 = 0.1;
 /// `-EDGE_BLEND`, 1 above it, the quintic smoothstep between (twice differentiable, and
 /// `w(l) + w(-l) = 1`, so across an edge shared by two coplanar triangles the weights add
 /// up to one).
-fn edge_weight<S: Real>(l: S) -> S {
+pub(crate) fn edge_weight<S: Real>(l: S) -> S {
     let lv = l.value();
     if lv <= -EDGE_BLEND {
         return S::from(0.0);

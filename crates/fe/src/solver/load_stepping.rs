@@ -22,8 +22,8 @@ use super::options::StaticOptions;
 use super::progress::Observer;
 use super::report::{SolveError, StaticSolution};
 use super::rules::{
-    CUTBACK, END_OF_PATH, FINAL_INCREMENT, FRICTION_PASSES, FRICTION_TOLERANCE, GROWTH_FACTOR,
-    GROWTH_ITERATIONS, SNAP_TO_END, STALL_CUTBACK,
+    AUGMENTATION_PASSES, CUTBACK, END_OF_PATH, FINAL_INCREMENT, FRICTION_PASSES,
+    FRICTION_TOLERANCE, GROWTH_FACTOR, GROWTH_ITERATIONS, SNAP_TO_END, STALL_CUTBACK,
 };
 use crate::linear::{Factorization, SparseSolver};
 use crate::model::{Formulation, Model};
@@ -68,6 +68,7 @@ pub fn solve_static_from(
         }
     }
     let settled = solve.settle(path.dt_max)?;
+    solve.augment_contact()?;
     Ok(solve.finish(settled))
 }
 
@@ -300,6 +301,49 @@ impl<'a> StaticSolve<'a> {
             tracing::debug!(t, change, "friction: normal forces still changing");
         }
         self.sys.commit(&self.current.x, t);
+    }
+
+    /// The augmented Lagrangian at full load, for contact pairs with an
+    /// `augmentation_tol_mm`: Uzawa updates of the multipliers, each followed by a re-solve
+    /// at `t = 1`, until no point penetrates deeper than the tolerance
+    /// ([`AUGMENTATION_PASSES`] at most). The state kept is always one solved with the
+    /// multipliers it reports: a failed re-solve goes back to the last ones.
+    pub(super) fn augment_contact(&mut self) -> Result<(), SolveError> {
+        for pass in 0..AUGMENTATION_PASSES {
+            let solved_with = self.sys.contact_multipliers();
+            let Some(deepest) = self.sys.augment(&self.current.x, 1.0) else {
+                return Ok(());
+            };
+            if self.sys.augmented_within(deepest) {
+                self.sys.set_contact_multipliers(solved_with);
+                tracing::debug!(pass, deepest, "augmented contact within its tolerance");
+                return Ok(());
+            }
+            if let Some(st) = self.newton.stabilizer.as_mut() {
+                st.anchor(&self.current.x);
+            }
+            let inc = self.next_attempt(1.0, 1.0);
+            self.newton.predicted = false;
+            self.newton.restart = true;
+            let result = self.attempt(self.current.clone(), inc);
+            self.newton.restart = false;
+            match result {
+                Ok((iterations, _)) => {
+                    self.settle_friction(1.0);
+                    self.tally.increments += 1;
+                    tracing::debug!(pass, deepest, iterations, "augmented contact re-solved");
+                }
+                Err(StepFailure::Cancelled) => return Err(SolveError::Cancelled),
+                Err(_) => {
+                    self.sys.set_contact_multipliers(solved_with);
+                    self.tally.cutbacks += 1;
+                    tracing::warn!(pass, deepest, "augmented contact: a re-solve failed");
+                    return Ok(());
+                }
+            }
+        }
+        tracing::debug!("augmented contact: passes spent");
+        Ok(())
     }
 
     /// One increment of the load path: the springs tied to the current state, the start

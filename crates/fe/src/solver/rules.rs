@@ -39,6 +39,7 @@
 //! | [`SETTLING_CHECK_FROM`] | stabilization: ... from this iteration |
 //! | [`FRICTION_PASSES`] | friction: re-solves of an increment for its normal forces |
 //! | [`FRICTION_TOLERANCE`] | friction: when the normal forces have settled |
+//! | [`AUGMENTATION_PASSES`] | contact: Uzawa updates of the augmented Lagrangian |
 //! | [`NONZERO`] | everywhere: floor of norms that divide |
 
 // ---------------------------------------------------------------------------------------
@@ -179,3 +180,9 @@ pub const FRICTION_PASSES: usize = 4;
 /// Friction: the normal forces have settled when they changed by less than this fraction of
 /// their sum over a pass (Coulomb's law then holds pointwise to about this fraction).
 pub const FRICTION_TOLERANCE: f64 = 1e-3;
+
+/// Contact: at most this many Uzawa updates of the augmented multipliers at full load, each
+/// followed by a re-solve. Each pass divides the penetration by about `1 + k / k_body` (the
+/// penalty over the stiffness the body opposes to it); at the bra fit's 10 kPa/mm against
+/// breast tissue a pass takes off most of it, so a few reach 0.01 mm.
+pub const AUGMENTATION_PASSES: usize = 10;

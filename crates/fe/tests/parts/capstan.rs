@@ -154,6 +154,7 @@ fn band_model(mu: f64, pull: Option<f64>) -> (Model, Vec<[f64; 3]>) {
         smoothing_mm: 0.0,
         two_pass: false,
         friction: mu,
+        augmentation_tol_mm: 0.0,
     });
     (model, nodes)
 }

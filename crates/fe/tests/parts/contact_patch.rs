@@ -57,6 +57,9 @@ struct Rub {
     slide_mm: f64,
     /// The block's Poisson ratio instead of 0.3.
     block_nu: Option<f64>,
+    /// The penalty instead of 1000 kPa/mm, and the augmentation's tolerance (0: off).
+    penalty: Option<f64>,
+    augmentation_tol_mm: f64,
 }
 
 /// The pressing load's curve: on over the first 30 % of the path, then held while the top is
@@ -159,13 +162,14 @@ fn solve_rubbing(
         name: "block on slab".into(),
         slave: ContactSurface::Mesh(slave),
         master: ContactSurface::Mesh(master),
-        penalty_kpa_per_mm: 1000.0,
+        penalty_kpa_per_mm: rub.penalty.unwrap_or(1000.0),
         search_radius_mm: 1.0,
         slave_points: points,
         depth_limit_mm: 1.0,
         smoothing_mm: 0.0,
         two_pass,
         friction: rub.mu,
+        augmentation_tol_mm: rub.augmentation_tol_mm,
     });
     let opts = StaticOptions {
         steps: if pushed { 10 } else { 2 },
@@ -311,6 +315,7 @@ fn friction_keeps_the_patch_test() {
         mu: 0.3,
         slide_mm: 0.0,
         block_nu: Some(0.0),
+        ..Rub::default()
     };
     for (label, slave_is_block) in [
         ("block as slave", Some(true)),
@@ -362,6 +367,7 @@ fn a_pushed_block_slides_with_coulomb_friction() {
         mu,
         slide_mm: 0.5,
         block_nu: None,
+        ..Rub::default()
     };
     for (label, slave_is_block) in [("block as slave", Some(true)), ("two passes", None)] {
         let (touch, _, nb, u) = solve_rubbing(slave_is_block, SlavePoints::Facets(3), rub);
@@ -403,4 +409,44 @@ fn a_pushed_block_slides_with_coulomb_friction() {
         );
         assert!((normal - P0 * 64.0).abs() < 0.02 * P0 * 64.0);
     }
+}
+
+/// The augmented Lagrangian: with a soft penalty (1 kPa/mm, so the 0.1 kPa pressure sinks the
+/// block 0.1 mm into the slab), Uzawa updates at full load take the penetration below the
+/// tolerance at every slave node while the pressure stays the exact, uniform one.
+#[test]
+fn augmented_contact_keeps_the_patch_and_takes_the_penetration_away() {
+    let soft = Rub {
+        penalty: Some(1.0),
+        ..Rub::default()
+    };
+    let deepest = |touch: &[NodeTouch]| touch.iter().map(|t| t.penetration_mm).fold(0.0, f64::max);
+    let (penalty_only, ..) = solve_rubbing(Some(true), SlavePoints::Nodes, soft);
+    let before = deepest(&penalty_only);
+    assert!(
+        before > 0.05,
+        "the soft penalty lets the block sink: {before} mm"
+    );
+    let tol = 1e-4;
+    let (touch, mesh, nb, u) = solve_rubbing(
+        Some(true),
+        SlavePoints::Nodes,
+        Rub {
+            augmentation_tol_mm: tol,
+            ..soft
+        },
+    );
+    let p_exact = exact_pressure(&mesh, nb, &u);
+    assert_eq!(touch.len(), 25, "every bottom node of the block touches");
+    let after = deepest(&touch);
+    let worst = touch
+        .iter()
+        .map(|t| (t.pressure_kpa - p_exact).abs() / p_exact)
+        .fold(0.0, f64::max);
+    println!(
+        "augmented patch: penetration {before:.4} -> {after:.2e} mm, pressure within {:.3} % of {p_exact:.5} kPa",
+        100.0 * worst
+    );
+    assert!(after <= tol, "penetration {after} mm after augmentation");
+    assert!(worst < 0.02, "pressure off by {:.2} %", 100.0 * worst);
 }
