@@ -285,7 +285,7 @@ fn phantom(cells: usize) -> Mesh {
 fn compile(spec_path: &Path, builtins: &Builtins) -> Result<mammasim::jobs::Plan> {
     let text = std::fs::read_to_string(spec_path)
         .with_context(|| format!("reading {}", spec_path.display()))?;
-    let job: JobSpec = serde_json::from_str(&text).with_context(|| {
+    let job = JobSpec::from_json(text.as_bytes()).with_context(|| {
         format!(
             "{} is not a valid experiment definition",
             spec_path.display()
@@ -314,7 +314,7 @@ fn check(spec_path: &Path) -> Result<()> {
 fn run(spec_path: &Path, out: &Path) -> Result<()> {
     let text = std::fs::read_to_string(spec_path)
         .with_context(|| format!("reading {}", spec_path.display()))?;
-    let job: JobSpec = serde_json::from_str(&text).with_context(|| {
+    let job = JobSpec::from_json(text.as_bytes()).with_context(|| {
         format!(
             "{} is not a valid experiment definition",
             spec_path.display()

@@ -28,3 +28,21 @@ fn the_readme_solver_table_is_the_solvers_own() {
         );
     }
 }
+
+/// The README's shell lines run as written: a `$VAR` inside single quotes is not expanded
+/// (the residual-curve line once asked for `/v1/jobs/$ID/...` literally, a 404).
+#[test]
+fn no_readme_shell_line_quotes_a_variable_in_single_quotes() {
+    for line in README
+        .lines()
+        .filter(|l| l.trim_start().starts_with("curl"))
+    {
+        let quoted = line.split('\'').skip(1).step_by(2);
+        for q in quoted {
+            assert!(
+                !q.contains('$'),
+                "README: '{q}' is not expanded by the shell: {line}"
+            );
+        }
+    }
+}

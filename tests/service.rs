@@ -145,6 +145,61 @@ async fn idempotency_pagination_and_problems() {
     server.stop().await;
 }
 
+/// Parse errors name their field (not "" and "line 0"), absurd values are refused where
+/// they stand instead of surfacing later as an inverted element, a 1 MB unknown key is not
+/// echoed back whole, and a node meshed twice is refused before any solve.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_values_are_named_at_their_field_and_not_echoed_whole() {
+    let server = Server::start_with(|c| c.workers = 0).await;
+    let good = tiny_job(1.0);
+    let mut cases: Vec<(Value, &str)> = Vec::new();
+    let mut j = good.clone();
+    j["steps"] = json!("two");
+    cases.push((j, "/steps"));
+    let mut j = good.clone();
+    j.as_object_mut().unwrap().remove("mesh");
+    cases.push((j, "/mesh"));
+    let mut j = good.clone();
+    j["materials"]["tissue"]["c10_kpa"] = json!(1e308);
+    cases.push((j, "/materials/tissue/c10_kpa"));
+    let mut j = good.clone();
+    j["gravity_m_s2"][2] = json!(-1e308);
+    cases.push((j, "/gravity_m_s2/2"));
+    for (spec, pointer) in cases {
+        let (status, p) = server.post_json("/v1/jobs", &spec).await;
+        assert_eq!(status, 422, "{pointer}: {p}");
+        assert_eq!(p["pointer"], pointer, "{p}");
+    }
+    // a megabyte-long unknown key: named by its start
+    let mut j = good.clone();
+    j["k".repeat(1 << 20)] = json!(1);
+    let r = server.post("/v1/jobs", &j).await;
+    assert_eq!(r.status, 422);
+    assert!(r.text().len() < 4096, "{} bytes", r.text().len());
+    assert!(r.text().contains("unknown field"), "{}", r.text());
+    // node 0 meshed twice: a copy of it takes its place in the first tet
+    let mut j = good.clone();
+    let mesh = &mut j["mesh"]["inline"];
+    let copy = mesh["nodes"][0].clone();
+    let nodes = mesh["nodes"].as_array_mut().unwrap();
+    nodes.push(copy);
+    let last = nodes.len() - 1;
+    let tets = mesh["tets"].as_array_mut().unwrap();
+    let first = tets
+        .iter_mut()
+        .find(|t| t.as_array().unwrap().contains(&json!(0)))
+        .unwrap();
+    for v in first.as_array_mut().unwrap() {
+        if *v == json!(0) {
+            *v = json!(last);
+        }
+    }
+    let (status, p) = server.post_json("/v1/jobs", &j).await;
+    assert_eq!(status, 422, "{p}");
+    assert!(p["detail"].as_str().unwrap().contains("coincide"), "{p}");
+    server.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_running_job_is_cancelled_within_two_seconds() {
     let server = Server::start().await;

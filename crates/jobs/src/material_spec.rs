@@ -57,6 +57,23 @@ pub fn finite(pointer: &str, v: f64) -> Result<f64, SpecError> {
     }
 }
 
+/// The largest hyperelastic coefficient taken, kPa: 10 GPa, stiffer than cortical bone. A
+/// larger one is a unit slip (Pa for kPa, a stray exponent), and would only surface later as
+/// an inverted element or a Newton blow-up.
+pub const MAX_COEFFICIENT_KPA: f64 = 1e7;
+
+/// A hyperelastic coefficient: finite and within [`MAX_COEFFICIENT_KPA`] in size.
+fn coefficient(pointer: &str, v: f64) -> Result<f64, SpecError> {
+    let v = finite(pointer, v)?;
+    if v.abs() > MAX_COEFFICIENT_KPA {
+        return Err(SpecError::new(
+            pointer,
+            format!("{v} kPa is beyond {MAX_COEFFICIENT_KPA:e} kPa (10 GPa): check the unit (kPa)"),
+        ));
+    }
+    Ok(v)
+}
+
 fn poisson(pointer: &str, nu: f64) -> Result<f64, SpecError> {
     if nu.is_finite() && nu > 0.0 && nu < 0.5 {
         Ok(nu)
@@ -68,13 +85,16 @@ fn poisson(pointer: &str, nu: f64) -> Result<f64, SpecError> {
     }
 }
 
+/// The largest density taken, kg/m^3 (osmium is 22 590).
+const MAX_DENSITY: f64 = 1e5;
+
 fn density(pointer: &str, rho: f64) -> Result<f64, SpecError> {
-    if rho.is_finite() && rho >= 0.0 {
+    if rho.is_finite() && (0.0..=MAX_DENSITY).contains(&rho) {
         Ok(rho)
     } else {
         Err(SpecError::new(
             pointer,
-            format!("density {rho} must be >= 0"),
+            format!("density {rho} must be in 0..={MAX_DENSITY} kg/m^3"),
         ))
     }
 }
@@ -111,7 +131,7 @@ impl MaterialSpec {
                 d1_per_kpa,
                 density_kg_m3,
             } => {
-                let c10 = finite(&format!("{pointer}/c10_kpa"), *c10_kpa)?;
+                let c10 = coefficient(&format!("{pointer}/c10_kpa"), *c10_kpa)?;
                 if c10 <= 0.0 {
                     return Err(SpecError::new(
                         format!("{pointer}/c10_kpa"),
@@ -138,7 +158,7 @@ impl MaterialSpec {
                 let names = ["c10_kpa", "c01_kpa", "c11_kpa", "c20_kpa", "c02_kpa"];
                 let vals = [*c10_kpa, *c01_kpa, *c11_kpa, *c20_kpa, *c02_kpa];
                 for (n, v) in names.iter().zip(vals) {
-                    finite(&format!("{pointer}/{n}"), v)?;
+                    coefficient(&format!("{pointer}/{n}"), v)?;
                 }
                 let mr = MooneyRivlin {
                     c10: vals[0],

@@ -235,6 +235,9 @@ impl SkinSpec {
     }
 }
 
+/// The largest gravity component taken, m/s^2.
+pub const MAX_GRAVITY_M_S2: f64 = 1000.0;
+
 /// The `solver` section: every knob of the static solver but `steps` (which sits at the top
 /// of the spec). Each one's default, unit and when it matters are the solver's table
 /// ([`mammasim_fe::solver::KNOBS`], rendered in README.md); the defaults come from
@@ -355,7 +358,14 @@ impl StaticSpec {
             return Err(SpecError::new("/steps", "steps must be in 1..=10000"));
         }
         for (i, g) in self.gravity_m_s2.iter().enumerate() {
-            finite(&format!("/gravity_m_s2/{i}"), *g)?;
+            let g = finite(&format!("/gravity_m_s2/{i}"), *g)?;
+            // a hundred times the Earth's: beyond any posture or motion a body survives
+            if g.abs() > MAX_GRAVITY_M_S2 {
+                return Err(SpecError::new(
+                    format!("/gravity_m_s2/{i}"),
+                    format!("{g} m/s^2 is beyond {MAX_GRAVITY_M_S2} m/s^2"),
+                ));
+            }
         }
         if self.fixed.is_empty() && self.prescribed.is_empty() {
             return Err(SpecError::new(

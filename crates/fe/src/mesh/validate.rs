@@ -8,7 +8,9 @@
 //! 4. tet volumes `V = det[x1 - x0, x2 - x0, x3 - x0] / 6`: degenerate when
 //!    `|V| <= 1e-12 * l_mean^3` (`l_mean` the mean of the 6 edge lengths), inverted when `V < 0`,
 //! 5. region indices `< regions.len()` and every region owning at least one tet,
-//! 6. node-set ids `< n_nodes`, facet-set node ids `< n_nodes`, and every facet-set triangle
+//! 6. no two nodes of one region at the same place (within `1e-9` of the mean edge): a
+//!    crack left by the mesher (nodes of different regions may coincide: bodies in contact),
+//! 7. node-set ids `< n_nodes`, facet-set node ids `< n_nodes`, and every facet-set triangle
 //!    being a boundary face of the tet mesh (a face owned by exactly one tet), in either
 //!    orientation.
 //!
@@ -18,6 +20,10 @@ use super::{boundary_faces, signed_volume, sub, Mesh};
 
 /// Maximum number of offending ids stored in a [`MeshError`] / [`MeshWarning`].
 pub(crate) const MAX_REPORTED: usize = 10;
+
+/// Two nodes of one region closer than this times the mean edge length are one node meshed
+/// twice.
+pub(crate) const COINCIDENT_REL: f64 = 1e-9;
 
 /// Relative degeneracy threshold: a tet is degenerate when `|V| <= DEGENERATE_REL * l_mean^3`.
 pub(crate) const DEGENERATE_REL: f64 = 1e-12;
@@ -81,6 +87,17 @@ pub enum MeshError {
     FacetNotOnBoundary {
         set: String,
         facets: Vec<usize>,
+        count: usize,
+    },
+    #[error(
+        "{count} node{} of region '{region}' coincide with another node of the same region \
+         (first: {nodes:?}): the body would be cut there; merge them",
+        s(.count)
+    )]
+    CoincidentNodes {
+        region: String,
+        /// Pairs of coincident nodes (at most 10).
+        nodes: Vec<[usize; 2]>,
         count: usize,
     },
     #[error("unknown node set '{name}'")]
@@ -251,7 +268,13 @@ impl Mesh {
             });
         }
 
-        // 6. Node sets and facet sets.
+        // 6. Coincident nodes within one region: a crack the mesher left (two regions may
+        // share a location on purpose: bodies meshed in contact).
+        if let Some(e) = self.coincident_nodes() {
+            return Err(e);
+        }
+
+        // 7. Node sets and facet sets.
         for (name, set) in &self.node_sets {
             let bad: Vec<usize> = set
                 .iter()
@@ -325,6 +348,59 @@ impl Mesh {
             });
         }
         Ok(warnings)
+    }
+
+    /// The first region with two distinct nodes closer than `COINCIDENT_REL` times the mean
+    /// edge length, both used by its tets (sorted sweep along x: `O(n log n)`).
+    fn coincident_nodes(&self) -> Option<MeshError> {
+        let n = self.nodes.len();
+        let mut region_of = vec![usize::MAX; n];
+        let mut shared = vec![false; n];
+        let (mut length, mut edges) = (0.0, 0usize);
+        for (t, &r) in self.tets.iter().zip(&self.tet_region) {
+            for &v in t {
+                if region_of[v] == usize::MAX {
+                    region_of[v] = r;
+                } else if region_of[v] != r {
+                    shared[v] = true;
+                }
+            }
+            length += norm(sub(self.nodes[t[1]], self.nodes[t[0]]));
+            edges += 1;
+        }
+        let tol = COINCIDENT_REL * length / edges.max(1) as f64;
+        let mut order: Vec<usize> = (0..n).filter(|&v| region_of[v] != usize::MAX).collect();
+        order.sort_unstable_by(|&a, &b| self.nodes[a][0].total_cmp(&self.nodes[b][0]));
+        let mut found: Option<(usize, Vec<[usize; 2]>, usize)> = None;
+        for (i, &a) in order.iter().enumerate() {
+            for &b in &order[i + 1..] {
+                if self.nodes[b][0] - self.nodes[a][0] > tol {
+                    break;
+                }
+                let r = region_of[a];
+                if r == region_of[b]
+                    && !shared[a]
+                    && !shared[b]
+                    && norm(sub(self.nodes[b], self.nodes[a])) <= tol
+                {
+                    match &mut found {
+                        Some((fr, pairs, count)) if *fr == r => {
+                            *count += 1;
+                            if pairs.len() < MAX_REPORTED {
+                                pairs.push([a.min(b), a.max(b)]);
+                            }
+                        }
+                        Some(_) => {}
+                        None => found = Some((r, vec![[a.min(b), a.max(b)]], 1)),
+                    }
+                }
+            }
+        }
+        found.map(|(r, nodes, count)| MeshError::CoincidentNodes {
+            region: self.regions.get(r).cloned().unwrap_or_default(),
+            nodes,
+            count,
+        })
     }
 
     /// Makes every tet with negative signed volume positive by swapping its local nodes 2 and 3
@@ -417,6 +493,42 @@ mod tests {
             tet_region: vec![0, 0],
             ..Default::default()
         }
+    }
+
+    #[test]
+    fn a_node_meshed_twice_in_one_region_is_an_error_but_bodies_may_touch() {
+        // two tets sharing a face, the second with its own copy of the shared nodes
+        let mut m = Mesh {
+            nodes: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [1.0, 0.0, 0.0],
+            ],
+            tets: vec![[0, 1, 2, 3], [5, 3, 2, 4]],
+            tet_region: vec![0, 0],
+            regions: vec!["breast".into()],
+            ..Default::default()
+        };
+        m.fix_orientation();
+        match m.validate() {
+            Err(MeshError::CoincidentNodes {
+                region,
+                nodes,
+                count,
+            }) => {
+                assert_eq!(region, "breast");
+                assert_eq!(nodes, vec![[1, 5]]);
+                assert_eq!(count, 1);
+            }
+            other => panic!("{other:?}"),
+        }
+        // the same two tets as two regions (bodies meshed in contact): allowed
+        m.tet_region = vec![0, 1];
+        m.regions.push("implant".into());
+        assert!(m.validate().is_ok());
     }
 
     #[test]

@@ -36,14 +36,10 @@ fn body_hash(body: &[u8]) -> String {
 }
 
 fn parse(body: &[u8]) -> Result<JobSpec, Problem> {
-    serde_json::from_slice(body).map_err(|e| {
+    JobSpec::from_json(body).map_err(|e| {
         Problem::unprocessable(
-            "",
-            format!(
-                "not a valid experiment definition (line {}, column {}): {e}",
-                e.line(),
-                e.column()
-            ),
+            &e.pointer,
+            format!("not a valid experiment definition: {}", e.message),
         )
     })
 }
