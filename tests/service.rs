@@ -76,6 +76,20 @@ async fn submit_follow_events_and_read_the_result() {
     assert!(csv.starts_with("step,iteration,t,residual,energy,seconds\n"));
     let (status, _) = server.get(&at("/curves/lean_angle")).await;
     assert_eq!(status, 404);
+    // the deformed skin as STL, as README promises (issue 17, item 5), and a part the job
+    // does not have is not found, not "exists once it has succeeded" (item 11)
+    let stl = server.get_reply(&at("/mesh?format=stl")).await;
+    assert_eq!(stl.status, 200);
+    let skin = mammasim::io::surface::read_stl(&stl.body);
+    assert!(skin.is_ok_and(|s| s.triangles.len() > 100));
+    let p = server
+        .get_reply(&at("/mesh?part=lesion"))
+        .await
+        .problem(404, None);
+    assert!(
+        p["detail"].as_str().unwrap().contains("no lesion mesh"),
+        "{p}"
+    );
     server.stop().await;
 }
 
