@@ -312,24 +312,7 @@ fn check(spec_path: &Path) -> Result<()> {
 /// progress bar, and writes DIR/result.json and the job's artifacts, the same files the
 /// service stores.
 fn run(spec_path: &Path, out: &Path) -> Result<()> {
-    let text = std::fs::read_to_string(spec_path)
-        .with_context(|| format!("reading {}", spec_path.display()))?;
-    let job = JobSpec::from_json(text.as_bytes()).with_context(|| {
-        format!(
-            "{} is not a valid experiment definition",
-            spec_path.display()
-        )
-    })?;
-    let dir = spec_path.parent().unwrap_or(Path::new("."));
-    let builtins = Builtins::new();
-    let plan = job
-        .compile(&Resolver::files(&builtins, dir))
-        .with_context(|| {
-            format!(
-                "{} is not a valid experiment definition",
-                spec_path.display()
-            )
-        })?;
+    let plan = compile(spec_path, &Builtins::new())?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
     let bar = ProgressBar::new(1000);

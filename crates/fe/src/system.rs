@@ -3,7 +3,7 @@
 
 use super::assembly::{Assembler, BlockSink};
 use super::beams::{BeamError, BeamSet, SectionForces};
-use super::contact::{ContactError, ContactSet, FrictionState, NodeTouch};
+use super::contact::{ContactError, ContactSet, FrictionState, NodeTouch, Uzawa};
 use super::dofs::DofMap;
 use super::element::embedded::{self, embedded_tet, EmbeddedTet};
 use super::element::mini::{mini_linearized, BubbleState};
@@ -375,19 +375,10 @@ impl<'m> System<'m> {
         self.contact.refresh_normal_forces(&self.positions, x, t)
     }
 
-    /// One Uzawa update of the contact pairs' augmented multipliers at state `x`
-    /// ([`ContactSet::augment`]): the deepest penetration there, `None` without augmentation.
-    pub fn augment(&mut self, x: &[f64], t: f64) -> Option<f64> {
+    /// One Uzawa step of the contact pairs' augmented multipliers at state `x`
+    /// ([`ContactSet::augment`]); `None` without augmentation.
+    pub fn augment(&mut self, x: &[f64], t: f64) -> Option<Uzawa> {
         self.contact.augment(&self.positions, x, t)
-    }
-
-    /// Whether a penetration is within the augmented pairs' tolerances.
-    pub fn augmented_within(&self, penetration: f64) -> bool {
-        self.contact.augmented_within(penetration)
-    }
-
-    pub fn contact_multipliers(&self) -> Vec<Vec<f64>> {
-        self.contact.multipliers()
     }
 
     pub fn set_contact_multipliers(&mut self, m: Vec<Vec<f64>>) {

@@ -16,7 +16,8 @@ use mammasim_fe::surface::{GroupedSurface, Surface};
 use mammasim_fe::Model;
 use mammasim_io::curves::write_curves_csv;
 use mammasim_study::bra_fit::{
-    add_bra, run_bra_fit, standing_body, walk_in_bra, BraFitSettings, BraMotionReport, StandingBody,
+    add_bra, nipple_relative_to_torso, run_bra_fit, standing_body, walk_in_bra, BraFitSettings,
+    BraMotionReport, StandingBody,
 };
 use mammasim_study::bra_upload::{bra_from_upload, UploadFault};
 use mammasim_study::target_surface::TargetSurface;
@@ -216,26 +217,23 @@ fn uploaded_bra(
 /// `walking.csv` of a bra in motion: the drive, and the nipple's displacement relative to
 /// the torso without and with the bra (what [`BraMotionReport`]'s amplitudes are taken of).
 fn bra_walking_csv(r: &BraMotionReport) -> String {
-    let clav = &r.with_bra.clavicle_displacement_mm;
-    let relative = |fem: &[[f64; 3]], k: usize| -> Vec<f64> {
-        fem.iter().zip(clav).map(|(n, c)| n[k] - c[k]).collect()
-    };
     let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<_>>();
+    let clav = &r.with_bra.clavicle_displacement_mm;
     let (bare, dressed) = (
-        &r.without_bra.nipple_fem_displacement_mm,
-        &r.with_bra.nipple_fem_displacement_mm,
+        nipple_relative_to_torso(&r.without_bra),
+        nipple_relative_to_torso(&r.with_bra),
     );
     let cols: Vec<(&str, Vec<f64>)> = vec![
         ("t_s", r.with_bra.times.clone()),
         ("clavicle_x_mm", col(clav, 0)),
         ("clavicle_y_mm", col(clav, 1)),
         ("clavicle_z_mm", col(clav, 2)),
-        ("nipple_rel_x_without_bra_mm", relative(bare, 0)),
-        ("nipple_rel_y_without_bra_mm", relative(bare, 1)),
-        ("nipple_rel_z_without_bra_mm", relative(bare, 2)),
-        ("nipple_rel_x_with_bra_mm", relative(dressed, 0)),
-        ("nipple_rel_y_with_bra_mm", relative(dressed, 1)),
-        ("nipple_rel_z_with_bra_mm", relative(dressed, 2)),
+        ("nipple_rel_x_without_bra_mm", col(&bare, 0)),
+        ("nipple_rel_y_without_bra_mm", col(&bare, 1)),
+        ("nipple_rel_z_without_bra_mm", col(&bare, 2)),
+        ("nipple_rel_x_with_bra_mm", col(&dressed, 0)),
+        ("nipple_rel_y_with_bra_mm", col(&dressed, 1)),
+        ("nipple_rel_z_with_bra_mm", col(&dressed, 2)),
     ];
     let refs: Vec<(&str, &[f64])> = cols.iter().map(|(n, v)| (*n, v.as_slice())).collect();
     write_curves_csv(&refs)

@@ -22,17 +22,14 @@
 //! `nipple_left` and `nipple_right`, its skin the facet set `skin`. `bra.fabrics` defaults to
 //! seed 001's Table 1; `contact` to a frictionless penalty of 10 kPa/mm.
 
-use crate::lean_spec::WalkingSpec;
+use crate::lean_spec::{check_filter_window, default_filter_window, WalkingSpec};
 use crate::material_spec::MaterialSpec;
 use crate::source::{GroupedSurfaceSource, MeshSource, TraceSource};
 use crate::spec_error::SpecError;
 use crate::static_spec::{ElementChoice, SkinSpec, SolverSpec};
 use mammasim_fe::element::membrane::Fabric;
 use mammasim_fe::mesh::generate::{BraStyle, ComponentKind};
-use mammasim_study::bra_fit::{
-    BraFabrics, BraFitSettings, BRA_FIT_STABILIZATION, DEFAULT_BRA_PENALTY_KPA_PER_MM,
-    DEFAULT_BRA_SEARCH_RADIUS_MM,
-};
+use mammasim_study::bra_fit::{BraFabrics, BraFitSettings, BRA_FIT_STABILIZATION};
 use mammasim_study::lean::DynamicsSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -70,22 +67,13 @@ pub struct BraMotionSpec {
     pub filter_window: usize,
 }
 
-fn default_filter_window() -> usize {
-    5
-}
-
 impl BraMotionSpec {
     /// Checks what needs no trace; pointers below `/motion`.
     pub(crate) fn check(&self) -> Result<(), SpecError> {
         self.dynamics
             .validate()
             .map_err(|e| SpecError::field("/motion/dynamics", e))?;
-        if self.filter_window == 0 || self.filter_window > 101 {
-            return Err(SpecError::new(
-                "/motion/filter_window",
-                "must be in 1..=101",
-            ));
-        }
+        check_filter_window("/motion/filter_window", self.filter_window)?;
         if let TraceSource::Synthetic { .. } = self.walking.trace {
             return Err(SpecError::new(
                 "/motion/walking/trace/synthetic",
@@ -320,8 +308,8 @@ impl Default for BraContactSpec {
     fn default() -> Self {
         let s = BraFitSettings::default();
         Self {
-            penalty_kpa_per_mm: DEFAULT_BRA_PENALTY_KPA_PER_MM,
-            search_radius_mm: DEFAULT_BRA_SEARCH_RADIUS_MM,
+            penalty_kpa_per_mm: s.penalty_kpa_per_mm,
+            search_radius_mm: s.search_radius_mm,
             two_pass: s.two_pass,
             friction: s.friction,
             augmentation_tol_mm: s.augmentation_tol_mm,

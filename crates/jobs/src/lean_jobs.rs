@@ -165,7 +165,6 @@ impl LeanData {
     }
 }
 
-/// A walking drive: the clavicle track (and a measured nipple) of a recorded trace.
 /// The walking drive of `spec` (its trace and markers under `at`, e.g. `/motion/walking`).
 pub(crate) fn walking_trace(
     inputs: &dyn Inputs,
@@ -177,6 +176,7 @@ pub(crate) fn walking_trace(
     walking_data(t, &spec.markers, &trace_at, &format!("{at}/markers"))
 }
 
+/// A walking drive: the clavicle track (and a measured nipple) of a recorded trace.
 fn walking_data(
     trace: TraceData,
     map: &MarkerMap,

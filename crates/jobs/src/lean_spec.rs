@@ -277,15 +277,25 @@ pub struct DynamicSpec {
     pub dynamics: DynamicsSettings,
     #[serde(default)]
     pub unload: UnloadOptions,
-    #[serde(default = "five")]
+    #[serde(default = "default_filter_window")]
     pub filter_window: usize,
 }
 
 fn one() -> f64 {
     1.0
 }
-fn five() -> usize {
+
+/// Default frames of the centred moving average on recorded tracks.
+pub(crate) fn default_filter_window() -> usize {
     5
+}
+
+/// Checks a `filter_window` (1..=101 frames; 1: no filtering) at `pointer`.
+pub(crate) fn check_filter_window(pointer: &str, window: usize) -> Result<(), SpecError> {
+    if window == 0 || window > 101 {
+        return Err(SpecError::new(pointer, "must be in 1..=101"));
+    }
+    Ok(())
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -373,9 +383,7 @@ impl DynamicSpec {
         self.unload
             .validate()
             .map_err(|e| SpecError::field("/unload", e))?;
-        if self.filter_window == 0 || self.filter_window > 101 {
-            return Err(SpecError::new("/filter_window", "must be in 1..=101"));
-        }
+        check_filter_window("/filter_window", self.filter_window)?;
         match (&self.motion, self.motion.trace()) {
             (_, Some((trace, _, pointer, _))) => check_trace(pointer, trace),
             (MotionSpec::LeanProfile(p), None) => p

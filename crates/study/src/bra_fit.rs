@@ -649,6 +649,16 @@ pub struct BraMotionReport {
     pub reduction_pct: [f64; 3],
 }
 
+/// The nipple's displacement relative to the torso at each sample of a walk (its motion
+/// minus the drive's), mm: the breast's own bounce, what the amplitudes are taken of.
+pub fn nipple_relative_to_torso(w: &WalkingReport) -> Vec<[f64; 3]> {
+    w.nipple_fem_displacement_mm
+        .iter()
+        .zip(&w.clavicle_displacement_mm)
+        .map(|(n, c)| std::array::from_fn(|k| n[k] - c[k]))
+        .collect()
+}
+
 /// Peak-to-peak of each axis of a displacement history.
 pub fn peak_to_peak(d: &[[f64; 3]]) -> [f64; 3] {
     std::array::from_fn(|k| {
@@ -708,15 +718,8 @@ pub fn walk_in_bra(
         dynamics,
         observer,
     )?;
-    let relative = |w: &WalkingReport| -> Vec<[f64; 3]> {
-        w.nipple_fem_displacement_mm
-            .iter()
-            .zip(&w.clavicle_displacement_mm)
-            .map(|(n, c)| std::array::from_fn(|k| n[k] - c[k]))
-            .collect()
-    };
-    let a0 = peak_to_peak(&relative(&without_bra));
-    let a1 = peak_to_peak(&relative(&with_bra));
+    let a0 = peak_to_peak(&nipple_relative_to_torso(&without_bra));
+    let a1 = peak_to_peak(&nipple_relative_to_torso(&with_bra));
     Ok(BraMotionReport {
         reduction_pct: std::array::from_fn(|k| {
             if a0[k] > 0.0 {

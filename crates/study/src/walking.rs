@@ -27,6 +27,21 @@ pub struct DirectionRmse {
     pub z_pct: f64,
 }
 
+/// `f(measured, predicted)` of each displacement direction.
+fn per_direction(
+    exp: &[[f64; 3]],
+    fem: &[[f64; 3]],
+    f: impl Fn(&[f64], &[f64]) -> f64,
+) -> DirectionRmse {
+    let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<f64>>();
+    let direction = |k: usize| f(&col(exp, k), &col(fem, k));
+    DirectionRmse {
+        x_pct: direction(0),
+        y_pct: direction(1),
+        z_pct: direction(2),
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WalkingReport {
     pub times: Vec<f64>,
@@ -202,31 +217,19 @@ pub fn walk(
         (0..n).map(|i| [x[i], y[i], z[i]]).collect::<Vec<_>>()
     });
     // The measured displacement's origin is one noisy frame (the marker's true initial
-    // position is unknown), so the comparison removes the mean offset between the curves
-    // before the RMSE: it measures the motion, not where the marker sat at frame 0.
+    // position is unknown), so the RMSE removes the mean offset between the curves first: it
+    // measures the motion, not where the marker sat at frame 0. Seed 001's Eq. 1 divides by
+    // the measured displacement itself, as the paper does.
     let rmse = exp.as_ref().map(|e| {
-        let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<_>>();
-        let direction = |k: usize| {
-            let (ek, fk) = (col(e, k), col(&fem, k));
-            let offset = ek.iter().zip(&fk).map(|(a, b)| a - b).sum::<f64>() / n as f64;
+        per_direction(e, &fem, |ek, fk| {
+            let offset = ek.iter().zip(fk).map(|(a, b)| a - b).sum::<f64>() / n as f64;
             let aligned: Vec<f64> = ek.iter().map(|a| a - offset).collect();
-            rmse_pct_of_range(&aligned, &fk)
-        };
-        DirectionRmse {
-            x_pct: direction(0),
-            y_pct: direction(1),
-            z_pct: direction(2),
-        }
+            rmse_pct_of_range(&aligned, fk)
+        })
     });
-    let relative_rms = exp.as_ref().map(|e| {
-        let col = |v: &[[f64; 3]], k: usize| v.iter().map(|p| p[k]).collect::<Vec<_>>();
-        let direction = |k: usize| relative_rms_pct(&col(e, k), &col(&fem, k));
-        DirectionRmse {
-            x_pct: direction(0),
-            y_pct: direction(1),
-            z_pct: direction(2),
-        }
-    });
+    let relative_rms = exp
+        .as_ref()
+        .map(|e| per_direction(e, &fem, relative_rms_pct));
     let mid = 0.5 * (t0 + t1);
     let peak = |first: bool| {
         sol.energy

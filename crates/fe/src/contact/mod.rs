@@ -6,4 +6,4 @@ pub mod pairing;
 pub mod segment;
 
 pub use crate::rigid_plate::{auto_penalty, NodeContact, RigidPlate};
-pub use pairing::{ContactError, ContactSet, FrictionState, NodeTouch};
+pub use pairing::{ContactError, ContactSet, FrictionState, NodeTouch, Uzawa};

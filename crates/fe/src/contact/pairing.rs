@@ -110,6 +110,19 @@ pub struct NodeTouch {
     pub master_part: Option<usize>,
 }
 
+/// What one Uzawa step of [`ContactSet::augment`] did; `deepest` is the deepest carried
+/// penetration at the state it looked at, mm.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Uzawa {
+    /// Every augmented pass is within its tolerance: the multipliers are unchanged.
+    Within { deepest: f64 },
+    /// The multipliers were raised; `previous` are those the state was solved with.
+    Updated {
+        deepest: f64,
+        previous: Vec<Vec<f64>>,
+    },
+}
+
 /// The friction anchors of a contact set at one converged state.
 #[derive(Debug, Clone, Default)]
 pub struct FrictionState(Vec<Vec<Option<(usize, Friction)>>>);
@@ -349,65 +362,71 @@ impl ContactSet {
         FrictionState(self.passes.iter().map(|p| p.stick.clone()).collect())
     }
 
-    /// One Uzawa update of the augmented Lagrangian at state `x`, pseudo-time `t`: every
-    /// point's multiplier becomes its penalty force there, `lambda <- max(0, lambda + k h)`
-    /// (kept as a penetration, `s <- max(0, s + h)`, `h` the point's penetration beyond its
-    /// allowed interference), and a point that touches nothing drops its multiplier. Returns
-    /// the deepest penetration at `x` over the passes with augmentation, mm, or `None` when
-    /// none has it.
-    pub fn augment(&mut self, positions: &[[f64; 3]], x: &[f64], t: f64) -> Option<f64> {
+    /// One Uzawa step of the augmented Lagrangian at state `x`, pseudo-time `t`, for the
+    /// passes with an augmentation tolerance (`None` when none has one). When every pass's
+    /// deepest carried penetration is within its tolerance nothing changes
+    /// ([`Uzawa::Within`]); otherwise every point's multiplier becomes its penalty force
+    /// there, `lambda <- max(0, lambda + k h)` (kept as a penetration, `s <- max(0, s + h)`,
+    /// `h` the point's penetration beyond its allowed interference), a point that touches
+    /// nothing drops its multiplier, and the multipliers the state was solved with are
+    /// returned ([`Uzawa::Updated`]) to go back to with [`ContactSet::set_multipliers`].
+    pub fn augment(&mut self, positions: &[[f64; 3]], x: &[f64], t: f64) -> Option<Uzawa> {
         let left = interference_left(t);
         let mut deepest: Option<f64> = None;
-        for pass in self.passes.iter_mut().filter(|p| p.augmentation_tol > 0.0) {
-            // per point: the smallest gap of its touches (with its present multiplier) and
-            // how much of the contact it carries (the touches' edge weights: 1 inside the
-            // master, fading past a free edge)
+        let mut within = true;
+        // per augmented pass and point: the smallest gap of its touches (with its present
+        // multiplier), or infinity where it touches nothing
+        let mut gaps: Vec<(usize, Vec<f64>)> = Vec::new();
+        for (q, pass) in self.passes.iter().enumerate() {
+            if pass.augmentation_tol <= 0.0 {
+                continue;
+            }
             let n = pass.points.len();
+            // how much of the contact each point carries: the touches' edge weights, 1
+            // inside the master, fading past a free edge
             let (mut gap, mut weight) = (vec![f64::INFINITY; n], vec![0.0f64; n]);
             pass.for_each_touch(
                 positions,
                 x,
                 |i| pass.depth(i),
                 |i, _, xa, xm| {
-                    let p = &pass.points[i];
-                    if let Some(c) = blended_point_response(xa, &p.shape, xm, &pass.law(i, left)) {
-                        gap[i] = gap[i].min(c.gap);
-                        if let Some((_, l)) = project(&p.at(xa), xm) {
-                            weight[i] +=
-                                edge_weight(l.iter().copied().fold(f64::INFINITY, f64::min));
-                        }
+                    let law = pass.law(i, left);
+                    let Some((g, l)) = project(&pass.points[i].at(xa), xm) else {
+                        return;
+                    };
+                    // the reported gap carries the allowance: g + a = g_true + a_i - s
+                    let g = g + law.allowance;
+                    if law.law(-g).is_some() {
+                        gap[i] = gap[i].min(g);
+                        weight[i] += edge_weight(l.iter().copied().fold(f64::INFINITY, f64::min));
                     }
                 },
             );
             // the penetration that counts is the carried one: a point hanging past a free
             // edge (a band's rim) is let go by design, not a contact to close
-            let mut worst = 0.0f64;
-            for i in 0..n {
-                if gap[i].is_finite() {
-                    // the reported gap carries the allowance: g = g_true + a - s
-                    let h = -gap[i] - pass.shift[i];
-                    worst = worst.max(weight[i].min(1.0) * h);
-                    pass.shift[i] = (-gap[i]).max(0.0);
-                } else {
-                    pass.shift[i] = 0.0;
-                }
-            }
+            let worst = (0..n)
+                .filter(|&i| gap[i].is_finite())
+                .map(|i| weight[i].min(1.0) * (-gap[i] - pass.shift[i]))
+                .fold(0.0f64, f64::max);
+            within &= worst <= pass.augmentation_tol;
             deepest = Some(deepest.map_or(worst, |d: f64| d.max(worst)));
+            gaps.push((q, gap));
         }
-        deepest
+        let deepest = deepest?;
+        if within {
+            return Some(Uzawa::Within { deepest });
+        }
+        let previous = self.multipliers();
+        for (q, gap) in gaps {
+            for (s, g) in self.passes[q].shift.iter_mut().zip(gap) {
+                *s = if g.is_finite() { (-g).max(0.0) } else { 0.0 };
+            }
+        }
+        Some(Uzawa::Updated { deepest, previous })
     }
 
-    /// Whether `penetration` (from [`ContactSet::augment`]) is within every augmented
-    /// pass's tolerance.
-    pub fn augmented_within(&self, penetration: f64) -> bool {
-        self.passes
-            .iter()
-            .filter(|p| p.augmentation_tol > 0.0)
-            .all(|p| penetration <= p.augmentation_tol)
-    }
-
-    /// The multipliers of every pass, to go back to with [`ContactSet::set_multipliers`].
-    pub fn multipliers(&self) -> Vec<Vec<f64>> {
+    /// The multipliers of every pass (see [`ContactSet::augment`]).
+    fn multipliers(&self) -> Vec<Vec<f64>> {
         self.passes.iter().map(|p| p.shift.clone()).collect()
     }
 
@@ -685,7 +704,8 @@ impl Pass {
     /// Calls `f(point, candidate index, x_a, x_m)` for each slave point's partners at state
     /// `x`: the candidates it projects into or near (barycentric coordinates above
     /// `-EDGE_BLEND`) whose plane it has crossed by less than `depth(point)`, or approaches
-    /// within the smoothing (plus its augmented multiplier). `x_a` are the positions of the point's facet nodes.
+    /// within the smoothing (plus its augmented multiplier). `x_a` are the positions of the
+    /// point's facet nodes.
     fn for_each_touch<D, F>(&self, positions: &[[f64; 3]], x: &[f64], depth: D, mut f: F)
     where
         D: Fn(usize) -> f64,

@@ -90,8 +90,8 @@ pub enum MeshError {
         count: usize,
     },
     #[error(
-        "{count} node{} of region '{region}' coincide with another node of the same region \
-         (first: {nodes:?}): the body would be cut there; merge them",
+        "{count} pair{} of coincident nodes in region '{region}' (first: {nodes:?}): the \
+         body would be cut there; merge them",
         s(.count)
     )]
     CoincidentNodes {
@@ -356,7 +356,6 @@ impl Mesh {
         let n = self.nodes.len();
         let mut region_of = vec![usize::MAX; n];
         let mut shared = vec![false; n];
-        let (mut length, mut edges) = (0.0, 0usize);
         for (t, &r) in self.tets.iter().zip(&self.tet_region) {
             for &v in t {
                 if region_of[v] == usize::MAX {
@@ -365,10 +364,8 @@ impl Mesh {
                     shared[v] = true;
                 }
             }
-            length += norm(sub(self.nodes[t[1]], self.nodes[t[0]]));
-            edges += 1;
         }
-        let tol = COINCIDENT_REL * length / edges.max(1) as f64;
+        let tol = COINCIDENT_REL * self.mean_edge_length();
         let mut order: Vec<usize> = (0..n).filter(|&v| region_of[v] != usize::MAX).collect();
         order.sort_unstable_by(|&a, &b| self.nodes[a][0].total_cmp(&self.nodes[b][0]));
         let mut found: Option<(usize, Vec<[usize; 2]>, usize)> = None;
@@ -497,29 +494,17 @@ mod tests {
 
     #[test]
     fn a_node_meshed_twice_in_one_region_is_an_error_but_bodies_may_touch() {
-        // two tets sharing a face, the second with its own copy of the shared nodes
-        let mut m = Mesh {
-            nodes: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-                [1.0, 1.0, 1.0],
-                [1.0, 0.0, 0.0],
-            ],
-            tets: vec![[0, 1, 2, 3], [5, 3, 2, 4]],
-            tet_region: vec![0, 0],
-            regions: vec!["breast".into()],
-            ..Default::default()
-        };
-        m.fix_orientation();
+        // the two tets sharing a face, the second with its own copy of node 1
+        let mut m = two_tets();
+        m.nodes.push(m.nodes[1]);
+        m.tets[1] = [4, 5, 3, 2];
         match m.validate() {
             Err(MeshError::CoincidentNodes {
                 region,
                 nodes,
                 count,
             }) => {
-                assert_eq!(region, "breast");
+                assert_eq!(region, "tissue");
                 assert_eq!(nodes, vec![[1, 5]]);
                 assert_eq!(count, 1);
             }

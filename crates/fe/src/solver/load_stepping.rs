@@ -25,6 +25,7 @@ use super::rules::{
     AUGMENTATION_PASSES, CUTBACK, END_OF_PATH, FINAL_INCREMENT, FRICTION_PASSES,
     FRICTION_TOLERANCE, GROWTH_FACTOR, GROWTH_ITERATIONS, SNAP_TO_END, STALL_CUTBACK,
 };
+use crate::contact::Uzawa;
 use crate::linear::{Factorization, SparseSolver};
 use crate::model::{Formulation, Model};
 use crate::system::System;
@@ -281,15 +282,7 @@ impl<'a> StaticSolve<'a> {
             if change <= FRICTION_TOLERANCE {
                 break;
             }
-            let inc = self.next_attempt(t, t);
-            if let Some(st) = self.newton.stabilizer.as_mut() {
-                st.anchor(&self.current.x);
-            }
-            self.newton.predicted = false;
-            self.newton.restart = true;
-            let result = self.attempt(self.current.clone(), inc);
-            self.newton.restart = false;
-            if result.is_err() {
+            if self.resolve_at(t).is_err() {
                 self.sys.restore(solved_with);
                 tracing::debug!(t, change, "friction: a re-solve failed; lagging");
                 break;
@@ -303,6 +296,21 @@ impl<'a> StaticSolve<'a> {
         self.sys.commit(&self.current.x, t);
     }
 
+    /// A re-solve of the current state at the same pseudo-time `t` (friction's staggering,
+    /// the augmentation): no predictor, the springs tied to the current state, Newton's
+    /// tolerances those of the increment that reached it.
+    fn resolve_at(&mut self, t: f64) -> Result<(usize, Iterate), StepFailure> {
+        let inc = self.next_attempt(t, t);
+        if let Some(st) = self.newton.stabilizer.as_mut() {
+            st.anchor(&self.current.x);
+        }
+        self.newton.predicted = false;
+        self.newton.restart = true;
+        let result = self.attempt(self.current.clone(), inc);
+        self.newton.restart = false;
+        result
+    }
+
     /// The augmented Lagrangian at full load, for contact pairs with an
     /// `augmentation_tol_mm`: Uzawa updates of the multipliers, each followed by a re-solve
     /// at `t = 1`, until no point penetrates deeper than the tolerance
@@ -310,24 +318,15 @@ impl<'a> StaticSolve<'a> {
     /// multipliers it reports: a failed re-solve goes back to the last ones.
     pub(super) fn augment_contact(&mut self) -> Result<(), SolveError> {
         for pass in 0..AUGMENTATION_PASSES {
-            let solved_with = self.sys.contact_multipliers();
-            let Some(deepest) = self.sys.augment(&self.current.x, 1.0) else {
-                return Ok(());
+            let (deepest, solved_with) = match self.sys.augment(&self.current.x, 1.0) {
+                None => return Ok(()),
+                Some(Uzawa::Within { deepest }) => {
+                    tracing::debug!(pass, deepest, "augmented contact within its tolerance");
+                    return Ok(());
+                }
+                Some(Uzawa::Updated { deepest, previous }) => (deepest, previous),
             };
-            if self.sys.augmented_within(deepest) {
-                self.sys.set_contact_multipliers(solved_with);
-                tracing::debug!(pass, deepest, "augmented contact within its tolerance");
-                return Ok(());
-            }
-            if let Some(st) = self.newton.stabilizer.as_mut() {
-                st.anchor(&self.current.x);
-            }
-            let inc = self.next_attempt(1.0, 1.0);
-            self.newton.predicted = false;
-            self.newton.restart = true;
-            let result = self.attempt(self.current.clone(), inc);
-            self.newton.restart = false;
-            match result {
+            match self.resolve_at(1.0) {
                 Ok((iterations, _)) => {
                     self.settle_friction(1.0);
                     self.tally.increments += 1;

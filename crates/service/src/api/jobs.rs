@@ -51,7 +51,13 @@ pub async fn submit(
     body: Bytes,
 ) -> Result<Response, Problem> {
     let tenant = tenant(&who);
-    let job = parse(&body)?;
+    // a spec may carry a mesh inline (tens of MB): parsed off the runtime threads
+    let job = {
+        let body = body.clone();
+        tokio::task::spawn_blocking(move || parse(&body))
+            .await
+            .map_err(|e| Problem::internal(e.to_string()))??
+    };
     let fetched = fetch_uploads(&state.store, &tenant, &job).await?;
     let (job, facts) = {
         let builtins = state.builtins.clone();
