@@ -46,3 +46,22 @@ fn no_readme_shell_line_quotes_a_variable_in_single_quotes() {
         }
     }
 }
+
+/// A job body sent as the README shows is accepted: curl's `--data-binary` alone sends
+/// `application/x-www-form-urlencoded`, which `POST /v1/jobs` refuses with 415.
+#[test]
+fn every_readme_job_submission_says_it_is_json() {
+    let joined = README.replace("\\\n", " ");
+    let posts: Vec<&str> = joined
+        .lines()
+        .filter(|l| l.trim_start().starts_with("curl") && l.contains("/v1/jobs "))
+        .filter(|l| l.contains("-X POST"))
+        .collect();
+    assert!(!posts.is_empty(), "the README shows how to submit a job");
+    for line in posts {
+        assert!(
+            line.contains("Content-Type: application/json"),
+            "README: this submission is refused with 415 as written: {line}"
+        );
+    }
+}

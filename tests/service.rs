@@ -16,8 +16,13 @@ fn phantom_job(steps: usize) -> Value {
 
 /// A tiny inline mesh job (a 2x2x2 block of 48 tets) that runs in milliseconds.
 fn tiny_job(c10: f64) -> Value {
+    block_job(c10, 2)
+}
+
+/// An inline mesh job on a block of `cells`^3 cubes (6 tets each).
+fn block_job(c10: f64, cells: usize) -> Value {
     use mammasim::fe::mesh::generate::{box_mesh, nodes_where};
-    let mut mesh = box_mesh(10.0, 10.0, 10.0, [2, 2, 2]);
+    let mut mesh = box_mesh(10.0, 10.0, 10.0, [cells, cells, cells]);
     let bottom = nodes_where(&mesh, |p| p[2] < 1e-9);
     mesh.node_sets.insert("bottom".into(), bottom);
     let inline: Value =
@@ -981,5 +986,212 @@ async fn a_bra_fit_job_names_each_bad_field() {
         "{plan} vs {}",
         body_only["plan"]
     );
+    server.stop().await;
+}
+
+/// The framework's own rejections are problem documents like every other error, naming the
+/// field where there is one: a query string that does not parse (a repeated key, a `frame`
+/// that is no number), a method a route does not take, a body over the limit, and a job
+/// body that is not JSON (415).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn framework_rejections_are_problems_too() {
+    let server = Server::start_with(|c| {
+        c.job_body_limit = 1 << 20;
+        c.workers = 0;
+    })
+    .await;
+    server
+        .get_reply("/v1/jobs?status=queued&status=running")
+        .await
+        .problem(400, Some("/query/status"));
+    let job = server.submit(&tiny_job(1.0)).await;
+    let id = job["id"].as_str().unwrap();
+    server
+        .get_reply(&format!("/v1/jobs/{id}/mesh?frame=first"))
+        .await
+        .problem(400, Some("/query/frame"));
+    let put = server.client.put(server.url("/v1/jobs"));
+    let r = server.send(put).await;
+    r.problem(405, None);
+    assert!(r.header("allow").contains("POST"), "{}", r.header("allow"));
+    let (status, head) = server.oversize_post("/v1/jobs", 2 << 20).await;
+    assert_eq!(status, 413);
+    assert!(
+        head.contains("content-type: application/problem+json"),
+        "{head}"
+    );
+    let body = serde_json::to_vec(&tiny_job(1.0)).unwrap();
+    for wrong in ["text/plain", "application/x-www-form-urlencoded"] {
+        server
+            .upload("/v1/jobs", body.clone(), &[("content-type", wrong)])
+            .await
+            .problem(415, Some("/headers/content-type"));
+    }
+    for right in ["application/json; charset=utf-8", "application/merge+json"] {
+        let r = server
+            .upload("/v1/jobs", body.clone(), &[("content-type", right)])
+            .await;
+        assert_eq!(r.status, 202, "{right}: {}", r.text());
+    }
+    let none = server.upload("/v1/jobs", body, &[]).await;
+    assert_eq!(none.status, 202, "a body without a type is read as JSON");
+    server.stop().await;
+}
+
+/// On SIGTERM the service drains: readiness answers 503 at once, while health, job status
+/// and submissions keep answering until the running job's grace period is over.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn draining_is_not_ready_but_still_answers() {
+    let server = Server::start_with(|c| c.workers = 1).await;
+    let job = server.post("/v1/jobs", &phantom_job(400)).await.location();
+    server
+        .wait_status(&job, "running", Duration::from_secs(20))
+        .await;
+    let api = server.api.clone();
+    let stopping = tokio::spawn(server.stop_with_grace(Duration::from_secs(3)));
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    api.get_reply("/readyz").await.problem(503, None);
+    let (status, _) = api.get_text("/healthz").await;
+    assert_eq!(status, 200);
+    let (status, j) = api.get(&job).await;
+    assert_eq!(status, 200, "{j}");
+    assert_eq!(
+        j["status"], "running",
+        "the job is still in its grace period"
+    );
+    let stored = api.post("/v1/jobs", &tiny_job(1.0)).await;
+    assert_eq!(stored.status, 202, "kept for the next start");
+    let _dir = stopping.await.unwrap();
+    assert!(
+        api.client.get(api.url("/healthz")).send().await.is_err(),
+        "closed once drained"
+    );
+}
+
+/// Unmounts a filesystem the test mounted.
+struct Unmount(std::path::PathBuf);
+
+impl Drop for Unmount {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount")
+            .arg("-l")
+            .arg(&self.0)
+            .status();
+    }
+}
+
+/// Writes zeros to `path` until the filesystem is full.
+fn fill_up(path: &std::path::Path) {
+    use std::io::Write;
+    let mut f = std::fs::File::create(path).unwrap();
+    for chunk in [1 << 20, 4 << 10, 512] {
+        let zeros = vec![0u8; chunk];
+        while f.write_all(&zeros).is_ok() {}
+    }
+    let _ = f.flush();
+}
+
+/// A 202 means the job is stored, also on a full disk: on a small tmpfs filled to the last
+/// byte, new jobs and uploads are refused with 507 and `Retry-After`, readiness is 503,
+/// nothing stored before changes, and the service takes work again once space returns.
+/// Then with space below the size of the job (but above the reserve), SQLite itself runs
+/// out: the commit fails, and the client must hear it (before the fix it got a 202 for a
+/// job that was never stored).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_disk_loses_nothing_acknowledged() {
+    let mount = TempDir::new("tmpfs");
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=24m", "tmpfs"])
+        .arg(&mount.0)
+        .status()
+        .expect("mount runs");
+    assert!(
+        mounted.success(),
+        "this test mounts a small tmpfs (root, here and in CI)"
+    );
+    let _unmount = Unmount(mount.0.clone());
+    let data = mount.join("data");
+    let mut config = common::config(&data);
+    config.workers = 0;
+    config.store_reserve_bytes = 256 << 10;
+    let server = Server::with_config(config, TempDir(data)).await;
+    let first = server.submit(&tiny_job(1.0)).await;
+    let first_url = format!("/v1/jobs/{}", first["id"].as_str().unwrap());
+    let before = server.get_json(&first_url).await;
+    let block = mammasim::fe::mesh::generate::box_mesh(10.0, 10.0, 10.0, [3, 3, 3]);
+    let mesh = server.upload_mesh(&block, "block").await;
+    let mesh_before = server.get_json(&format!("/v1/meshes/{mesh}")).await;
+
+    let filler = mount.join("filler");
+    fill_up(&filler);
+    server.get_reply("/readyz").await.problem(503, None);
+    let r = server.post("/v1/jobs", &tiny_job(2.0)).await;
+    r.problem(507, None);
+    assert!(r.header("retry-after").parse::<u32>().is_ok());
+    let json = mammasim::io::json_mesh::write_json_mesh(&block).into_bytes();
+    let r = server
+        .upload("/v1/meshes?format=json&name=more", json, &[])
+        .await;
+    r.problem(507, None);
+    assert_eq!(server.get_json(&first_url).await, before);
+    assert_eq!(
+        server.get_json(&format!("/v1/meshes/{mesh}")).await,
+        mesh_before
+    );
+
+    // free space above the reserve but half of what the job needs: SQLite itself fails
+    let big = block_job(1.0, 16);
+    let need = serde_json::to_vec(&big).unwrap().len() as u64;
+    let free = need / 2;
+    assert!(free > (256 << 10) + (64 << 10), "{need} bytes");
+    let used = std::fs::metadata(&filler).unwrap().len();
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&filler)
+        .unwrap();
+    file.set_len(used.saturating_sub(free)).unwrap();
+    drop(file);
+    let mut refused = 0;
+    for k in 0..4 {
+        let r = server.post("/v1/jobs", &big).await;
+        match r.status {
+            202 => {
+                let (status, _) = server.get(&r.location()).await;
+                assert_eq!(status, 200, "a 202 for a job that was not stored");
+            }
+            _ => {
+                let p = r.problem(507, None);
+                if k == 0 {
+                    assert!(
+                        p["detail"].as_str().unwrap().contains("disk is full"),
+                        "{p}"
+                    );
+                }
+                refused += 1;
+            }
+        }
+    }
+    assert!(refused > 0, "{free} bytes cannot hold four jobs of {need}");
+    assert_eq!(server.get_json(&first_url).await, before);
+
+    // space returns
+    std::fs::remove_file(&filler).unwrap();
+    let (status, _) = server.get_text("/readyz").await;
+    assert_eq!(status, 200);
+    let again = server.submit(&tiny_job(3.0)).await;
+    let (status, _) = server
+        .get(&format!("/v1/jobs/{}", again["id"].as_str().unwrap()))
+        .await;
+    assert_eq!(status, 200);
+    assert_eq!(server.get_json(&first_url).await, before);
+    let listed = server.get_json("/v1/jobs?page_size=500").await;
+    let ids: Vec<&str> = listed["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j["id"].as_str().unwrap())
+        .collect();
+    assert!(ids.contains(&first["id"].as_str().unwrap()));
+    assert_eq!(ids.len(), 2 + 4 - refused, "{ids:?}");
     server.stop().await;
 }

@@ -5,6 +5,8 @@
 
 #![allow(dead_code)]
 
+pub mod contract;
+
 use mammasim::api::{start, Config, Running};
 use serde_json::Value;
 use std::process::{Command, Output};
@@ -45,6 +47,7 @@ pub fn config(data_dir: &std::path::Path) -> Config {
         job_body_limit: 64 << 20,
         upload_body_limit: 64 << 20,
         api_keys: vec![],
+        store_reserve_bytes: 1 << 20,
     }
 }
 
@@ -119,12 +122,25 @@ impl Api {
         format!("{}{path}", self.base)
     }
 
-    /// Sends a request built on `self.client` and reads the whole reply.
+    /// Sends a request built on `self.client` and reads the whole reply, which must be
+    /// what openapi.yaml documents for the operation ([`contract::check`]).
     pub async fn send(&self, request: reqwest::RequestBuilder) -> Reply {
-        let r = request.send().await.expect("the server answers");
+        let request = request.build().expect("a request");
+        let method = request.method().to_string();
+        let path = request.url().path().to_string();
+        let r = self
+            .client
+            .execute(request)
+            .await
+            .expect("the server answers");
         let status = r.status().as_u16();
         let headers = r.headers().clone();
         let body = r.bytes().await.expect("body").to_vec();
+        let content_type = headers
+            .get("content-type")
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("");
+        contract::check(&method, &path, status, content_type, &body);
         Reply {
             status,
             headers,
@@ -134,9 +150,11 @@ impl Api {
 
     /// `GET path` as (status, JSON body or null).
     pub async fn get(&self, path: &str) -> (u16, Value) {
-        let r = self.client.get(self.url(path)).send().await.expect("GET");
-        let status = r.status().as_u16();
-        (status, r.json().await.unwrap_or(Value::Null))
+        let r = self.get_reply(path).await;
+        (
+            r.status,
+            serde_json::from_slice(&r.body).unwrap_or(Value::Null),
+        )
     }
 
     /// `GET path`'s body, which must be JSON (whatever the status).
@@ -152,15 +170,14 @@ impl Api {
 
     /// `GET path` as (status, content type, bytes).
     pub async fn get_bytes(&self, path: &str) -> (u16, String, Vec<u8>) {
-        let r = self.client.get(self.url(path)).send().await.expect("GET");
-        let status = r.status().as_u16();
+        let r = self.get_reply(path).await;
         let ct = r
-            .headers()
+            .headers
             .get("content-type")
             .and_then(|v| v.to_str().ok())
             .unwrap_or("")
             .to_string();
-        (status, ct, r.bytes().await.expect("body").to_vec())
+        (r.status, ct, r.body)
     }
 
     /// `GET path` as a whole reply.
@@ -179,28 +196,20 @@ impl Api {
 
     /// `POST path` with a JSON body as (status, JSON body or null).
     pub async fn post_json(&self, path: &str, body: &Value) -> (u16, Value) {
-        let r = self
-            .client
-            .post(self.url(path))
-            .json(body)
-            .send()
-            .await
-            .expect("POST");
-        let status = r.status().as_u16();
-        (status, r.json().await.unwrap_or(Value::Null))
+        let r = self.post(path, body).await;
+        (
+            r.status,
+            serde_json::from_slice(&r.body).unwrap_or(Value::Null),
+        )
     }
 
     /// `POST path` with raw bytes as (status, JSON body or null).
     pub async fn post_bytes(&self, path: &str, body: Vec<u8>) -> (u16, Value) {
-        let r = self
-            .client
-            .post(self.url(path))
-            .body(body)
-            .send()
-            .await
-            .expect("POST");
-        let status = r.status().as_u16();
-        (status, r.json().await.unwrap_or(Value::Null))
+        let r = self.upload(path, body, &[]).await;
+        (
+            r.status,
+            serde_json::from_slice(&r.body).unwrap_or(Value::Null),
+        )
     }
 
     /// `POST path` with a JSON body as a whole reply.
@@ -308,12 +317,18 @@ impl Api {
     }
 
     /// Posts `bytes` of body on a raw connection and returns the response's status.
+    pub async fn oversize_post_status(&self, path: &str, bytes: usize) -> u16 {
+        self.oversize_post(path, bytes).await.0
+    }
+
+    /// Posts `bytes` of body on a raw connection: the response's status and its head (the
+    /// status line and headers, lower-cased).
     ///
     /// The server answers 413 and closes the connection without reading the rest of the
     /// body; an HTTP client that writes the whole body first sees a broken pipe instead
     /// of the answer (curl reads it). So the body is written by its own task, whose write
     /// errors are expected, while this one reads the status line.
-    pub async fn oversize_post_status(&self, path: &str, bytes: usize) -> u16 {
+    pub async fn oversize_post(&self, path: &str, bytes: usize) -> (u16, String) {
         use tokio::io::{AsyncReadExt, AsyncWriteExt};
         let addr = self.base.trim_start_matches("http://").to_string();
         let stream = tokio::net::TcpStream::connect(&addr).await.unwrap();
@@ -344,8 +359,9 @@ impl Api {
             answer.extend_from_slice(&buf[..n]);
         }
         writer.abort();
-        let text = String::from_utf8_lossy(&answer);
-        text.split_whitespace().nth(1).unwrap().parse().unwrap()
+        let text = String::from_utf8_lossy(&answer).to_lowercase();
+        let status = text.split_whitespace().nth(1).unwrap().parse().unwrap();
+        (status, text)
     }
 }
 

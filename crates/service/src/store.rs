@@ -3,10 +3,18 @@
 //! completion is fenced on (id, lease owner, attempt) so a worker that lost its lease cannot
 //! overwrite the work of the one that took over. Results are written in the same statement
 //! that sets the final status.
+//!
+//! Every write that acknowledges something to a client runs in an explicit transaction whose
+//! commit is awaited: SQLite makes a `RETURNING` statement's changes on its first step but
+//! commits an autocommit statement only when it is stepped to its end, so a row read back
+//! from an uncommitted statement can be lost (a full disk) while the caller sees success.
+//! Writes that would eat into the free-space reserve are refused up front
+//! ([`StoreError::NoSpace`]) so that running jobs can still store their results.
 
 use serde::Serialize;
+use sqlx::pool::PoolConnection;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
-use sqlx::Row;
+use sqlx::{Row, Sqlite};
 use std::path::Path;
 use std::str::FromStr;
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -19,7 +27,35 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("the Idempotency-Key was used before with a different request")]
     IdempotencyConflict,
+    #[error("{available} bytes free where the store keeps {reserve} in reserve")]
+    NoSpace { available: u64, reserve: u64 },
 }
+
+/// SQLite's result code for a full database or disk (`SQLITE_FULL`).
+const SQLITE_FULL: i32 = 13;
+/// `ENOSPC`: no space left on the device.
+const ENOSPC: i32 = 28;
+
+impl StoreError {
+    /// Whether the store failed for want of space (the disk, or its reserve), so that the
+    /// client can be told 507 rather than 503.
+    pub fn is_no_space(&self) -> bool {
+        match self {
+            StoreError::NoSpace { .. } => true,
+            // extended result codes keep the primary code in their low byte
+            StoreError::Db(sqlx::Error::Database(e)) => e
+                .code()
+                .and_then(|c| c.parse::<i32>().ok())
+                .is_some_and(|c| c & 0xff == SQLITE_FULL),
+            StoreError::Db(sqlx::Error::Io(e)) => e.raw_os_error() == Some(ENOSPC),
+            _ => false,
+        }
+    }
+}
+
+/// Free space the store keeps for the results of running jobs: new jobs and uploads are
+/// refused (507) when less than this is left on the store's filesystem.
+pub const STORE_RESERVE_BYTES: u64 = 32 << 20;
 
 /// zlib-compresses a large stored value (meshes, traces, job outputs). CPU work: call it off
 /// the async runtime.
@@ -146,6 +182,10 @@ pub enum Lease {
 #[derive(Clone)]
 pub struct Store {
     pool: SqlitePool,
+    /// The folder holding the database file, whose filesystem's free space is checked.
+    dir: std::path::PathBuf,
+    /// See [`STORE_RESERVE_BYTES`].
+    reserve: u64,
 }
 
 impl Store {
@@ -161,42 +201,123 @@ impl Store {
             .connect_with(opts)
             .await?;
         sqlx::migrate!("../../migrations").run(&pool).await?;
-        Ok(Self { pool })
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        };
+        Ok(Self {
+            pool,
+            dir,
+            reserve: STORE_RESERVE_BYTES,
+        })
     }
 
+    /// The same store with another free-space reserve (bytes; see [`STORE_RESERVE_BYTES`]).
+    pub fn with_reserve(mut self, reserve: u64) -> Self {
+        self.reserve = reserve;
+        self
+    }
+
+    /// A connection of its own with an `IMMEDIATE` transaction open on it: the write lock is
+    /// taken (waiting up to the busy timeout) before the first read, so a write after a read
+    /// cannot fail to upgrade a snapshot that another writer made stale. End it with
+    /// [`Store::end`].
+    async fn begin_immediate(&self) -> Result<PoolConnection<Sqlite>, StoreError> {
+        let mut conn = self.pool.acquire().await?;
+        sqlx::query("BEGIN IMMEDIATE").execute(&mut *conn).await?;
+        Ok(conn)
+    }
+
+    /// Commits the transaction of [`Store::begin_immediate`] when `work` succeeded; when
+    /// `work` or the commit failed (a full disk fails at the commit) rolls it back and closes
+    /// the connection instead of returning it to the pool, so that no later statement runs
+    /// inside a transaction that will never commit.
+    async fn end<T>(
+        &self,
+        mut conn: PoolConnection<Sqlite>,
+        work: Result<T, StoreError>,
+    ) -> Result<T, StoreError> {
+        let outcome = match work {
+            Ok(v) => sqlx::query("COMMIT")
+                .execute(&mut *conn)
+                .await
+                .map(|_| v)
+                .map_err(StoreError::from),
+            Err(e) => Err(e),
+        };
+        if outcome.is_err() {
+            let _ = sqlx::query("ROLLBACK").execute(&mut *conn).await;
+            let _ = conn.close().await;
+        }
+        outcome
+    }
+
+    /// Bytes an unprivileged writer may still use on the store's filesystem.
+    pub fn available_bytes(&self) -> Result<u64, StoreError> {
+        let s = rustix::fs::statvfs(&self.dir).map_err(|e| io_err(e.into()))?;
+        Ok(s.f_bavail.saturating_mul(s.f_frsize))
+    }
+
+    /// Refuses a new write (a job, an upload) when the free space is below the reserve, or
+    /// gone; the results of running jobs may still use the reserve.
+    pub fn check_space(&self) -> Result<(), StoreError> {
+        let available = self.available_bytes()?;
+        if available < self.reserve.max(1) {
+            return Err(StoreError::NoSpace {
+                available,
+                reserve: self.reserve,
+            });
+        }
+        Ok(())
+    }
+
+    /// Readiness: the store reads, commits a write, and has its free-space reserve.
     pub async fn ping(&self) -> Result<(), StoreError> {
         sqlx::query("SELECT 1").execute(&self.pool).await?;
-        Ok(())
+        let mut conn = self.begin_immediate().await?;
+        let probe = sqlx::query("INSERT OR REPLACE INTO readiness (id, at) VALUES (1, ?)")
+            .bind(now_ms())
+            .execute(&mut *conn)
+            .await
+            .map(|_| ())
+            .map_err(StoreError::from);
+        self.end(conn, probe).await?;
+        self.check_space()
     }
 
     /// Queues a job; with an idempotency key already used by this tenant returns the first
     /// job (same request) or `IdempotencyConflict` (different request). The flag tells
     /// whether the job is new.
     pub async fn insert_job(&self, job: NewJob<'_>) -> Result<(JobRow, bool), StoreError> {
-        if let Some(key) = job.idempotency_key {
-            let q = format!(
-                "SELECT {COLUMNS}, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
-            );
-            if let Some(r) = sqlx::query(&q)
-                .bind(job.tenant)
-                .bind(key)
-                .fetch_optional(&self.pool)
-                .await?
-            {
-                let hash: Option<String> = r.try_get("request_hash")?;
-                return if hash.as_deref() == Some(job.request_hash) {
-                    Ok((row_to_job(&r)?, false))
-                } else {
-                    Err(StoreError::IdempotencyConflict)
-                };
+        self.check_space()?;
+        let mut conn = self.begin_immediate().await?;
+        let work = async {
+            if let Some(key) = job.idempotency_key {
+                let q = format!(
+                    "SELECT {COLUMNS}, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+                );
+                if let Some(r) = sqlx::query(&q)
+                    .bind(job.tenant)
+                    .bind(key)
+                    .fetch_optional(&mut *conn)
+                    .await?
+                {
+                    let hash: Option<String> = r.try_get("request_hash")?;
+                    return if hash.as_deref() == Some(job.request_hash) {
+                        Ok((row_to_job(&r)?, false))
+                    } else {
+                        Err(StoreError::IdempotencyConflict)
+                    };
+                }
             }
-        }
-        let id = uuid::Uuid::new_v4().to_string();
-        let q = format!(
-            "INSERT INTO jobs (id, tenant, kind, status, priority, spec, plan, idempotency_key, \
-             request_hash, created_at) VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?) RETURNING {COLUMNS}"
-        );
-        let r = sqlx::query(&q)
+            // the write lock is held since the read above: no other insert of this key
+            // can come between
+            let id = uuid::Uuid::new_v4().to_string();
+            sqlx::query(
+                "INSERT INTO jobs (id, tenant, kind, status, priority, spec, plan, \
+                 idempotency_key, request_hash, created_at) \
+                 VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?)",
+            )
             .bind(&id)
             .bind(job.tenant)
             .bind(job.kind)
@@ -206,16 +327,15 @@ impl Store {
             .bind(job.idempotency_key)
             .bind(job.request_hash)
             .bind(now_ms())
-            .fetch_one(&self.pool)
-            .await;
-        match r {
-            Ok(r) => Ok((row_to_job(&r)?, true)),
-            // a concurrent insert with the same key won the race: answer as above
-            Err(sqlx::Error::Database(e)) if e.is_unique_violation() => {
-                Box::pin(self.insert_job(job)).await
-            }
-            Err(e) => Err(e.into()),
+            .execute(&mut *conn)
+            .await?;
+            let q = format!("SELECT {COLUMNS} FROM jobs WHERE id = ?");
+            let row = row_to_job(&sqlx::query(&q).bind(&id).fetch_one(&mut *conn).await?)?;
+            Ok((row, true))
         }
+        .await;
+        // the 202 is sent only once this commit has returned
+        self.end(conn, work).await
     }
 
     pub async fn get_job(&self, tenant: &str, id: &str) -> Result<Option<JobRow>, StoreError> {
@@ -291,13 +411,18 @@ impl Store {
                          ORDER BY priority DESC, created_at, rowid LIMIT 1) \
              AND status = 'queued' RETURNING {COLUMNS}"
         );
-        let r = sqlx::query(&q)
-            .bind(owner)
-            .bind(now + lease_ms)
-            .bind(now)
-            .fetch_optional(&self.pool)
-            .await?;
-        Ok(r.map(|r| row_to_job(&r)).transpose()?)
+        let mut conn = self.begin_immediate().await?;
+        let work = async {
+            let r = sqlx::query(&q)
+                .bind(owner)
+                .bind(now + lease_ms)
+                .bind(now)
+                .fetch_optional(&mut *conn)
+                .await?;
+            Ok(r.map(|r| row_to_job(&r)).transpose()?)
+        }
+        .await;
+        self.end(conn, work).await
     }
 
     /// Extends the lease and records progress, fenced on (id, owner, attempt).
@@ -309,24 +434,29 @@ impl Store {
         lease_ms: i64,
         progress: Option<&str>,
     ) -> Result<Lease, StoreError> {
-        let r = sqlx::query(
-            "UPDATE jobs SET lease_expires_at = ?, progress = COALESCE(?, progress) \
-             WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running' \
-             RETURNING cancel_requested",
-        )
-        .bind(now_ms() + lease_ms)
-        .bind(progress)
-        .bind(id)
-        .bind(owner)
-        .bind(attempt)
-        .fetch_optional(&self.pool)
-        .await?;
-        Ok(match r {
-            Some(r) => Lease::Held {
-                cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
-            },
-            None => Lease::Lost,
-        })
+        let mut conn = self.begin_immediate().await?;
+        let work = async {
+            let r = sqlx::query(
+                "UPDATE jobs SET lease_expires_at = ?, progress = COALESCE(?, progress) \
+                 WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running' \
+                 RETURNING cancel_requested",
+            )
+            .bind(now_ms() + lease_ms)
+            .bind(progress)
+            .bind(id)
+            .bind(owner)
+            .bind(attempt)
+            .fetch_optional(&mut *conn)
+            .await?;
+            Ok(match r {
+                Some(r) => Lease::Held {
+                    cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+                },
+                None => Lease::Lost,
+            })
+        }
+        .await;
+        self.end(conn, work).await
     }
 
     /// Writes the final status, result or error, and the job's artifacts (compressed
@@ -343,7 +473,8 @@ impl Store {
         error: Option<&str>,
         artifacts: &[mammasim_jobs::Artifact],
     ) -> Result<bool, StoreError> {
-        let mut tx = self.pool.begin().await?;
+        let mut conn = self.begin_immediate().await?;
+        let work = async {
         let done = sqlx::query(
             "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
              lease_owner = NULL, lease_expires_at = NULL, \
@@ -358,10 +489,10 @@ impl Store {
         .bind(id)
         .bind(owner)
         .bind(attempt)
-        .execute(&mut *tx)
+        .execute(&mut *conn)
         .await?;
         if done.rows_affected() != 1 {
-            tx.rollback().await?;
+            // nothing was written: committing the empty transaction is harmless
             return Ok(false);
         }
         for a in artifacts {
@@ -374,11 +505,13 @@ impl Store {
             .bind(name)
             .bind(content_type)
             .bind(data)
-            .execute(&mut *tx)
+            .execute(&mut *conn)
             .await?;
         }
-        tx.commit().await?;
         Ok(true)
+        }
+        .await;
+        self.end(conn, work).await
     }
 
     /// A stored job output (content type, decompressed bytes).
@@ -466,6 +599,7 @@ impl Store {
         info: &serde_json::Value,
         data: &[u8],
     ) -> Result<String, StoreError> {
+        self.check_space()?;
         let id = uuid::Uuid::new_v4().to_string();
         sqlx::query(
             "INSERT INTO meshes (id, tenant, name, source_format, nodes, tets, info, data, created_at) \
@@ -579,6 +713,7 @@ impl Store {
         info: &serde_json::Value,
         data: &[u8],
     ) -> Result<(), StoreError> {
+        self.check_space()?;
         sqlx::query(
             "INSERT INTO traces (id, tenant, info, data, created_at) VALUES (?, ?, ?, ?, ?)",
         )

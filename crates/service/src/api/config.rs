@@ -22,6 +22,8 @@ pub struct Settings {
     pub job_body_limit_mib: usize,
     pub upload_body_limit_mib: usize,
     pub shutdown_grace_s: u64,
+    /// Free space on the data folder's filesystem kept for running jobs' results, MiB.
+    pub store_reserve_mib: u64,
     /// "text" or "json".
     pub log_format: String,
     #[serde(default)]
@@ -37,6 +39,7 @@ impl Default for Settings {
             job_body_limit_mib: 64,
             upload_body_limit_mib: 256,
             shutdown_grace_s: 30,
+            store_reserve_mib: crate::store::STORE_RESERVE_BYTES >> 20,
             log_format: "text".into(),
             api_keys: Vec::new(),
         }
@@ -104,6 +107,7 @@ impl Settings {
             job_body_limit: self.job_body_limit_mib << 20,
             upload_body_limit: self.upload_body_limit_mib << 20,
             api_keys: self.api_keys.clone(),
+            store_reserve_bytes: self.store_reserve_mib << 20,
         }
     }
 }

@@ -44,12 +44,43 @@ fn parse(body: &[u8]) -> Result<JobSpec, Problem> {
     })
 }
 
+/// A job body is JSON: a `Content-Type` other than `application/json` (or a `+json` type)
+/// is refused with 415; a body without one is read as JSON.
+fn require_json(headers: &HeaderMap) -> Result<(), Problem> {
+    let Some(value) = headers.get(header::CONTENT_TYPE) else {
+        return Ok(());
+    };
+    let media = value
+        .to_str()
+        .unwrap_or("")
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    if media == "application/json"
+        || (media.starts_with("application/") && media.ends_with("+json"))
+    {
+        return Ok(());
+    }
+    Err(Problem::new(
+        StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        "unsupported media type",
+        format!(
+            "a job is a JSON document: send Content-Type: application/json, not '{}' (curl: -H 'Content-Type: application/json')",
+            super::problem::cut(&media, 100)
+        ),
+    )
+    .at("/headers/content-type"))
+}
+
 pub async fn submit(
     State(state): State<AppState>,
     who: Extension<Tenant>,
     headers: HeaderMap,
     body: Bytes,
 ) -> Result<Response, Problem> {
+    require_json(&headers)?;
     let tenant = tenant(&who);
     // a spec may carry a mesh inline (tens of MB): parsed off the runtime threads
     let job = {

@@ -18,6 +18,7 @@ use axum::routing::{get, post};
 use axum::Router;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 #[derive(Clone)]
@@ -27,6 +28,8 @@ pub struct AppState {
     pub events: Arc<EventHub>,
     /// Built-in subjects, generated once at start.
     pub builtins: Arc<mammasim_jobs::builtin::Builtins>,
+    /// Set when shutdown begins: readiness answers 503 while the rest keeps answering.
+    pub draining: Arc<AtomicBool>,
 }
 
 /// Service configuration.
@@ -42,6 +45,8 @@ pub struct Config {
     pub upload_body_limit: usize,
     /// API keys with their tenants; empty: no authentication, one anonymous tenant.
     pub api_keys: Vec<config::ApiKey>,
+    /// Free space kept for running jobs' results, bytes (see `store::STORE_RESERVE_BYTES`).
+    pub store_reserve_bytes: u64,
 }
 
 impl Default for Config {
@@ -53,6 +58,7 @@ impl Default for Config {
             job_body_limit: 64 << 20,
             upload_body_limit: 256 << 20,
             api_keys: Vec::new(),
+            store_reserve_bytes: crate::store::STORE_RESERVE_BYTES,
         }
     }
 }
@@ -110,8 +116,9 @@ pub fn router(state: AppState, config: &Config) -> Router {
             state.clone(),
             auth::authenticate,
         ))
-        .layer(axum::middleware::from_fn(request_span))
         .fallback(|| async { problem::Problem::not_found("route") })
+        .layer(axum::middleware::from_fn(problem::framework_rejections))
+        .layer(axum::middleware::from_fn(request_span))
         .with_state(state)
 }
 
@@ -184,7 +191,16 @@ async fn request_span(
     .await
 }
 
+/// Ready: not draining, and the store reads, commits a write and has its space reserve.
 async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
+    if state.draining.load(Ordering::SeqCst) {
+        return problem::Problem::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "draining",
+            "the service is shutting down; it still answers for its jobs until it stops",
+        )
+        .into_response();
+    }
     match state.store.ping().await {
         Ok(()) => (StatusCode::OK, "ready").into_response(),
         Err(e) => {
@@ -194,22 +210,35 @@ async fn readyz(State(state): State<AppState>) -> impl IntoResponse {
     }
 }
 
+/// How long open connections (event streams) get to close once the listener stops.
+const CONNECTION_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
+
 /// A running service: its address, and how to stop it.
 pub struct Running {
     pub addr: SocketAddr,
     shutdown: tokio::sync::oneshot::Sender<()>,
     server: tokio::task::JoinHandle<()>,
     pool: WorkerPool,
+    draining: Arc<AtomicBool>,
 }
 
 impl Running {
-    /// Stops accepting requests and claiming jobs; running jobs get `grace` to finish and are
-    /// then put back in the queue.
+    /// Drains, then stops: readiness turns 503 and no new job is claimed, while health, job
+    /// status, results and submissions (stored for the next start) keep answering; running
+    /// jobs get `grace` to finish and are then put back in the queue; only then does the
+    /// listener close.
     pub async fn stop_with_grace(self, grace: std::time::Duration) {
-        let _ = self.shutdown.send(());
-        let _ = self.server.await;
+        self.draining.store(true, Ordering::SeqCst);
         let pool = self.pool;
         let _ = tokio::task::spawn_blocking(move || pool.shutdown(grace)).await;
+        let _ = self.shutdown.send(());
+        let mut server = self.server;
+        if tokio::time::timeout(CONNECTION_GRACE, &mut server)
+            .await
+            .is_err()
+        {
+            server.abort();
+        }
     }
 
     /// `stop_with_grace` with no grace: running jobs go back to the queue at once.
@@ -233,7 +262,9 @@ pub enum ServeError {
 pub async fn start(config: Config) -> Result<Running, ServeError> {
     std::fs::create_dir_all(&config.data_dir)
         .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
-    let store = Store::open(&config.data_dir.join("mammasim.db")).await?;
+    let store = Store::open(&config.data_dir.join("mammasim.db"))
+        .await?
+        .with_reserve(config.store_reserve_bytes);
     // The embedded SQLite database belongs to this process alone: whatever was running
     // belonged to a previous process that stopped.
     let (requeued, failed) = store.recover_orphans().await?;
@@ -242,7 +273,9 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
     }
     let builtins = Arc::new(mammasim_jobs::builtin::Builtins::generate());
     let events = Arc::new(EventHub::default());
+    let draining = Arc::new(AtomicBool::new(false));
     let state = AppState {
+        draining: draining.clone(),
         keys: Arc::new(config.api_keys.clone()),
         store: store.clone(),
         events: events.clone(),
@@ -287,5 +320,6 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
         shutdown: tx,
         server,
         pool,
+        draining,
     })
 }

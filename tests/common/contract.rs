@@ -1,0 +1,138 @@
+//! Every response a test receives is held to `openapi.yaml`: its status must be documented
+//! for the operation, its content type must be one the operation lists, and a JSON body
+//! must validate against the listed schema (JSON Schema 2020-12, as OpenAPI 3.1 has it).
+//! A test that sees an undocumented answer fails where it made the request.
+
+use serde_json::Value;
+use std::sync::OnceLock;
+
+/// openapi.yaml as JSON.
+fn document() -> &'static Value {
+    static DOC: OnceLock<Value> = OnceLock::new();
+    DOC.get_or_init(|| {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml"))
+            .expect("openapi.yaml");
+        serde_norway::from_str(&text).expect("openapi.yaml is YAML")
+    })
+}
+
+/// `~` and `/` escaped for a JSON pointer token (RFC 6901).
+fn token(s: &str) -> String {
+    s.replace('~', "~0").replace('/', "~1")
+}
+
+/// The documented path template that `path` (no query) matches, if any.
+fn template_of(path: &str) -> Option<String> {
+    let paths = document()["paths"].as_object()?;
+    let parts: Vec<&str> = path.split('/').collect();
+    // an exact match beats a template
+    if paths.contains_key(path) {
+        return Some(path.to_string());
+    }
+    paths
+        .keys()
+        .find(|t| {
+            let tp: Vec<&str> = t.split('/').collect();
+            tp.len() == parts.len()
+                && tp
+                    .iter()
+                    .zip(&parts)
+                    .all(|(a, b)| a == b || (a.starts_with('{') && a.ends_with('}')))
+        })
+        .cloned()
+}
+
+/// A `$ref` inside the document followed (once per level) to what it names.
+fn resolve(v: &Value) -> (&Value, Option<String>) {
+    match v.get("$ref").and_then(Value::as_str) {
+        Some(r) => {
+            let pointer = r.trim_start_matches('#');
+            (
+                document().pointer(pointer).expect("a $ref that resolves"),
+                Some(pointer.to_string()),
+            )
+        }
+        None => (v, None),
+    }
+}
+
+/// Checks one response against the operation `method path` of openapi.yaml; panics with
+/// what does not match.
+#[track_caller]
+pub fn check(method: &str, path: &str, status: u16, content_type: &str, body: &[u8]) {
+    let method = method.to_ascii_lowercase();
+    let Some(template) = template_of(path) else {
+        // the router's fallback: any unknown path answers the documented problem
+        assert_eq!(
+            status, 404,
+            "{method} {path}: not in openapi.yaml but answered {status}"
+        );
+        assert_eq!(content_type, "application/problem+json");
+        return;
+    };
+    let op_pointer = format!("/paths/{}/{method}", token(&template));
+    let Some(op) = document().pointer(&op_pointer) else {
+        // a method the route does not take: the framework's 405, as a problem
+        assert_eq!(
+            status, 405,
+            "{method} {template}: undocumented method answered {status}"
+        );
+        assert_eq!(content_type, "application/problem+json");
+        return;
+    };
+    let responses = &op["responses"];
+    let key = status.to_string();
+    let (response, response_ref) = match responses.get(&key).or_else(|| responses.get("default")) {
+        Some(r) => resolve(r),
+        None => panic!(
+            "{method} {template} answered {status}, which openapi.yaml does not document: {}",
+            String::from_utf8_lossy(&body[..body.len().min(300)])
+        ),
+    };
+    let Some(content) = response.get("content").and_then(Value::as_object) else {
+        return;
+    };
+    let media = content_type.split(';').next().unwrap_or("").trim();
+    let Some(listed) = content.get(media) else {
+        panic!(
+            "{method} {template} {status}: content type '{media}' is not one of {:?}",
+            content.keys().collect::<Vec<_>>()
+        );
+    };
+    if listed.get("schema").is_none() || !(media.ends_with("json")) {
+        return;
+    }
+    let schema_pointer = match response_ref {
+        Some(r) => format!("#{r}/content/{}/schema", token(media)),
+        None => format!(
+            "#{op_pointer}/responses/{key}/content/{}/schema",
+            token(media)
+        ),
+    };
+    let instance: Value = match serde_json::from_slice(body) {
+        Ok(v) => v,
+        Err(e) => panic!("{method} {template} {status}: {media} that is not JSON ({e})"),
+    };
+    // the whole document is the schema's root, so every `#/components/...` resolves
+    let mut schema = document().clone();
+    // a pointer in a URI fragment: braces percent-encoded (RFC 3986)
+    let fragment = schema_pointer.replace('{', "%7B").replace('}', "%7D");
+    schema["$ref"] = Value::String(fragment);
+    schema["$schema"] = Value::String("https://json-schema.org/draft/2020-12/schema".into());
+    let validator = jsonschema::draft202012::new(&schema)
+        .unwrap_or_else(|e| panic!("{schema_pointer}: not a valid schema: {e}"));
+    let errors: Vec<String> = validator
+        .iter_errors(&instance)
+        .take(5)
+        .map(|e| format!("{} at {}", e, e.instance_path()))
+        .collect();
+    assert!(
+        errors.is_empty(),
+        "{method} {template} {status}: the body does not match {schema_pointer}: {errors:#?}\n{}",
+        cut(&instance.to_string(), 600)
+    );
+}
+
+fn cut(s: &str, n: usize) -> String {
+    s.chars().take(n).collect()
+}
