@@ -1,6 +1,8 @@
 //! The README's tables are the code's own: the solver section is the solver's table of knobs
 //! (`mammasim_fe::solver::KNOBS`), so a default changed in one place shows in the other.
 
+mod common;
+
 const README: &str = include_str!("../README.md");
 const BEGIN: &str = "<!-- solver knobs: generated from mammasim_fe::solver::KNOBS -->";
 const END: &str = "<!-- end of solver knobs -->";
@@ -64,4 +66,71 @@ fn every_readme_job_submission_says_it_is_json() {
             "README: this submission is refused with 415 as written: {line}"
         );
     }
+}
+
+/// The line of openapi.yaml after which its job-spec schemas are generated.
+const GENERATED: &str = "    # --- generated from the Rust spec types: MAMMASIM_BLESS=1 cargo test --test docs; do not edit below ---\n";
+
+/// The schemas openapi.yaml writes by hand, which no generated one may replace.
+const HAND_WRITTEN: [&str; 4] = ["Problem", "Job", "MeshSummary", "TraceSummary"];
+
+/// openapi.yaml's job-spec schemas are the ones generated from the types serde reads a
+/// spec into, so the contract a client (or a fuzzer) builds requests from is the one the
+/// server parses; `MAMMASIM_BLESS=1` rewrites them.
+#[test]
+fn openapi_job_spec_schemas_are_the_rust_types() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let Some((head, _)) = text.split_once(GENERATED) else {
+        panic!("openapi.yaml has no line {GENERATED:?}");
+    };
+    let (root, definitions) = mammasim::jobs::spec::json_schema();
+    let mut generated = serde_json::Map::new();
+    generated.insert("JobSpec".into(), root);
+    for (name, schema) in definitions {
+        assert!(
+            !HAND_WRITTEN.contains(&name.as_str()),
+            "a spec type is named like the hand-written schema {name}"
+        );
+        generated.insert(name, schema);
+    }
+    let yaml = serde_norway::to_string(&generated).unwrap();
+    let indented: String = yaml.lines().map(|l| format!("    {l}\n")).collect();
+    let want = format!("{head}{GENERATED}{indented}");
+    if std::env::var_os("MAMMASIM_BLESS").is_some() {
+        std::fs::write(path, &want).unwrap();
+        return;
+    }
+    assert!(
+        text == want,
+        "openapi.yaml's job-spec schemas are not the Rust types': run MAMMASIM_BLESS=1 cargo test --test docs"
+    );
+}
+
+/// Every example job is valid by openapi.yaml's JobSpec schema (and the service tests check
+/// every job they submit that is accepted), so the schema is not stricter than the server.
+#[test]
+fn every_example_is_a_valid_job_spec_by_the_schema() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/examples");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let spec: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            if let Err(why) = common::contract::job_spec_errors(&spec) {
+                panic!("{}: {why}", path.display());
+            }
+            // and the schema is not looser than serde where it matters: an unknown key, or
+            // a mistyped kind, is refused by both
+            let mut extra = spec.clone();
+            extra["stepz"] = serde_json::json!(2);
+            assert!(common::contract::job_spec_errors(&extra).is_err());
+            let mut kind = spec;
+            kind["kind"] = serde_json::json!("statik");
+            assert!(common::contract::job_spec_errors(&kind).is_err());
+            n += 1;
+        }
+    }
+    assert!(n >= 5, "{n} examples");
 }

@@ -113,6 +113,17 @@ pub fn check(method: &str, path: &str, status: u16, content_type: &str, body: &[
         Ok(v) => v,
         Err(e) => panic!("{method} {template} {status}: {media} that is not JSON ({e})"),
     };
+    if let Err(errors) = validate(&schema_pointer, &instance) {
+        panic!(
+            "{method} {template} {status}: the body does not match {schema_pointer}: {errors}\n{}",
+            cut(&instance.to_string(), 600)
+        );
+    }
+}
+
+/// Why `instance` is not valid by the schema at `schema_pointer` (a `#/...` pointer into
+/// openapi.yaml), if it is not.
+pub fn validate(schema_pointer: &str, instance: &Value) -> Result<(), String> {
     // the whole document is the schema's root, so every `#/components/...` resolves
     let mut schema = document().clone();
     // a pointer in a URI fragment: braces percent-encoded (RFC 3986)
@@ -122,15 +133,46 @@ pub fn check(method: &str, path: &str, status: u16, content_type: &str, body: &[
     let validator = jsonschema::draft202012::new(&schema)
         .unwrap_or_else(|e| panic!("{schema_pointer}: not a valid schema: {e}"));
     let errors: Vec<String> = validator
-        .iter_errors(&instance)
+        .iter_errors(instance)
         .take(5)
         .map(|e| format!("{} at {}", e, e.instance_path()))
         .collect();
-    assert!(
-        errors.is_empty(),
-        "{method} {template} {status}: the body does not match {schema_pointer}: {errors:#?}\n{}",
-        cut(&instance.to_string(), 600)
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{errors:#?}"))
+    }
+}
+
+/// Why a job specification is not valid by openapi.yaml's `JobSpec`, if it is not.
+pub fn job_spec_errors(spec: &Value) -> Result<(), String> {
+    validate("#/components/schemas/JobSpec", spec)
+}
+
+/// A request body the server accepted (2xx) must be valid by the operation's request
+/// schema: the schema may be looser than the server, never stricter.
+#[track_caller]
+pub fn check_accepted_request(method: &str, path: &str, status: u16, body: &[u8]) {
+    if !(200..300).contains(&status) {
+        return;
+    }
+    let Some(template) = template_of(path) else {
+        return;
+    };
+    let op = format!(
+        "/paths/{}/{}/requestBody/content/application~1json/schema",
+        token(&template),
+        method.to_ascii_lowercase()
     );
+    if document().pointer(&op).is_none() {
+        return;
+    }
+    let Ok(instance) = serde_json::from_slice::<Value>(body) else {
+        return;
+    };
+    if let Err(errors) = validate(&format!("#{op}"), &instance) {
+        panic!("{method} {template}: the server accepted a body its schema refuses: {errors}");
+    }
 }
 
 fn cut(s: &str, n: usize) -> String {

@@ -128,6 +128,11 @@ impl Api {
         let request = request.build().expect("a request");
         let method = request.method().to_string();
         let path = request.url().path().to_string();
+        let sent = request
+            .body()
+            .and_then(|b| b.as_bytes())
+            .map(<[u8]>::to_vec)
+            .unwrap_or_default();
         let r = self
             .client
             .execute(request)
@@ -141,6 +146,7 @@ impl Api {
             .and_then(|v| v.to_str().ok())
             .unwrap_or("");
         contract::check(&method, &path, status, content_type, &body);
+        contract::check_accepted_request(&method, &path, status, &sent);
         Reply {
             status,
             headers,

@@ -3,7 +3,10 @@
 /// `(t, scale)` points, `t` increasing; constant extrapolation outside. The default is the
 /// ramp `(0, 0) -> (1, 1)`.
 #[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema)
+)]
 #[cfg_attr(feature = "serde", serde(transparent))]
 pub struct LoadCurve {
     pub points: Vec<[f64; 2]>,

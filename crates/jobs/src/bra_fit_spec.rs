@@ -34,7 +34,7 @@ use mammasim_study::lean::DynamicsSettings;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BraFitSpec {
     pub subject: BraSubjectSpec,
@@ -54,7 +54,7 @@ pub struct BraFitSpec {
 }
 
 /// The `motion` section of a bra fit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BraMotionSpec {
     /// The drive: a trace with the clavicle marker (and the right nipple's, for the
@@ -92,7 +92,7 @@ fn default_steps() -> usize {
 }
 
 /// The standing subject.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BraSubjectSpec {
     pub mesh: MeshSource,
@@ -108,7 +108,7 @@ pub struct BraSubjectSpec {
 
 /// The bra: the parametric design's style (or a designer's surface), its fabrics and the
 /// pre-tension.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BraSpec {
     pub style: BraStyleSpec,
@@ -130,7 +130,7 @@ pub struct BraSpec {
 }
 
 /// What a component of an uploaded bra is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ComponentKindSpec {
     Band,
@@ -164,7 +164,7 @@ impl Default for BraSpec {
 }
 
 /// The parametric bra's style ([`BraStyle`]; each field defaults to its default).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BraStyleSpec {
     /// Fraction of the cup disk's height the cup covers from its bottom (0.3..=0.9).
@@ -219,7 +219,7 @@ impl From<BraStyleSpec> for BraStyle {
 
 /// One fabric: thickness, Young's modulus and Poisson's ratio (a St. Venant–Kirchhoff
 /// membrane).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FabricSpec {
     pub thickness_mm: f64,
@@ -267,7 +267,7 @@ impl FabricSpec {
 }
 
 /// The fabric of each kind of component (default: seed 001's Table 1).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BraFabricsSpec {
     pub cup: FabricSpec,
@@ -288,7 +288,7 @@ impl Default for BraFabricsSpec {
 
 /// Skin–bra contact: penalty at points over the skin's facets, frictionless unless a Coulomb
 /// coefficient is given.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BraContactSpec {
     /// Contact pressure per mm of penetration, kPa/mm.

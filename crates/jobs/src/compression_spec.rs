@@ -34,7 +34,7 @@ use crate::spec_error::SpecError;
 use crate::static_spec::StaticSpec;
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CompressionSpec {
     pub breast: StaticSpec,
@@ -54,7 +54,7 @@ pub struct CompressionSpec {
 
 /// `{"mesh": {"file": "volmesh3_compressed.vtk"}}`: the compressed breast in the breast
 /// mesh's node order (its node positions are the compressed ones).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSpec {
     pub mesh: MeshSource,
@@ -64,7 +64,7 @@ fn default_budget() -> f64 {
     30.0
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
 pub enum LesionSpec {
     SpecificElements {
@@ -95,7 +95,7 @@ impl LesionSpec {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TargetSurfaceSpec {
     pub surface: SurfaceSource,
@@ -106,7 +106,7 @@ pub struct TargetSurfaceSpec {
 }
 
 /// The lesion as seen in the biopsy (compressed) image, for the errors of Table 1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObservedLesion {
     #[serde(default)]

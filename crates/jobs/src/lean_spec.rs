@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The body of a lean or walking study.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SubjectSpec {
     pub mesh: MeshSource,
@@ -55,7 +55,7 @@ pub struct SubjectSpec {
     pub skin: Option<SkinSpec>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BackLandmarks {
     pub lpsis: String,
@@ -196,7 +196,7 @@ impl SubjectSpec {
 }
 
 /// Which trace marker plays which role.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub struct MarkerMap {
     #[serde(rename = "LPSIS", default = "m_lpsis")]
@@ -246,7 +246,7 @@ impl Default for MarkerMap {
 }
 
 /// The motion of a `dynamic` job.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum MotionSpec {
     /// Forward lean driven by the back-line angle of the trace (seed 000 §3.2).
@@ -265,7 +265,7 @@ pub enum MotionSpec {
     },
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DynamicSpec {
     pub subject: SubjectSpec,
@@ -298,7 +298,7 @@ pub(crate) fn check_filter_window(pointer: &str, window: usize) -> Result<(), Sp
     Ok(())
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrateSpec {
     pub subject: SubjectSpec,
@@ -312,7 +312,7 @@ pub struct CalibrateSpec {
     pub walking: Option<WalkingSpec>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WalkingSpec {
     pub trace: TraceSource,

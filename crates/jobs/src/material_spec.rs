@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 /// A material; volumetric stiffness by `nu` or `d1_per_kpa` (exactly one, for the
 /// hyperelastic models).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
 pub enum MaterialSpec {
     NeoHookean {

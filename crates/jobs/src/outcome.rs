@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 /// What compiling found out about a job, kept with it (the service stores it beside the spec
 /// and shows it in the job resource).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlanFacts {
     pub kind: String,
     pub nodes: usize,

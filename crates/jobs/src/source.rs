@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Where a mesh comes from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum MeshSource {
     /// A built-in subject by name (`"phantom"`, see [`crate::builtin`]).
@@ -28,7 +28,7 @@ pub enum MeshSource {
 }
 
 /// The torso phantom's measurements (see `mammasim_fe::mesh::generate::TorsoPhantom`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhantomSpec {
     /// Underbust band circumference, cm (65..=100).
@@ -102,7 +102,7 @@ impl MeshSource {
 }
 
 /// A surface given by file (STL, OBJ; command line only) or inline.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum SurfaceSource {
     File {
@@ -116,7 +116,7 @@ pub enum SurfaceSource {
 
 /// A surface whose triangles are grouped (a designer's bra, a group per component): an OBJ
 /// file with `g` groups (command line only), or inline with a group name per triangle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum GroupedSurfaceSource {
     File {
@@ -131,7 +131,7 @@ pub enum GroupedSurfaceSource {
 }
 
 /// Where a motion-capture trace comes from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum TraceSource {
     /// `{"file": "lean.trc"}` (TRC or CSV), relative to the spec file (command line only).
@@ -145,14 +145,14 @@ pub enum TraceSource {
     Synthetic { synthetic: SyntheticSpec },
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InlineTrace {
     pub times_s: Vec<f64>,
     pub markers: BTreeMap<String, Vec<Option<[f64; 3]>>>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SyntheticSpec {
     pub alpha: f64,

@@ -20,7 +20,7 @@ use mammasim_fe::{Constraint, Formulation, Model, Pressure, StaticOptions, Tract
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StaticSpec {
     pub mesh: MeshSource,
@@ -59,7 +59,9 @@ fn default_steps() -> usize {
     mammasim_fe::solver::options::DEFAULT_STEPS
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ElementChoice {
     /// The locking-free default for tissue: the Herrmann/MINI mixed tet.
@@ -80,7 +82,7 @@ impl ElementChoice {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum FixedSpec {
     Set(String),
@@ -104,7 +106,7 @@ pub enum FixedSpec {
     },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Axis {
     X,
@@ -120,7 +122,7 @@ fn component_mask(components: &[Axis]) -> [bool; 3] {
     m
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PrescribedSpec {
     pub set: String,
@@ -132,7 +134,7 @@ pub struct PrescribedSpec {
     pub curve: Option<LoadCurve>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceLoadSpec {
     /// Facet set name.
@@ -142,7 +144,7 @@ pub struct SurfaceLoadSpec {
     pub curve: Option<LoadCurve>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TractionSpec {
     pub surface: String,
@@ -153,7 +155,7 @@ pub struct TractionSpec {
 
 /// A rigid plate: the plane through `point_mm` with `normal` pointing towards the body, moved
 /// by `travel_mm` along its load curve (default: a ramp), touching the nodes of `nodes`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlateSpec {
     pub name: String,
@@ -173,7 +175,7 @@ pub struct PlateSpec {
 /// `{"surface": "skin", "thickness_mm": 1.0, "young_kpa": 650, "poisson": 0.3}`: a
 /// St. Venant–Kirchhoff membrane on the facet set `surface` (default `skin`), sharing its
 /// nodes (no bending stiffness).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SkinSpec {
     #[serde(default = "default_skin_surface")]
@@ -242,7 +244,7 @@ pub const MAX_GRAVITY_M_S2: f64 = 1000.0;
 /// of the spec). Each one's default, unit and when it matters are the solver's table
 /// ([`mammasim_fe::solver::KNOBS`], rendered in README.md); the defaults come from
 /// [`StaticOptions::default`] and nowhere else.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSpec {
     pub max_increment: Option<f64>,

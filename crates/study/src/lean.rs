@@ -62,7 +62,7 @@ pub enum LeanError {
 }
 
 /// Time integration and damping of the dynamic model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsSettings {
     /// Time step, s.

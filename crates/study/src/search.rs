@@ -35,7 +35,7 @@ pub enum SearchError {
 }
 
 /// One objective value told to a search.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Evaluation {
     pub alpha: f64,
     pub value: f64,
@@ -46,7 +46,7 @@ pub struct Evaluation {
 /// Rows are numbered from 1. The last row of a finished search is the interval that met
 /// the stopping criterion and has no points or values. While a search is running, the last
 /// row is the current step, with `f1`/`f2` `None` for the values not yet told.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct GssStep {
     pub step: usize,
     pub a: f64,
@@ -107,7 +107,7 @@ fn check_tolerance(tol: f64) -> Result<(), SearchError> {
 /// evaluates both points afresh (counted by [`refreshes`](Self::refreshes)); if even fresh
 /// points cannot be ordered a < α1 < α2 < b in floating point, the search ends at that
 /// interval.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct GoldenSection {
     ratio: f64,
     eps: f64,
@@ -361,7 +361,7 @@ const CGOLD: f64 = 0.381_966_011_250_105_1;
 /// The tolerance at x is tol = √ε_machine·|x| + xtol/3, and the search stops when
 /// max(x − a, b − x) ≤ 2·tol, so for a unimodal function the returned x is within
 /// 2·tol ≤ xtol (plus a relative 3·10⁻⁸·|x|) of the minimiser.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Brent {
     xtol: f64,
     a: f64,

@@ -176,7 +176,7 @@ pub fn nipple_distance_change_pct(l: f64, l0: f64) -> f64 {
 /// The lean-angle sample grid of §3.3: from the initial upright angle (1.87°) to the end
 /// position (45°) in steps of 0.1°, 432 points (the last is 44.97°, since 45 − 1.87 is not
 /// a multiple of 0.1).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct AngleGrid {
     pub from_deg: f64,
     pub to_deg: f64,
@@ -300,7 +300,7 @@ pub fn resample_on_angle(theta_deg: &[f64], values: &[f64], grid: &[f64]) -> Res
 
 /// The marker trajectories of a lean trial, one entry per frame; `None` is a frame in which
 /// the marker was not seen.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct LeanMarkers {
     pub lpsis: Vec<Option<[f64; 3]>>,
     pub rpsis: Vec<Option<[f64; 3]>>,

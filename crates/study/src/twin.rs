@@ -51,7 +51,7 @@ impl Gaussian {
 
 /// The lean of a twin experiment: standing at `theta_start_deg`, a smooth (cosine) lean to
 /// `theta_end_deg` over `lean_s`, then a hold.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeanProfile {
     pub theta_start_deg: f64,

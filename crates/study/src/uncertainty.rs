@@ -35,7 +35,9 @@ use super::twin::Gaussian;
 use serde::{Deserialize, Serialize};
 
 /// What the fixed-step stage fits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Objective {
     /// The paper's relative RMSE of dL over the angle grid (Eq. 19 as written).
@@ -208,7 +210,7 @@ pub fn estimate_noise(tracks: &[(&str, &[[f64; 3]])], standing_frames: usize) ->
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct UncertaintySettings {
     /// Bootstrap draws (0 disables the interval).

@@ -84,7 +84,10 @@ impl Default for StaticOptions {
 
 /// When the tangent is factorized.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize, schemars::JsonSchema)
+)]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum TangentUpdate {
     /// `Full` below [`LAGGED_FROM_EQUATIONS`] free unknowns, `Lagged` from there on.
