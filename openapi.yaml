@@ -44,6 +44,8 @@ paths:
           description: stored; Location names it
           headers: {Location: {schema: {type: string}}}
           content: {application/json: {schema: {$ref: "#/components/schemas/MeshSummary"}}}
+          links:
+            summary: {operationId: getMesh, parameters: {id: "$response.body#/id"}}
         "400": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
         "422": {$ref: "#/components/responses/Problem"}
@@ -67,6 +69,7 @@ paths:
         "503": {$ref: "#/components/responses/Problem"}
   /v1/meshes/{id}:
     get:
+      operationId: getMesh
       summary: Summary of an uploaded mesh
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
@@ -86,6 +89,8 @@ paths:
           description: stored; Location names it
           headers: {Location: {schema: {type: string}}}
           content: {application/json: {schema: {$ref: "#/components/schemas/TraceSummary"}}}
+          links:
+            summary: {operationId: getTrace, parameters: {id: "$response.body#/id"}}
         "400": {$ref: "#/components/responses/Problem"}
         "413": {$ref: "#/components/responses/Problem"}
         "422": {$ref: "#/components/responses/Problem"}
@@ -109,6 +114,7 @@ paths:
         "503": {$ref: "#/components/responses/Problem"}
   /v1/traces/{id}:
     get:
+      operationId: getTrace
       summary: Summary of an uploaded trace
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
@@ -126,6 +132,20 @@ paths:
         content:
           application/json:
             schema: {$ref: "#/components/schemas/JobSpec"}
+            examples:
+              posture:
+                summary: the built-in breast on a slab under gravity, one load step (about a second)
+                value:
+                  kind: static
+                  mesh: breast_on_slab
+                  element: tet4
+                  materials:
+                    breast: {model: neo_hookean, c10_kpa: 0.54, nu: 0.495}
+                    chestwall: {model: neo_hookean, c10_kpa: 5.0, nu: 0.495}
+                  gravity_m_s2: [0, -9.81, 0]
+                  fixed: [posterior]
+                  landmarks: [nipple]
+                  steps: 1
       responses:
         "202":
           description: committed to the store and queued; Location names the job
@@ -135,6 +155,8 @@ paths:
             status: {operationId: getJob, parameters: {id: "$response.body#/id"}}
             result: {operationId: getJobResult, parameters: {id: "$response.body#/id"}}
             cancel: {operationId: cancelJob, parameters: {id: "$response.body#/id"}}
+            mesh: {operationId: getJobMesh, parameters: {id: "$response.body#/id"}}
+            residual: {operationId: getJobCurve, parameters: {id: "$response.body#/id", name: residual}}
         "200":
           description: the job first submitted with this Idempotency-Key and body
           headers: {Location: {schema: {type: string}}}
@@ -202,6 +224,7 @@ paths:
         "503": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/events:
     get:
+      operationId: getJobEvents
       summary: Server-sent events (progress with step, iteration, residual, percent, eta_s; then finished)
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
@@ -211,6 +234,7 @@ paths:
         "503": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/mesh:
     get:
+      operationId: getJobMesh
       summary: Deformed mesh of a job (displacement, pressure; region, J, stresses, energy), or its deformed skin as STL; the artifacts `mammasim run` writes
       parameters:
         - {$ref: "#/components/parameters/id"}
@@ -232,6 +256,7 @@ paths:
         "503": {$ref: "#/components/responses/Problem"}
   /v1/jobs/{id}/curves/{name}:
     get:
+      operationId: getJobCurve
       summary: A named curve of the result, one of its `curves` (static, compression - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves, trajectories), JSON columns or CSV
       parameters:
         - {$ref: "#/components/parameters/id"}

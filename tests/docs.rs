@@ -134,3 +134,16 @@ fn every_example_is_a_valid_job_spec_by_the_schema() {
     }
     assert!(n >= 5, "{n} examples");
 }
+
+/// openapi.yaml's request examples (the fuzzer's first requests) are valid by their own
+/// schemas.
+#[test]
+fn openapi_request_examples_are_valid() {
+    let examples = common::contract::request_examples();
+    assert!(!examples.is_empty(), "POST /v1/jobs shows a job");
+    for (schema, value) in examples {
+        if let Err(why) = common::contract::validate(&schema, &value) {
+            panic!("{schema}: its example is not valid: {why}");
+        }
+    }
+}

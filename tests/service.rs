@@ -184,6 +184,13 @@ async fn bad_values_are_named_at_their_field_and_not_echoed_whole() {
     let mut j = good.clone();
     j["gravity_m_s2"][2] = json!(-1e308);
     cases.push((j, "/gravity_m_s2/2"));
+    // a file named below a nested mesh is refused at its full pointer (the service reads
+    // no files)
+    let mut j =
+        serde_json::from_str::<Value>(include_str!("../examples/compression_embedded.json"))
+            .unwrap();
+    j["breast"]["mesh"] = json!({"file": "breast.msh"});
+    cases.push((j, "/breast/mesh/file"));
     for (spec, pointer) in cases {
         let (status, p) = server.post_json("/v1/jobs", &spec).await;
         assert_eq!(status, 422, "{pointer}: {p}");

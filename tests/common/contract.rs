@@ -144,6 +144,35 @@ pub fn validate(schema_pointer: &str, instance: &Value) -> Result<(), String> {
     }
 }
 
+/// Every request-body example of openapi.yaml with the `#/...` pointer of its schema.
+pub fn request_examples() -> Vec<(String, Value)> {
+    let mut out = vec![];
+    let Some(paths) = document()["paths"].as_object() else {
+        return out;
+    };
+    for (path, ops) in paths {
+        for (method, op) in ops.as_object().into_iter().flatten() {
+            let content = &op["requestBody"]["content"];
+            for (media, body) in content.as_object().into_iter().flatten() {
+                for example in body["examples"]
+                    .as_object()
+                    .into_iter()
+                    .flatten()
+                    .map(|e| e.1)
+                {
+                    let schema = format!(
+                        "#/paths/{}/{method}/requestBody/content/{}/schema",
+                        token(path),
+                        token(media)
+                    );
+                    out.push((schema, example["value"].clone()));
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Why a job specification is not valid by openapi.yaml's `JobSpec`, if it is not.
 pub fn job_spec_errors(spec: &Value) -> Result<(), String> {
     validate("#/components/schemas/JobSpec", spec)

@@ -254,14 +254,21 @@ fn msh_round_trip_exact_floats_and_order() {
     assert_mesh_eq(&back, &m);
 }
 
+/// A node set of several nodes (a phantom's `posterior`, say) comes back as it was: a job
+/// that fixes it runs on the `.msh` as on the `.json` (issue 17, item 12); a landmark
+/// that is no node set cannot be carried.
 #[test]
-fn msh_writer_drops_other_node_sets() {
+fn msh_writer_keeps_node_sets_and_drops_free_landmarks() {
     let mut m = read_msh(&bytes("box.msh41.msh")).unwrap();
     m.node_sets.insert("anterior".into(), vec![1, 2, 3]);
     m.landmarks.insert("free point".into(), [1.0, 2.0, 3.0]);
     m.regions[0] = "left \"breast\"".into();
     let back = read_msh(write_msh41(&m).as_bytes()).unwrap();
-    assert!(!back.node_sets.contains_key("anterior"));
+    assert_eq!(back.node_sets.get("anterior"), Some(&vec![1, 2, 3]));
+    assert!(
+        !back.landmarks.contains_key("anterior"),
+        "a set of three is no landmark"
+    );
     assert!(!back.landmarks.contains_key("free point"));
     assert_eq!(back.regions[0], "left 'breast'");
     assert_eq!(back.tets, m.tets);

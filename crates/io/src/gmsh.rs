@@ -51,14 +51,14 @@
 //! # Writing
 //!
 //! [`write_msh41`] writes ASCII 4.1 with `$PhysicalNames` for regions (dimension 3, physical
-//! tag = region index + 1), facet sets (dimension 2) and one-node node sets (dimension 0), one
-//! entity per physical group. Nodes are written with tags 1..n in order, in Rust's shortest
-//! round-trip float representation, so [`read_msh`] gives back the nodes bit for bit, the tets
-//! in order, the regions and the facet sets (in order, as triangles). What `.msh` cannot carry
-//! is lost: node sets are written only as one-node sets (physical points, read back as a node
-//! set *and* a landmark at that node); any other node set comes back only if it is named like a
-//! facet set, and then as the sorted node ids of its triangles; landmarks that are not one-node
-//! node sets are dropped; a `"` in a name is written as `'`.
+//! tag = region index + 1), facet sets (dimension 2) and node sets (dimension 0: a physical
+//! point group with one point entity per node), one entity per physical group otherwise. Nodes
+//! are written with tags 1..n in order, in Rust's shortest round-trip float representation, so
+//! [`read_msh`] gives back the nodes bit for bit, the tets in order, the regions, the facet
+//! sets (in order, as triangles) and the node sets (a one-node set also as a landmark at that
+//! node). What `.msh` cannot carry is lost: a node set named like a facet set comes back as
+//! the sorted node ids of its triangles; landmarks that are not one-node node sets are
+//! dropped; a `"` in a name is written as `'`.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::fmt::Write as _;
@@ -1050,20 +1050,27 @@ fn gmsh_name(name: &str) -> String {
 /// Serializes `mesh` as Gmsh 4.1 ASCII (see the module docs for what survives a round trip).
 pub fn write_msh41(mesh: &Mesh) -> String {
     let n = mesh.nodes.len();
-    let points: Vec<(&String, usize)> = mesh
+    // node sets as physical point groups (a facet set's node set comes back from its
+    // triangles); each node of a set is a point entity of its group
+    let groups: Vec<(&String, &[usize])> = mesh
         .node_sets
         .iter()
-        .filter_map(|(name, set)| match set.as_slice() {
-            [i] if *i < n => Some((name, *i)),
-            _ => None,
+        .filter(|(name, set)| {
+            !set.is_empty() && set.iter().all(|&i| i < n) && !mesh.facet_sets.contains_key(*name)
         })
+        .map(|(name, set)| (name, set.as_slice()))
+        .collect();
+    let points: Vec<(usize, usize)> = groups
+        .iter()
+        .enumerate()
+        .flat_map(|(g, (_, set))| set.iter().map(move |&i| (g, i)))
         .collect();
     let mut out = String::with_capacity(80 * (n + mesh.tets.len()) + 512);
     out.push_str("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n");
 
-    let n_phys = mesh.regions.len() + mesh.facet_sets.len() + points.len();
+    let n_phys = mesh.regions.len() + mesh.facet_sets.len() + groups.len();
     let _ = writeln!(out, "$PhysicalNames\n{n_phys}");
-    for (j, (name, _)) in points.iter().enumerate() {
+    for (j, (name, _)) in groups.iter().enumerate() {
         let _ = writeln!(out, "0 {} \"{}\"", j + 1, gmsh_name(name));
     }
     for (k, name) in mesh.facet_sets.keys().enumerate() {
@@ -1098,7 +1105,7 @@ pub fn write_msh41(mesh: &Mesh) -> String {
         mesh.facet_sets.len(),
         mesh.regions.len()
     );
-    for (j, &(_, i)) in points.iter().enumerate() {
+    for (j, &(g, i)) in points.iter().enumerate() {
         let x = mesh.nodes[i];
         let _ = writeln!(
             out,
@@ -1107,7 +1114,7 @@ pub fn write_msh41(mesh: &Mesh) -> String {
             x[0],
             x[1],
             x[2],
-            j + 1
+            g + 1
         );
     }
     for k in 0..mesh.facet_sets.len() {
@@ -1128,7 +1135,7 @@ pub fn write_msh41(mesh: &Mesh) -> String {
     }
     out.push_str("$EndNodes\n");
 
-    // Elements: points, triangles per facet set, tets in runs of equal region (keeping order).
+    // Elements: points (one per point entity), triangles per facet set, tets in runs of equal region (keeping order).
     let mut runs: Vec<(usize, &[[usize; 4]])> = Vec::new();
     let mut start = 0;
     for e in 1..=mesh.tets.len() {
