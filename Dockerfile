@@ -1,30 +1,51 @@
-# mammasim service image. Untested here (no Docker engine on the development machines).
-# Build:  docker build -t mammasim .
-# Run:    docker run -p 8080:8080 -v mammasim-data:/data \
+# mammasim service image.
+#
+# Build:  podman build -t mammasim .        (or docker build; both read this file)
+# Run:    podman run -p 8080:8080 -v mammasim-data:/data \
 #           -e MAMMASIM_BIND=0.0.0.0:8080 \
 #           -e MAMMASIM_API_KEYS='[{key="change-me-please", tenant="lab"}]' mammasim
 # (Without API keys the server serves loopback only, which is useless in a container.)
+#
+# Without a container registry (an offline builder): make the base from Debian's packages
+# and put in a binary built outside, as `.ci/image.sh` does:
+#   debootstrap --variant=minbase --include=ca-certificates,curl bookworm rootfs
+#   tar -C rootfs -c . | podman import - localhost/debian-bookworm-minbase
+#   cargo build --release
+#   podman build --build-arg BASE=localhost/debian-bookworm-minbase \
+#     --build-arg BINARY=prebuilt -t mammasim .
 
-FROM rust:1-slim-bookworm AS build
+ARG BUILDER=docker.io/library/rust:1-slim-bookworm
+ARG BASE=docker.io/library/debian:bookworm-slim
+# build: compile in the image; prebuilt: take target/release/mammasim from the context
+ARG BINARY=build
+
+FROM ${BUILDER} AS binary-build
 WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
 COPY src ./src
 COPY crates ./crates
 COPY migrations ./migrations
 COPY benches ./benches
-RUN cargo build --release --locked && strip target/release/mammasim
+RUN cargo build --release --locked && strip target/release/mammasim \
+    && mkdir /out && cp target/release/mammasim /out/
 
-FROM debian:bookworm-slim
-RUN apt-get update && apt-get install -y --no-install-recommends curl ca-certificates \
-    && rm -rf /var/lib/apt/lists/* \
+FROM scratch AS binary-prebuilt
+COPY target/release/mammasim /out/mammasim
+
+FROM binary-${BINARY} AS binary
+
+FROM ${BASE}
+RUN (command -v curl >/dev/null || (apt-get update \
+        && apt-get install -y --no-install-recommends curl ca-certificates \
+        && rm -rf /var/lib/apt/lists/*)) \
     && useradd --system --uid 10001 --home /data mammasim \
     && mkdir -p /data /etc/mammasim && chown mammasim /data
-COPY --from=build /src/target/release/mammasim /usr/local/bin/mammasim
+COPY --from=binary /out/mammasim /usr/local/bin/mammasim
 COPY config/default.toml /etc/mammasim/default.toml
 USER mammasim
 VOLUME /data
 EXPOSE 8080
 ENV MAMMASIM_DATA_DIR=/data
 HEALTHCHECK --interval=30s --timeout=3s --start-period=20s \
-    CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1
+    CMD curl -fsS http://127.0.0.1:8080/readyz || exit 1
 ENTRYPOINT ["mammasim", "serve", "--config", "/etc/mammasim/default.toml"]
