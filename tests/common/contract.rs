@@ -116,7 +116,7 @@ pub fn check(method: &str, path: &str, status: u16, content_type: &str, body: &[
     if let Err(errors) = validate(&schema_pointer, &instance) {
         panic!(
             "{method} {template} {status}: the body does not match {schema_pointer}: {errors}\n{}",
-            cut(&instance.to_string(), 600)
+            mammasim::jobs::shorten(&instance.to_string(), 600)
         );
     }
 }
@@ -202,8 +202,4 @@ pub fn check_accepted_request(method: &str, path: &str, status: u16, body: &[u8]
     if let Err(errors) = validate(&format!("#{op}"), &instance) {
         panic!("{method} {template}: the server accepted a body its schema refuses: {errors}");
     }
-}
-
-fn cut(s: &str, n: usize) -> String {
-    s.chars().take(n).collect()
 }

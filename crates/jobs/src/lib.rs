@@ -33,5 +33,5 @@ pub use outcome::{JobOutput, PlanFacts, Report, RunError};
 pub use plan::Plan;
 pub use source::{GroupedSurfaceSource, MeshSource, SurfaceSource, TraceSource};
 pub use spec::JobSpec;
-pub use spec_error::{pointer_key, SpecError};
+pub use spec_error::{pointer_key, shorten, SpecError};
 pub use static_spec::StaticSpec;

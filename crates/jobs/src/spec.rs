@@ -33,10 +33,7 @@ const QUOTED_MAX: usize = 200;
 
 /// `message` cut to [`QUOTED_MAX`] characters (with an ellipsis when cut).
 fn short(message: &str) -> String {
-    match message.char_indices().nth(QUOTED_MAX) {
-        Some((end, _)) => format!("{}…", &message[..end]),
-        None => message.to_string(),
-    }
+    crate::spec_error::shorten(message, QUOTED_MAX)
 }
 
 /// A variant's spec from the JSON object (without its `kind`), errors at the pointer serde

@@ -30,6 +30,15 @@ impl SpecError {
     }
 }
 
+/// `text` cut to at most `max` characters, with an ellipsis when cut: what an error quotes of
+/// a request (a megabyte-long key is named by its start).
+pub fn shorten(text: &str, max: usize) -> String {
+    match text.char_indices().nth(max) {
+        Some((end, _)) => format!("{}…", &text[..end]),
+        None => text.to_string(),
+    }
+}
+
 /// Escapes a map key for use in a JSON pointer.
 pub fn pointer_key(key: &str) -> String {
     key.replace('~', "~0").replace('/', "~1")

@@ -473,42 +473,46 @@ impl Store {
         error: Option<&str>,
         artifacts: &[mammasim_jobs::Artifact],
     ) -> Result<bool, StoreError> {
+        // compressed before the write lock is taken: other writers wait only for the writes
+        let blobs = artifacts
+            .iter()
+            .map(|a| Ok((a.name, a.media_type, deflate(&a.bytes).map_err(io_err)?)))
+            .collect::<Result<Vec<_>, StoreError>>()?;
         let mut conn = self.begin_immediate().await?;
         let work = async {
-        let done = sqlx::query(
-            "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
-             lease_owner = NULL, lease_expires_at = NULL, \
-             progress = CASE WHEN ? = 'succeeded' THEN '{\"percent\": 100.0}' ELSE progress END \
-             WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running'",
-        )
-        .bind(status)
-        .bind(result)
-        .bind(error)
-        .bind(now_ms())
-        .bind(status)
-        .bind(id)
-        .bind(owner)
-        .bind(attempt)
-        .execute(&mut *conn)
-        .await?;
-        if done.rows_affected() != 1 {
-            // nothing was written: committing the empty transaction is harmless
-            return Ok(false);
-        }
-        for a in artifacts {
-            let (name, content_type) = (a.name, a.media_type);
-            let data = deflate(&a.bytes).map_err(io_err)?;
-            sqlx::query(
-                "INSERT OR REPLACE INTO job_blobs (job_id, name, content_type, data) VALUES (?, ?, ?, ?)",
+            let done = sqlx::query(
+                "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
+                 lease_owner = NULL, lease_expires_at = NULL, \
+                 progress = CASE WHEN ? = 'succeeded' THEN '{\"percent\": 100.0}' ELSE progress END \
+                 WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running'",
             )
+            .bind(status)
+            .bind(result)
+            .bind(error)
+            .bind(now_ms())
+            .bind(status)
             .bind(id)
-            .bind(name)
-            .bind(content_type)
-            .bind(data)
+            .bind(owner)
+            .bind(attempt)
             .execute(&mut *conn)
             .await?;
-        }
-        Ok(true)
+            if done.rows_affected() != 1 {
+                // nothing was written: committing the empty transaction is harmless
+                return Ok(false);
+            }
+            for (name, content_type, data) in blobs {
+                sqlx::query(
+                    "INSERT OR REPLACE INTO job_blobs (job_id, name, content_type, data) \
+                     VALUES (?, ?, ?, ?)",
+                )
+                .bind(id)
+                .bind(name)
+                .bind(content_type)
+                .bind(data)
+                .execute(&mut *conn)
+                .await?;
+            }
+            Ok(true)
         }
         .await;
         self.end(conn, work).await

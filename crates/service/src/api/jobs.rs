@@ -68,7 +68,7 @@ fn require_json(headers: &HeaderMap) -> Result<(), Problem> {
         "unsupported media type",
         format!(
             "a job is a JSON document: send Content-Type: application/json, not '{}' (curl: -H 'Content-Type: application/json')",
-            super::problem::cut(&media, 100)
+            mammasim_jobs::shorten(&media, 100)
         ),
     )
     .at("/headers/content-type"))

@@ -123,7 +123,7 @@ impl From<mammasim_jobs::SpecError> for Problem {
     }
 }
 
-/// Longest framework message kept in a problem's `detail`, bytes.
+/// Longest framework message kept in a problem's `detail`, characters.
 const MAX_FRAMEWORK_DETAIL: usize = 300;
 
 /// Turns the framework's own rejections (a query string that does not parse, a body over
@@ -149,7 +149,7 @@ pub async fn framework_rejections(
         .unwrap_or_default();
     let text = String::from_utf8_lossy(&body);
     let mut problem = rejection_problem(status, text.trim(), allow.as_ref());
-    problem.detail = cut(&problem.detail, MAX_FRAMEWORK_DETAIL);
+    problem.detail = mammasim_jobs::shorten(&problem.detail, MAX_FRAMEWORK_DETAIL);
     let mut out = problem.into_response();
     if let Some(allow) = allow {
         out.headers_mut().insert(header::ALLOW, allow);
@@ -216,18 +216,6 @@ fn field_named(message: &str) -> String {
     }
 }
 
-/// `text` cut to at most `max` bytes at a character boundary, marked when cut.
-pub fn cut(text: &str, max: usize) -> String {
-    if text.len() <= max {
-        return text.to_string();
-    }
-    let mut end = max;
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    format!("{}…", &text[..end])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,8 +237,8 @@ mod tests {
     }
 
     #[test]
-    fn cutting_respects_characters() {
-        assert_eq!(cut("αβγ", 3), "α…");
-        assert_eq!(cut("abc", 3), "abc");
+    fn shortening_counts_characters() {
+        assert_eq!(mammasim_jobs::shorten("αβγ", 2), "αβ…");
+        assert_eq!(mammasim_jobs::shorten("abc", 3), "abc");
     }
 }
