@@ -37,8 +37,21 @@ paths:
       requestBody:
         required: true
         content:
-          application/json: {}
-          application/octet-stream: {}
+          application/json:
+            schema: {$ref: "#/components/schemas/NativeMesh"}
+            examples:
+              two_tets:
+                summary: two tets sharing a face, in two regions, with a posterior node set and a nipple landmark
+                value:
+                  nodes: [[0, 0, 0], [10, 0, 0], [0, 10, 0], [0, 0, 10], [10, 10, 10]]
+                  tets: [[0, 1, 2, 3], [4, 1, 3, 2]]
+                  regions: [fat, gland]
+                  tet_region: [0, 1]
+                  node_sets: {posterior: [0, 1, 2], nipple: [4]}
+                  facet_sets: {back: [[0, 2, 1]]}
+                  landmarks: {sternum: [5, 5, 5]}
+          application/octet-stream:
+            schema: {type: string, format: binary, description: "a .msh (format=msh or Content-Type application/x-gmsh), .vtu, .vtk or .inp file"}
       responses:
         "201":
           description: stored; Location names it
@@ -83,7 +96,15 @@ paths:
       parameters:
         - {name: format, in: query, schema: {enum: [trc, csv], default: trc}}
         - {name: name, in: query, schema: {type: string}}
-      requestBody: {required: true, content: {text/plain: {}}}
+      requestBody:
+        required: true
+        content:
+          text/plain:
+            schema: {type: string, description: "the .trc (format=trc, the default) or CSV (format=csv) file"}
+            examples:
+              trc:
+                summary: two markers at 100 Hz, three frames, the sternum missing in the second
+                value: "PathFileType\t4\t(X/Y/Z)\tlean.trc\nDataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n100\t100\t3\t2\tmm\t100\t1\t3\nFrame#\tTime\tnipple_left\t\t\tsternum\t\t\n\t\tX1\tY1\tZ1\tX2\tY2\tZ2\n\n1\t0.00\t81.5\t-20.5\t103.5\t0\t0\t0\n2\t0.01\t81.6\t-20.7\t103.4\t\t\t\n3\t0.02\t81.7\t-20.9\t103.3\t0.1\t0\t0\n"
       responses:
         "201":
           description: stored; Location names it
@@ -216,8 +237,8 @@ paths:
       parameters: [{$ref: "#/components/parameters/id"}]
       responses:
         "200":
-          description: "result (static: status, landmarks, max_displacement_mm, newton_iterations, wall_s, log; dynamic: motion, times_s, theta_deg, nipple_distance_mm, dl_fem_pct, nipples or walking; calibrate: experiment, gssm_steps, static_evaluations, refinement, best_alpha, best_materials, timings, warnings; compression: lesion_model, lesion (centroids, travel, volume, area), lesion_elements, total_elements, centroid_error, overlap, target_fit, reference (rms_mm, max_mm, max_node, rms_axis_mm, mean_offset_mm: nodal distance to a peer solver's compressed mesh given as spec.reference.mesh), budget_minutes, estimate, solve; bra_fit: fits, comparison, motion)"
-          content: {application/json: {schema: {type: object}}}
+          description: "the result document: the report of the job's kind (schema JobResult, one per kind), its curves and artifacts"
+          content: {application/json: {schema: {$ref: "#/components/schemas/JobResult"}}}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
@@ -368,7 +389,7 @@ components:
         frames: {type: integer}
         duration_s: {type: number}
         gaps: {type: array, items: {type: object}}
-    # --- generated from the Rust spec types: MAMMASIM_BLESS=1 cargo test --test docs; do not edit below ---
+    # --- generated from the Rust types: MAMMASIM_BLESS=1 cargo test --test docs; do not edit below ---
     AngleGrid:
       description: |-
         The lean-angle sample grid of §3.3: from the initial upright angle (1.87°) to the end
@@ -464,6 +485,47 @@ components:
             poisson: 0.34
             thickness_mm: 0.75
             young_kpa: 1318.0
+      type: object
+    BraMotionReport:
+      description: |-
+        The same bra in motion: the body walking without and with it (seed 001's question, which
+        its paper does not answer: how much does the bra hold the breast).
+      properties:
+        amplitude_with_bra_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        amplitude_without_bra_mm:
+          description: |-
+            Peak-to-peak displacement of the nipple relative to the torso (its motion minus the
+            drive's) per axis (x, y, z), mm: the breast's own bounce, as bra studies measure it.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        reduction_pct:
+          description: How much less the nipple moves in the bra, per axis, % of its motion without.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        with_bra:
+          $ref: '#/components/schemas/WalkingReport'
+        without_bra:
+          $ref: '#/components/schemas/WalkingReport'
+      required:
+      - without_bra
+      - with_bra
+      - amplitude_without_bra_mm
+      - amplitude_with_bra_mm
+      - reduction_pct
       type: object
     BraMotionSpec:
       additionalProperties: false
@@ -641,6 +703,93 @@ components:
       - mesh
       - materials
       type: object
+    BustPoints:
+      description: The bust points (nipples) with and without the bra.
+      properties:
+        left_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        left_without_bra_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        nipple_distance_mm:
+          description: Nipple-to-nipple distance (seed 000's east–west spread), mm, with and without.
+          format: double
+          type: number
+        nipple_distance_without_bra_mm:
+          format: double
+          type: number
+        right_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        right_without_bra_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        uplift_mm:
+          description: Rise of each nipple over its height without the bra, mm (left, right).
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type: array
+      required:
+      - left_mm
+      - right_mm
+      - left_without_bra_mm
+      - right_without_bra_mm
+      - uplift_mm
+      - nipple_distance_mm
+      - nipple_distance_without_bra_mm
+      type: object
+    CalibratedMaterial:
+      description: Mooney–Rivlin (or neo-Hookean) coefficients of a calibrated region, kPa.
+      properties:
+        bulk_modulus_kpa:
+          format: double
+          type: number
+        c01_kpa:
+          format: double
+          type: number
+        c02_kpa:
+          format: double
+          type: number
+        c10_kpa:
+          format: double
+          type: number
+        c11_kpa:
+          format: double
+          type: number
+        c20_kpa:
+          format: double
+          type: number
+        region:
+          type: string
+      required:
+      - region
+      - c10_kpa
+      - c01_kpa
+      - c11_kpa
+      - c20_kpa
+      - c02_kpa
+      - bulk_modulus_kpa
+      type: object
     CalibrationSettings:
       additionalProperties: false
       properties:
@@ -747,6 +896,46 @@ components:
             method: exact
             tolerance_mm: 0.01
       type: object
+    CalibrationTimings:
+      properties:
+        drive_noise_s:
+          description: The extra simulations of the drive-noise estimate.
+          format: double
+          type: number
+        dynamic_stage_s:
+          format: double
+          type: number
+        static_stage_s:
+          format: double
+          type: number
+        total_s:
+          format: double
+          type: number
+      required:
+      - static_stage_s
+      - dynamic_stage_s
+      - drive_noise_s
+      - total_s
+      type: object
+    CentroidError:
+      description: Error of a predicted lesion centroid against an observed one (seed 002, Table 1).
+      properties:
+        magnitude_mm:
+          description: Euclidean distance between the two centroids, mm.
+          format: double
+          type: number
+        per_axis_mm:
+          description: '`|predicted_k - observed_k|` for each axis, mm.'
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+      required:
+      - per_axis_mm
+      - magnitude_mm
+      type: object
     ComponentKindSpec:
       description: What a component of an uploaded bra is.
       enum:
@@ -754,6 +943,125 @@ components:
       - cup
       - strap
       type: string
+    ComponentReport:
+      description: One component's numbers.
+      properties:
+        contact_area_cm2:
+          description: Skin area it presses on, cm^2.
+          format: double
+          type: number
+        max_force_n_per_m:
+          format: double
+          type: number
+        max_pressure_kpa:
+          description: Largest skin pressure under it, kPa.
+          format: double
+          type: number
+        max_strain:
+          description: Largest principal fabric strain from rest (Green), and largest membrane force, N/m.
+          format: double
+          type: number
+        normal_force_n:
+          description: Total normal force it puts on the skin, N.
+          format: double
+          type: number
+      required:
+      - contact_area_cm2
+      - max_pressure_kpa
+      - normal_force_n
+      - max_strain
+      - max_force_n_per_m
+      type: object
+    CostEstimate:
+      properties:
+        equations:
+          format: uint
+          minimum: 0
+          type: integer
+        increments:
+          format: double
+          type: number
+        iterations:
+          format: double
+          type: number
+        minutes:
+          format: double
+          type: number
+        seconds_per_iteration:
+          format: double
+          type: number
+        tets:
+          format: uint
+          minimum: 0
+          type: integer
+      required:
+      - equations
+      - tets
+      - increments
+      - iterations
+      - seconds_per_iteration
+      - minutes
+      type: object
+    DirectionRmse:
+      description: |-
+        Per-direction RMSE of the nipple displacement, percent of the measured peak-to-peak
+        range in that direction (Table 4 reports x and y; z depends on the arms, §4.3).
+      properties:
+        x_pct:
+          format: double
+          type: number
+        y_pct:
+          format: double
+          type: number
+        z_pct:
+          format: double
+          type: number
+      required:
+      - x_pct
+      - y_pct
+      - z_pct
+      type: object
+    DynamicEvaluation:
+      description: One dynamic evaluation (a column of Table 3, a curve of Fig. 7/8).
+      properties:
+        alpha:
+          format: double
+          type: number
+        dl_fem_pct:
+          description: dL_fem on the angle grid, percent.
+          items:
+            format: double
+            type: number
+          type: array
+        newton_iterations:
+          format: uint
+          minimum: 0
+          type: integer
+        rmse:
+          $ref: '#/components/schemas/RelativeRmse'
+        steps:
+          format: uint
+          minimum: 0
+          type: integer
+        trajectory_rms_mm:
+          description: RMS over the frames of the lean of both nipples' 3D body-frame displacement error, mm.
+          format: double
+          type: number
+        unload:
+          $ref: '#/components/schemas/UnloadReport'
+        wall_s:
+          format: double
+          type: number
+      required:
+      - alpha
+      - rmse
+      - trajectory_rms_mm
+      - dl_fem_pct
+      - steps
+      - newton_iterations
+      - unload
+      - wall_s
+      type: object
     DynamicsSettings:
       additionalProperties: false
       description: Time integration and damping of the dynamic model.
@@ -814,6 +1122,84 @@ components:
       - const: default
         description: 'The locking-free default for tissue: the Herrmann/MINI mixed tet.'
         type: string
+    ExperimentSummary:
+      description: The experiment as the calibration sees it (Fig. 7/8 "Exp" curves).
+      properties:
+        dl_exp_pct:
+          items:
+            format: double
+            type: number
+          type: array
+        dl_exp_static_pct:
+          format: double
+          type: number
+        filter_window:
+          format: uint
+          minimum: 0
+          type: integer
+        frames:
+          format: uint
+          minimum: 0
+          type: integer
+        gaps_filled:
+          format: uint
+          minimum: 0
+          type: integer
+        grid_deg:
+          description: Angle grid actually used (degrees) and dL_exp on it (percent).
+          items:
+            format: double
+            type: number
+          type: array
+        l0_mm:
+          format: double
+          type: number
+        lean_phase_s:
+          description: Time span of the lean phase driven in the dynamic stage, s.
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type: array
+        lean_times_s:
+          description: |-
+            Frame times of the lean phase, s, and both nipples' measured body-frame displacement
+            (left x, y, z, right x, y, z; mm) at them.
+          items:
+            format: double
+            type: number
+          type: array
+        nipple_body_mm:
+          items:
+            items:
+              format: double
+              type: number
+            maxItems: 6
+            minItems: 6
+            type: array
+          type: array
+        static_angles_deg:
+          description: 'Postures of the static stage: initial and end angle (degrees).'
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type: array
+      required:
+      - frames
+      - filter_window
+      - gaps_filled
+      - l0_mm
+      - grid_deg
+      - dl_exp_pct
+      - static_angles_deg
+      - dl_exp_static_pct
+      - lean_phase_s
+      - lean_times_s
+      - nipple_body_mm
+      type: object
     FabricSpec:
       additionalProperties: false
       description: |-
@@ -834,6 +1220,12 @@ components:
       - young_kpa
       - poisson
       type: object
+    Factorization:
+      enum:
+      - cholesky
+      - ldlt
+      - lu
+      type: string
     FixedSpec:
       anyOf:
       - type: string
@@ -922,6 +1314,58 @@ components:
       description: |-
         A surface whose triangles are grouped (a designer's bra, a group per component): an OBJ
         file with `g` groups (command line only), or inline with a group name per triangle.
+    GssStep:
+      description: |-
+        One row of the golden-section table (Table 2 of the paper).
+    
+        Rows are numbered from 1. The last row of a finished search is the interval that met
+        the stopping criterion and has no points or values. While a search is running, the last
+        row is the current step, with `f1`/`f2` `None` for the values not yet told.
+      properties:
+        a:
+          format: double
+          type: number
+        alpha1:
+          format: double
+          type:
+          - number
+          - 'null'
+        alpha2:
+          format: double
+          type:
+          - number
+          - 'null'
+        b:
+          format: double
+          type: number
+        f1:
+          format: double
+          type:
+          - number
+          - 'null'
+        f2:
+          format: double
+          type:
+          - number
+          - 'null'
+        step:
+          format: uint
+          minimum: 0
+          type: integer
+        width:
+          description: b − a.
+          format: double
+          type: number
+      required:
+      - step
+      - a
+      - b
+      - alpha1
+      - alpha2
+      - f1
+      - f2
+      - width
+      type: object
     InlineTrace:
       additionalProperties: false
       properties:
@@ -947,6 +1391,537 @@ components:
       - times_s
       - markers
       type: object
+    IterationRecord:
+      description: One Newton iteration in the solver log.
+      properties:
+        energy:
+          description: Energy norm of the last correction relative to the first of the increment.
+          format: double
+          type: number
+        iteration:
+          format: uint
+          minimum: 0
+          type: integer
+        line_search:
+          description: Line-search factor used for the correction that led here.
+          format: double
+          type: number
+        residual:
+          description: Force residual norm relative to the first of the increment.
+          format: double
+          type: number
+        residual_mn:
+          description: Absolute force residual norm, mN.
+          format: double
+          type: number
+        seconds:
+          description: Seconds since the solve started.
+          format: double
+          type: number
+        step:
+          description: Increment number (1-based, counting accepted and rejected attempts).
+          format: uint
+          minimum: 0
+          type: integer
+        t:
+          description: Pseudo-time targeted by the increment.
+          format: double
+          type: number
+      required:
+      - step
+      - iteration
+      - t
+      - residual
+      - residual_mn
+      - energy
+      - line_search
+      - seconds
+      type: object
+    JobResult:
+      description: |-
+        The result document of a succeeded job (`GET /v1/jobs/{id}/result`, and `result.json` of
+        `mammasim run`): the report of the job's kind, with the names of its curves and files.
+      oneOf:
+      - additionalProperties: false
+        description: The result of a `static` job.
+        properties:
+          artifacts:
+            description: The files of the result (`mammasim run` writes them to its output folder).
+            items:
+              type: string
+            type: array
+          curves:
+            description: The result's curves by name (`GET /v1/jobs/{id}/curves/{name}`).
+            items:
+              type: string
+            type: array
+          cutbacks:
+            format: uint
+            minimum: 0
+            type: integer
+          element:
+            type: string
+          equations:
+            format: uint
+            minimum: 0
+            type: integer
+          factorization:
+            $ref: '#/components/schemas/Factorization'
+          increments:
+            format: uint
+            minimum: 0
+            type: integer
+          kind:
+            const: static
+            type: string
+          landmarks:
+            additionalProperties:
+              $ref: '#/components/schemas/LandmarkResult'
+            type: object
+          log:
+            items:
+              $ref: '#/components/schemas/IterationRecord'
+            type: array
+          max_displacement_mm:
+            format: double
+            type: number
+          max_von_mises_kpa:
+            description: Largest element von Mises stress, kPa.
+            format: double
+            type: number
+          min_jacobian:
+            description: Smallest element volume ratio J (at the centroids); > 0 means nothing inverted.
+            format: double
+            type: number
+          newton_iterations:
+            format: uint
+            minimum: 0
+            type: integer
+          nodes:
+            format: uint
+            minimum: 0
+            type: integer
+          plates:
+            description: 'Each rigid plate: force on the body, nodes in contact, deepest penetration.'
+            items:
+              $ref: '#/components/schemas/PlateReport'
+            type: array
+          reactions_mn:
+            additionalProperties:
+              items:
+                format: double
+                type: number
+              maxItems: 3
+              minItems: 3
+              type: array
+            description: Reaction force (mN) on each constrained set.
+            type: object
+          status:
+            type: string
+          tets:
+            format: uint
+            minimum: 0
+            type: integer
+          timings:
+            $ref: '#/components/schemas/Timings'
+          wall_s:
+            format: double
+            type: number
+          warnings:
+            items:
+              type: string
+            type: array
+        required:
+        - kind
+        - status
+        - element
+        - landmarks
+        - max_displacement_mm
+        - max_von_mises_kpa
+        - newton_iterations
+        - increments
+        - cutbacks
+        - equations
+        - factorization
+        - wall_s
+        - timings
+        - nodes
+        - tets
+        - reactions_mn
+        - plates
+        - min_jacobian
+        - warnings
+        - log
+        - curves
+        - artifacts
+        type: object
+      - additionalProperties: false
+        description: The result of a `compression` job.
+        properties:
+          artifacts:
+            description: The files of the result (`mammasim run` writes them to its output folder).
+            items:
+              type: string
+            type: array
+          budget_minutes:
+            format: double
+            type: number
+          centroid_error:
+            anyOf:
+            - $ref: '#/components/schemas/CentroidError'
+            - type: 'null'
+          curves:
+            description: The result's curves by name (`GET /v1/jobs/{id}/curves/{name}`).
+            items:
+              type: string
+            type: array
+          estimate:
+            $ref: '#/components/schemas/CostEstimate'
+          kind:
+            const: compression
+            type: string
+          lesion:
+            $ref: '#/components/schemas/LesionReport'
+            description: |-
+              Centroid travel, volume and surface area of the lesion (volume and area 0 for the
+              single-node model).
+          lesion_elements:
+            description: Tets that represent the lesion (its breast tets, or the embedded mesh's).
+            format: uint
+            minimum: 0
+            type: integer
+          lesion_model:
+            type: string
+          overlap:
+            anyOf:
+            - $ref: '#/components/schemas/Overlap'
+            - type: 'null'
+          reference:
+            anyOf:
+            - $ref: '#/components/schemas/ReferenceComparison'
+            - type: 'null'
+            description: Nodal distance to the `reference` answer, when one is given.
+          solve:
+            $ref: '#/components/schemas/StaticReport'
+            description: 'The breast solve: plates, reactions, smallest J, solver log and timings.'
+          target_fit:
+            anyOf:
+            - $ref: '#/components/schemas/SurfaceFit'
+            - type: 'null'
+            description: Distance of the compressed breast surface to the target (closest-point loading).
+          total_elements:
+            description: 'All tets of the solve: breast plus embedded lesion.'
+            format: uint
+            minimum: 0
+            type: integer
+        required:
+        - kind
+        - lesion_model
+        - lesion
+        - lesion_elements
+        - total_elements
+        - centroid_error
+        - overlap
+        - target_fit
+        - reference
+        - budget_minutes
+        - estimate
+        - solve
+        - curves
+        - artifacts
+        type: object
+      - description: The result of a `dynamic` job.
+        oneOf:
+        - properties:
+            motion:
+              const: walking
+              type: string
+            walking:
+              $ref: '#/components/schemas/WalkingReport'
+          required:
+          - motion
+          - walking
+          type: object
+        - $ref: '#/components/schemas/LeanReport'
+          properties:
+            motion:
+              const: lean
+              type: string
+          required:
+          - motion
+          type: object
+        properties:
+          alpha:
+            format: double
+            type: number
+          artifacts:
+            description: The files of the result (`mammasim run` writes them to its output folder).
+            items:
+              type: string
+            type: array
+          curves:
+            description: The result's curves by name (`GET /v1/jobs/{id}/curves/{name}`).
+            items:
+              type: string
+            type: array
+          kind:
+            const: dynamic
+            type: string
+          nodes:
+            format: uint
+            minimum: 0
+            type: integer
+          tets:
+            format: uint
+            minimum: 0
+            type: integer
+          unload:
+            $ref: '#/components/schemas/UnloadReport'
+          wall_s:
+            format: double
+            type: number
+          warnings:
+            items:
+              type: string
+            type: array
+        required:
+        - kind
+        - alpha
+        - tets
+        - nodes
+        - unload
+        - warnings
+        - wall_s
+        - curves
+        - artifacts
+        type: object
+        unevaluatedProperties: false
+      - additionalProperties: false
+        description: The result of a `calibrate` job.
+        properties:
+          artifacts:
+            description: The files of the result (`mammasim run` writes them to its output folder).
+            items:
+              type: string
+            type: array
+          best_alpha:
+            format: double
+            type: number
+          best_from:
+            description: The stage that chose `best_alpha`.
+            type: string
+          best_materials:
+            items:
+              $ref: '#/components/schemas/CalibratedMaterial'
+            type: array
+          curves:
+            description: The result's curves by name (`GET /v1/jobs/{id}/curves/{name}`).
+            items:
+              type: string
+            type: array
+          drive_effect_rms:
+            description: RMS of each drive effect on dL (percent) and on the trajectories (mm).
+            items:
+              items:
+                format: double
+                type: number
+              maxItems: 2
+              minItems: 2
+              type: array
+            type: array
+          experiment:
+            $ref: '#/components/schemas/ExperimentSummary'
+          gssm_steps:
+            description: 'Table 2: the static search step by step.'
+            items:
+              $ref: '#/components/schemas/GssStep'
+            type: array
+          identifiable:
+            description: |-
+              False when the interval is wider than the refinement step or reaches the ends of the
+              refined range.
+            type:
+            - boolean
+            - 'null'
+          kind:
+            const: calibrate
+            type: string
+          method:
+            $ref: '#/components/schemas/SearchMethod'
+          noise:
+            $ref: '#/components/schemas/NoiseEstimate'
+            description: Marker noise estimated from the trace.
+          objective:
+            $ref: '#/components/schemas/Objective'
+            description: The objective that chose `best_alpha`.
+          refinement:
+            description: 'Table 3: RMSE per alpha of the dynamic refinement.'
+            items:
+              $ref: '#/components/schemas/DynamicEvaluation'
+            type: array
+          refinement_interval:
+            items:
+              format: double
+              type: number
+            maxItems: 2
+            minItems: 2
+            type:
+            - array
+            - 'null'
+          static_best_alpha:
+            format: double
+            type: number
+          static_evaluations:
+            items:
+              $ref: '#/components/schemas/StaticEvaluation'
+            type: array
+          static_interval:
+            items:
+              format: double
+              type: number
+            maxItems: 2
+            minItems: 2
+            type: array
+          timings:
+            $ref: '#/components/schemas/CalibrationTimings'
+          uncertainty:
+            anyOf:
+            - $ref: '#/components/schemas/Uncertainty'
+            - type: 'null'
+            description: |-
+              The uncertainty of alpha under the chosen objective (none without a refinement of at
+              least three points).
+          uncertainty_by_objective:
+            description: The uncertainty under every objective, from the same simulations.
+            items:
+              $ref: '#/components/schemas/Uncertainty'
+            type: array
+          walking:
+            anyOf:
+            - $ref: '#/components/schemas/WalkingReport'
+            - type: 'null'
+          warnings:
+            items:
+              type: string
+            type: array
+        required:
+        - kind
+        - experiment
+        - method
+        - gssm_steps
+        - static_evaluations
+        - static_interval
+        - static_best_alpha
+        - refinement_interval
+        - refinement
+        - best_alpha
+        - best_from
+        - best_materials
+        - objective
+        - noise
+        - uncertainty
+        - identifiable
+        - uncertainty_by_objective
+        - drive_effect_rms
+        - timings
+        - warnings
+        - curves
+        - artifacts
+        type: object
+      - additionalProperties: false
+        description: The result of a `bra_fit` job.
+        properties:
+          artifacts:
+            description: The files of the result (`mammasim run` writes them to its output folder).
+            items:
+              type: string
+            type: array
+          bust:
+            $ref: '#/components/schemas/BustPoints'
+          components:
+            additionalProperties:
+              $ref: '#/components/schemas/ComponentReport'
+            description: Per component, by name.
+            type: object
+          cup_gap_mm:
+            additionalProperties:
+              format: double
+              type: number
+            description: |-
+              Largest distance between a cup and the skin where the cup does not touch, mm, per
+              cup.
+            type: object
+          curves:
+            description: The result's curves by name (`GET /v1/jobs/{id}/curves/{name}`).
+            items:
+              type: string
+            type: array
+          increments:
+            format: uint
+            minimum: 0
+            type: integer
+          kind:
+            const: bra_fit
+            type: string
+          max_penetration_mm:
+            description: |-
+              The deepest a skin node sinks into the bra, mm: about `pressure / penalty`, less with
+              the augmentation on (a node past a free edge of the bra, where the contact fades out
+              by design, may sit deeper than its tolerance).
+            format: double
+            type: number
+          max_pressure:
+            $ref: '#/components/schemas/PeakPressure'
+          motion:
+            anyOf:
+            - $ref: '#/components/schemas/BraMotionReport'
+            - type: 'null'
+            description: The bra in motion ([`walk_in_bra`]), when asked for.
+          newton_iterations:
+            format: uint
+            minimum: 0
+            type: integer
+          nodes_in_contact:
+            description: Skin nodes in contact.
+            format: uint
+            minimum: 0
+            type: integer
+          seconds:
+            description: Wall-clock time of both solves, s.
+            format: double
+            type: number
+          warnings:
+            description: What the inputs' conversion noted (materials clamped, defaults assumed).
+            items:
+              type: string
+            type: array
+          wires:
+            additionalProperties:
+              $ref: '#/components/schemas/WireReport'
+            description: Per wire (under-wires, gore), by name; empty without wires.
+            type: object
+          without_bra_newton_iterations:
+            format: uint
+            minimum: 0
+            type: integer
+        required:
+        - kind
+        - max_pressure
+        - components
+        - wires
+        - bust
+        - cup_gap_mm
+        - nodes_in_contact
+        - max_penetration_mm
+        - newton_iterations
+        - increments
+        - without_bra_newton_iterations
+        - seconds
+        - warnings
+        - motion
+        - curves
+        - artifacts
+        type: object
     JobSpec:
       description: A job, tagged by `"kind"`.
       oneOf:
@@ -1263,7 +2238,38 @@ components:
         - kind
         - subject
         type: object
-      title: JobSpec
+    LandmarkResult:
+      properties:
+        displacement_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        distance_mm:
+          format: double
+          type: number
+        final_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        initial_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+      required:
+      - initial_mm
+      - displacement_mm
+      - final_mm
+      - distance_mm
+      type: object
     LeanProfile:
       additionalProperties: false
       description: |-
@@ -1294,6 +2300,123 @@ components:
           default: 1.87
           format: double
           type: number
+      type: object
+    LeanReport:
+      properties:
+        dl_fem_pct:
+          items:
+            format: double
+            type: number
+          type: array
+        experiment:
+          anyOf:
+          - $ref: '#/components/schemas/ProcessedLean'
+          - type: 'null'
+        factorizations:
+          format: uint
+          minimum: 0
+          type: integer
+        newton_iterations:
+          format: uint
+          minimum: 0
+          type: integer
+        nipple_distance_mm:
+          items:
+            format: double
+            type: number
+          type: array
+        nipples:
+          items:
+            $ref: '#/components/schemas/NippleState'
+          type: array
+        solve_s:
+          format: double
+          type: number
+        steps:
+          format: uint
+          minimum: 0
+          type: integer
+        theta_deg:
+          items:
+            format: double
+            type: number
+          type: array
+        times_s:
+          items:
+            format: double
+            type: number
+          type: array
+        timings:
+          $ref: '#/components/schemas/Timings'
+      required:
+      - times_s
+      - theta_deg
+      - nipple_distance_mm
+      - dl_fem_pct
+      - experiment
+      - nipples
+      - steps
+      - newton_iterations
+      - factorizations
+      - solve_s
+      - timings
+      type: object
+    LesionReport:
+      description: What happened to a lesion between two configurations (e.g. diagnostic and compressed).
+      properties:
+        centroid_after_mm:
+          description: Volume-weighted centroid after, mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        centroid_before_mm:
+          description: Volume-weighted centroid before, mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        displacement_magnitude_mm:
+          description: Euclidean length of the centroid travel, mm.
+          format: double
+          type: number
+        displacement_mm:
+          description: Centroid travel `after - before`, mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        surface_area_after_mm2:
+          description: Boundary area after, mm^2.
+          format: double
+          type: number
+        surface_area_before_mm2:
+          description: Boundary area before, mm^2.
+          format: double
+          type: number
+        volume_after_mm3:
+          description: Volume after, mm^3.
+          format: double
+          type: number
+        volume_before_mm3:
+          description: Volume before, mm^3.
+          format: double
+          type: number
+      required:
+      - centroid_before_mm
+      - centroid_after_mm
+      - displacement_mm
+      - displacement_magnitude_mm
+      - volume_before_mm3
+      - volume_after_mm3
+      - surface_area_before_mm2
+      - surface_area_after_mm2
       type: object
     LesionSpec:
       oneOf:
@@ -1502,7 +2625,8 @@ components:
         type: object
       - description: '`{"inline": {...native JSON mesh...}}`.'
         properties:
-          inline: true
+          inline:
+            $ref: '#/components/schemas/NativeMesh'
         required:
         - inline
         type: object
@@ -1581,6 +2705,151 @@ components:
         required:
         - walking
         type: object
+    NativeMesh:
+      description: |-
+        A volume mesh in mammasim's native JSON: coordinates in mm, indices 0-based, tets
+        positively oriented or not (they are reoriented). Unknown keys are ignored.
+      properties:
+        facet_sets:
+          additionalProperties:
+            items:
+              items:
+                format: uint
+                minimum: 0
+                type: integer
+              maxItems: 3
+              minItems: 3
+              type: array
+            type: array
+          default: {}
+          description: Named sets of boundary faces, as node triples.
+          type: object
+        landmarks:
+          additionalProperties:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          default: {}
+          description: Named points, mm, that need not be nodes.
+          type: object
+        node_sets:
+          additionalProperties:
+            items:
+              format: uint
+              minimum: 0
+              type: integer
+            type: array
+          default: {}
+          description: Named node sets (a one-node set doubles as a landmark).
+          type: object
+        nodes:
+          description: Node coordinates `[x, y, z]`, mm.
+          items:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          type: array
+        regions:
+          default: null
+          description: Region names (default `["tissue"]`).
+          items:
+            type: string
+          type:
+          - array
+          - 'null'
+        tet_region:
+          default: null
+          description: The region index of each tet; may be left out when there is one region.
+          items:
+            format: uint
+            minimum: 0
+            type: integer
+          type:
+          - array
+          - 'null'
+        tets:
+          description: Tetrahedra as four node indices.
+          items:
+            items:
+              format: uint
+              minimum: 0
+              type: integer
+            maxItems: 4
+            minItems: 4
+            type: array
+          type: array
+      required:
+      - nodes
+      - tets
+      type: object
+    NippleState:
+      description: Nipple positions and distance of one state.
+      properties:
+        distance_mm:
+          format: double
+          type: number
+        left_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        right_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+      required:
+      - left_mm
+      - right_mm
+      - distance_mm
+      type: object
+    NoiseEstimate:
+      description: Marker noise estimated from the trace.
+      properties:
+        frames:
+          format: uint
+          minimum: 0
+          type: integer
+        method:
+          type: string
+        per_marker_mm:
+          description: Per marker (second differences), mm.
+          items:
+            maxItems: 2
+            minItems: 2
+            prefixItems:
+            - type: string
+            - format: double
+              type: number
+            type: array
+          type: array
+        sigma_mm:
+          description: Per coordinate and frame, mm (second differences, pooled over the markers).
+          format: double
+          type: number
+        standing_sigma_mm:
+          description: Standard deviation over the standing frames about their mean (includes sway), mm.
+          format: double
+          type:
+          - number
+          - 'null'
+      required:
+      - sigma_mm
+      - method
+      - per_marker_mm
+      - standing_sigma_mm
+      - frames
+      type: object
     Objective:
       description: What the fixed-step stage fits.
       oneOf:
@@ -1619,6 +2888,107 @@ components:
           default: null
           description: '... or as its closed surface (STL file or inline), star-shaped about its centroid.'
       type: object
+    Overlap:
+      description: Overlap of a reference lesion `A` (e.g. the diagnostic one) and another lesion `B`.
+      properties:
+        cell_mm:
+          description: Edge lengths of a sampling cell, mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        dice:
+          description: Dice coefficient `2 |A∩B| / (|A| + |B|)` from the sample counts (0..1).
+          format: double
+          type: number
+        intersection_volume_mm3:
+          description: Sampled `|A∩B|`, mm^3.
+          format: double
+          type: number
+        options:
+          $ref: '#/components/schemas/OverlapOptions'
+          description: The resolutions used.
+        other_volume_sampled_mm3:
+          description: Sampled `|B|`, mm^3.
+          format: double
+          type: number
+        overlap_area_mm2:
+          description: Area of the boundary of `A` lying inside `B`, mm^2 (sampled).
+          format: double
+          type: number
+        overlap_area_pct:
+          description: |-
+            `100 * overlap_area_mm2 / reference_area_mm2`, percent of the reference surface. (Seed
+            002 reports 165 mm^2 = 45 % for surfaces of 310 and 353 mm^2, but 165/310 = 53 % and
+            165/353 = 47 %, so its normalisation cannot be recovered; this one is stated exactly.)
+          format: double
+          type: number
+        reference_area_mm2:
+          description: Area of the boundary of `A`, mm^2.
+          format: double
+          type: number
+        reference_volume_sampled_mm3:
+          description: Sampled `|A|`, mm^3 (compare with [`LesionGeometry::volume`] to gauge the sampling error).
+          format: double
+          type: number
+      required:
+      - dice
+      - intersection_volume_mm3
+      - reference_volume_sampled_mm3
+      - other_volume_sampled_mm3
+      - reference_area_mm2
+      - overlap_area_mm2
+      - overlap_area_pct
+      - options
+      - cell_mm
+      type: object
+    OverlapOptions:
+      description: Sampling resolutions of [`overlap`].
+      properties:
+        samples_per_axis:
+          description: Volume samples along each axis of the union bounding box (cell centres).
+          format: uint
+          minimum: 0
+          type: integer
+        surface_subdivision:
+          description: |-
+            Each reference boundary triangle is split into `m^2` congruent sub-triangles (`m` per
+            edge) and tested at their centroids.
+          format: uint
+          minimum: 0
+          type: integer
+      required:
+      - samples_per_axis
+      - surface_subdivision
+      type: object
+    PeakPressure:
+      description: The largest skin pressure and where it is.
+      properties:
+        component:
+          type: string
+        node:
+          description: Skin node and its deformed position, mm.
+          format: uint
+          minimum: 0
+          type: integer
+        position_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        pressure_kpa:
+          format: double
+          type: number
+      required:
+      - pressure_kpa
+      - component
+      - node
+      - position_mm
+      type: object
     PhantomSpec:
       additionalProperties: false
       description: The torso phantom's measurements (see `mammasim_fe::mesh::generate::TorsoPhantom`).
@@ -1654,6 +3024,41 @@ components:
           type:
           - integer
           - 'null'
+      type: object
+    PlateReport:
+      description: What one plate does at the end of the compression.
+      properties:
+        force_mn:
+          description: Force of the plate on the breast, mN.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        max_penetration_mm:
+          format: double
+          type: number
+        name:
+          type: string
+        nodes_in_contact:
+          format: uint
+          minimum: 0
+          type: integer
+        travel_mm:
+          description: Plate travel at the end, mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+      required:
+      - name
+      - force_mn
+      - nodes_in_contact
+      - max_penetration_mm
+      - travel_mm
       type: object
     PlateSpec:
       additionalProperties: false
@@ -1737,6 +3142,132 @@ components:
       - set
       - displacement_mm
       type: object
+    ProcessedLean:
+      description: |-
+        The processed lean trial (output of [`process_lean`]); all vectors have one entry per
+        frame.
+      properties:
+        alpha_deg_s2:
+          description: d²θ/dt² of the filtered angle (derivative of `omega_deg_s`).
+          items:
+            format: double
+            type: number
+          type: array
+        dl_pct:
+          description: ΔL of Eq. 5 per frame against `l0_mm`, percent.
+          items:
+            format: double
+            type: number
+          type: array
+        filter_window:
+          description: Moving-average window used (M of Eq. 18).
+          format: uint
+          minimum: 0
+          type: integer
+        gaps_filled:
+          description: Number of marker-frames filled by interpolation (summed over the five markers).
+          format: uint
+          minimum: 0
+          type: integer
+        l0_mm:
+          description: 'L0 of Eq. 5: mean filtered nipple distance over the initial standing phase.'
+          format: double
+          type: number
+        nipple_distance_mm:
+          description: Nipple distance smoothed by the same moving average as the angle.
+          items:
+            format: double
+            type: number
+          type: array
+        nipple_distance_raw_mm:
+          description: Nipple distance before filtering.
+          items:
+            format: double
+            type: number
+          type: array
+        omega_deg_s:
+          description: dθ/dt of the filtered angle.
+          items:
+            format: double
+            type: number
+          type: array
+        standing_frames:
+          description: Number of leading frames averaged for L0.
+          format: uint
+          minimum: 0
+          type: integer
+        theta_deg:
+          description: '`theta_raw_deg` smoothed by the centred moving average (Eq. 18, window M).'
+          items:
+            format: double
+            type: number
+          type: array
+        theta_raw_deg:
+          description: Lean angle of Eqs. 3–4 from the (gap-filled) markers.
+          items:
+            format: double
+            type: number
+          type: array
+        times:
+          items:
+            format: double
+            type: number
+          type: array
+      required:
+      - times
+      - theta_raw_deg
+      - theta_deg
+      - omega_deg_s
+      - alpha_deg_s2
+      - nipple_distance_raw_mm
+      - nipple_distance_mm
+      - l0_mm
+      - standing_frames
+      - dl_pct
+      - gaps_filled
+      - filter_window
+      type: object
+    ReferenceComparison:
+      description: The compressed breast against another answer on the same mesh (a peer solver's).
+      properties:
+        max_mm:
+          format: double
+          type: number
+        max_node:
+          format: uint
+          minimum: 0
+          type: integer
+        mean_offset_mm:
+          description: 'Mean of the difference, mm: a rigid offset between the two answers shows here.'
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        nodes:
+          format: uint
+          minimum: 0
+          type: integer
+        rms_axis_mm:
+          description: RMS of each component of the difference (this solve minus the reference), mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        rms_mm:
+          format: double
+          type: number
+      required:
+      - nodes
+      - rms_mm
+      - max_mm
+      - max_node
+      - rms_axis_mm
+      - mean_offset_mm
+      type: object
     ReferenceSpec:
       additionalProperties: false
       description: |-
@@ -1747,6 +3278,35 @@ components:
           $ref: '#/components/schemas/MeshSource'
       required:
       - mesh
+      type: object
+    RelativeRmse:
+      description: Relative RMSE between experiment and simulation (§3.3, Eq. 19), in percent.
+      properties:
+        eq19_pct:
+          description: |-
+            Eq. 19 as written: (1/n) √(Σ e_i²) × 100 — the 1/n is outside the root, so this is
+            `root_mean_square_pct / √n` (≈ 1/20.8 of it for the paper's n = 432).
+          format: double
+          type: number
+        points_excluded:
+          description: Points left out because |exp_i| < `exclude_below` (or exp_i = 0).
+          format: uint
+          minimum: 0
+          type: integer
+        points_used:
+          description: 'n: points entering the sums.'
+          format: uint
+          minimum: 0
+          type: integer
+        root_mean_square_pct:
+          description: The usual root mean square, √(Σ e_i² / n) × 100.
+          format: double
+          type: number
+      required:
+      - eq19_pct
+      - root_mean_square_pct
+      - points_used
+      - points_excluded
       type: object
     SearchMethod:
       oneOf:
@@ -1833,6 +3393,136 @@ components:
         tangent:
           $ref: '#/components/schemas/TangentUpdate'
           default: auto
+      type: object
+    StaticEvaluation:
+      description: One static evaluation (a row behind Table 2).
+      properties:
+        alpha:
+          format: double
+          type: number
+        dl_fem_pct:
+          format: double
+          type: number
+        l0_mm:
+          format: double
+          type: number
+        le_mm:
+          format: double
+          type: number
+        objective:
+          description: Eq. 6 (signed); the search minimises its magnitude.
+          format: double
+          type: number
+        unload:
+          $ref: '#/components/schemas/UnloadReport'
+        wall_s:
+          format: double
+          type: number
+      required:
+      - alpha
+      - objective
+      - dl_fem_pct
+      - l0_mm
+      - le_mm
+      - unload
+      - wall_s
+      type: object
+    StaticReport:
+      description: The result document of a `static` job (`result.json`).
+      properties:
+        cutbacks:
+          format: uint
+          minimum: 0
+          type: integer
+        element:
+          type: string
+        equations:
+          format: uint
+          minimum: 0
+          type: integer
+        factorization:
+          $ref: '#/components/schemas/Factorization'
+        increments:
+          format: uint
+          minimum: 0
+          type: integer
+        landmarks:
+          additionalProperties:
+            $ref: '#/components/schemas/LandmarkResult'
+          type: object
+        log:
+          items:
+            $ref: '#/components/schemas/IterationRecord'
+          type: array
+        max_displacement_mm:
+          format: double
+          type: number
+        max_von_mises_kpa:
+          description: Largest element von Mises stress, kPa.
+          format: double
+          type: number
+        min_jacobian:
+          description: Smallest element volume ratio J (at the centroids); > 0 means nothing inverted.
+          format: double
+          type: number
+        newton_iterations:
+          format: uint
+          minimum: 0
+          type: integer
+        nodes:
+          format: uint
+          minimum: 0
+          type: integer
+        plates:
+          description: 'Each rigid plate: force on the body, nodes in contact, deepest penetration.'
+          items:
+            $ref: '#/components/schemas/PlateReport'
+          type: array
+        reactions_mn:
+          additionalProperties:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          description: Reaction force (mN) on each constrained set.
+          type: object
+        status:
+          type: string
+        tets:
+          format: uint
+          minimum: 0
+          type: integer
+        timings:
+          $ref: '#/components/schemas/Timings'
+        wall_s:
+          format: double
+          type: number
+        warnings:
+          items:
+            type: string
+          type: array
+      required:
+      - status
+      - element
+      - landmarks
+      - max_displacement_mm
+      - max_von_mises_kpa
+      - newton_iterations
+      - increments
+      - cutbacks
+      - equations
+      - factorization
+      - wall_s
+      - timings
+      - nodes
+      - tets
+      - reactions_mn
+      - plates
+      - min_jacobian
+      - warnings
+      - log
       type: object
     StaticSpec:
       additionalProperties: false
@@ -1975,6 +3665,37 @@ components:
       - mesh
       - materials
       type: object
+    SurfaceFit:
+      description: Distance statistics of surface nodes to the target surface, mm.
+      properties:
+        max_mm:
+          format: double
+          type: number
+        max_node:
+          description: The node at `max_mm` (the first such); `None` when there are no nodes.
+          format: uint
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+        mean_mm:
+          format: double
+          type: number
+        n:
+          description: Number of nodes measured.
+          format: uint
+          minimum: 0
+          type: integer
+        rms_mm:
+          format: double
+          type: number
+      required:
+      - rms_mm
+      - max_mm
+      - max_node
+      - mean_mm
+      - n
+      type: object
     SurfaceLoadSpec:
       additionalProperties: false
       properties:
@@ -2084,6 +3805,40 @@ components:
       required:
       - surface
       type: object
+    Timings:
+      description: Where the time of a solve went.
+      properties:
+        assembly_s:
+          format: double
+          type: number
+        factorization_s:
+          format: double
+          type: number
+        factorizations:
+          description: Numeric factorizations.
+          format: uint
+          minimum: 0
+          type: integer
+        krylov_iterations:
+          description: GMRES iterations (matrix products) under the lagged tangent.
+          format: uint
+          minimum: 0
+          type: integer
+        solve_s:
+          description: Triangular solves, and GMRES under the lagged tangent.
+          format: double
+          type: number
+        total_s:
+          format: double
+          type: number
+      required:
+      - assembly_s
+      - factorization_s
+      - solve_s
+      - total_s
+      - factorizations
+      - krylov_iterations
+      type: object
     TraceSource:
       anyOf:
       - description: '`{"file": "lean.trc"}` (TRC or CSV), relative to the spec file (command line only).'
@@ -2137,6 +3892,81 @@ components:
       required:
       - surface
       - traction_kpa
+      type: object
+    Uncertainty:
+      description: The uncertainty of alpha under one objective.
+      properties:
+        alpha_hat:
+          description: Minimiser of the interpolated objective (continuous alpha).
+          format: double
+          type: number
+        at_bounds_fraction:
+          description: Fraction of refits at either end of the refined range.
+          format: double
+          type: number
+        confidence:
+          format: double
+          type: number
+        curve_noise:
+          description: RMS over the compared points of the noise on the measured curve (bootstrap mean).
+          format: double
+          type: number
+        draws:
+          format: uint
+          minimum: 0
+          type: integer
+        identifiable:
+          type: boolean
+        interval:
+          description: Confidence interval of alpha.
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type: array
+        objective:
+          $ref: '#/components/schemas/Objective'
+        objective_at_best:
+          description: Objective at `alpha_hat`.
+          format: double
+          type: number
+        objective_noise_floor:
+          description: |-
+            Objective value an exact model would score against noisy data (bootstrap mean): the
+            noise floor of the objective-vs-alpha table.
+          format: double
+          type: number
+        reason:
+          description: Why not, when not.
+          type:
+          - string
+          - 'null'
+        sensitivity_per_alpha:
+          description: RMS over the compared points of d(curve)/d(alpha) at `alpha_hat` (unit per unit alpha).
+          format: double
+          type: number
+        std:
+          description: Standard deviation of the refitted alphas.
+          format: double
+          type: number
+        unit:
+          type: string
+      required:
+      - objective
+      - unit
+      - alpha_hat
+      - objective_at_best
+      - sensitivity_per_alpha
+      - curve_noise
+      - objective_noise_floor
+      - confidence
+      - interval
+      - std
+      - draws
+      - at_bounds_fraction
+      - identifiable
+      - reason
       type: object
     UncertaintySettings:
       additionalProperties: false
@@ -2194,6 +4024,146 @@ components:
           format: double
           type: number
       type: object
+    UnloadReport:
+      description: What the unloading did (reported with every calibration evaluation).
+      properties:
+        difference_mm:
+          description: Largest nodal distance between the two unloaded shapes, mm.
+          format: double
+          type:
+          - number
+          - 'null'
+        exact_iterations:
+          description: Fixed-point iterations of the exact inverse.
+          format: uint
+          minimum: 0
+          type: integer
+        exact_mismatch_mm:
+          description: Largest nodal mismatch after the exact inverse, mm.
+          format: double
+          type:
+          - number
+          - 'null'
+        history_mm:
+          description: Mismatch after each exact iteration, mm.
+          items:
+            format: double
+            type: number
+          type: array
+        inverse_gravity_mismatch_mm:
+          description: Largest nodal distance between the re-loaded inverse-gravity shape and the scan, mm.
+          format: double
+          type:
+          - number
+          - 'null'
+        max_unloading_mm:
+          description: Largest displacement from the scan to the unloaded shape, mm.
+          format: double
+          type: number
+        method:
+          $ref: '#/components/schemas/UnloadMethod'
+        static_solves:
+          format: uint
+          minimum: 0
+          type: integer
+        wall_s:
+          format: double
+          type: number
+      required:
+      - method
+      - inverse_gravity_mismatch_mm
+      - exact_mismatch_mm
+      - exact_iterations
+      - history_mm
+      - difference_mm
+      - max_unloading_mm
+      - static_solves
+      - wall_s
+      type: object
+    WalkingReport:
+      properties:
+        clavicle_displacement_mm:
+          description: Filtered clavicle displacement driving the torso, mm.
+          items:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          type: array
+        newton_iterations:
+          format: uint
+          minimum: 0
+          type: integer
+        nipple_exp_displacement_mm:
+          description: Measured nipple displacement (from its first frame), mm.
+          items:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          type:
+          - array
+          - 'null'
+        nipple_fem_displacement_mm:
+          description: Predicted nipple displacement (from its initial position), mm.
+          items:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          type: array
+        peak_kinetic_energy_uj:
+          description: |-
+            Peak kinetic energy over the first and over the second half of the motion, uJ (mN
+            mm): under a steady gait the second is not above the first when the time stepping is
+            stable.
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type: array
+        relative_rms:
+          anyOf:
+          - $ref: '#/components/schemas/DirectionRmse'
+          - type: 'null'
+          description: |-
+            Seed 001's Eq. 1 per direction (the error relative to the measured displacement,
+            sample by sample; see [`relative_rms_pct`]), when the trace has the nipple.
+        rmse:
+          anyOf:
+          - $ref: '#/components/schemas/DirectionRmse'
+          - type: 'null'
+        steps:
+          format: uint
+          minimum: 0
+          type: integer
+        times:
+          items:
+            format: double
+            type: number
+          type: array
+        wall_s:
+          format: double
+          type: number
+      required:
+      - times
+      - clavicle_displacement_mm
+      - nipple_fem_displacement_mm
+      - nipple_exp_displacement_mm
+      - rmse
+      - relative_rms
+      - peak_kinetic_energy_uj
+      - steps
+      - newton_iterations
+      - wall_s
+      type: object
     WalkingSpec:
       additionalProperties: false
       properties:
@@ -2210,4 +4180,23 @@ components:
           $ref: '#/components/schemas/TraceSource'
       required:
       - trace
+      type: object
+    WireReport:
+      description: One wire's numbers (section forces at element middles).
+      properties:
+        max_compression_n:
+          format: double
+          type: number
+        max_moment_n_mm:
+          description: Largest bending moment, N mm.
+          format: double
+          type: number
+        max_tension_n:
+          description: Largest axial force, N (tension positive) and largest compression, N.
+          format: double
+          type: number
+      required:
+      - max_tension_n
+      - max_compression_n
+      - max_moment_n_mm
       type: object

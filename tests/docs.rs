@@ -68,29 +68,28 @@ fn every_readme_job_submission_says_it_is_json() {
     }
 }
 
-/// The line of openapi.yaml after which its job-spec schemas are generated.
-const GENERATED: &str = "    # --- generated from the Rust spec types: MAMMASIM_BLESS=1 cargo test --test docs; do not edit below ---\n";
+/// The line of openapi.yaml after which its job-spec and job-result schemas are generated.
+const GENERATED: &str = "    # --- generated from the Rust types: MAMMASIM_BLESS=1 cargo test --test docs; do not edit below ---\n";
 
 /// The schemas openapi.yaml writes by hand, which no generated one may replace.
 const HAND_WRITTEN: [&str; 4] = ["Problem", "Job", "MeshSummary", "TraceSummary"];
 
-/// openapi.yaml's job-spec schemas are the ones generated from the types serde reads a
-/// spec into, so the contract a client (or a fuzzer) builds requests from is the one the
-/// server parses; `MAMMASIM_BLESS=1` rewrites them.
+/// openapi.yaml's job-spec and job-result schemas are the ones generated from the types serde
+/// reads a spec into and writes a result from, so the contract a client (or a fuzzer) builds
+/// requests from is the one the server parses, and the results it is promised are the ones
+/// written; `MAMMASIM_BLESS=1` rewrites them.
 #[test]
-fn openapi_job_spec_schemas_are_the_rust_types() {
+fn openapi_schemas_are_the_rust_types() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi.yaml");
     let text = std::fs::read_to_string(path).unwrap();
     let Some((head, _)) = text.split_once(GENERATED) else {
         panic!("openapi.yaml has no line {GENERATED:?}");
     };
-    let (root, definitions) = mammasim::jobs::spec::json_schema();
     let mut generated = serde_json::Map::new();
-    generated.insert("JobSpec".into(), root);
-    for (name, schema) in definitions {
+    for (name, schema) in mammasim::jobs::schema::openapi_schemas().unwrap() {
         assert!(
             !HAND_WRITTEN.contains(&name.as_str()),
-            "a spec type is named like the hand-written schema {name}"
+            "a Rust type is named like the hand-written schema {name}"
         );
         generated.insert(name, schema);
     }
@@ -103,7 +102,7 @@ fn openapi_job_spec_schemas_are_the_rust_types() {
     }
     assert!(
         text == want,
-        "openapi.yaml's job-spec schemas are not the Rust types': run MAMMASIM_BLESS=1 cargo test --test docs"
+        "openapi.yaml's generated schemas are not the Rust types': run MAMMASIM_BLESS=1 cargo test --test docs"
     );
 }
 
@@ -140,10 +139,21 @@ fn every_example_is_a_valid_job_spec_by_the_schema() {
 #[test]
 fn openapi_request_examples_are_valid() {
     let examples = common::contract::request_examples();
-    assert!(!examples.is_empty(), "POST /v1/jobs shows a job");
-    for (schema, value) in examples {
-        if let Err(why) = common::contract::validate(&schema, &value) {
-            panic!("{schema}: its example is not valid: {why}");
+    for (path, media) in [
+        ("/v1/jobs", "application/json"),
+        ("/v1/meshes", "application/json"),
+        ("/v1/traces", "text/plain"),
+    ] {
+        assert!(
+            examples
+                .iter()
+                .any(|e| e.path == path && e.media_type == media),
+            "POST {path} shows no {media} example"
+        );
+    }
+    for e in examples {
+        if let Err(why) = common::contract::validate(&e.schema, &e.value) {
+            panic!("{}: its example is not valid: {why}", e.schema);
         }
     }
 }

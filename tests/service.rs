@@ -341,6 +341,39 @@ async fn openapi_and_router_agree() {
     server.stop().await;
 }
 
+/// What openapi.yaml shows a client as a request works as shown: each example body, posted
+/// with its media type, is accepted (and, for a job, runs to success).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_openapi_request_example_is_accepted() {
+    let server = Server::start().await;
+    for e in common::contract::request_examples() {
+        assert_eq!(e.method, "post", "{} {}", e.method, e.path);
+        let body = match &e.value {
+            Value::String(text) => text.clone().into_bytes(),
+            v => serde_json::to_vec(v).unwrap(),
+        };
+        let reply = server
+            .upload(&e.path, body, &[("Content-Type", e.media_type.as_str())])
+            .await;
+        assert!(
+            (200..300).contains(&reply.status),
+            "POST {} ({}): {} {}",
+            e.path,
+            e.media_type,
+            reply.status,
+            reply.text()
+        );
+        if e.path == "/v1/jobs" {
+            let id = reply.json()["id"].as_str().unwrap().to_string();
+            let job = server.wait_finished(&id, Duration::from_secs(120)).await;
+            assert_eq!(job["status"], "succeeded", "{job}");
+            let (status, _) = server.get(&format!("/v1/jobs/{id}/result")).await;
+            assert_eq!(status, 200);
+        }
+    }
+    server.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn upload_meshes_and_run_a_job_on_one() {
     let server = Server::start_with(|c| c.upload_body_limit = 4 << 20).await;

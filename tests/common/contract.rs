@@ -144,8 +144,18 @@ pub fn validate(schema_pointer: &str, instance: &Value) -> Result<(), String> {
     }
 }
 
-/// Every request-body example of openapi.yaml with the `#/...` pointer of its schema.
-pub fn request_examples() -> Vec<(String, Value)> {
+/// A request-body example of openapi.yaml.
+pub struct RequestExample {
+    pub method: String,
+    pub path: String,
+    pub media_type: String,
+    /// The `#/...` pointer of the body's schema.
+    pub schema: String,
+    pub value: Value,
+}
+
+/// Every request-body example of openapi.yaml.
+pub fn request_examples() -> Vec<RequestExample> {
     let mut out = vec![];
     let Some(paths) = document()["paths"].as_object() else {
         return out;
@@ -160,12 +170,17 @@ pub fn request_examples() -> Vec<(String, Value)> {
                     .flatten()
                     .map(|e| e.1)
                 {
-                    let schema = format!(
-                        "#/paths/{}/{method}/requestBody/content/{}/schema",
-                        token(path),
-                        token(media)
-                    );
-                    out.push((schema, example["value"].clone()));
+                    out.push(RequestExample {
+                        method: method.clone(),
+                        path: path.clone(),
+                        media_type: media.clone(),
+                        schema: format!(
+                            "#/paths/{}/{method}/requestBody/content/{}/schema",
+                            token(path),
+                            token(media)
+                        ),
+                        value: example["value"].clone(),
+                    });
                 }
             }
         }

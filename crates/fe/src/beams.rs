@@ -34,7 +34,7 @@ pub struct BeamSet {
 
 /// Section forces of one element at its middle, in its own frame `(t, d2, d3)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct SectionForces {
     /// Axial force and the two shear forces, mN.
     pub force_mn: [f64; 3],

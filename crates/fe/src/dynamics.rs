@@ -150,7 +150,7 @@ pub fn rayleigh_coefficients(zeta: f64, f1_hz: f64, f2_hz: f64) -> (f64, f64) {
 }
 
 #[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct DynamicOptions {
     pub t_start: f64,
     pub t_end: f64,
@@ -190,7 +190,7 @@ impl Default for DynamicOptions {
 
 /// Energies at the end of a step, uJ (mN mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct EnergyRecord {
     pub t: f64,
     pub kinetic: f64,
@@ -199,7 +199,7 @@ pub struct EnergyRecord {
 }
 
 #[derive(Debug, Clone)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct DynamicSolution {
     /// Final state: displacements `3 n + k` then pressures.
     pub state: Vec<f64>,

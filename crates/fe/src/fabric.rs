@@ -93,7 +93,7 @@ pub fn interior_hinges(triangles: &[[usize; 3]]) -> Result<Vec<[usize; 4]>, Stri
 
 /// Strain and force of one triangle at a state.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct TriangleStress {
     /// Largest principal Green strain measured from the fabric's rest state.
     pub strain: f64,

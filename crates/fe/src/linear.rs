@@ -23,7 +23,7 @@ use faer::{Conj, MatMut, Par, Side};
 pub use super::pattern::Pattern;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Factorization {
     Cholesky,
@@ -61,7 +61,7 @@ pub struct SparseSolver {
 
 /// The fill-reducing ordering chosen for the symmetric factorization.
 #[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct OrderingReport {
     pub chosen: &'static str,
     pub amd_factor_nnz: usize,

@@ -12,7 +12,7 @@ use super::tensor::from_voigt;
 use nalgebra::{Matrix3, Vector3};
 
 #[derive(Debug, Clone, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct ElementFields {
     pub jacobian: Vec<f64>,
     /// Cauchy stress `[xx, yy, zz, xy, yz, xz]`, kPa.

@@ -62,27 +62,35 @@ impl From<serde_json::Error> for JsonMeshError {
     }
 }
 
-/// On-disk shape of the document.
-#[derive(Deserialize)]
-struct JsonMesh {
-    nodes: Vec<[f64; 3]>,
-    tets: Vec<[usize; 4]>,
+/// A volume mesh in mammasim's native JSON: coordinates in mm, indices 0-based, tets
+/// positively oriented or not (they are reoriented). Unknown keys are ignored.
+#[derive(Deserialize, schemars::JsonSchema)]
+pub struct NativeMesh {
+    /// Node coordinates `[x, y, z]`, mm.
+    pub nodes: Vec<[f64; 3]>,
+    /// Tetrahedra as four node indices.
+    pub tets: Vec<[usize; 4]>,
+    /// Region names (default `["tissue"]`).
     #[serde(default)]
-    regions: Option<Vec<String>>,
+    pub regions: Option<Vec<String>>,
+    /// The region index of each tet; may be left out when there is one region.
     #[serde(default)]
-    tet_region: Option<Vec<usize>>,
+    pub tet_region: Option<Vec<usize>>,
+    /// Named node sets (a one-node set doubles as a landmark).
     #[serde(default)]
-    node_sets: BTreeMap<String, Vec<usize>>,
+    pub node_sets: BTreeMap<String, Vec<usize>>,
+    /// Named sets of boundary faces, as node triples.
     #[serde(default)]
-    facet_sets: BTreeMap<String, Vec<[usize; 3]>>,
+    pub facet_sets: BTreeMap<String, Vec<[usize; 3]>>,
+    /// Named points, mm, that need not be nodes.
     #[serde(default)]
-    landmarks: BTreeMap<String, [f64; 3]>,
+    pub landmarks: BTreeMap<String, [f64; 3]>,
 }
 
 /// Parses and validates a JSON mesh. On success the facet sets are reoriented outward
 /// ([`Mesh::orient_facet_sets_outward`]); validation warnings are logged with `tracing`.
 pub fn read_json_mesh(text: &str) -> Result<Mesh, JsonMeshError> {
-    let dto: JsonMesh = serde_json::from_str(text)?;
+    let dto: NativeMesh = serde_json::from_str(text)?;
     let regions = dto.regions.unwrap_or_else(|| vec!["tissue".to_owned()]);
     let tet_region = match dto.tet_region {
         Some(tr) => tr,

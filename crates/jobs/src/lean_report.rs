@@ -8,7 +8,7 @@ use mammasim_study::walking::WalkingReport;
 use serde::Serialize;
 
 /// The result document of a `dynamic` job.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct DynamicReport {
     pub alpha: f64,
     pub tets: usize,
@@ -20,14 +20,14 @@ pub struct DynamicReport {
     pub wall_s: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 #[serde(tag = "motion", rename_all = "snake_case")]
 pub enum MotionReport {
     Walking { walking: WalkingReport },
     Lean(Box<LeanReport>),
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct LeanReport {
     pub times_s: Vec<f64>,
     pub theta_deg: Vec<f64>,
@@ -44,7 +44,7 @@ pub struct LeanReport {
 
 /// The result document of a `calibrate` job: the calibration (seed 000's Tables 2–3, the
 /// interval of alpha) and, when asked for, the walking predicted with the calibrated material.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct CalibrateReport {
     #[serde(flatten)]
     pub calibration: CalibrationReport,

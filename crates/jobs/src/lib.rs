@@ -21,6 +21,7 @@ pub mod material_spec;
 pub mod niftysim_import;
 pub mod outcome;
 pub mod plan;
+pub mod schema;
 pub mod source;
 pub mod spec;
 pub mod spec_error;

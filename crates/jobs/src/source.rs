@@ -18,7 +18,10 @@ pub enum MeshSource {
     /// `{"file": "path/mesh.json"}`, relative to the spec file's folder (command line only).
     File { file: String },
     /// `{"inline": {...native JSON mesh...}}`.
-    Inline { inline: serde_json::Value },
+    Inline {
+        #[schemars(with = "mammasim_io::json_mesh::NativeMesh")]
+        inline: serde_json::Value,
+    },
     /// `{"id": "..."}`: a mesh uploaded to the service (`POST /v1/meshes`).
     Uploaded { id: String },
     /// `{"phantom": {"band_cm": 75, "cup": "D", "ptosis": 0.2, "edge_mm": 20}}`: the torso

@@ -219,36 +219,6 @@ impl JobSpec {
     }
 }
 
-/// Where [`json_schema`] puts the definitions of the types a spec is made of: beside the
-/// other schemas of `openapi.yaml`.
-pub const SCHEMA_DEFINITIONS: &str = "/components/schemas";
-
-/// The JSON Schema (2020-12, as OpenAPI 3.1 has it) of a job specification, generated from
-/// the types serde reads it into (their doc comments are its descriptions): the root
-/// `JobSpec` and the definitions it refers to by `#/components/schemas/<Type>`.
-pub fn json_schema() -> (
-    serde_json::Value,
-    serde_json::Map<String, serde_json::Value>,
-) {
-    let generator = schemars::generate::SchemaSettings::draft2020_12()
-        .with(|s| s.definitions_path = SCHEMA_DEFINITIONS.into())
-        .into_generator();
-    let mut root = generator.into_root_schema_for::<JobSpec>().to_value();
-    let definitions = root
-        .pointer_mut(SCHEMA_DEFINITIONS)
-        .map(serde_json::Value::take)
-        .and_then(|d| match d {
-            serde_json::Value::Object(m) => Some(m),
-            _ => None,
-        })
-        .unwrap_or_default();
-    if let Some(o) = root.as_object_mut() {
-        o.remove("$schema");
-        o.remove("components");
-    }
-    (root, definitions)
-}
-
 #[cfg(test)]
 mod parse_tests {
     use super::*;

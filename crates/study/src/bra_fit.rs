@@ -302,7 +302,7 @@ pub fn add_bra(
 }
 
 /// One component's numbers.
-#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct ComponentReport {
     /// Skin area it presses on, cm^2.
     pub contact_area_cm2: f64,
@@ -316,7 +316,7 @@ pub struct ComponentReport {
 }
 
 /// One wire's numbers (section forces at element middles).
-#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct WireReport {
     /// Largest axial force, N (tension positive) and largest compression, N.
     pub max_tension_n: f64,
@@ -326,7 +326,7 @@ pub struct WireReport {
 }
 
 /// The largest skin pressure and where it is.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct PeakPressure {
     pub pressure_kpa: f64,
     pub component: String,
@@ -336,7 +336,7 @@ pub struct PeakPressure {
 }
 
 /// The bust points (nipples) with and without the bra.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct BustPoints {
     pub left_mm: [f64; 3],
     pub right_mm: [f64; 3],
@@ -350,7 +350,7 @@ pub struct BustPoints {
 }
 
 /// What `run_bra_fit` reports (`result.json` of a `bra_fit` job).
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct BraFitReport {
     pub max_pressure: PeakPressure,
     /// Per component, by name.
@@ -637,7 +637,7 @@ mod tests {
 
 /// The same bra in motion: the body walking without and with it (seed 001's question, which
 /// its paper does not answer: how much does the bra hold the breast).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct BraMotionReport {
     pub without_bra: WalkingReport,
     pub with_bra: WalkingReport,

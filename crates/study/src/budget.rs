@@ -35,7 +35,7 @@ pub const ITERATIONS_PER_INCREMENT: f64 = 10.0;
 /// Increments per requested load step (cut-backs included).
 pub const INCREMENTS_PER_STEP: f64 = 1.5;
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct CostEstimate {
     pub equations: usize,
     pub tets: usize,

@@ -200,7 +200,7 @@ pub enum CalibrationError {
 }
 
 /// The experiment as the calibration sees it (Fig. 7/8 "Exp" curves).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ExperimentSummary {
     pub frames: usize,
     pub filter_window: usize,
@@ -221,7 +221,7 @@ pub struct ExperimentSummary {
 }
 
 /// One static evaluation (a row behind Table 2).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct StaticEvaluation {
     pub alpha: f64,
     /// Eq. 6 (signed); the search minimises its magnitude.
@@ -234,7 +234,7 @@ pub struct StaticEvaluation {
 }
 
 /// One dynamic evaluation (a column of Table 3, a curve of Fig. 7/8).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct DynamicEvaluation {
     pub alpha: f64,
     pub rmse: RelativeRmse,
@@ -255,7 +255,7 @@ pub struct DynamicEvaluation {
 }
 
 /// Mooney–Rivlin (or neo-Hookean) coefficients of a calibrated region, kPa.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct CalibratedMaterial {
     pub region: String,
     pub c10_kpa: f64,
@@ -266,7 +266,7 @@ pub struct CalibratedMaterial {
     pub bulk_modulus_kpa: f64,
 }
 
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, schemars::JsonSchema)]
 pub struct CalibrationTimings {
     pub static_stage_s: f64,
     pub dynamic_stage_s: f64,
@@ -275,7 +275,7 @@ pub struct CalibrationTimings {
     pub total_s: f64,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct CalibrationReport {
     pub experiment: ExperimentSummary,
     pub method: SearchMethod,

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 /// What one plate does at the end of the compression.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct PlateReport {
     pub name: String,
     /// Force of the plate on the breast, mN.
@@ -22,7 +22,7 @@ pub struct PlateReport {
     pub travel_mm: [f64; 3],
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct CompressionReport {
     /// Nodal displacement, mm.
     pub displacement: Vec<[f64; 3]>,
@@ -38,7 +38,7 @@ pub struct CompressionReport {
 
 /// RMS and largest distance between two node lists of the same mesh, mm, and the node of the
 /// largest.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, schemars::JsonSchema)]
 pub struct NodalDistance {
     pub rms_mm: f64,
     pub max_mm: f64,

@@ -202,7 +202,7 @@ pub struct Prepared {
 }
 
 /// Nipple positions and distance of one state.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct NippleState {
     pub left_mm: [f64; 3],
     pub right_mm: [f64; 3],
@@ -422,7 +422,7 @@ impl Subject {
 }
 
 /// Nipple states over time from a dynamic solve.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct LeanHistory {
     pub times: Vec<f64>,
     /// Torso rotation of the drive at each sample, rad.

@@ -63,7 +63,7 @@ pub enum LesionError {
 }
 
 /// A lesion tet mesh (node coordinates in mm) and the breast-mesh node of each lesion node.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct LesionGeometry {
     /// Node coordinates, mm.
     pub nodes: Vec<[f64; 3]>,
@@ -264,7 +264,7 @@ fn norm(v: [f64; 3]) -> f64 {
 }
 
 /// What happened to a lesion between two configurations (e.g. diagnostic and compressed).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct LesionReport {
     /// Volume-weighted centroid before, mm.
     pub centroid_before_mm: [f64; 3],
@@ -303,7 +303,7 @@ pub fn lesion_report(before: &LesionGeometry, after: &LesionGeometry) -> LesionR
 }
 
 /// Error of a predicted lesion centroid against an observed one (seed 002, Table 1).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct CentroidError {
     /// `|predicted_k - observed_k|` for each axis, mm.
     pub per_axis_mm: [f64; 3],
@@ -321,7 +321,7 @@ pub fn centroid_error(predicted: [f64; 3], observed: [f64; 3]) -> CentroidError 
 }
 
 /// Sampling resolutions of [`overlap`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct OverlapOptions {
     /// Volume samples along each axis of the union bounding box (cell centres).
     pub samples_per_axis: usize,
@@ -340,7 +340,7 @@ impl Default for OverlapOptions {
 }
 
 /// Overlap of a reference lesion `A` (e.g. the diagnostic one) and another lesion `B`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Overlap {
     /// Dice coefficient `2 |A∩B| / (|A| + |B|)` from the sample counts (0..1).
     pub dice: f64,

@@ -173,7 +173,7 @@ impl CompressionError {
 }
 
 /// The compressed breast against another answer on the same mesh (a peer solver's).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ReferenceComparison {
     pub nodes: usize,
     pub rms_mm: f64,
@@ -210,7 +210,7 @@ pub fn compare_with_reference(x: &[[f64; 3]], reference: &[[f64; 3]]) -> Referen
 }
 
 /// The result document of a `compression` job.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct CompressionReport {
     pub lesion_model: &'static str,
     /// Centroid travel, volume and surface area of the lesion (volume and area 0 for the
@@ -249,7 +249,7 @@ enum Tracked {
 }
 
 /// What a compression stopped by its budget had reached: the last converged increment.
-#[derive(Clone, Serialize)]
+#[derive(Clone, Serialize, schemars::JsonSchema)]
 pub struct PartialCompression {
     /// Load fraction reached (`1` is the full plate travel).
     pub t: f64,

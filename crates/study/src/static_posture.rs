@@ -20,7 +20,7 @@ pub struct PostureSettings {
     pub landmarks: Vec<String>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct LandmarkResult {
     pub initial_mm: [f64; 3],
     pub displacement_mm: [f64; 3],
@@ -29,7 +29,7 @@ pub struct LandmarkResult {
 }
 
 /// The result document of a `static` job (`result.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct StaticReport {
     pub status: &'static str,
     pub element: &'static str,

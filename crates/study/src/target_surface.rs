@@ -50,7 +50,7 @@ pub enum TargetSurfaceError {
 }
 
 /// The closest point of the target surface to a query point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ClosestPoint {
     /// The closest point, mm.
     pub point: [f64; 3],
@@ -61,7 +61,7 @@ pub struct ClosestPoint {
 }
 
 /// The prescribed displacement of one surface node: from it to its closest target point.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct NodeTarget {
     pub node: usize,
     pub displacement_mm: [f64; 3],
@@ -70,7 +70,7 @@ pub struct NodeTarget {
 }
 
 /// Distance statistics of surface nodes to the target surface, mm.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct SurfaceFit {
     pub rms_mm: f64,
     pub max_mm: f64,

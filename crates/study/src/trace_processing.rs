@@ -310,7 +310,7 @@ pub struct LeanMarkers {
 }
 
 /// The five marker trajectories of a lean trial after gap filling (laboratory frame, mm).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct LeanTracks {
     pub lpsis: Vec<[f64; 3]>,
     pub rpsis: Vec<[f64; 3]>,
@@ -346,7 +346,7 @@ impl LeanTracks {
 
 /// The processed lean trial (output of [`process_lean`]); all vectors have one entry per
 /// frame.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ProcessedLean {
     pub times: Vec<f64>,
     /// Lean angle of Eqs. 3–4 from the (gap-filled) markers.
@@ -547,7 +547,7 @@ pub fn process_lean(times: &[f64], markers: &LeanMarkers, m: usize) -> Result<Pr
 }
 
 /// Relative RMSE between experiment and simulation (§3.3, Eq. 19), in percent.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct RelativeRmse {
     /// Eq. 19 as written: (1/n) √(Σ e_i²) × 100 — the 1/n is outside the root, so this is
     /// `root_mean_square_pct / √n` (≈ 1/20.8 of it for the paper's n = 432).

@@ -155,7 +155,7 @@ pub fn objective_value(
 }
 
 /// Marker noise estimated from the trace.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct NoiseEstimate {
     /// Per coordinate and frame, mm (second differences, pooled over the markers).
     pub sigma_mm: f64,
@@ -235,7 +235,7 @@ impl Default for UncertaintySettings {
 }
 
 /// The uncertainty of alpha under one objective.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Uncertainty {
     pub objective: Objective,
     pub unit: &'static str,

@@ -20,7 +20,7 @@ pub struct WalkingTrace {
 
 /// Per-direction RMSE of the nipple displacement, percent of the measured peak-to-peak
 /// range in that direction (Table 4 reports x and y; z depends on the arms, §4.3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DirectionRmse {
     pub x_pct: f64,
     pub y_pct: f64,
@@ -42,7 +42,7 @@ fn per_direction(
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct WalkingReport {
     pub times: Vec<f64>,
     /// Filtered clavicle displacement driving the torso, mm.

@@ -92,7 +92,7 @@ struct Pass {
 
 /// Where one slave node touches, at a state.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct NodeTouch {
     /// Pair (model order).
     pub pair: usize,

@@ -6,7 +6,7 @@ use super::Hyperelastic;
 
 /// A stretch range on a loading path where the law loses Drucker stability.
 #[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct StabilityWarning {
     /// "uniaxial", "equibiaxial" or "planar".
     pub path: &'static str,

@@ -20,7 +20,7 @@ use super::{boundary_faces, cross, dot, sub, Mesh};
 /// Summary statistics of a mesh. For a mesh without (usable) tets the min/max/mean fields are
 /// NaN (serialized as `null`).
 #[derive(Debug, Clone)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct MeshQuality {
     pub n_nodes: usize,
     pub n_tets: usize,

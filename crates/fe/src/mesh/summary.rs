@@ -4,7 +4,7 @@ use super::{quality, Mesh, MeshQuality};
 use std::collections::BTreeMap;
 
 #[derive(Debug, Clone)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct RegionSummary {
     pub name: String,
     pub tets: usize,
@@ -12,7 +12,7 @@ pub struct RegionSummary {
 }
 
 #[derive(Debug, Clone)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct MeshSummary {
     pub nodes: usize,
     pub tets: usize,

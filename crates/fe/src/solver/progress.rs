@@ -2,7 +2,7 @@
 
 /// What the observer is told after each iteration.
 #[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct Progress {
     pub step: usize,
     pub iteration: usize,

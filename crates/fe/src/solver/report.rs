@@ -5,7 +5,7 @@ use crate::system::SetupError;
 
 /// One Newton iteration in the solver log.
 #[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct IterationRecord {
     /// Increment number (1-based, counting accepted and rejected attempts).
     pub step: usize,
@@ -26,7 +26,7 @@ pub struct IterationRecord {
 
 /// Where the time of a solve went.
 #[derive(Debug, Clone, Default, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct Timings {
     pub assembly_s: f64,
     pub factorization_s: f64,
@@ -41,7 +41,7 @@ pub struct Timings {
 
 /// The converged state at the full load and the outputs computed from it.
 #[derive(Debug, Clone)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
 pub struct StaticSolution {
     /// Nodal displacement, mm.
     pub displacement: Vec<[f64; 3]>,
