@@ -30,6 +30,9 @@ pub enum MeshSource {
     Phantom { phantom: PhantomSpec },
 }
 
+/// The finest phantom a job spec generates, mm (the generator itself goes to 2.5 mm).
+pub const MIN_JOB_PHANTOM_EDGE_MM: f64 = 5.0;
+
 /// The torso phantom's measurements (see `mammasim_fe::mesh::generate::TorsoPhantom`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
@@ -40,7 +43,9 @@ pub struct PhantomSpec {
     pub cup: char,
     /// Ptosis 0..=1.
     pub ptosis: f64,
-    /// Element edge length, mm (2.5..=40).
+    /// Element edge length, mm (5..=40 in a job: about 0.5 to 0.7 million tets at 5 mm,
+    /// generated in about 3 s; a finer one is `mammasim phantom --edge-mm`, uploaded).
+    #[schemars(range(min = 5.0, max = 40.0))]
     pub edge_mm: f64,
     /// Cells along each side of the breast patch for a deliberately coarse mesh (>= 4; omit
     /// for the regular mesh, at least 10).
@@ -72,6 +77,17 @@ impl PhantomSpec {
 
     /// The mesh, or the out-of-range field under `pointer` (the source's own pointer).
     pub fn mesh(&self, pointer: &str) -> Result<Mesh, SpecError> {
+        // a few bytes of spec must not make seconds of meshing and gigabytes at submission
+        if self.edge_mm < MIN_JOB_PHANTOM_EDGE_MM {
+            return Err(SpecError::new(
+                format!("{pointer}/phantom/edge_mm"),
+                format!(
+                    "{} is finer than a job generates ({MIN_JOB_PHANTOM_EDGE_MM} mm, about half \
+                     a million tets): make it with `mammasim phantom --edge-mm` and upload it",
+                    self.edge_mm
+                ),
+            ));
+        }
         let p = self.phantom();
         let mesh = match self.rim_cells {
             Some(n) if n < 4 => {
