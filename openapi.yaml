@@ -539,7 +539,7 @@ components:
             - 1.0
             - 10.0
             damping_ratio: 0.2
-            drive_knot_s: 0.1
+            drive_knot_s: null
             dt_s: 0.02
             gamma: 0.5
             residual_tol: 1e-6
@@ -810,7 +810,7 @@ components:
             - 1.0
             - 10.0
             damping_ratio: 0.2
-            drive_knot_s: 0.1
+            drive_knot_s: null
             dt_s: 0.02
             gamma: 0.5
             residual_tol: 1e-6
@@ -1088,13 +1088,15 @@ components:
           format: double
           type: number
         drive_knot_s:
-          default: 0.1
+          default: null
           description: |-
-            Knot spacing (s) of the spline through the measured drive (lean angle, clavicle):
-            the filtered samples are averaged over each knot interval, so that marker noise does
-            not reach the torso acceleration (a second derivative) amplified by 1/dt^2.
+            Knot spacing (s) of the spline through the measured drive (lean angle, clavicle), so
+            that marker noise does not reach the torso acceleration (a second derivative)
+            amplified by 1/h^2; none (the default): chosen per drive by [`auto_knot_spacing`].
           format: double
-          type: number
+          type:
+          - number
+          - 'null'
         dt_s:
           default: 0.02
           description: Time step, s.
@@ -2030,7 +2032,7 @@ components:
               - 1.0
               - 10.0
               damping_ratio: 0.2
-              drive_knot_s: 0.1
+              drive_knot_s: null
               dt_s: 0.02
               gamma: 0.5
               residual_tol: 1e-6
@@ -2084,7 +2086,7 @@ components:
                 - 1.0
                 - 10.0
                 damping_ratio: 0.2
-                drive_knot_s: 0.1
+                drive_knot_s: null
                 dt_s: 0.02
                 gamma: 0.5
                 residual_tol: 1e-6
@@ -3006,8 +3008,12 @@ components:
           type: string
         edge_mm:
           default: 20.0
-          description: Element edge length, mm (2.5..=40).
+          description: |-
+            Element edge length, mm (5..=40 in a job: about 0.5 to 0.7 million tets at 5 mm,
+            generated in about 3 s; a finer one is `mammasim phantom --edge-mm`, uploaded).
           format: double
+          maximum: 40.0
+          minimum: 5.0
           type: number
         ptosis:
           default: 0.3

@@ -246,7 +246,7 @@ fn walking_twin_per_direction_rmse() {
         .collect();
     let dynamics = DynamicsSettings {
         dt_s: 0.01,
-        drive_knot_s: 0.05,
+        drive_knot_s: Some(0.05),
         ..Default::default()
     };
     let truth = simulate_walking(
@@ -320,7 +320,7 @@ fn refinement_settings() -> CalibrationSettings {
         refinement_interval: Some([6.25, 8.25]),
         dynamics: DynamicsSettings {
             dt_s: 0.04,
-            drive_knot_s: 0.25,
+            drive_knot_s: Some(0.25),
             ..Default::default()
         },
         ..Default::default()
@@ -489,4 +489,207 @@ fn forward_pointing_phantom_is_not_identifiable_from_nipple_distance() {
         .warnings
         .iter()
         .any(|w| w.contains("not identifiable")));
+}
+
+/// The simulated dL (Eq. 5, percent) of a dynamic lean at each angle of `at_deg` (the frame
+/// nearest it), against its state at the first frame, and the quasi-static dL there: the
+/// static postures at the same angles against the static posture at the first angle.
+fn dynamic_and_static_dl(
+    s: &Subject,
+    prepared: &mammasim::study::lean::Prepared,
+    profile: &LeanProfile,
+    dynamics: &DynamicsSettings,
+    at_deg: &[f64],
+) -> Vec<(f64, f64, f64)> {
+    let times = profile.times();
+    let theta: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
+    let history = s
+        .dynamic_lean(prepared, &times, &theta, dynamics, &solver(), &Silent)
+        .unwrap();
+    let l0_dyn = history.at(times[0]).distance_mm;
+    let warm = Some(prepared.scan_state.as_slice());
+    let (_, n0) = s
+        .posture(prepared, theta[0], &solver(), warm, &Silent)
+        .unwrap();
+    at_deg
+        .iter()
+        .map(|&a| {
+            // the first frame of the lean at or past `a`
+            let f = theta.iter().position(|&th| th >= a).unwrap();
+            let dyn_dl = 100.0 * (history.at(times[f]).distance_mm - l0_dyn) / l0_dyn;
+            let (_, n) = s
+                .posture(prepared, theta[f], &solver(), warm, &Silent)
+                .unwrap();
+            let st_dl = 100.0 * (n.distance_mm - n0.distance_mm) / n0.distance_mm;
+            (theta[f], dyn_dl, st_dl)
+        })
+        .collect()
+}
+
+/// Issue 16 item 1(a): a 30 s cosine lean (1.87 to 45 degrees, 100 Hz, the outside twin's
+/// pace) is quasi-static: its dL at each angle is the static posture's dL there, to a small
+/// fraction of what 0.5 mm marker noise does to a measured dL (about 0.3 points per frame).
+/// Measured 0.0015 points at most (at dt 0.25 and 0.05 s); before the drive's knots were
+/// fitted by lines, the half-sample shifts of plain window means shook the torso by
+/// +-0.035 points.
+#[test]
+fn a_slow_lean_is_quasi_static() {
+    let s = subject();
+    let prepared = s
+        .prepare(5.5, &UnloadOptions::default(), &solver(), &Silent)
+        .unwrap();
+    let profile = LeanProfile {
+        theta_start_deg: 1.87,
+        theta_end_deg: 45.0,
+        standing_s: 1.0,
+        lean_s: 30.0,
+        hold_s: 1.0,
+        frame_rate_hz: 100.0,
+    };
+    let at: Vec<f64> = (0..9).map(|i| 2.0 + 5.0 * i as f64).chain([44.9]).collect();
+    for dt in [0.25, 0.05] {
+        let dynamics = DynamicsSettings {
+            dt_s: dt,
+            ..Default::default()
+        };
+        let rows = dynamic_and_static_dl(&s, &prepared, &profile, &dynamics, &at);
+        for (theta, dyn_dl, st_dl) in rows {
+            assert!(
+                (dyn_dl - st_dl).abs() < 0.005,
+                "dt {dt}: at {theta:.2} degrees the slow lean's dL is {dyn_dl:.4}, the static {st_dl:.4}"
+            );
+        }
+    }
+}
+
+/// Issue 16 item 1(b): a trace that starts away from the scan's angle and holds still there
+/// (20 degrees for 3 s) starts in equilibrium at that angle: the nipples do not move (no
+/// transient rings) and stay where the static posture at 20 degrees puts them.
+#[test]
+fn a_lean_starts_in_equilibrium_at_its_first_angle() {
+    let s = subject();
+    let prepared = s
+        .prepare(5.5, &UnloadOptions::default(), &solver(), &Silent)
+        .unwrap();
+    let times: Vec<f64> = (0..=300).map(|i| i as f64 / 100.0).collect();
+    let theta = vec![20.0; times.len()];
+    let dynamics = DynamicsSettings {
+        dt_s: 0.05,
+        ..Default::default()
+    };
+    let history = s
+        .dynamic_lean(&prepared, &times, &theta, &dynamics, &solver(), &Silent)
+        .unwrap();
+    let warm = Some(prepared.scan_state.as_slice());
+    let (_, rest) = s
+        .posture(&prepared, 20.0, &solver(), warm, &Silent)
+        .unwrap();
+    // the static posture in the laboratory frame: turned with the torso by 20 degrees
+    let phi = (20.0 - s.scan_angle_deg).to_radians();
+    let c = nalgebra::Vector3::from(s.lean_center_mm);
+    let r = mammasim::fe::dynamics::rotation_about(nalgebra::Vector3::x(), phi);
+    let lab = |p: [f64; 3]| -> nalgebra::Vector3<f64> { c + r * (nalgebra::Vector3::from(p) - c) };
+    let (want_l, want_r) = (lab(rest.left_mm), lab(rest.right_mm));
+    let mut worst: f64 = 0.0;
+    for n in &history.nipples {
+        let dl = (nalgebra::Vector3::from(n.left_mm) - want_l).norm();
+        let dr = (nalgebra::Vector3::from(n.right_mm) - want_r).norm();
+        worst = worst.max(dl).max(dr);
+    }
+    assert!(
+        history.nipples.len() > 50,
+        "{} samples",
+        history.nipples.len()
+    );
+    assert!(
+        worst < 1e-3,
+        "the nipples move by up to {worst:.2e} mm while the torso holds still at 20 degrees"
+    );
+}
+
+/// Issue 16 item 1: the slow lean of [`a_slow_lean_is_quasi_static`] seen through 0.5 mm
+/// marker noise on the torso markers. The drive the calibration derives from them must not
+/// shake the torso: its dL stays within 0.005 points of the static postures' at the true
+/// angles. Measured: through 0.1 s knots (the old default) up to 0.09 points, the shape error
+/// the outside twin showed; 0.25 s 0.008; 0.5 s 0.003; 1 s 0.003.
+#[test]
+fn a_noisy_drive_does_not_shake_a_slow_lean() {
+    let s = subject();
+    let prepared = s
+        .prepare(5.5, &UnloadOptions::default(), &solver(), &Silent)
+        .unwrap();
+    let profile = LeanProfile {
+        theta_start_deg: 1.87,
+        theta_end_deg: 45.0,
+        standing_s: 1.0,
+        lean_s: 30.0,
+        hold_s: 1.0,
+        frame_rate_hz: 100.0,
+    };
+    let times = profile.times();
+    let torso = torso_markers(&s);
+    let c = nalgebra::Vector3::from(s.lean_center_mm);
+    let mut g = Gaussian::new(11);
+    let mut track = |p: [f64; 3]| -> Vec<Option<[f64; 3]>> {
+        times
+            .iter()
+            .map(|&t| {
+                let phi = (profile.theta_deg(t) - s.scan_angle_deg).to_radians();
+                let r = mammasim::fe::dynamics::rotation_about(nalgebra::Vector3::x(), phi);
+                let q = c + r * (nalgebra::Vector3::from(p) - c);
+                Some(std::array::from_fn(|k| q[k] + 0.5 * g.sample()))
+            })
+            .collect()
+    };
+    let nl = s.model.mesh.nodes[s.nipples[0]];
+    let nr = s.model.mesh.nodes[s.nipples[1]];
+    let markers = LeanMarkers {
+        lpsis: track(torso.lpsis),
+        rpsis: track(torso.rpsis),
+        t7: track(torso.t7),
+        nipple_left: track(nl),
+        nipple_right: track(nr),
+    };
+    let lean = process_lean(&times, &markers, 5).unwrap();
+    let warm = Some(prepared.scan_state.as_slice());
+    let exact: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
+    let (_, n0) = s
+        .posture(&prepared, exact[0], &solver(), warm, &Silent)
+        .unwrap();
+    let at: Vec<f64> = (0..9).map(|i| 5.0 + 5.0 * i as f64).collect();
+    let statics: Vec<(usize, f64)> = at
+        .iter()
+        .map(|&a| {
+            let f = exact.iter().position(|&th| th >= a).unwrap();
+            let (_, n) = s
+                .posture(&prepared, exact[f], &solver(), warm, &Silent)
+                .unwrap();
+            (f, 100.0 * (n.distance_mm - n0.distance_mm) / n0.distance_mm)
+        })
+        .collect();
+    // the outside twin's settings: a 0.25 s step, the drive's knots left to the default
+    let dynamics = DynamicsSettings {
+        dt_s: 0.25,
+        ..Default::default()
+    };
+    let history = s
+        .dynamic_lean(
+            &prepared,
+            &times,
+            &lean.theta_deg,
+            &dynamics,
+            &solver(),
+            &Silent,
+        )
+        .unwrap();
+    let l0 = history.at(times[0]).distance_mm;
+    for &(f, st) in &statics {
+        let d = 100.0 * (history.at(times[f]).distance_mm - l0) / l0;
+        assert!(
+            (d - st).abs() < 0.005,
+            "at {:.2} degrees the noisy drive's dL is {d:.4}, the static {st:.4} (knots {} s)",
+            exact[f],
+            history.drive_knot_s
+        );
+    }
 }

@@ -186,3 +186,21 @@ pub struct SyntheticSpec {
 fn default_noise() -> f64 {
     0.5
 }
+
+#[cfg(test)]
+mod tests {
+    use super::PhantomSpec;
+
+    /// A job's phantom stops at 5 mm, refused before any meshing (the fuzzer's hang was a
+    /// 4 mm phantom: a million tets at submission).
+    #[test]
+    fn a_job_phantom_finer_than_5_mm_is_refused_at_its_field() {
+        let fine = PhantomSpec {
+            edge_mm: 4.0,
+            ..Default::default()
+        };
+        let e = fine.mesh("/breast/mesh").unwrap_err();
+        assert_eq!(e.pointer, "/breast/mesh/phantom/edge_mm");
+        assert!(e.message.contains("mammasim phantom"), "{}", e.message);
+    }
+}

@@ -74,10 +74,10 @@ pub struct DynamicsSettings {
     /// Newmark parameters (default: average acceleration, no numerical dissipation).
     pub beta: f64,
     pub gamma: f64,
-    /// Knot spacing (s) of the spline through the measured drive (lean angle, clavicle):
-    /// the filtered samples are averaged over each knot interval, so that marker noise does
-    /// not reach the torso acceleration (a second derivative) amplified by 1/dt^2.
-    pub drive_knot_s: f64,
+    /// Knot spacing (s) of the spline through the measured drive (lean angle, clavicle), so
+    /// that marker noise does not reach the torso acceleration (a second derivative)
+    /// amplified by 1/h^2; none (the default): chosen per drive by [`auto_knot_spacing`].
+    pub drive_knot_s: Option<f64>,
     /// Newton tolerance: force residual relative to the weight (1e-6 moves a nipple by
     /// less than 1e-4 mm).
     pub residual_tol: f64,
@@ -102,8 +102,10 @@ impl DynamicsSettings {
         if !(self.residual_tol > 0.0 && self.residual_tol < 1e-2) {
             return Err(FieldError::new("/residual_tol", "must be in (0, 0.01)"));
         }
-        if !(self.drive_knot_s >= 0.0 && self.drive_knot_s <= 1.0) {
-            return Err(FieldError::new("/drive_knot_s", "must be in [0, 1] s"));
+        if let Some(h) = self.drive_knot_s {
+            if !(0.0..=1.0).contains(&h) {
+                return Err(FieldError::new("/drive_knot_s", "must be in [0, 1] s"));
+            }
         }
         let (beta, gamma) = (self.beta, self.gamma);
         if !((0.5..1.0).contains(&gamma) && beta >= 0.25 * (0.5 + gamma).powi(2) - 1e-12) {
@@ -125,51 +127,120 @@ impl Default for DynamicsSettings {
             damping_band_hz: [1.0, 10.0],
             beta: 0.25,
             gamma: 0.5,
-            drive_knot_s: 0.1,
+            drive_knot_s: None,
             residual_tol: 1e-6,
         }
     }
 }
 
-/// The drive `values(times)` as a natural cubic spline through knot averages: knots every
-/// `spacing` seconds (at least the two ends), each the mean of the samples within half a
-/// spacing of it (one-sided at the ends, so a noisy first sample does not jerk the torso at
-/// the start). With `spacing <= 0` every sample is a knot.
+/// The drive `values(times)` as a natural cubic spline through knots every `spacing`
+/// seconds (at least the two ends). Each sample belongs to its nearest knot; an interior
+/// knot's value is the least-squares line through its samples, evaluated at the knot, so that
+/// a window holding one sample more on one side (10 or 11 samples of a 100 Hz trace in a
+/// 0.1 s window, as rounding falls) does not shift the knot by half a sample along a moving
+/// drive, which would shake the torso at the knot rate. An end knot is the mean of its half
+/// window, so a noisy first sample does not jerk the torso at the start (the trace stands
+/// still there). With `spacing <= 0` every sample is a knot.
 pub fn drive_spline(
     times: &[f64],
     values: &[f64],
     spacing: f64,
 ) -> Result<CubicSpline, mammasim_fe::time_series::SplineError> {
-    let n = times.len();
+    let n = times.len().min(values.len());
     if n < 2 || spacing <= 0.0 {
         return CubicSpline::natural(times, values);
     }
     let (t0, t1) = (times[0], times[n - 1]);
     let k = ((t1 - t0) / spacing).round().max(1.0) as usize;
     let h = (t1 - t0) / k as f64;
+    // per knot: count, sums of t - tk, v, (t - tk)^2 and (t - tk) v
+    let mut sums = vec![[0.0f64; 5]; k + 1];
+    for (&t, &v) in times.iter().zip(values).take(n) {
+        // a sample half-way between two knots goes to the later one, whatever the rounding
+        let j = (((t - t0) / h + 0.5 + 1e-9).floor().max(0.0) as usize).min(k);
+        let d = t - (t0 + j as f64 * h);
+        let w = &mut sums[j];
+        w[0] += 1.0;
+        w[1] += d;
+        w[2] += v;
+        w[3] += d * d;
+        w[4] += d * v;
+    }
     let mut kt = Vec::with_capacity(k + 1);
     let mut kv = Vec::with_capacity(k + 1);
-    for i in 0..=k {
-        let tk = t0 + i as f64 * h;
-        // the end knots average the half window inside the record
-        let (mut sum, mut cnt) = (0.0, 0usize);
-        for (t, v) in times.iter().zip(values) {
-            if (t - tk).abs() <= 0.5 * h {
-                sum += v;
-                cnt += 1;
-            }
-        }
-        if cnt == 0 {
+    for (j, &[cnt, sd, sv, sdd, sdv]) in sums.iter().enumerate() {
+        if cnt == 0.0 {
             continue;
         }
-        let v = sum / cnt as f64;
-        kt.push(tk);
+        let (md, mv) = (sd / cnt, sv / cnt);
+        let var = sdd / cnt - md * md;
+        let interior = j > 0 && j < k;
+        // the line's value at the knot (d = 0): mean - slope * mean offset
+        let v = if interior && cnt >= 3.0 && var > 1e-12 * h * h {
+            let slope = (sdv / cnt - md * mv) / var;
+            mv - slope * md
+        } else {
+            mv
+        };
+        kt.push(t0 + j as f64 * h);
         kv.push(v);
     }
     CubicSpline::natural(&kt, &kv)
 }
 
+/// Knot spacings [`auto_knot_spacing`] tries, s.
+const AUTO_KNOT_SPACINGS_S: [f64; 6] = [0.1, 0.15, 0.25, 0.4, 0.6, 1.0];
+
+/// The widest knot spacing (of 0.1 to 1 s) whose drive spline still fits `values(times)` to
+/// the noise: the RMS misfit at most 1.2 times the 0.1 s spline's (which leaves marker noise
+/// only) plus 1e-4 of the drive's range. A slow lean is then smoothed over up to a second, so
+/// that marker noise does not shake the torso (0.5 mm markers through 0.1 s knots move a
+/// nipple distance by about 0.1 points of dL, through the chosen ones by 0.003), while a
+/// drive with real motion at the knot scale (walking) keeps its knots close. At most a
+/// quarter of the record.
+pub fn auto_knot_spacing(times: &[f64], values: &[f64]) -> f64 {
+    let n = times.len().min(values.len());
+    let first = AUTO_KNOT_SPACINGS_S[0];
+    if n < 4 {
+        return first;
+    }
+    let misfit = |h: f64| -> Option<f64> {
+        let s = drive_spline(&times[..n], &values[..n], h).ok()?;
+        let ss: f64 = (0..n)
+            .map(|i| (values[i] - s.eval(times[i]).0).powi(2))
+            .sum();
+        Some((ss / n as f64).sqrt())
+    };
+    let (lo, hi) = values[..n]
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let Some(noise) = misfit(first) else {
+        return first;
+    };
+    let allowed = 1.2 * noise + 1e-4 * (hi - lo);
+    let duration = times[n - 1] - times[0];
+    let mut best = first;
+    for &h in &AUTO_KNOT_SPACINGS_S[1..] {
+        if h > 0.25 * duration {
+            break;
+        }
+        match misfit(h) {
+            Some(m) if m <= allowed => best = h,
+            _ => break,
+        }
+    }
+    best
+}
+
 impl DynamicsSettings {
+    /// The knot spacing of the drive `values(times)`: the one set, else the automatic one.
+    pub fn knot_spacing(&self, times: &[f64], values: &[f64]) -> f64 {
+        self.drive_knot_s
+            .unwrap_or_else(|| auto_knot_spacing(times, values))
+    }
+
     pub fn options(&self, t_start: f64, t_end: f64) -> DynamicOptions {
         let (am, bk) = rayleigh_coefficients(
             self.damping_ratio,
@@ -372,8 +443,9 @@ impl Subject {
             .iter()
             .map(|t| (t - self.scan_angle_deg).to_radians())
             .collect();
-        let spline = drive_spline(times, &phi, settings.drive_knot_s)
-            .map_err(|e| LeanError::History(e.to_string()))?;
+        let knot_s = settings.knot_spacing(times, &phi);
+        let spline =
+            drive_spline(times, &phi, knot_s).map_err(|e| LeanError::History(e.to_string()))?;
         let (t0, t1) = (times[0], times[times.len() - 1]);
         let drive = spline.clone();
         // start in equilibrium at the pose the drive starts from
@@ -415,6 +487,7 @@ impl Subject {
             factorizations: sol.factorizations,
             wall_s: sol.timings.total_s,
             timings: sol.timings,
+            drive_knot_s: knot_s,
             drive,
             center_mm: self.lean_center_mm,
         })
@@ -434,6 +507,8 @@ pub struct LeanHistory {
     pub wall_s: f64,
     /// Where the solve's time went (assembly, factorization, triangular solves).
     pub timings: mammasim_fe::solver::Timings,
+    /// Knot spacing of the drive's spline, s (set, or chosen by [`auto_knot_spacing`]).
+    pub drive_knot_s: f64,
     /// The drive (torso rotation about the lean axis through `center_mm`, rad) and its centre.
     #[serde(skip)]
     pub drive: CubicSpline,
@@ -567,4 +642,117 @@ pub fn simulated_nipple_displacements(
             std::array::from_fn(|k| row[k] - first[k])
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::drive_spline;
+
+    /// A drive moving at constant rate, sampled at 100 Hz: its spline through 0.1 s knots is
+    /// the line itself, with no acceleration anywhere (knots from plain window means would
+    /// move by half a sample wherever rounding puts 10 rather than 11 samples in a window).
+    #[test]
+    fn a_steady_drive_has_no_acceleration() {
+        let times: Vec<f64> = (0..=3200).map(|i| i as f64 / 100.0).collect();
+        let values: Vec<f64> = times.iter().map(|t| 0.02 + 0.04 * t).collect();
+        let s = drive_spline(&times, &values, 0.1).unwrap();
+        let mut worst: f64 = 0.0;
+        for i in 0..=3000 {
+            let t = 1.0 + i as f64 * 0.01;
+            let (v, dv, ddv) = s.eval(t);
+            assert!((v - (0.02 + 0.04 * t)).abs() < 1e-9, "value at {t}: {v}");
+            assert!((dv - 0.04).abs() < 1e-6, "rate at {t}: {dv}");
+            worst = worst.max(ddv.abs());
+        }
+        // 1e-5 rad/s^2 is 3e-3 mm/s^2 at 300 mm from the lean axis
+        assert!(
+            worst < 1e-5,
+            "a steady drive accelerates by {worst} rad/s^2"
+        );
+    }
+
+    /// Pseudo-random N(0, 1) samples (a fixed LCG with Box–Muller), then a centred moving
+    /// average of 5 as the lean analysis filters its angle.
+    fn filtered_noise(n: usize, sigma: f64) -> Vec<f64> {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let white: Vec<f64> = (0..n)
+            .map(|_| {
+                let (u, v) = (uniform(), uniform());
+                sigma * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+            })
+            .collect();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (i.saturating_sub(2), (i + 3).min(n));
+                white[a..b].iter().sum::<f64>() / (b - a) as f64
+            })
+            .collect()
+    }
+
+    /// The automatic knots: a slow lean seen through marker noise (2.4 mrad per sample, what
+    /// 0.5 mm on markers 300 mm apart gives) is smoothed over at least 0.4 s; a drive that
+    /// oscillates at 2 Hz (walking) under the same noise keeps knots of at most 0.15 s; a
+    /// noise-free lean may take the widest knots, since they fit it anyway.
+    #[test]
+    fn automatic_knots_smooth_noise_but_keep_motion() {
+        let times: Vec<f64> = (0..=3200).map(|i| i as f64 / 100.0).collect();
+        let lean = |t: f64| 0.375 * (1.0 - (std::f64::consts::PI * (t / 32.0)).cos());
+        let noise = filtered_noise(times.len(), 2.4e-3);
+        let noisy: Vec<f64> = times
+            .iter()
+            .zip(&noise)
+            .map(|(&t, e)| lean(t) + e)
+            .collect();
+        let h = super::auto_knot_spacing(&times, &noisy);
+        assert!(h >= 0.4, "a noisy slow lean gets knots of {h} s");
+        let clean: Vec<f64> = times.iter().map(|&t| lean(t)).collect();
+        let h = super::auto_knot_spacing(&times, &clean);
+        let s = drive_spline(&times, &clean, h).unwrap();
+        let worst = times
+            .iter()
+            .map(|&t| (s.eval(t).0 - lean(t)).abs())
+            .fold(0.0, f64::max);
+        // 3e-4 of the range: 0.013 degrees of a 43-degree lean
+        assert!(
+            worst < 3e-4 * 0.75,
+            "a clean lean is fitted to {worst} rad with {h} s"
+        );
+        let walk: Vec<f64> = times
+            .iter()
+            .zip(&noise)
+            .map(|(&t, e)| 0.05 * (std::f64::consts::TAU * 2.0 * t).sin() + e)
+            .collect();
+        let h = super::auto_knot_spacing(&times, &walk);
+        assert!(h <= 0.15, "a 2 Hz drive gets knots of {h} s");
+    }
+
+    /// A 30 s cosine lean at 100 Hz: the spline follows the angle and its acceleration (to
+    /// 3e-4 rad/s^2, 0.1 mm/s^2 at 300 mm from the lean axis; plain window means miss it by
+    /// about 0.1 rad/s^2, the half-sample shifts of their knots).
+    #[test]
+    fn a_cosine_lean_is_followed_with_its_acceleration() {
+        let (a, w) = (0.375f64, std::f64::consts::PI / 30.0);
+        let times: Vec<f64> = (0..=3000).map(|i| i as f64 / 100.0).collect();
+        let values: Vec<f64> = times.iter().map(|t| a * (1.0 - (w * t).cos())).collect();
+        let s = drive_spline(&times, &values, 0.1).unwrap();
+        for i in 0..=280 {
+            let t = 1.0 + i as f64 * 0.1 + 0.037;
+            let (v, _, ddv) = s.eval(t);
+            assert!(
+                (v - a * (1.0 - (w * t).cos())).abs() < 1e-5,
+                "value at {t}: {v}"
+            );
+            let exact = a * w * w * (w * t).cos();
+            assert!(
+                (ddv - exact).abs() < 3e-4,
+                "acceleration at {t}: {ddv} vs {exact}"
+            );
+        }
+    }
 }

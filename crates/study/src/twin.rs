@@ -164,7 +164,7 @@ pub fn synthetic_lean(
     // averages a calibration uses on measured angles: the twin's torso is exact, and the
     // calibration's smoothing of its drive is part of what the twin tests.
     let exact = DynamicsSettings {
-        drive_knot_s: 0.0,
+        drive_knot_s: Some(0.0),
         ..dynamics.clone()
     };
     let history = subject.dynamic_lean(&prepared, &times, &theta, &exact, solver, observer)?;

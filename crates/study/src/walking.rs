@@ -154,8 +154,10 @@ pub fn walk(
         moving_average_centred(&raw, filter_window)
     };
     let d = [comp(0), comp(1), comp(2)];
-    let splines =
-        [0, 1, 2].map(|k| super::lean::drive_spline(&trace.times, &d[k], dynamics.drive_knot_s));
+    let splines = [0, 1, 2].map(|k| {
+        let h = dynamics.knot_spacing(&trace.times, &d[k]);
+        super::lean::drive_spline(&trace.times, &d[k], h)
+    });
     let [sx, sy, sz] = splines;
     let to_err = |e: mammasim_fe::time_series::SplineError| LeanError::History(e.to_string());
     let motion = RigidBaseMotion::translation(
