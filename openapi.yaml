@@ -848,9 +848,14 @@ components:
           $ref: '#/components/schemas/SearchMethod'
           default: golden_section
         objective:
-          $ref: '#/components/schemas/Objective'
-          default: nipple_distance
-          description: What the fixed-step stage minimises.
+          anyOf:
+          - $ref: '#/components/schemas/Objective'
+          - type: 'null'
+          default: null
+          description: |-
+            What picks `best_alpha` in the fixed-step stage: one objective, or none (the
+            default): the one whose confidence interval is identifiable and narrowest
+            ([`choose_objective`]).
         parallel:
           default: 1
           description: Evaluations of one stage run concurrently (threads), at most this many.
@@ -1709,8 +1714,15 @@ components:
           best_alpha:
             format: double
             type: number
+          best_alpha_by_objective:
+            description: |-
+              The refinement's best alpha under every objective (the paper's Eq. 19 is
+              `nipple_distance`), whichever chose `best_alpha`.
+            items:
+              $ref: '#/components/schemas/ObjectiveBest'
+            type: array
           best_from:
-            description: The stage that chose `best_alpha`.
+            description: The stage and objective that chose `best_alpha`, and why that objective.
             type: string
           best_materials:
             items:
@@ -1818,6 +1830,7 @@ components:
         - refinement
         - best_alpha
         - best_from
+        - best_alpha_by_objective
         - best_materials
         - objective
         - noise
@@ -2097,7 +2110,7 @@ components:
               - 1.0
               - 30.0
               method: golden_section
-              objective: nipple_distance
+              objective: null
               parallel: 1
               ratio: 0.618
               refinement_interval: null
@@ -2863,6 +2876,23 @@ components:
           Least squares over all frames of the lean of both nipples' 3D displacement in the body
           frame (RMS, mm).
         type: string
+    ObjectiveBest:
+      description: The best alpha of the refinement under one objective.
+      properties:
+        alpha:
+          format: double
+          type: number
+        objective:
+          $ref: '#/components/schemas/Objective'
+        value:
+          description: 'The objective''s value there (`nipple_distance`: percent; `trajectories`: mm).'
+          format: double
+          type: number
+      required:
+      - objective
+      - alpha
+      - value
+      type: object
     ObservedLesion:
       additionalProperties: false
       description: The lesion as seen in the biopsy (compressed) image, for the errors of Table 1.

@@ -13,7 +13,8 @@
 //! 3. **Uncertainty** ([`super::uncertainty`]): for the paper's objective and for the 3D
 //!    nipple trajectories, the sensitivity of the fitted curve to alpha, the marker noise of
 //!    the trace, a bootstrap confidence interval and an `identifiable` flag. The objective
-//!    that picks `best_alpha` is `settings.objective`.
+//!    that picks `best_alpha` is `settings.objective`, or by default the one whose interval
+//!    is identifiable and narrowest ([`choose_objective`]).
 //!
 //! When `refinement_interval` is given the static stage is skipped: its only job is to find
 //! that interval.
@@ -87,8 +88,10 @@ pub struct CalibrationSettings {
     pub dynamics: DynamicsSettings,
     /// Evaluations of one stage run concurrently (threads), at most this many.
     pub parallel: usize,
-    /// What the fixed-step stage minimises.
-    pub objective: Objective,
+    /// What picks `best_alpha` in the fixed-step stage: one objective, or none (the
+    /// default): the one whose confidence interval is identifiable and narrowest
+    /// ([`choose_objective`]).
+    pub objective: Option<Objective>,
     /// Bootstrap of the confidence interval of alpha.
     pub uncertainty: UncertaintySettings,
 }
@@ -109,7 +112,7 @@ impl Default for CalibrationSettings {
             unload: UnloadOptions::default(),
             dynamics: DynamicsSettings::default(),
             parallel: 1,
-            objective: Objective::NippleDistance,
+            objective: None,
             uncertainty: UncertaintySettings::default(),
         }
     }
@@ -288,8 +291,11 @@ pub struct CalibrationReport {
     /// Table 3: RMSE per alpha of the dynamic refinement.
     pub refinement: Vec<DynamicEvaluation>,
     pub best_alpha: f64,
-    /// The stage that chose `best_alpha`.
-    pub best_from: &'static str,
+    /// The stage and objective that chose `best_alpha`, and why that objective.
+    pub best_from: String,
+    /// The refinement's best alpha under every objective (the paper's Eq. 19 is
+    /// `nipple_distance`), whichever chose `best_alpha`.
+    pub best_alpha_by_objective: Vec<ObjectiveBest>,
     pub best_materials: Vec<CalibratedMaterial>,
     /// The objective that chose `best_alpha`.
     pub objective: Objective,
@@ -311,6 +317,76 @@ pub struct CalibrationReport {
     pub drive_effect_rms: Vec<[f64; 2]>,
     pub timings: CalibrationTimings,
     pub warnings: Vec<String>,
+}
+
+/// An evaluation's value under `objective` (smaller is better).
+fn score(objective: Objective, e: &DynamicEvaluation) -> f64 {
+    match objective {
+        Objective::NippleDistance => e.rmse.eq19_pct,
+        Objective::Trajectories => e.trajectory_rms_mm,
+    }
+}
+
+/// The refinement's evaluation with the best value under `objective`.
+fn best_under(
+    refinement: &[DynamicEvaluation],
+    objective: Objective,
+) -> Option<&DynamicEvaluation> {
+    refinement
+        .iter()
+        .min_by(|p, q| score(objective, p).total_cmp(&score(objective, q)))
+}
+
+/// The best alpha of the refinement under one objective.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct ObjectiveBest {
+    pub objective: Objective,
+    pub alpha: f64,
+    /// The objective's value there (`nipple_distance`: percent; `trajectories`: mm).
+    pub value: f64,
+}
+
+/// The objective that can tell alpha best, and why: of those whose interval is
+/// identifiable, the narrowest; when neither is, the narrower of the two.
+pub fn choose_objective(by_objective: &[Uncertainty]) -> Option<(Objective, String)> {
+    let width = |u: &Uncertainty| u.interval[1] - u.interval[0];
+    let describe = |u: &Uncertainty| {
+        format!(
+            "{} {:.0}% interval [{:.3}, {:.3}]{}",
+            u.objective.name(),
+            100.0 * u.confidence,
+            u.interval[0],
+            u.interval[1],
+            if u.identifiable {
+                ""
+            } else {
+                ", not identifiable"
+            }
+        )
+    };
+    let pick = by_objective
+        .iter()
+        .filter(|u| u.identifiable)
+        .min_by(|a, b| width(a).total_cmp(&width(b)))
+        .or_else(|| {
+            by_objective
+                .iter()
+                .min_by(|a, b| width(a).total_cmp(&width(b)))
+        })?;
+    let others: Vec<String> = by_objective
+        .iter()
+        .filter(|u| u.objective != pick.objective)
+        .map(describe)
+        .collect();
+    let why = if pick.identifiable {
+        "the narrowest identifiable interval"
+    } else {
+        "no objective identifies alpha; the narrowest interval"
+    };
+    Some((
+        pick.objective,
+        format!("{why}: {}; beside {}", describe(pick), others.join("; ")),
+    ))
 }
 
 /// The experiment's curves prepared once for every evaluation.
@@ -856,25 +932,13 @@ pub fn calibrate(
         refinement = evaluate_all(&points, settings.parallel, &eval_dynamic)?;
     }
     let dynamic_stage_s = t_dyn.elapsed().as_secs_f64();
-    let score = |e: &DynamicEvaluation| match settings.objective {
-        Objective::NippleDistance => e.rmse.eq19_pct,
-        Objective::Trajectories => e.trajectory_rms_mm,
+    // the drive-noise simulations run at the best alpha of the set objective, or of the 3D
+    // trajectories (the richer data) when the objective is chosen afterwards
+    let first_choice = settings.objective.unwrap_or(Objective::Trajectories);
+    let best_alpha = match best_under(&refinement, first_choice) {
+        Some(e) => e.alpha,
+        None => static_best,
     };
-    let (best_alpha, best_from) = match refinement
-        .iter()
-        .min_by(|p, q| score(p).total_cmp(&score(q)))
-    {
-        Some(e) => (e.alpha, "dynamic refinement"),
-        None => (static_best, "static search"),
-    };
-    if let Some(first) = refinement.first() {
-        let last = &refinement[refinement.len() - 1];
-        if (best_alpha - first.alpha).abs() < 1e-12 || (best_alpha - last.alpha).abs() < 1e-12 {
-            warnings.push(format!(
-                "the best alpha {best_alpha} lies on the edge of the refinement interval; the optimum may be outside it"
-            ));
-        }
-    }
     // Drive noise: re-simulate the best alpha with re-noised torso markers.
     let sigma = estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm;
     let t_drive = Instant::now();
@@ -907,9 +971,41 @@ pub fn calibrate(
     }
     let drive_noise_s = t_drive.elapsed().as_secs_f64();
     let (noise, uncertainty_by_objective) = alpha_uncertainty(lean, settings, &refinement, &drive)?;
+    let (objective, why) = match settings.objective {
+        Some(o) => (o, "set by settings.objective".to_string()),
+        None => choose_objective(&uncertainty_by_objective).unwrap_or((
+            first_choice,
+            "no refinement of three points or more to tell the objectives apart".to_string(),
+        )),
+    };
+    let (best_alpha, best_from) = match best_under(&refinement, objective) {
+        Some(e) => (
+            e.alpha,
+            format!("dynamic refinement, {} objective ({why})", objective.name()),
+        ),
+        None => (best_alpha, "static search".to_string()),
+    };
+    if let Some(first) = refinement.first() {
+        let last = &refinement[refinement.len() - 1];
+        if (best_alpha - first.alpha).abs() < 1e-12 || (best_alpha - last.alpha).abs() < 1e-12 {
+            warnings.push(format!(
+                "the best alpha {best_alpha} lies on the edge of the refinement interval; the optimum may be outside it"
+            ));
+        }
+    }
+    let best_alpha_by_objective = Objective::ALL
+        .iter()
+        .filter_map(|&o| {
+            best_under(&refinement, o).map(|e| ObjectiveBest {
+                objective: o,
+                alpha: e.alpha,
+                value: score(o, e),
+            })
+        })
+        .collect();
     let uncertainty = uncertainty_by_objective
         .iter()
-        .find(|u| u.objective == settings.objective)
+        .find(|u| u.objective == objective)
         .cloned();
     if let Some(u) = &uncertainty {
         if let Some(r) = &u.reason {
@@ -942,8 +1038,9 @@ pub fn calibrate(
         refinement,
         best_alpha,
         best_from,
+        best_alpha_by_objective,
         best_materials: materials_at(subject, best_alpha),
-        objective: settings.objective,
+        objective,
         noise,
         identifiable: uncertainty.as_ref().map(|u| u.identifiable),
         uncertainty,
@@ -967,4 +1064,50 @@ pub fn calibrate(
         },
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{choose_objective, Objective, Uncertainty};
+
+    fn u(objective: Objective, interval: [f64; 2], identifiable: bool) -> Uncertainty {
+        Uncertainty {
+            objective,
+            unit: objective.unit(),
+            alpha_hat: 0.5 * (interval[0] + interval[1]),
+            objective_at_best: 0.0,
+            sensitivity_per_alpha: 1.0,
+            curve_noise: 0.1,
+            objective_noise_floor: 0.0,
+            confidence: 0.95,
+            interval,
+            std: 0.25 * (interval[1] - interval[0]),
+            draws: 200,
+            at_bounds_fraction: 0.0,
+            identifiable,
+            reason: (!identifiable).then(|| "flat".to_string()),
+        }
+    }
+
+    /// The objective that can tell wins; of two that can, the narrower; the reason names both.
+    #[test]
+    fn the_objective_that_can_tell_chooses() {
+        let nd = |w: f64, ok: bool| u(Objective::NippleDistance, [5.0, 5.0 + w], ok);
+        let tr = |w: f64, ok: bool| u(Objective::Trajectories, [5.4, 5.4 + w], ok);
+        // the outside twin: nipple distance narrow but not identifiable
+        let (o, why) = choose_objective(&[nd(0.375, false), tr(0.165, true)]).unwrap();
+        assert_eq!(o, Objective::Trajectories);
+        assert!(
+            why.contains("narrowest identifiable") && why.contains("nipple_distance"),
+            "{why}"
+        );
+        let (o, _) = choose_objective(&[nd(0.1, true), tr(0.165, true)]).unwrap();
+        assert_eq!(o, Objective::NippleDistance);
+        let (o, _) = choose_objective(&[nd(0.1, false), tr(0.05, true)]).unwrap();
+        assert_eq!(o, Objective::Trajectories);
+        let (o, why) = choose_objective(&[nd(0.3, false), tr(0.5, false)]).unwrap();
+        assert_eq!(o, Objective::NippleDistance);
+        assert!(why.starts_with("no objective identifies"), "{why}");
+        assert!(choose_objective(&[]).is_none());
+    }
 }
