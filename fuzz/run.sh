@@ -18,6 +18,9 @@ stats=out/$target/default/fuzzer_stats
 get() { awk -F' *: *' -v k="$1" '$1 == k { print $2 }' "$stats"; }
 start=$(get start_time)
 last=$(get last_update)
+found=$(get last_find)
+# last_find is 0 when the run found nothing new (a resumed corpus): the whole run then
+since=$(( found > 0 ? last - found : last - start ))
 printf '%s\texecs %s\ttime %ss\tcycles %s\tcorpus %s\tedges %s\tcrashes %s\thangs %s\tlast new input %ss before the end\tstability %s\n' \
     "$target" "$(get execs_done)" "$((last - start))" "$(get cycles_done)" "$(get corpus_count)" "$(get edges_found)" \
-    "$(get saved_crashes)" "$(get saved_hangs)" "$((last - $(get last_find)))" "$(get stability)"
+    "$(get saved_crashes)" "$(get saved_hangs)" "$since" "$(get stability)"

@@ -3,6 +3,7 @@
 //! noise, recovered by the static golden-section stage and the dynamic fixed-step stage) and
 //! a walking twin.
 
+use mammasim::fe::dynamics::rotation_about;
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin};
 use mammasim::fe::mesh::generate::{twin_breasts_on_slab, BreastOnSlab, TorsoPhantom};
 use mammasim::fe::solver::Silent;
@@ -10,13 +11,14 @@ use mammasim::fe::{Formulation, StaticOptions};
 use mammasim::study::calibrate::{
     alpha_uncertainty, calibrate, choose_objective, CalibrationSettings,
 };
-use mammasim::study::lean::{DynamicsSettings, Subject};
+use mammasim::study::lean::{DynamicsSettings, LeanHistory, Prepared, Subject};
 use mammasim::study::trace_processing::process_lean;
 use mammasim::study::trace_processing::LeanMarkers;
 use mammasim::study::twin::{synthetic_lean, Gaussian, LeanProfile, TorsoMarkers};
 use mammasim::study::uncertainty::{Objective, UncertaintySettings};
 use mammasim::study::unloaded::{UnloadMethod, UnloadOptions};
 use mammasim::study::walking::{simulate_walking, WalkingTrace};
+use nalgebra::Vector3;
 
 fn subject() -> Subject {
     subject_on(
@@ -502,49 +504,9 @@ fn forward_pointing_phantom_is_not_identifiable_from_nipple_distance() {
     }
 }
 
-/// The simulated dL (Eq. 5, percent) of a dynamic lean at each angle of `at_deg` (the frame
-/// nearest it), against its state at the first frame, and the quasi-static dL there: the
-/// static postures at the same angles against the static posture at the first angle.
-fn dynamic_and_static_dl(
-    s: &Subject,
-    prepared: &mammasim::study::lean::Prepared,
-    profile: &LeanProfile,
-    dynamics: &DynamicsSettings,
-    at_deg: &[f64],
-) -> Vec<(f64, f64, f64)> {
-    let times = profile.times();
-    let theta: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
-    let history = s
-        .dynamic_lean(prepared, &times, &theta, dynamics, &solver(), &Silent)
-        .unwrap();
-    let l0_dyn = history.at(times[0]).distance_mm;
-    let warm = Some(prepared.scan_state.as_slice());
-    let (_, n0) = s
-        .posture(prepared, theta[0], &solver(), warm, &Silent)
-        .unwrap();
-    at_deg
-        .iter()
-        .map(|&a| {
-            // the first frame of the lean at or past `a`
-            let f = theta.iter().position(|&th| th >= a).unwrap();
-            let dyn_dl = 100.0 * (history.at(times[f]).distance_mm - l0_dyn) / l0_dyn;
-            let (_, n) = s
-                .posture(prepared, theta[f], &solver(), warm, &Silent)
-                .unwrap();
-            let st_dl = 100.0 * (n.distance_mm - n0.distance_mm) / n0.distance_mm;
-            (theta[f], dyn_dl, st_dl)
-        })
-        .collect()
-}
-
-/// Issue 16 item 1(a): a 30 s cosine lean (1.87 to 45 degrees, 100 Hz, the outside twin's
-/// pace) is quasi-static: its dL at each angle is the static posture's dL there, to a small
-/// fraction of what 0.5 mm marker noise does to a measured dL (about 0.3 points per frame).
-/// Measured 0.0015 points at most (at dt 0.25 and 0.05 s); before the drive's knots were
-/// fitted by lines, the half-sample shifts of plain window means shook the torso by
-/// +-0.035 points.
-#[test]
-fn a_slow_lean_is_quasi_static() {
+/// The subject of the slow-lean tests, unloaded at alpha 5.5, and their lean: 30 s from 1.87
+/// to 45 degrees at 100 Hz (the outside twin's pace), standing and holding 1 s each.
+fn slow_lean() -> (Subject, Prepared, LeanProfile) {
     let s = subject();
     let prepared = s
         .prepare(5.5, &UnloadOptions::default(), &solver(), &Silent)
@@ -557,20 +519,73 @@ fn a_slow_lean_is_quasi_static() {
         hold_s: 1.0,
         frame_rate_hz: 100.0,
     };
+    (s, prepared, profile)
+}
+
+/// The first frame of the lean at or past each angle of `at_deg`, with the quasi-static dL
+/// there (Eq. 5, percent): the static posture at the frame's angle against the static
+/// posture at the first frame's.
+fn static_dl(
+    s: &Subject,
+    prepared: &Prepared,
+    theta_deg: &[f64],
+    at_deg: &[f64],
+) -> Vec<(usize, f64)> {
+    let warm = Some(prepared.scan_state.as_slice());
+    let distance = |theta: f64| {
+        s.posture(prepared, theta, &solver(), warm, &Silent)
+            .unwrap()
+            .1
+            .distance_mm
+    };
+    let l0 = distance(theta_deg[0]);
+    at_deg
+        .iter()
+        .map(|&a| {
+            let f = theta_deg.iter().position(|&th| th >= a).unwrap();
+            (f, 100.0 * (distance(theta_deg[f]) - l0) / l0)
+        })
+        .collect()
+}
+
+/// The dynamic lean's dL (Eq. 5, percent) at frame `f`, against its state at the first frame.
+fn dynamic_dl(history: &LeanHistory, times: &[f64], f: usize) -> f64 {
+    let l0 = history.at(times[0]).distance_mm;
+    100.0 * (history.at(times[f]).distance_mm - l0) / l0
+}
+
+/// Point `p` of the scan turned with the torso to lean angle `theta_deg` about the lean axis.
+fn turned(s: &Subject, p: [f64; 3], theta_deg: f64) -> Vector3<f64> {
+    let phi = (theta_deg - s.scan_angle_deg).to_radians();
+    let c = Vector3::from(s.lean_center_mm);
+    c + rotation_about(Vector3::x(), phi) * (Vector3::from(p) - c)
+}
+
+/// Issue 16 item 1(a): the slow lean is quasi-static: its dL at each angle is the static
+/// posture's dL there, to a small fraction of what 0.5 mm marker noise does to a measured dL
+/// (about 0.3 points per frame). At the outside twin's step of 0.25 s; measured 0.0015 points
+/// at most, the same at 0.05 s. Before the drive's knots were fitted by lines, the
+/// half-sample shifts of plain window means shook the torso by +-0.035 points.
+#[test]
+fn a_slow_lean_is_quasi_static() {
+    let (s, prepared, profile) = slow_lean();
+    let times = profile.times();
+    let theta: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
+    let dynamics = DynamicsSettings {
+        dt_s: 0.25,
+        ..Default::default()
+    };
+    let history = s
+        .dynamic_lean(&prepared, &times, &theta, &dynamics, &solver(), &Silent)
+        .unwrap();
     let at: Vec<f64> = (0..9).map(|i| 2.0 + 5.0 * i as f64).chain([44.9]).collect();
-    // the outside twin's step (measured the same at 0.05 s)
-    for dt in [0.25] {
-        let dynamics = DynamicsSettings {
-            dt_s: dt,
-            ..Default::default()
-        };
-        let rows = dynamic_and_static_dl(&s, &prepared, &profile, &dynamics, &at);
-        for (theta, dyn_dl, st_dl) in rows {
-            assert!(
-                (dyn_dl - st_dl).abs() < 0.005,
-                "dt {dt}: at {theta:.2} degrees the slow lean's dL is {dyn_dl:.4}, the static {st_dl:.4}"
-            );
-        }
+    for (f, st_dl) in static_dl(&s, &prepared, &theta, &at) {
+        let dyn_dl = dynamic_dl(&history, &times, f);
+        assert!(
+            (dyn_dl - st_dl).abs() < 0.005,
+            "at {:.2} degrees the slow lean's dL is {dyn_dl:.4}, the static {st_dl:.4}",
+            theta[f]
+        );
     }
 }
 
@@ -579,10 +594,7 @@ fn a_slow_lean_is_quasi_static() {
 /// transient rings) and stay where the static posture at 20 degrees puts them.
 #[test]
 fn a_lean_starts_in_equilibrium_at_its_first_angle() {
-    let s = subject();
-    let prepared = s
-        .prepare(5.5, &UnloadOptions::default(), &solver(), &Silent)
-        .unwrap();
+    let (s, prepared, _) = slow_lean();
     let times: Vec<f64> = (0..=300).map(|i| i as f64 / 100.0).collect();
     let theta = vec![20.0; times.len()];
     let dynamics = DynamicsSettings {
@@ -597,15 +609,14 @@ fn a_lean_starts_in_equilibrium_at_its_first_angle() {
         .posture(&prepared, 20.0, &solver(), warm, &Silent)
         .unwrap();
     // the static posture in the laboratory frame: turned with the torso by 20 degrees
-    let phi = (20.0 - s.scan_angle_deg).to_radians();
-    let c = nalgebra::Vector3::from(s.lean_center_mm);
-    let r = mammasim::fe::dynamics::rotation_about(nalgebra::Vector3::x(), phi);
-    let lab = |p: [f64; 3]| -> nalgebra::Vector3<f64> { c + r * (nalgebra::Vector3::from(p) - c) };
-    let (want_l, want_r) = (lab(rest.left_mm), lab(rest.right_mm));
+    let (want_l, want_r) = (
+        turned(&s, rest.left_mm, 20.0),
+        turned(&s, rest.right_mm, 20.0),
+    );
     let mut worst: f64 = 0.0;
     for n in &history.nipples {
-        let dl = (nalgebra::Vector3::from(n.left_mm) - want_l).norm();
-        let dr = (nalgebra::Vector3::from(n.right_mm) - want_r).norm();
+        let dl = (Vector3::from(n.left_mm) - want_l).norm();
+        let dr = (Vector3::from(n.right_mm) - want_r).norm();
         worst = worst.max(dl).max(dr);
     }
     assert!(
@@ -626,29 +637,16 @@ fn a_lean_starts_in_equilibrium_at_its_first_angle() {
 /// the outside twin showed; 0.25 s 0.008; 0.5 s 0.003; 1 s 0.003.
 #[test]
 fn a_noisy_drive_does_not_shake_a_slow_lean() {
-    let s = subject();
-    let prepared = s
-        .prepare(5.5, &UnloadOptions::default(), &solver(), &Silent)
-        .unwrap();
-    let profile = LeanProfile {
-        theta_start_deg: 1.87,
-        theta_end_deg: 45.0,
-        standing_s: 1.0,
-        lean_s: 30.0,
-        hold_s: 1.0,
-        frame_rate_hz: 100.0,
-    };
+    let (s, prepared, profile) = slow_lean();
     let times = profile.times();
+    let exact: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
     let torso = torso_markers(&s);
-    let c = nalgebra::Vector3::from(s.lean_center_mm);
     let mut g = Gaussian::new(11);
     let mut track = |p: [f64; 3]| -> Vec<Option<[f64; 3]>> {
-        times
+        exact
             .iter()
-            .map(|&t| {
-                let phi = (profile.theta_deg(t) - s.scan_angle_deg).to_radians();
-                let r = mammasim::fe::dynamics::rotation_about(nalgebra::Vector3::x(), phi);
-                let q = c + r * (nalgebra::Vector3::from(p) - c);
+            .map(|&theta| {
+                let q = turned(&s, p, theta);
                 Some(std::array::from_fn(|k| q[k] + 0.5 * g.sample()))
             })
             .collect()
@@ -663,22 +661,8 @@ fn a_noisy_drive_does_not_shake_a_slow_lean() {
         nipple_right: track(nr),
     };
     let lean = process_lean(&times, &markers, 5).unwrap();
-    let warm = Some(prepared.scan_state.as_slice());
-    let exact: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
-    let (_, n0) = s
-        .posture(&prepared, exact[0], &solver(), warm, &Silent)
-        .unwrap();
     let at: Vec<f64> = (0..9).map(|i| 5.0 + 5.0 * i as f64).collect();
-    let statics: Vec<(usize, f64)> = at
-        .iter()
-        .map(|&a| {
-            let f = exact.iter().position(|&th| th >= a).unwrap();
-            let (_, n) = s
-                .posture(&prepared, exact[f], &solver(), warm, &Silent)
-                .unwrap();
-            (f, 100.0 * (n.distance_mm - n0.distance_mm) / n0.distance_mm)
-        })
-        .collect();
+    let statics = static_dl(&s, &prepared, &exact, &at);
     // the outside twin's settings: a 0.25 s step, the drive's knots left to the default
     let dynamics = DynamicsSettings {
         dt_s: 0.25,
@@ -694,9 +678,8 @@ fn a_noisy_drive_does_not_shake_a_slow_lean() {
             &Silent,
         )
         .unwrap();
-    let l0 = history.at(times[0]).distance_mm;
-    for &(f, st) in &statics {
-        let d = 100.0 * (history.at(times[f]).distance_mm - l0) / l0;
+    for (f, st) in statics {
+        let d = dynamic_dl(&history, &times, f);
         assert!(
             (d - st).abs() < 0.005,
             "at {:.2} degrees the noisy drive's dL is {d:.4}, the static {st:.4} (knots {} s)",

@@ -671,28 +671,12 @@ mod tests {
         );
     }
 
-    /// Pseudo-random N(0, 1) samples (a fixed LCG with Box–Muller), then a centred moving
-    /// average of 5 as the lean analysis filters its angle.
+    /// White noise of standard deviation `sigma` (the twins' generator), then the lean
+    /// analysis's centred moving average of 5.
     fn filtered_noise(n: usize, sigma: f64) -> Vec<f64> {
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        let white: Vec<f64> = (0..n)
-            .map(|_| {
-                let (u, v) = (uniform(), uniform());
-                sigma * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-            })
-            .collect();
-        (0..n)
-            .map(|i| {
-                let (a, b) = (i.saturating_sub(2), (i + 3).min(n));
-                white[a..b].iter().sum::<f64>() / (b - a) as f64
-            })
-            .collect()
+        let mut g = crate::twin::Gaussian::new(7);
+        let white: Vec<f64> = (0..n).map(|_| sigma * g.sample()).collect();
+        crate::trace_processing::moving_average_centred(&white, 5)
     }
 
     /// The automatic knots: a slow lean seen through marker noise (2.4 mrad per sample, what
