@@ -21,7 +21,7 @@ pub const SCHEMA_DEFINITIONS: &str = "/components/schemas";
 // Only a description: `JobOutput::result_json` writes the document.
 #[derive(JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
-#[allow(dead_code)]
+#[allow(dead_code, clippy::large_enum_variant)] // never built: its variants' sizes do not matter
 enum JobResult {
     Static(StaticResult),
     Compression(CompressionResult),

@@ -47,8 +47,9 @@ pub struct PhantomSpec {
     /// generated in about 3 s; a finer one is `mammasim phantom --edge-mm`, uploaded).
     #[schemars(range(min = 5.0, max = 40.0))]
     pub edge_mm: f64,
-    /// Cells along each side of the breast patch for a deliberately coarse mesh (>= 4; omit
-    /// for the regular mesh, at least 10).
+    /// Cells along each side of the breast patch for a deliberately coarse mesh (4..=10;
+    /// omit for the regular mesh, at least 10).
+    #[schemars(range(min = 4, max = 10))]
     pub rim_cells: Option<usize>,
 }
 
@@ -90,12 +91,6 @@ impl PhantomSpec {
         }
         let p = self.phantom();
         let mesh = match self.rim_cells {
-            Some(n) if n < 4 => {
-                return Err(SpecError::new(
-                    format!("{pointer}/phantom/rim_cells"),
-                    format!("{n} is less than 4"),
-                ))
-            }
             Some(n) => p.coarse_mesh(n),
             None => p.mesh(),
         };
@@ -202,5 +197,26 @@ mod tests {
         let e = fine.mesh("/breast/mesh").unwrap_err();
         assert_eq!(e.pointer, "/breast/mesh/phantom/edge_mm");
         assert!(e.message.contains("mammasim phantom"), "{}", e.message);
+    }
+
+    /// `rim_cells` makes a coarse patch; a huge one once asked for a mesh whose size
+    /// overflowed (a 500 from the generated-request fuzzer), and one above 10 would refine.
+    #[test]
+    fn rim_cells_outside_4_to_10_are_refused_at_their_field() {
+        for n in [0, 3, 11, 2_432_902_008_176_640_001] {
+            let spec = PhantomSpec {
+                edge_mm: 15.5,
+                rim_cells: Some(n),
+                ..Default::default()
+            };
+            let e = spec.mesh("/subject/mesh").unwrap_err();
+            assert_eq!(e.pointer, "/subject/mesh/phantom/rim_cells", "{n}");
+        }
+        let ok = PhantomSpec {
+            edge_mm: 20.0,
+            rim_cells: Some(6),
+            ..Default::default()
+        };
+        assert!(ok.mesh("/subject/mesh").is_ok());
     }
 }

@@ -125,7 +125,7 @@ impl Default for TorsoPhantom {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("invalid torso phantom parameter `{field}`: {reason}")]
 pub struct PhantomError {
-    /// Name of the offending field (`band_cm`, `cup`, `ptosis`, `edge_mm`).
+    /// Name of the offending field (`band_cm`, `cup`, `ptosis`, `edge_mm`, `rim_cells`).
     pub field: &'static str,
     pub reason: String,
 }
@@ -161,12 +161,19 @@ impl TorsoPhantom {
         Ok(build(&g, self.edge_mm, M_MIN))
     }
 
-    /// A deliberately coarse mesh for fast tests and twin experiments: at most
-    /// `rim_cells` (>= 4, even) cells along each side of the breast patch instead of the
-    /// usual minimum of 10, so the breast volume misses by a few percent (faceting).
+    /// A deliberately coarse mesh for fast tests and twin experiments: `rim_cells`
+    /// (4..=10, rounded down to even) cells along each side of the breast patch instead of
+    /// the regular mesh's at least 10, so the breast volume misses by a few percent
+    /// (faceting).
     pub fn coarse_mesh(&self, rim_cells: usize) -> Result<Mesh, PhantomError> {
+        if !(4..=M_MIN).contains(&rim_cells) {
+            return Err(PhantomError {
+                field: "rim_cells",
+                reason: format!("{rim_cells} is not in 4..={M_MIN}"),
+            });
+        }
         let g = self.geometry()?;
-        Ok(build(&g, self.edge_mm, rim_cells.max(4) & !1))
+        Ok(build(&g, self.edge_mm, rim_cells & !1))
     }
 }
 
