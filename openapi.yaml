@@ -891,7 +891,7 @@ components:
           default:
             confidence: 0.95
             draws: 200
-            drive_draws: 4
+            drive_draws: 1
             seed: 1
           description: Bootstrap of the confidence interval of alpha.
         unload:
@@ -904,7 +904,7 @@ components:
     CalibrationTimings:
       properties:
         drive_noise_s:
-          description: The extra simulations of the drive-noise estimate.
+          description: The simulations that check the linearized drive-noise effect.
           format: double
           type: number
         dynamic_stage_s:
@@ -1025,6 +1025,33 @@ components:
       - x_pct
       - y_pct
       - z_pct
+      type: object
+    DriveCheck:
+      description: |-
+        One re-simulation under a re-noised drive against the linearized effect of that drive
+        ([`super::drive_sensitivity`]): RMS of the simulated change and of its misfit.
+      properties:
+        dl_change_pct:
+          description: RMS change of dL on the angle grid, percent points.
+          format: double
+          type: number
+        dl_misfit_pct:
+          description: RMS of the linearized minus the simulated change of dL, percent points.
+          format: double
+          type: number
+        trajectories_change_mm:
+          description: RMS change of the body-frame trajectories, mm.
+          format: double
+          type: number
+        trajectories_misfit_mm:
+          description: RMS of the linearized minus the simulated change of the trajectories, mm.
+          format: double
+          type: number
+      required:
+      - dl_change_pct
+      - dl_misfit_pct
+      - trajectories_change_mm
+      - trajectories_misfit_mm
       type: object
     DynamicEvaluation:
       description: One dynamic evaluation (a column of Table 3, a curve of Fig. 7/8).
@@ -1733,15 +1760,12 @@ components:
             items:
               type: string
             type: array
-          drive_effect_rms:
-            description: RMS of each drive effect on dL (percent) and on the trajectories (mm).
+          drive_checks:
+            description: |-
+              The linearized drive effect against full re-simulations under re-noised drives (one
+              per `uncertainty.drive_draws`).
             items:
-              items:
-                format: double
-                type: number
-              maxItems: 2
-              minItems: 2
-              type: array
+              $ref: '#/components/schemas/DriveCheck'
             type: array
           experiment:
             $ref: '#/components/schemas/ExperimentSummary'
@@ -1837,7 +1861,7 @@ components:
         - uncertainty
         - identifiable
         - uncertainty_by_objective
-        - drive_effect_rms
+        - drive_checks
         - timings
         - warnings
         - curves
@@ -2119,7 +2143,7 @@ components:
               uncertainty:
                 confidence: 0.95
                 draws: 200
-                drive_draws: 4
+                drive_draws: 1
                 seed: 1
               unload:
                 max_iterations: 40
@@ -3053,10 +3077,11 @@ components:
         rim_cells:
           default: null
           description: |-
-            Cells along each side of the breast patch for a deliberately coarse mesh (>= 4; omit
-            for the regular mesh, at least 10).
+            Cells along each side of the breast patch for a deliberately coarse mesh (4..=10;
+            omit for the regular mesh, at least 10).
           format: uint
-          minimum: 0
+          maximum: 10
+          minimum: 4
           type:
           - integer
           - 'null'
@@ -3932,12 +3957,22 @@ components:
     Uncertainty:
       description: The uncertainty of alpha under one objective.
       properties:
-        alpha_hat:
+        alpha_fit:
           description: Minimiser of the interpolated objective (continuous alpha).
+          format: double
+          type: number
+        alpha_hat:
+          description: 'The estimate: `alpha_fit` less the bootstrap''s `bias`.'
           format: double
           type: number
         at_bounds_fraction:
           description: Fraction of refits at either end of the refined range.
+          format: double
+          type: number
+        bias:
+          description: |-
+            Mean offset of the bootstrap refits from `alpha_fit`: the fit's own bias under this
+            noise.
           format: double
           type: number
         confidence:
@@ -3954,17 +3989,25 @@ components:
         identifiable:
           type: boolean
         interval:
-          description: Confidence interval of alpha.
+          description: |-
+            Confidence interval of alpha: symmetric about `alpha_hat`, half as wide as the longer
+            tail of the refits' central `confidence` range, widened by `misfit_ratio`.
           items:
             format: double
             type: number
           maxItems: 2
           minItems: 2
           type: array
+        misfit_ratio:
+          description: |-
+            `objective_at_best / objective_noise_floor`, at least 1: how far the best fit misses by
+            more than noise (model-form error); `interval` and `std` are widened by it.
+          format: double
+          type: number
         objective:
           $ref: '#/components/schemas/Objective'
         objective_at_best:
-          description: Objective at `alpha_hat`.
+          description: Objective at `alpha_fit`.
           format: double
           type: number
         objective_noise_floor:
@@ -3979,11 +4022,11 @@ components:
           - string
           - 'null'
         sensitivity_per_alpha:
-          description: RMS over the compared points of d(curve)/d(alpha) at `alpha_hat` (unit per unit alpha).
+          description: RMS over the compared points of d(curve)/d(alpha) at `alpha_fit` (unit per unit alpha).
           format: double
           type: number
         std:
-          description: Standard deviation of the refitted alphas.
+          description: Standard deviation of the refitted alphas, widened by `misfit_ratio`.
           format: double
           type: number
         unit:
@@ -3992,10 +4035,13 @@ components:
       - objective
       - unit
       - alpha_hat
+      - alpha_fit
+      - bias
       - objective_at_best
       - sensitivity_per_alpha
       - curve_noise
       - objective_noise_floor
+      - misfit_ratio
       - confidence
       - interval
       - std
@@ -4019,10 +4065,10 @@ components:
           minimum: 0
           type: integer
         drive_draws:
-          default: 4
+          default: 1
           description: |-
-            Extra simulations at the best alpha with re-noised drives (0: the drive's noise is
-            ignored).
+            Re-simulations at the best alpha under re-noised drives that check the linearized
+            drive-noise effect every draw carries (0: unchecked; the effect costs no simulation).
           format: uint
           minimum: 0
           type: integer

@@ -137,8 +137,8 @@ fn exact_unloading_reproduces_the_scan() {
 fn twin_experiment_recovers_the_true_compensation_factor() {
     let s = subject();
     // The paper's settings, with a 40 ms time step to keep the test short; the drive-noise
-    // re-simulations only widen the interval, which `alpha_interval_of_the_twin_and_its_coverage`
-    // tests, so they are left out here.
+    // checks are tested by `alpha_interval_covers_the_truth_on_a_slow_asymmetric_twin`, so they
+    // are left out here.
     let settings = CalibrationSettings {
         dynamics: DynamicsSettings {
             dt_s: 0.04,
@@ -371,90 +371,142 @@ fn noisy(markers: &LeanMarkers, seed: u64) -> LeanMarkers {
     }
 }
 
-/// Issue 7 on the coarse twin: the calibration reports the noise it sees, a bootstrap interval
-/// per objective, and the 3D-trajectory interval is narrower than the nipple-distance one.
-/// Coverage: 20 further independent noise draws of the same lean, each re-assessed by the
-/// same code on the first draw's simulations (the drive's own noise changes the simulated
-/// curves far less than the nipple noise changes the measured ones); the 95% interval must
-/// contain alpha* = 7.25 in at least 18 of the 20 under each objective.
+/// The coarse phantom made asymmetric as the outside twin's subject was: the left half
+/// (x > 0) 10 % wider and its breast raised by 6 % of its lateral offset (an affine map per
+/// half, continuous at the midline).
+fn asymmetric_subject() -> Subject {
+    let mut mesh = TorsoPhantom {
+        edge_mm: 40.0,
+        ..Default::default()
+    }
+    .coarse_mesh(4)
+    .unwrap();
+    let warp = |p: &mut [f64; 3]| {
+        if p[0] > 0.0 {
+            p[1] += 0.06 * p[0];
+            p[0] *= 1.1;
+        }
+    };
+    mesh.nodes.iter_mut().for_each(warp);
+    mesh.landmarks.values_mut().for_each(warp);
+    subject_on(mesh)
+}
+
+/// Issue 16 item 2 (issue 7's coverage on the outside twin's features): asymmetric breasts, a
+/// 32 s slow lean from 1.87 degrees (not upright) recorded at 100 Hz (3,201 frames), the twin
+/// generated with a 50 ms step and calibrated with 250 ms and an automatic drive spline (a
+/// model that is not the twin's), 0.5 mm of noise on every marker coordinate. The calibration
+/// reports a bootstrap interval per objective in which every draw carries its own drive's
+/// linearized effect, checked by one re-simulation. Coverage: 40 independent noise draws of
+/// the same lean, each re-assessed by the same code on the first draw's simulations moved to
+/// its drive; both 95% intervals must contain alpha* = 7.25 in at least 36 of the 40, and the
+/// nipple-distance estimate's mean bias must be below a quarter of its spread.
 #[test]
-fn alpha_interval_of_the_twin_and_its_coverage() {
-    let s = subject();
-    let settings = refinement_settings();
-    let (times, clean) = clean_twin(&s, &settings);
+fn alpha_interval_covers_the_truth_on_a_slow_asymmetric_twin() {
+    let s = asymmetric_subject();
+    let settings = CalibrationSettings {
+        refinement_interval: Some([6.25, 8.25]),
+        dynamics: DynamicsSettings {
+            dt_s: 0.25,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let profile = LeanProfile {
+        theta_start_deg: 1.87,
+        standing_s: 1.0,
+        lean_s: 30.0,
+        hold_s: 1.0,
+        ..Default::default()
+    };
+    let twin_dynamics = DynamicsSettings {
+        dt_s: 0.05,
+        ..Default::default()
+    };
+    let t = std::time::Instant::now();
+    let trace = synthetic_lean(
+        &s,
+        &torso_markers(&s),
+        7.25,
+        &profile,
+        0.0,
+        0,
+        &settings.unload,
+        &twin_dynamics,
+        &solver(),
+        &Silent,
+    )
+    .unwrap();
+    let (times, clean) = (trace.times, trace.markers);
+    println!(
+        "twin: {} frames in {:.1} s",
+        times.len(),
+        t.elapsed().as_secs_f64()
+    );
+    assert_eq!(times.len(), 3201);
     let lean = process_lean(&times, &noisy(&clean, 2026), settings.filter_window).unwrap();
     let report = calibrate(&s, &lean, &settings, &solver(), &Silent).unwrap();
     println!(
-        "noise: sigma {:.3} mm (second differences), standing {:?} mm",
-        report.noise.sigma_mm, report.noise.standing_sigma_mm
+        "noise: sigma {:.3} mm; timings {:?}; warnings {:?}",
+        report.noise.sigma_mm, report.timings, report.warnings
     );
     assert!((report.noise.sigma_mm - 0.5).abs() < 0.05);
-    assert!(report.gssm_steps.is_empty(), "static stage skipped");
-    println!(
-        "drive noise: {} re-driven simulations, RMS change dL % / trajectories mm {:?} ({:.1} s)",
-        report.drive_effects.len(),
-        report.drive_effect_rms,
-        report.timings.drive_noise_s
-    );
-    assert_eq!(report.drive_effects.len(), 4);
     for e in &report.refinement {
         println!(
             "  alpha {:.2}: Eq.19 {:.4}%  trajectories {:.4} mm  ({:.1} s)",
             e.alpha, e.rmse.eq19_pct, e.trajectory_rms_mm, e.wall_s
         );
     }
-    let by = |o: Objective| {
-        report
-            .uncertainty_by_objective
-            .iter()
-            .find(|u| u.objective == o)
-            .unwrap()
-            .clone()
-    };
-    let (dl, tr) = (by(Objective::NippleDistance), by(Objective::Trajectories));
-    for u in [&dl, &tr] {
+    // the linearized drive effect against a full re-simulation
+    assert_eq!(report.drive_checks.len(), 1);
+    let c = &report.drive_checks[0];
+    println!("drive check: {c:?}");
+    assert!(c.dl_misfit_pct < 0.5 * c.dl_change_pct, "{c:?}");
+    assert!(
+        c.trajectories_misfit_mm < 0.5 * c.trajectories_change_mm,
+        "{c:?}"
+    );
+    for u in &report.uncertainty_by_objective {
         println!(
-            "{:?}: alpha_hat {:.3}, 95% [{:.3}, {:.3}] (width {:.3}), std {:.3}, sensitivity {:.4} {}/alpha, curve noise {:.4} {}, floor {:.4}, identifiable {} {:?}",
-            u.objective, u.alpha_hat, u.interval[0], u.interval[1], u.interval[1] - u.interval[0],
-            u.std, u.sensitivity_per_alpha, u.unit, u.curve_noise, u.unit, u.objective_noise_floor,
+            "{:?}: alpha_hat {:.3}, 95% [{:.3}, {:.3}], std {:.3}, misfit ratio {:.2}, {} draws, identifiable {} {:?}",
+            u.objective, u.alpha_hat, u.interval[0], u.interval[1], u.std, u.misfit_ratio, u.draws,
             u.identifiable, u.reason
         );
     }
-    assert_eq!(report.identifiable, Some(dl.identifiable));
-    let width = |u: &mammasim::study::uncertainty::Uncertainty| u.interval[1] - u.interval[0];
-    assert!(
-        width(&tr) < width(&dl),
-        "trajectories {} vs nipple distance {}",
-        width(&tr),
-        width(&dl)
-    );
+    let draws = 40;
     let mut covered = [0usize; 2];
-    let draws = 20;
+    let mut dl_hats = Vec::new();
     for d in 0..draws {
         let lean_d = process_lean(&times, &noisy(&clean, 100 + d), settings.filter_window).unwrap();
-        let (_, us) = alpha_uncertainty(
-            &lean_d,
-            &settings,
-            &report.refinement,
-            &report.drive_effects,
-        )
-        .unwrap();
+        let (_, us) = alpha_uncertainty(&lean_d, &settings, &report).unwrap();
         for (i, o) in Objective::ALL.iter().enumerate() {
             let u = us.iter().find(|u| u.objective == *o).unwrap();
             if u.interval[0] <= 7.25 && 7.25 <= u.interval[1] {
                 covered[i] += 1;
             }
+            if *o == Objective::NippleDistance {
+                dl_hats.push(u.alpha_hat);
+            }
             println!(
-                "  draw {d} {:?}: alpha_hat {:.3} [{:.3}, {:.3}]",
-                o, u.alpha_hat, u.interval[0], u.interval[1]
+                "  draw {d} {:?}: alpha_hat {:.3} [{:.3}, {:.3}] misfit ratio {:.2}",
+                o, u.alpha_hat, u.interval[0], u.interval[1], u.misfit_ratio
             );
         }
     }
+    let mean = dl_hats.iter().sum::<f64>() / dl_hats.len() as f64;
+    let spread = (dl_hats.iter().map(|a| (a - mean).powi(2)).sum::<f64>()
+        / (dl_hats.len() - 1) as f64)
+        .sqrt();
     println!(
-        "coverage of alpha* = 7.25 over {draws} draws: nipple distance {}, trajectories {}",
-        covered[0], covered[1]
+        "coverage of alpha* = 7.25 over {draws} draws: nipple distance {}, trajectories {}; nipple-distance bias {:.3} (spread {:.3})",
+        covered[0], covered[1], mean - 7.25, spread
     );
-    assert!(covered[0] >= 18 && covered[1] >= 18, "{covered:?}");
+    assert!(covered[0] >= 36 && covered[1] >= 36, "{covered:?}");
+    assert!(
+        (mean - 7.25).abs() < 0.25 * spread,
+        "bias {} vs spread {spread}",
+        mean - 7.25
+    );
 }
 
 /// A symmetric phantom whose breasts point straight forward (two domes on a flat slab): a

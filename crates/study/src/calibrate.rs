@@ -25,6 +25,7 @@
 //! queue can fan the same points out to workers.
 
 use super::body_frame::measured_nipple_displacements;
+use super::drive_sensitivity::DriveSensitivity;
 use super::field_error::FieldError;
 use super::lean::simulated_nipple_displacements;
 use super::lean::{DynamicsSettings, LeanError, Prepared, Subject};
@@ -34,8 +35,8 @@ use super::search::{
 };
 use super::trace_processing::process_lean;
 use super::trace_processing::{
-    nipple_distance_change_pct, relative_rmse, resample_on_angle, AngleGrid, ProcessedLean,
-    RelativeRmse, TraceProcessingError,
+    nipple_distance_change_pct, relative_rmse, resample_on_angle_within, AngleGrid, ProcessedLean,
+    RelativeRmse, TraceProcessingError, ANGLE_TOLERANCE_DEG,
 };
 use super::uncertainty::{
     assess, estimate_noise, objective_value, Curves, Forward, NoiseEstimate, Objective,
@@ -249,6 +250,9 @@ pub struct DynamicEvaluation {
     /// The unloaded subject at this alpha (reused by the drive-noise simulations).
     #[serde(skip)]
     pub prepared: Option<Prepared>,
+    /// How this run's curves move with its drive (the linearized drive effect).
+    #[serde(skip)]
+    pub drive: DriveSensitivity,
     /// dL_fem on the angle grid, percent.
     pub dl_fem_pct: Vec<f64>,
     pub steps: usize,
@@ -269,11 +273,25 @@ pub struct CalibratedMaterial {
     pub bulk_modulus_kpa: f64,
 }
 
+/// One re-simulation under a re-noised drive against the linearized effect of that drive
+/// ([`super::drive_sensitivity`]): RMS of the simulated change and of its misfit.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct DriveCheck {
+    /// RMS change of dL on the angle grid, percent points.
+    pub dl_change_pct: f64,
+    /// RMS of the linearized minus the simulated change of dL, percent points.
+    pub dl_misfit_pct: f64,
+    /// RMS change of the body-frame trajectories, mm.
+    pub trajectories_change_mm: f64,
+    /// RMS of the linearized minus the simulated change of the trajectories, mm.
+    pub trajectories_misfit_mm: f64,
+}
+
 #[derive(Debug, Clone, Default, Serialize, schemars::JsonSchema)]
 pub struct CalibrationTimings {
     pub static_stage_s: f64,
     pub dynamic_stage_s: f64,
-    /// The extra simulations of the drive-noise estimate.
+    /// The simulations that check the linearized drive-noise effect.
     pub drive_noise_s: f64,
     pub total_s: f64,
 }
@@ -309,12 +327,13 @@ pub struct CalibrationReport {
     pub identifiable: Option<bool>,
     /// The uncertainty under every objective, from the same simulations.
     pub uncertainty_by_objective: Vec<Uncertainty>,
-    /// Change of the simulated curves at `best_alpha` under re-noised drives (one per drive
-    /// draw), for re-assessing other trials with [`alpha_uncertainty`].
+    /// How the simulated curves at `best_alpha` move with the drive, for re-assessing other
+    /// trials of the same motion with [`alpha_uncertainty`].
     #[serde(skip)]
-    pub drive_effects: Vec<Curves>,
-    /// RMS of each drive effect on dL (percent) and on the trajectories (mm).
-    pub drive_effect_rms: Vec<[f64; 2]>,
+    pub drive: DriveSensitivity,
+    /// The linearized drive effect against full re-simulations under re-noised drives (one
+    /// per `uncertainty.drive_draws`).
+    pub drive_checks: Vec<DriveCheck>,
     pub timings: CalibrationTimings,
     pub warnings: Vec<String>,
 }
@@ -409,7 +428,8 @@ fn measured_curves(
     grid: &[f64],
     phase_end: usize,
 ) -> Result<Curves, TraceProcessingError> {
-    let dl_grid = resample_on_angle(&lean.theta_deg, &lean.dl_pct, grid)?;
+    let dl_grid =
+        resample_on_angle_within(&lean.theta_deg, &lean.dl_pct, grid, ANGLE_TOLERANCE_DEG)?;
     let mut body =
         measured_nipple_displacements(&lean.tracks, lean.filter_window, lean.standing_frames);
     body.truncate(phase_end + 1);
@@ -443,11 +463,7 @@ fn experiment<'a>(
         ));
     }
     // Range of the monotone lean phase.
-    let lo = th[..=phase_end]
-        .iter()
-        .copied()
-        .fold(f64::MAX, f64::min)
-        .max(th[0]);
+    let lo = th[..=phase_end].iter().copied().fold(f64::MAX, f64::min);
     let hi = th[phase_end];
     let g = &settings.angle_grid;
     let from = g.from_deg.max(lo);
@@ -607,7 +623,7 @@ fn simulate_curves(
         .iter()
         .map(|&t| nipple_distance_change_pct(history.at(t).distance_mm, l0))
         .collect();
-    let dl_grid = resample_on_angle(grid_theta, &dl, &exp.grid)?;
+    let dl_grid = resample_on_angle_within(grid_theta, &dl, &exp.grid, ANGLE_TOLERANCE_DEG)?;
     let body = simulated_nipple_displacements(subject, &history, times);
     Ok((Curves { dl_grid, body }, history))
 }
@@ -623,58 +639,74 @@ fn perturb(tracks: &mut [&mut Vec<[f64; 3]>], sigma: f64, g: &mut super::twin::G
     }
 }
 
-/// The effect of drive noise on the simulated curves: the lean at `alpha` re-driven by angles
-/// from torso markers with fresh noise of the trace's own size, minus the curves of the
-/// measured drive (`reference`).
+/// Full re-simulations at the reference's alpha under re-noised drives (torso markers with
+/// fresh noise of the trace's own size, driven and placed by their angles, as a repeated
+/// trial would be), each against the linearized effect of the same drive.
 #[allow(clippy::too_many_arguments)]
-fn drive_effects(
+fn drive_checks(
     subject: &Subject,
     exp: &Experiment,
     settings: &CalibrationSettings,
     solver: &StaticOptions,
     prepared: &Prepared,
-    reference: &Curves,
+    reference: &DynamicEvaluation,
     sigma: f64,
     share: &Share,
     warnings: &mut Vec<String>,
-) -> Result<Vec<Curves>, CalibrationError> {
+) -> Vec<DriveCheck> {
     let count = settings.uncertainty.drive_draws;
-    if count == 0 || sigma <= 0.0 {
-        return Ok(Vec::new());
+    if count == 0 || sigma <= 0.0 || reference.drive.is_empty() {
+        return Vec::new();
     }
     let lean = exp.lean;
     let n = exp.phase_end + 1;
-    let seeds: Vec<f64> = (0..count).map(|j| j as f64).collect();
-    let one = |j: f64| -> Result<Curves, CalibrationError> {
-        let seed = settings.uncertainty.seed ^ (0x9e37_79b9 + j as u64);
+    let base = Curves {
+        dl_grid: reference.dl_fem_pct.clone(),
+        body: reference.body_mm.clone(),
+    };
+    let one = |j: u64| -> Result<DriveCheck, CalibrationError> {
+        let seed = settings.uncertainty.seed ^ (0x9e37_79b9 + j);
         let mut g = super::twin::Gaussian::new(seed);
         let mut t = lean.tracks.clone();
         perturb(&mut [&mut t.lpsis, &mut t.rpsis, &mut t.t7], sigma, &mut g);
         let p = process_lean(&lean.times, &t.to_markers(), lean.filter_window)?;
+        let theta = &p.theta_deg[..n];
         let (c, _) = simulate_curves(
             subject,
             prepared,
             exp,
             &lean.times[..n],
-            &p.theta_deg[..n],
-            &lean.theta_deg[..n],
+            theta,
+            theta,
             settings,
             solver,
             share,
         )?;
-        Ok(c.minus(reference))
+        let simulated = c.minus(&base);
+        let linear = reference.drive.effect(theta, &exp.grid)?;
+        let misfit = linear.minus(&simulated);
+        let flat = |c: &Curves| -> f64 {
+            let v: Vec<f64> = c.body.iter().flatten().copied().collect();
+            super::uncertainty::rms(&v)
+        };
+        Ok(DriveCheck {
+            dl_change_pct: super::uncertainty::rms(&simulated.dl_grid),
+            dl_misfit_pct: super::uncertainty::rms(&misfit.dl_grid),
+            trajectories_change_mm: flat(&simulated),
+            trajectories_misfit_mm: flat(&misfit),
+        })
     };
-    // a draw that fails (a solver failure on a re-noised drive) is left out, not fatal
+    // a check that fails (a solver failure on a re-noised drive) is left out, not fatal
     let mut out = Vec::new();
-    for j in seeds {
+    for j in 0..count as u64 {
         let r = one(j);
         share.finish_one();
         match r {
             Ok(c) => out.push(c),
-            Err(e) => warnings.push(format!("drive-noise simulation {j} left out: {e}")),
+            Err(e) => warnings.push(format!("drive-noise check {j} left out: {e}")),
         }
     }
-    Ok(out)
+    out
 }
 
 /// The dynamic RMSE at `alpha` (Eq. 19).
@@ -695,6 +727,7 @@ fn evaluate_dynamic(
         subject, &prepared, exp, times, theta, theta, settings, solver, observer,
     )?;
     let dl_grid = fem.dl_grid.clone();
+    let drive = DriveSensitivity::of_run(subject, &history, times, theta, &settings.dynamics);
     let rmse = relative_rmse(&exp.dl_grid, &dl_grid, exp.exclude_below)?;
     let trajectory_rms_mm = objective_value(Objective::Trajectories, &exp.measured, &fem, 0.0);
     tracing::info!(
@@ -714,6 +747,7 @@ fn evaluate_dynamic(
         unload: prepared.unload.clone(),
         wall_s: t0.elapsed().as_secs_f64(),
         prepared: Some(prepared),
+        drive,
     })
 }
 
@@ -747,28 +781,91 @@ fn golden_evaluations(width: f64, eps: f64, ratio: f64) -> usize {
     steps + 1
 }
 
-/// The uncertainty of alpha under every objective, from the fixed-step evaluations
-/// `refinement` (at least three) against the trial `lean`: the marker noise of the trial and,
-/// per objective, a bootstrap interval ([`super::uncertainty::assess`]). `calibrate` calls it
-/// on its own evaluations; called with the evaluations of another trial of the same motion,
-/// it re-assesses a new noise realisation without new simulations.
+/// The uncertainty of alpha under every objective for another trial `lean` of the motion
+/// `reference` was calibrated on, without new simulations: the trial compared with the
+/// reference's simulations over the reference's frames and the grid points both cover, the
+/// simulations moved to the trial's drive to first order ([`DriveSensitivity`]).
 pub fn alpha_uncertainty(
     lean: &ProcessedLean,
     settings: &CalibrationSettings,
-    refinement: &[DynamicEvaluation],
-    drive: &[Curves],
+    reference: &CalibrationReport,
 ) -> Result<(NoiseEstimate, Vec<Uncertainty>), CalibrationError> {
-    let exp = experiment(lean, settings, &mut Vec::new())?;
+    let mut exp = experiment(lean, settings, &mut Vec::new())?;
+    let frames = reference.experiment.lean_times_s.len();
+    if frames == 0 || frames > lean.theta_deg.len() {
+        return Err(CalibrationError::Invalid(format!(
+            "the trial has {} frames, the reference's lean {frames}",
+            lean.theta_deg.len()
+        )));
+    }
+    let grid = &reference.experiment.grid_deg;
+    let (lo, hi) = (exp.grid[0] - 1e-9, exp.grid[exp.grid.len() - 1] + 1e-9);
+    let keep: Vec<usize> = (0..grid.len())
+        .filter(|&i| (lo..=hi).contains(&grid[i]))
+        .collect();
+    if keep.is_empty() {
+        return Err(CalibrationError::Invalid(
+            "the trial's lean covers none of the reference's angle grid".into(),
+        ));
+    }
+    exp.grid = keep.iter().map(|&i| grid[i]).collect();
+    exp.phase_end = frames - 1;
+    exp.measured = measured_curves(lean, &exp.grid, exp.phase_end)?;
+    uncertainty_of(
+        &exp,
+        settings,
+        &reference.refinement,
+        &keep,
+        &reference.drive,
+    )
+}
+
+/// The marker noise of the trial of `exp` and, per objective, a bootstrap interval of alpha
+/// ([`super::uncertainty::assess`]) from the fixed-step evaluations `refinement` (at least
+/// three; their grid points `keep`). Each draw re-noises every marker; the torso markers'
+/// noise moves the drive and so the simulations, by the linearized effect `drive` (none when
+/// empty).
+fn uncertainty_of(
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    refinement: &[DynamicEvaluation],
+    keep: &[usize],
+    drive: &DriveSensitivity,
+) -> Result<(NoiseEstimate, Vec<Uncertainty>), CalibrationError> {
+    let lean = exp.lean;
+    let n = exp.phase_end + 1;
+    // The simulations were driven by the reference's angles; this trial's drive moves them by
+    // `moved` (zero for the reference itself): as if its data moved by -moved against them.
+    let moved = if drive.is_empty() {
+        None
+    } else {
+        Some(drive.effect(&lean.theta_deg[..n], &exp.grid)?)
+    };
+    let data = match &moved {
+        Some(m) => exp.measured.minus(m),
+        None => exp.measured.clone(),
+    };
     let named = lean.tracks.named();
     let noise = estimate_noise(&named, lean.standing_frames);
     let alphas: Vec<f64> = refinement.iter().map(|e| e.alpha).collect();
     let curves: Vec<Curves> = refinement
         .iter()
         .map(|e| Curves {
-            dl_grid: e.dl_fem_pct.clone(),
+            dl_grid: keep
+                .iter()
+                .filter_map(|&i| e.dl_fem_pct.get(i).copied())
+                .collect(),
             body: e.body_mm.clone(),
         })
         .collect();
+    if curves
+        .iter()
+        .any(|c| c.dl_grid.len() != data.dl_grid.len() || c.body.len() != data.body.len())
+    {
+        return Err(CalibrationError::Invalid(
+            "the simulations and the trial cover different grid points or frames".into(),
+        ));
+    }
     let mut uncertainty_by_objective = Vec::new();
     if refinement.len() >= 3 && settings.uncertainty.draws > 0 {
         let forward = Forward {
@@ -777,7 +874,6 @@ pub fn alpha_uncertainty(
         };
         let sigma = noise.sigma_mm;
         for objective in Objective::ALL {
-            let mut b = 0usize;
             let mut draw = |g: &mut super::twin::Gaussian| -> Option<Curves> {
                 let mut t = lean.tracks.clone();
                 perturb(
@@ -798,18 +894,17 @@ pub fn alpha_uncertainty(
                     return None;
                 }
                 let mut noise = c.minus(&exp.measured);
-                // The drive's noise moves the simulated curves by `d`: as if the data moved
-                // by -d against the unperturbed simulations.
-                if !drive.is_empty() {
-                    noise = noise.minus(&drive[b % drive.len()]);
-                    b += 1;
+                // this draw's drive moves the simulations by `d - moved` from the trial's
+                if let Some(m) = &moved {
+                    let d = drive.effect(&perturbed.theta_deg[..n], &exp.grid).ok()?;
+                    noise = noise.minus(&d.minus(m));
                 }
                 Some(noise)
             };
             if let Some(u) = assess(
                 objective,
                 &forward,
-                &exp.measured,
+                &data,
                 settings.exclude_below_fraction,
                 settings.refinement_step,
                 &settings.uncertainty,
@@ -939,38 +1034,48 @@ pub fn calibrate(
         Some(e) => e.alpha,
         None => static_best,
     };
-    // Drive noise: re-simulate the best alpha with re-noised torso markers.
+    // Drive noise: linearized at the best alpha, checked by re-simulations there.
     let sigma = estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm;
     let t_drive = Instant::now();
-    let drive = match refinement.iter().find(|e| e.alpha == best_alpha) {
+    let (drive, checks) = match refinement.iter().find(|e| e.alpha == best_alpha) {
         Some(best) if refinement.len() >= 3 && settings.uncertainty.draws > 0 => {
-            let reference = Curves {
-                dl_grid: best.dl_fem_pct.clone(),
-                body: best.body_mm.clone(),
-            };
-            match &best.prepared {
-                Some(prepared) => drive_effects(
+            let checks = match &best.prepared {
+                Some(prepared) => drive_checks(
                     subject,
                     &exp,
                     settings,
                     solver,
                     prepared,
-                    &reference,
+                    best,
                     sigma,
                     &share,
                     &mut warnings,
-                )?,
+                ),
                 None => Vec::new(),
-            }
+            };
+            (best.drive.clone(), checks)
         }
-        _ => Vec::new(),
+        _ => (DriveSensitivity::default(), Vec::new()),
     };
+    for c in &checks {
+        // the linearization is trusted while its misfit is under half the effect
+        if c.dl_misfit_pct > 0.5 * c.dl_change_pct.max(1e-9)
+            || c.trajectories_misfit_mm > 0.5 * c.trajectories_change_mm.max(1e-9)
+        {
+            warnings.push(format!(
+                "the linearized drive-noise effect misses a re-simulation by more than half: dL {:.4} of {:.4} points, trajectories {:.4} of {:.4} mm; the interval may be too narrow",
+                c.dl_misfit_pct, c.dl_change_pct, c.trajectories_misfit_mm, c.trajectories_change_mm
+            ));
+        }
+    }
     // the unloaded subjects are not needed any more
     for e in refinement.iter_mut() {
         e.prepared = None;
     }
     let drive_noise_s = t_drive.elapsed().as_secs_f64();
-    let (noise, uncertainty_by_objective) = alpha_uncertainty(lean, settings, &refinement, &drive)?;
+    let all: Vec<usize> = (0..exp.grid.len()).collect();
+    let (noise, uncertainty_by_objective) =
+        uncertainty_of(&exp, settings, &refinement, &all, &drive)?;
     let (objective, why) = match settings.objective {
         Some(o) => (o, "set by settings.objective".to_string()),
         None => choose_objective(&uncertainty_by_objective).unwrap_or((
@@ -1045,17 +1150,8 @@ pub fn calibrate(
         identifiable: uncertainty.as_ref().map(|u| u.identifiable),
         uncertainty,
         uncertainty_by_objective,
-        drive_effect_rms: drive
-            .iter()
-            .map(|d| {
-                let flat: Vec<f64> = d.body.iter().flatten().copied().collect();
-                [
-                    super::uncertainty::rms(&d.dl_grid),
-                    super::uncertainty::rms(&flat),
-                ]
-            })
-            .collect(),
-        drive_effects: drive,
+        drive_checks: checks,
+        drive,
         timings: CalibrationTimings {
             static_stage_s,
             dynamic_stage_s,
@@ -1075,10 +1171,13 @@ mod tests {
             objective,
             unit: objective.unit(),
             alpha_hat: 0.5 * (interval[0] + interval[1]),
+            alpha_fit: 0.5 * (interval[0] + interval[1]),
+            bias: 0.0,
             objective_at_best: 0.0,
             sensitivity_per_alpha: 1.0,
             curve_noise: 0.1,
             objective_noise_floor: 0.0,
+            misfit_ratio: 1.0,
             confidence: 0.95,
             interval,
             std: 0.25 * (interval[1] - interval[0]),

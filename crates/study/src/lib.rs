@@ -10,6 +10,7 @@ pub mod bra_upload;
 pub mod budget;
 pub mod calibrate;
 pub mod compression;
+pub mod drive_sensitivity;
 pub mod field_error;
 pub mod landmarks;
 pub mod lean;

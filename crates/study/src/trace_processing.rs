@@ -238,11 +238,29 @@ impl AngleGrid {
 /// forward-leaning phase is used: from the first sample up to the first sample at which
 /// θ reaches its maximum. Within it θ is made monotone by a running maximum — a sample is
 /// kept only if its θ exceeds every earlier kept θ (samples where the trunk pauses or sways
-/// back are skipped) — and `values` is interpolated linearly in θ at each grid angle.
+/// back are skipped) — and `values` is interpolated linearly in θ at each grid angle. Grid
+/// angles between the lowest θ of the phase and the first sample's (a standing trace's noise)
+/// take the first sample's value.
 ///
 /// Errors: length mismatch, empty input, non-finite θ or values in the used phase, or a
-/// grid angle outside the covered range [θ_first, θ_max] (naming the angle and the range).
+/// grid angle outside the covered range [θ_min, θ_max] (naming the angle and the range).
 pub fn resample_on_angle(theta_deg: &[f64], values: &[f64], grid: &[f64]) -> Result<Vec<f64>> {
+    resample_on_angle_within(theta_deg, values, grid, 0.0)
+}
+
+/// How far a repeated trial's curve may be placed outside the angles it covers, degrees (its
+/// filtered angle's noise is a few hundredths; see [`resample_on_angle_within`]).
+pub const ANGLE_TOLERANCE_DEG: f64 = 0.1;
+
+/// [`resample_on_angle`], a grid angle up to `tolerance_deg` outside the covered range taking
+/// the value at its end: a repeated trial's first angle differs by its noise, so a grid that
+/// starts at one trial's first frame may start a hundredth of a degree before another's.
+pub fn resample_on_angle_within(
+    theta_deg: &[f64],
+    values: &[f64],
+    grid: &[f64],
+    tolerance_deg: f64,
+) -> Result<Vec<f64>> {
     if theta_deg.is_empty() {
         return Err(TraceProcessingError::Empty { what: "theta_deg" });
     }
@@ -279,13 +297,21 @@ pub fn resample_on_angle(theta_deg: &[f64], values: &[f64], grid: &[f64]) -> Res
             v_kept.push(values[i]);
         }
     }
-    let lo = th_kept[0];
+    // The trace covers its angles from the lowest before the peak: below the first kept
+    // sample (a first frame raised by noise) the curve keeps its first value, the posture the
+    // trace stands in.
+    let lo = theta_deg[..=i_max]
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
     let hi = theta_deg[i_max];
+    let tol = tolerance_deg.max(0.0);
     grid.iter()
         .map(|&g| {
-            if !(g >= lo && g <= hi) {
+            if !(g >= lo - tol && g <= hi + tol) {
                 return Err(TraceProcessingError::AngleOutOfRange { angle: g, lo, hi });
             }
+            let g = g.clamp(th_kept[0], hi);
             // First kept index with θ >= g; θ_kept is strictly increasing.
             let j = th_kept.partition_point(|&th| th < g);
             if j == 0 || th_kept[j] == g {
@@ -927,6 +953,24 @@ mod tests {
         // Ends of the covered range are inclusive.
         let r = resample_on_angle(&theta, &values, &[0.0, 50.0]).expect("ends");
         assert_eq!(r, vec![1.0, 101.0]);
+    }
+
+    /// A standing start whose first frame noise put above the others: the angles it stood at
+    /// are covered, with the standing value, and the lean is placed as before.
+    #[test]
+    fn resample_covers_a_standing_start_below_its_first_frame() {
+        let theta = [2.3, 1.9, 1.85, 1.88, 2.5, 3.0, 4.0];
+        let values = [0.0, 0.01, -0.01, 0.0, 0.1, 0.2, 0.4];
+        let r = resample_on_angle(&theta, &values, &[1.85, 2.0, 2.75, 4.0]).expect("covered");
+        let expect = [0.0, 0.0, 0.15, 0.4];
+        for (a, b) in r.iter().zip(&expect) {
+            assert!(close(*a, *b, 1e-12), "{a} vs {b}");
+        }
+        let err = resample_on_angle(&theta, &values, &[1.8]).unwrap_err();
+        assert!(matches!(err, TraceProcessingError::AngleOutOfRange { lo, .. } if lo == 1.85));
+        // within a tolerance the end value is taken
+        let r = resample_on_angle_within(&theta, &values, &[1.8, 4.05], 0.1).expect("within");
+        assert_eq!(r, vec![0.0, 0.4]);
     }
 
     #[test]

@@ -215,8 +215,8 @@ pub fn estimate_noise(tracks: &[(&str, &[[f64; 3]])], standing_frames: usize) ->
 pub struct UncertaintySettings {
     /// Bootstrap draws (0 disables the interval).
     pub draws: usize,
-    /// Extra simulations at the best alpha with re-noised drives (0: the drive's noise is
-    /// ignored).
+    /// Re-simulations at the best alpha under re-noised drives that check the linearized
+    /// drive-noise effect every draw carries (0: unchecked; the effect costs no simulation).
     pub drive_draws: usize,
     /// Confidence level of the interval.
     pub confidence: f64,
@@ -227,7 +227,7 @@ impl Default for UncertaintySettings {
     fn default() -> Self {
         Self {
             draws: 200,
-            drive_draws: 4,
+            drive_draws: 1,
             confidence: 0.95,
             seed: 1,
         }
@@ -239,21 +239,30 @@ impl Default for UncertaintySettings {
 pub struct Uncertainty {
     pub objective: Objective,
     pub unit: &'static str,
-    /// Minimiser of the interpolated objective (continuous alpha).
+    /// The estimate: `alpha_fit` less the bootstrap's `bias`.
     pub alpha_hat: f64,
-    /// Objective at `alpha_hat`.
+    /// Minimiser of the interpolated objective (continuous alpha).
+    pub alpha_fit: f64,
+    /// Mean offset of the bootstrap refits from `alpha_fit`: the fit's own bias under this
+    /// noise.
+    pub bias: f64,
+    /// Objective at `alpha_fit`.
     pub objective_at_best: f64,
-    /// RMS over the compared points of d(curve)/d(alpha) at `alpha_hat` (unit per unit alpha).
+    /// RMS over the compared points of d(curve)/d(alpha) at `alpha_fit` (unit per unit alpha).
     pub sensitivity_per_alpha: f64,
     /// RMS over the compared points of the noise on the measured curve (bootstrap mean).
     pub curve_noise: f64,
     /// Objective value an exact model would score against noisy data (bootstrap mean): the
     /// noise floor of the objective-vs-alpha table.
     pub objective_noise_floor: f64,
+    /// `objective_at_best / objective_noise_floor`, at least 1: how far the best fit misses by
+    /// more than noise (model-form error); `interval` and `std` are widened by it.
+    pub misfit_ratio: f64,
     pub confidence: f64,
-    /// Confidence interval of alpha.
+    /// Confidence interval of alpha: symmetric about `alpha_hat`, half as wide as the longer
+    /// tail of the refits' central `confidence` range, widened by `misfit_ratio`.
     pub interval: [f64; 2],
-    /// Standard deviation of the refitted alphas.
+    /// Standard deviation of the refitted alphas, widened by `misfit_ratio`.
     pub std: f64,
     pub draws: usize,
     /// Fraction of refits at either end of the refined range.
@@ -334,11 +343,11 @@ pub fn assess(
         argmin(&v)
     };
     let best = fit(measured);
-    let alpha_hat = fine[best];
+    let alpha_fit = fine[best];
     let objective_at_best = objective_value(objective, measured, &curves[best], exclude_fraction);
     let (lo_a, hi_a) = (forward.alphas[0], forward.alphas[k - 1]);
     let da = step.min(0.5 * (hi_a - lo_a));
-    let (a1, a2) = ((alpha_hat - da).max(lo_a), (alpha_hat + da).min(hi_a));
+    let (a1, a2) = ((alpha_fit - da).max(lo_a), (alpha_fit + da).min(hi_a));
     let slope = forward.at(a2).minus(&forward.at(a1)).rms(objective) / (a2 - a1);
     let mut rng = Gaussian::new(settings.seed);
     let truth = &curves[best];
@@ -362,18 +371,35 @@ pub fn assess(
     let mut sorted = refits.clone();
     sorted.sort_by(f64::total_cmp);
     let c = settings.confidence;
+    let floor = floor_sum / n.max(1) as f64;
+    // Model-form error: a best fit worse than an exact model would score against this noise
+    // means the curves differ by more than noise; the refits' spread, which knows only the
+    // noise, is widened by the ratio (the Birge ratio, sqrt of the reduced chi-square).
+    let misfit_ratio = if floor > 0.0 {
+        (objective_at_best / floor).max(1.0)
+    } else {
+        1.0
+    };
+    let mean = refits.iter().sum::<f64>() / n.max(1) as f64;
+    // The refits scatter about alpha_fit as the fit scatters about the truth: a fit biased by
+    // the noise (Eq. 19 divides by the noisy measured dL) has refits offset the same way, so
+    // the estimate is alpha_fit less that offset.
+    let bias = if n == 0 { 0.0 } else { mean - alpha_fit };
+    let alpha_hat = (alpha_fit - bias).clamp(lo_a, hi_a);
+    let widen = |a: f64| (alpha_hat + misfit_ratio * (a - alpha_hat)).clamp(lo_a, hi_a);
+    // Symmetric about alpha_hat with the longer of the refits' two tails: a skewed bootstrap
+    // (Eq. 19's, near the end of the range) is not trusted on its short side.
+    let half = (mean - percentile(&sorted, 0.5 * (1.0 - c)))
+        .max(percentile(&sorted, 0.5 * (1.0 + c)) - mean);
     let interval = if n == 0 {
         [lo_a, hi_a]
     } else {
-        [
-            percentile(&sorted, 0.5 * (1.0 - c)),
-            percentile(&sorted, 0.5 * (1.0 + c)),
-        ]
+        [widen(alpha_hat - half), widen(alpha_hat + half)]
     };
-    let mean = refits.iter().sum::<f64>() / n.max(1) as f64;
-    let std = (refits.iter().map(|a| (a - mean).powi(2)).sum::<f64>()
-        / n.max(2).saturating_sub(1) as f64)
-        .sqrt();
+    let std = misfit_ratio
+        * (refits.iter().map(|a| (a - mean).powi(2)).sum::<f64>()
+            / n.max(2).saturating_sub(1) as f64)
+            .sqrt();
     let at_bounds_fraction = at_bounds as f64 / n.max(1) as f64;
     let width = interval[1] - interval[0];
     let reaches = interval[0] <= lo_a + tol
@@ -403,10 +429,13 @@ pub fn assess(
         objective,
         unit: objective.unit(),
         alpha_hat,
+        alpha_fit,
+        bias,
         objective_at_best,
         sensitivity_per_alpha: slope,
         curve_noise: noise_sum / n.max(1) as f64,
-        objective_noise_floor: floor_sum / n.max(1) as f64,
+        objective_noise_floor: floor,
+        misfit_ratio,
         confidence: c,
         interval,
         std,
