@@ -551,4 +551,68 @@ mod tests {
         .unwrap();
         assert!(!u.identifiable, "{u:?}");
     }
+
+    /// Data with a shape error the model cannot make (the same in every experiment, twice the
+    /// noise): the fit misses by more than the noise, `misfit_ratio` says by how much, and the
+    /// interval widened by it covers the truth the noise-only spread misses.
+    #[test]
+    fn a_model_form_error_widens_the_interval() {
+        let alphas: Vec<f64> = (0..=8).map(|i| 6.0 + 0.25 * i as f64).collect();
+        let curves: Vec<Curves> = alphas.iter().map(|&a| line(a)).collect();
+        let fwd = Forward {
+            alphas: &alphas,
+            curves: &curves,
+        };
+        let sigma = 0.3;
+        let noise = |g: &mut Gaussian| -> Option<Curves> {
+            let mut c = line(0.0);
+            c.dl_grid.iter_mut().for_each(|v| *v = 0.02 * g.sample());
+            c.body
+                .iter_mut()
+                .for_each(|r| r.iter_mut().for_each(|v| *v = sigma * g.sample()));
+            Some(c)
+        };
+        // the shape error: one frozen draw of twice the noise, the same in every experiment
+        let mut frozen = Gaussian::new(99);
+        let mut wave = line(0.0);
+        wave.dl_grid.iter_mut().for_each(|v| *v = 0.0);
+        for r in wave.body.iter_mut() {
+            r.iter_mut()
+                .for_each(|v| *v = 2.0 * sigma * frozen.sample());
+        }
+        let settings = UncertaintySettings {
+            draws: 100,
+            ..Default::default()
+        };
+        let mut g = Gaussian::new(5);
+        let (mut covered, mut covered_unwidened) = (0, 0);
+        let trials = 40;
+        for _ in 0..trials {
+            let exp = line(7.1).plus(&wave).plus(&noise(&mut g).unwrap());
+            let mut ng = noise;
+            let u = assess(
+                Objective::Trajectories,
+                &fwd,
+                &exp,
+                0.1,
+                0.25,
+                &settings,
+                &mut ng,
+            )
+            .unwrap();
+            assert!(u.misfit_ratio > 1.3, "{u:?}");
+            if u.interval[0] <= 7.1 && 7.1 <= u.interval[1] {
+                covered += 1;
+            }
+            let half = 0.5 * (u.interval[1] - u.interval[0]) / u.misfit_ratio;
+            if (u.alpha_hat - 7.1).abs() <= half {
+                covered_unwidened += 1;
+            }
+        }
+        assert!(covered >= 36, "coverage {covered}/{trials}");
+        assert!(
+            covered_unwidened < 30,
+            "without the misfit ratio {covered_unwidened}/{trials}: the test shows nothing"
+        );
+    }
 }
