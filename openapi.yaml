@@ -1131,8 +1131,10 @@ components:
           - 'null'
         dt_s:
           default: 0.02
-          description: Time step, s.
+          description: Time step, s (1e-4..=1).
           format: double
+          maximum: 1.0
+          minimum: 0.0001
           type: number
         gamma:
           default: 0.5

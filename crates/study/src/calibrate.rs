@@ -1057,17 +1057,6 @@ pub fn calibrate(
         }
         _ => (DriveSensitivity::default(), Vec::new()),
     };
-    for c in &checks {
-        // the linearization is trusted while its misfit is under half the effect
-        if c.dl_misfit_pct > 0.5 * c.dl_change_pct.max(1e-9)
-            || c.trajectories_misfit_mm > 0.5 * c.trajectories_change_mm.max(1e-9)
-        {
-            warnings.push(format!(
-                "the linearized drive-noise effect misses a re-simulation by more than half: dL {:.4} of {:.4} points, trajectories {:.4} of {:.4} mm; the interval may be too narrow",
-                c.dl_misfit_pct, c.dl_change_pct, c.trajectories_misfit_mm, c.trajectories_change_mm
-            ));
-        }
-    }
     // the unloaded subjects are not needed any more
     for e in refinement.iter_mut() {
         e.prepared = None;
@@ -1076,6 +1065,35 @@ pub fn calibrate(
     let all: Vec<usize> = (0..exp.grid.len()).collect();
     let (noise, uncertainty_by_objective) =
         uncertainty_of(&exp, settings, &refinement, &all, &drive)?;
+    let curve_noise = |o: Objective| {
+        uncertainty_by_objective
+            .iter()
+            .find(|u| u.objective == o)
+            .map_or(0.0, |u| u.curve_noise)
+    };
+    for c in &checks {
+        // The linearization is trusted while it misses by under half the effect, or by under a
+        // fifth of the measured curves' noise (then it adds under 2 % to the noise's variance:
+        // a fast lean rings under its drive's noise, which the slope does not follow, but the
+        // ring is small beside the markers' own noise).
+        let off = |misfit: f64, change: f64, noise: f64| {
+            misfit > 0.5 * change.max(1e-12) && misfit > 0.2 * noise
+        };
+        if off(
+            c.dl_misfit_pct,
+            c.dl_change_pct,
+            curve_noise(Objective::NippleDistance),
+        ) || off(
+            c.trajectories_misfit_mm,
+            c.trajectories_change_mm,
+            curve_noise(Objective::Trajectories),
+        ) {
+            warnings.push(format!(
+                "the linearized drive-noise effect misses a re-simulation by more than half and by more than a fifth of the curves' noise: dL {:.4} of {:.4} points, trajectories {:.4} of {:.4} mm; the interval may be too narrow",
+                c.dl_misfit_pct, c.dl_change_pct, c.trajectories_misfit_mm, c.trajectories_change_mm
+            ));
+        }
+    }
     let (objective, why) = match settings.objective {
         Some(o) => (o, "set by settings.objective".to_string()),
         None => choose_objective(&uncertainty_by_objective).unwrap_or((

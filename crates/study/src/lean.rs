@@ -65,7 +65,8 @@ pub enum LeanError {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsSettings {
-    /// Time step, s.
+    /// Time step, s (1e-4..=1).
+    #[schemars(range(min = 0.0001, max = 1.0))]
     pub dt_s: f64,
     /// Damping ratio of the Rayleigh damping (Cai et al. 2018 measured 0.1–0.4 in vivo).
     pub damping_ratio: f64,
@@ -83,11 +84,18 @@ pub struct DynamicsSettings {
     pub residual_tol: f64,
 }
 
+/// The shortest time step a lean is run with, s (a 600 s trace at it is six million steps).
+pub const MIN_DT_S: f64 = 1e-4;
+
 impl DynamicsSettings {
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), FieldError> {
-        if !(self.dt_s > 0.0 && self.dt_s <= 1.0) {
-            return Err(FieldError::new("/dt_s", "time step must be in (0, 1] s"));
+        // a step of 1e-300 s would pass (0, 1] and never finish
+        if !(self.dt_s >= MIN_DT_S && self.dt_s <= 1.0) {
+            return Err(FieldError::new(
+                "/dt_s",
+                format!("time step must be in [{MIN_DT_S}, 1] s"),
+            ));
         }
         if !(self.damping_ratio >= 0.0 && self.damping_ratio < 2.0) {
             return Err(FieldError::new(
@@ -646,7 +654,25 @@ pub fn simulated_nipple_displacements(
 
 #[cfg(test)]
 mod tests {
-    use super::drive_spline;
+    use super::{drive_spline, DynamicsSettings};
+
+    /// A time step too short to finish (the range (0, 1] let 1e-300 s through) is refused at
+    /// its field; the shortest allowed one is accepted.
+    #[test]
+    fn a_time_step_below_a_tenth_of_a_millisecond_is_refused() {
+        for dt in [1e-300, 5e-5, 0.0, 1.5, f64::NAN] {
+            let s = DynamicsSettings {
+                dt_s: dt,
+                ..Default::default()
+            };
+            assert_eq!(s.validate().unwrap_err().field, "/dt_s", "{dt}");
+        }
+        let s = DynamicsSettings {
+            dt_s: super::MIN_DT_S,
+            ..Default::default()
+        };
+        assert!(s.validate().is_ok());
+    }
 
     /// A drive moving at constant rate, sampled at 100 Hz: its spline through 0.1 s knots is
     /// the line itself, with no acceleration anywhere (knots from plain window means would
