@@ -337,15 +337,25 @@ fn clean_twin(s: &Subject, settings: &CalibrationSettings) -> (Vec<f64>, LeanMar
         theta_start_deg: 1.5,
         ..Default::default()
     };
+    twin_markers(s, &profile, &settings.unload, &settings.dynamics)
+}
+
+/// The noise-free twin trace of `profile` at alpha* = 7.25, simulated with `dynamics`.
+fn twin_markers(
+    s: &Subject,
+    profile: &LeanProfile,
+    unload: &UnloadOptions,
+    dynamics: &DynamicsSettings,
+) -> (Vec<f64>, LeanMarkers) {
     let t = synthetic_lean(
         s,
         &torso_markers(s),
         7.25,
-        &profile,
+        profile,
         0.0,
         0,
-        &settings.unload,
-        &settings.dynamics,
+        unload,
+        dynamics,
         &solver(),
         &Silent,
     )
@@ -424,20 +434,7 @@ fn alpha_interval_covers_the_truth_on_a_slow_asymmetric_twin() {
         ..Default::default()
     };
     let t = std::time::Instant::now();
-    let trace = synthetic_lean(
-        &s,
-        &torso_markers(&s),
-        7.25,
-        &profile,
-        0.0,
-        0,
-        &settings.unload,
-        &twin_dynamics,
-        &solver(),
-        &Silent,
-    )
-    .unwrap();
-    let (times, clean) = (trace.times, trace.markers);
+    let (times, clean) = twin_markers(&s, &profile, &settings.unload, &twin_dynamics);
     println!(
         "twin: {} frames in {:.1} s",
         times.len(),

@@ -648,13 +648,15 @@ fn drive_checks(
     exp: &Experiment,
     settings: &CalibrationSettings,
     solver: &StaticOptions,
-    prepared: &Prepared,
     reference: &DynamicEvaluation,
     sigma: f64,
     share: &Share,
     warnings: &mut Vec<String>,
 ) -> Vec<DriveCheck> {
     let count = settings.uncertainty.drive_draws;
+    let Some(prepared) = &reference.prepared else {
+        return Vec::new();
+    };
     if count == 0 || sigma <= 0.0 || reference.drive.is_empty() {
         return Vec::new();
     }
@@ -685,15 +687,11 @@ fn drive_checks(
         let simulated = c.minus(&base);
         let linear = reference.drive.effect(theta, &exp.grid)?;
         let misfit = linear.minus(&simulated);
-        let flat = |c: &Curves| -> f64 {
-            let v: Vec<f64> = c.body.iter().flatten().copied().collect();
-            super::uncertainty::rms(&v)
-        };
         Ok(DriveCheck {
-            dl_change_pct: super::uncertainty::rms(&simulated.dl_grid),
-            dl_misfit_pct: super::uncertainty::rms(&misfit.dl_grid),
-            trajectories_change_mm: flat(&simulated),
-            trajectories_misfit_mm: flat(&misfit),
+            dl_change_pct: simulated.rms(Objective::NippleDistance),
+            dl_misfit_pct: misfit.rms(Objective::NippleDistance),
+            trajectories_change_mm: simulated.rms(Objective::Trajectories),
+            trajectories_misfit_mm: misfit.rms(Objective::Trajectories),
         })
     };
     // a check that fails (a solver failure on a re-noised drive) is left out, not fatal
@@ -1030,29 +1028,21 @@ pub fn calibrate(
     // the drive-noise simulations run at the best alpha of the set objective, or of the 3D
     // trajectories (the richer data) when the objective is chosen afterwards
     let first_choice = settings.objective.unwrap_or(Objective::Trajectories);
-    let best_alpha = match best_under(&refinement, first_choice) {
-        Some(e) => e.alpha,
-        None => static_best,
-    };
     // Drive noise: linearized at the best alpha, checked by re-simulations there.
     let sigma = estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm;
     let t_drive = Instant::now();
-    let (drive, checks) = match refinement.iter().find(|e| e.alpha == best_alpha) {
+    let (drive, checks) = match best_under(&refinement, first_choice) {
         Some(best) if refinement.len() >= 3 && settings.uncertainty.draws > 0 => {
-            let checks = match &best.prepared {
-                Some(prepared) => drive_checks(
-                    subject,
-                    &exp,
-                    settings,
-                    solver,
-                    prepared,
-                    best,
-                    sigma,
-                    &share,
-                    &mut warnings,
-                ),
-                None => Vec::new(),
-            };
+            let checks = drive_checks(
+                subject,
+                &exp,
+                settings,
+                solver,
+                best,
+                sigma,
+                &share,
+                &mut warnings,
+            );
             (best.drive.clone(), checks)
         }
         _ => (DriveSensitivity::default(), Vec::new()),
@@ -1106,7 +1096,7 @@ pub fn calibrate(
             e.alpha,
             format!("dynamic refinement, {} objective ({why})", objective.name()),
         ),
-        None => (best_alpha, "static search".to_string()),
+        None => (static_best, "static search".to_string()),
     };
     if let Some(first) = refinement.first() {
         let last = &refinement[refinement.len() - 1];

@@ -104,7 +104,8 @@ impl Curves {
     }
 
     /// RMS over the points the objective compares.
-    fn rms(&self, objective: Objective) -> f64 {
+    /// RMS over the points `objective` compares: the dL grid, or every body-frame coordinate.
+    pub fn rms(&self, objective: Objective) -> f64 {
         match objective {
             Objective::NippleDistance => rms(&self.dl_grid),
             Objective::Trajectories => {
@@ -485,25 +486,33 @@ mod tests {
         }
     }
 
+    /// The evaluated alphas 6..=8 (step 0.25) and their [`line`]s.
+    fn lines() -> (Vec<f64>, Vec<Curves>) {
+        let alphas: Vec<f64> = (0..=8).map(|i| 6.0 + 0.25 * i as f64).collect();
+        let curves = alphas.iter().map(|&a| line(a)).collect();
+        (alphas, curves)
+    }
+
+    /// Noise of the trajectories' [`SIGMA`] (mm) and 0.02 points on dL.
+    const SIGMA: f64 = 0.3;
+    fn noise(g: &mut Gaussian) -> Option<Curves> {
+        let mut c = line(0.0);
+        c.dl_grid.iter_mut().for_each(|v| *v = 0.02 * g.sample());
+        c.body
+            .iter_mut()
+            .for_each(|r| r.iter_mut().for_each(|v| *v = SIGMA * g.sample()));
+        Some(c)
+    }
+
     /// A model linear in alpha with Gaussian noise of known size: the 95% interval of the
     /// trajectory objective covers the truth in about 95% of experiments, its width follows
     /// the noise, and a curve that does not depend on alpha is not identifiable.
     #[test]
     fn bootstrap_interval_covers_and_flags_flat_curves() {
-        let alphas: Vec<f64> = (0..=8).map(|i| 6.0 + 0.25 * i as f64).collect();
-        let curves: Vec<Curves> = alphas.iter().map(|&a| line(a)).collect();
+        let (alphas, curves) = lines();
         let fwd = Forward {
             alphas: &alphas,
             curves: &curves,
-        };
-        let sigma = 0.3;
-        let noise = |g: &mut Gaussian| -> Option<Curves> {
-            let mut c = line(0.0);
-            c.dl_grid.iter_mut().for_each(|v| *v = 0.02 * g.sample());
-            c.body
-                .iter_mut()
-                .for_each(|r| r.iter_mut().for_each(|v| *v = sigma * g.sample()));
-            Some(c)
         };
         let settings = UncertaintySettings {
             draws: 100,
@@ -557,20 +566,10 @@ mod tests {
     /// interval widened by it covers the truth the noise-only spread misses.
     #[test]
     fn a_model_form_error_widens_the_interval() {
-        let alphas: Vec<f64> = (0..=8).map(|i| 6.0 + 0.25 * i as f64).collect();
-        let curves: Vec<Curves> = alphas.iter().map(|&a| line(a)).collect();
+        let (alphas, curves) = lines();
         let fwd = Forward {
             alphas: &alphas,
             curves: &curves,
-        };
-        let sigma = 0.3;
-        let noise = |g: &mut Gaussian| -> Option<Curves> {
-            let mut c = line(0.0);
-            c.dl_grid.iter_mut().for_each(|v| *v = 0.02 * g.sample());
-            c.body
-                .iter_mut()
-                .for_each(|r| r.iter_mut().for_each(|v| *v = sigma * g.sample()));
-            Some(c)
         };
         // the shape error: one frozen draw of twice the noise, the same in every experiment
         let mut frozen = Gaussian::new(99);
@@ -578,7 +577,7 @@ mod tests {
         wave.dl_grid.iter_mut().for_each(|v| *v = 0.0);
         for r in wave.body.iter_mut() {
             r.iter_mut()
-                .for_each(|v| *v = 2.0 * sigma * frozen.sample());
+                .for_each(|v| *v = 2.0 * SIGMA * frozen.sample());
         }
         let settings = UncertaintySettings {
             draws: 100,
