@@ -90,6 +90,32 @@ paths:
         "404": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "503": {$ref: "#/components/responses/Problem"}
+  /v1/phantoms:
+    post:
+      summary: Generate the torso phantom to a subject's measurements and store it as a mesh (as an upload would); jobs name it by its id
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: "#/components/schemas/PhantomRequest"}
+            examples:
+              coarse:
+                summary: a fast coarse phantom, cup D
+                value: {band_cm: 75, cup: D, ptosis: 0.2, edge_mm: 20, rim_cells: 4, name: subject 7}
+      responses:
+        "201":
+          description: generated and stored; Location names the mesh
+          headers: {Location: {schema: {type: string}}}
+          content: {application/json: {schema: {$ref: "#/components/schemas/MeshSummary"}}}
+          links:
+            summary: {operationId: getMesh, parameters: {id: "$response.body#/id"}}
+        "400": {$ref: "#/components/responses/Problem"}
+        "413": {$ref: "#/components/responses/Problem"}
+        "415": {$ref: "#/components/responses/Problem"}
+        "422": {$ref: "#/components/responses/Problem"}
+        "507": {$ref: "#/components/responses/Problem"}
+        "401": {$ref: "#/components/responses/Problem"}
+        "503": {$ref: "#/components/responses/Problem"}
   /v1/traces:
     post:
       summary: Upload motion capture (.trc or CSV with time and <marker>_x/_y/_z columns)
@@ -256,10 +282,10 @@ paths:
   /v1/jobs/{id}/mesh:
     get:
       operationId: getJobMesh
-      summary: Deformed mesh of a job (displacement, pressure; region, J, stresses, energy), or its deformed skin as STL; the artifacts `mammasim run` writes
+      summary: Deformed mesh of a job (displacement, pressure; region, J, stresses, energy), its deformed skin as STL, or its boundary for the browser's 3D view (view, a compact binary, crates/io/src/view_surface.rs); the artifacts `mammasim run` writes
       parameters:
         - {$ref: "#/components/parameters/id"}
-        - {name: format, in: query, schema: {enum: [vtu, json, stl], default: vtu}}
+        - {name: format, in: query, schema: {enum: [vtu, json, stl, view], default: vtu}, description: "view: the boundary surface with displacement and nodal fields (MSVIEW01: a JSON header, then little-endian f32 positions, f32 displacement, u32 triangles, f32 fields); breast, lesion and bra parts"}
         - {name: frame, in: query, schema: {type: integer, minimum: 0, default: 0}}
         - {name: part, in: query, description: "breast; the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl); partial: the state a compression stopped by its budget reached (vtu, json); bra: a bra fit's fabric with strain and membrane force per triangle (vtu, stl); skin: a bra fit's skin with the contact pressure per node and face (vtu); wires: a bra fit's under-wires and gore with axial force and bending moment per beam (vtu)", schema: {enum: [breast, lesion, partial, bra, skin, wires], default: breast}}
       responses:
@@ -269,6 +295,7 @@ paths:
             model/vtu+xml: {}
             application/json: {schema: {type: object}}
             model/stl: {}
+            application/vnd.mammasim.view: {}
         "400": {$ref: "#/components/responses/Problem"}
         "404": {$ref: "#/components/responses/Problem"}
         "409": {$ref: "#/components/responses/Problem"}
@@ -368,7 +395,8 @@ components:
       properties:
         id: {type: string}
         name: {type: [string, "null"]}
-        source_format: {enum: [json, msh, vtu, vtk, inp]}
+        source_format: {enum: [json, msh, vtu, vtk, inp, phantom]}
+        phantom: {type: object, description: "the measurements a generated phantom was made to (POST /v1/phantoms)"}
         nodes: {type: integer}
         tets: {type: integer}
         regions: {type: array, items: {type: object, required: [name], properties: {name: {type: string}, tets: {type: integer}, volume_ml: {type: number}}}}
@@ -377,6 +405,17 @@ components:
         landmarks: {type: [array, object]}
         quality: {type: object}
         warnings: {type: array, items: {type: string}}
+    PhantomRequest:
+      type: object
+      additionalProperties: false
+      description: "The torso phantom's measurements, each defaulting to the built-in phantom's (as a job's {\"phantom\": ...} mesh: PhantomSpec), and a name for the stored mesh"
+      properties:
+        name: {type: [string, "null"], maxLength: 200}
+        band_cm: {type: number, description: "underbust band circumference, cm (65 to 100)"}
+        cup: {type: string, minLength: 1, maxLength: 1, description: "cup letter, A to E"}
+        ptosis: {type: number, description: "0 to 1"}
+        edge_mm: {type: number, minimum: 5, maximum: 40, description: "element edge length, mm"}
+        rim_cells: {type: [integer, "null"], minimum: 4, maximum: 10, description: "cells along each side of the breast patch for a deliberately coarse mesh; omit for the regular mesh"}
     TraceSummary:
       type: object
       required: [id, markers, rate_hz, frames, duration_s, gaps]

@@ -95,6 +95,87 @@ async fn submit_follow_events_and_read_the_result() {
         p["detail"].as_str().unwrap().contains("no lesion mesh"),
         "{p}"
     );
+    // the browser's view surface is the deformed skin of the STL, triangle for triangle (to
+    // single precision), with a nodal von Mises stress no larger than the largest element's
+    let view = server.get_reply(&at("/mesh?format=view")).await;
+    assert_eq!(view.status, 200);
+    assert_eq!(view.header("content-type"), "application/vnd.mammasim.view");
+    let view = mammasim::io::view_surface::ViewSurface::decode(&view.body).unwrap();
+    let skin = mammasim::io::surface::read_stl(&stl.body).unwrap();
+    assert_eq!(view.triangles.len(), skin.triangles.len());
+    for (t, s) in view.triangles.iter().zip(&skin.triangles) {
+        for (&a, &b) in t.iter().zip(s) {
+            let (r, u, x) = (view.reference[a], view.displacement[a], skin.vertices[b]);
+            for k in 0..3 {
+                assert!((r[k] + u[k] - x[k]).abs() < 1e-3, "{r:?} + {u:?} != {x:?}");
+            }
+        }
+    }
+    let vm = &view
+        .fields
+        .iter()
+        .find(|f| f.name == "von_mises_kpa")
+        .unwrap()
+        .values;
+    let max = result["max_von_mises_kpa"].as_f64().unwrap();
+    assert!(
+        vm.iter().all(|&v| v >= 0.0 && v <= max * (1.0 + 1e-6)),
+        "{max}"
+    );
+    assert!(vm.iter().any(|&v| v > 0.1 * max));
+    server
+        .get_reply(&at("/mesh?part=skin&format=view"))
+        .await
+        .problem(422, Some("/query/format"));
+    server.stop().await;
+}
+
+/// `POST /v1/phantoms` stores the generator's mesh as an upload would, and names a bad
+/// measurement by its field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_phantom_is_generated_to_measurements_and_stored_as_a_mesh() {
+    let server = Server::start().await;
+    let r = server
+        .post(
+            "/v1/phantoms",
+            &json!({"band_cm": 75, "cup": "D", "ptosis": 0.2, "edge_mm": 30, "rim_cells": 4, "name": "s7"}),
+        )
+        .await;
+    assert_eq!(r.status, 201, "{}", r.text());
+    let info = r.json();
+    let want = mammasim::fe::mesh::generate::TorsoPhantom {
+        band_cm: 75.0,
+        cup: 'D',
+        ptosis: 0.2,
+        edge_mm: 30.0,
+    }
+    .coarse_mesh(4)
+    .unwrap();
+    assert_eq!(info["tets"], want.n_tets());
+    assert_eq!(info["nodes"], want.n_nodes());
+    assert_eq!(info["name"], "s7");
+    assert_eq!(info["source_format"], "phantom");
+    assert_eq!(info["phantom"]["cup"], "D");
+    let got = server.get_json(&r.location()).await;
+    assert_eq!(got["id"], info["id"]);
+    let list = server.get_json("/v1/meshes").await;
+    assert_eq!(list["meshes"].as_array().unwrap().len(), 1);
+    for (body, pointer) in [
+        (json!({"band_cm": 200}), "/band_cm"),
+        (json!({"cup": "Z"}), "/cup"),
+        (json!({"edge_mm": 2}), "/edge_mm"),
+        (json!({"rim_cells": 40}), "/rim_cells"),
+        (json!({"ptosis": "some"}), "/ptosis"),
+        (json!({"name": 7}), "/name"),
+    ] {
+        let (status, p) = server.post_json("/v1/phantoms", &body).await;
+        assert_eq!(status, 422, "{body}: {p}");
+        assert_eq!(p["pointer"], pointer, "{body}: {p}");
+    }
+    let (status, _) = server
+        .post_json("/v1/phantoms", &json!({"colour": 1}))
+        .await;
+    assert_eq!(status, 422);
     server.stop().await;
 }
 

@@ -15,6 +15,7 @@ pub mod mesh_read;
 pub mod niftysim;
 pub mod surface;
 pub mod trace;
+pub mod view_surface;
 pub mod vtk;
 pub mod vtu;
 pub(crate) mod xml;

@@ -4,18 +4,22 @@
 //!
 //! | kind | artifacts |
 //! |---|---|
-//! | static | `deformed.vtu`, `deformed.json`, `deformed_surface.stl`, `residual.csv` |
-//! | compression | the static ones, and `lesion.vtu`, `lesion.stl`, `lesion.json` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
+//! | static | `deformed.vtu`, `deformed.json`, `deformed_surface.stl`, `view.bin`, `residual.csv` |
+//! | compression | the static ones, and `lesion.vtu`, `lesion.stl`, `lesion.json`, `lesion_view.bin` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
 //! | dynamic | `nipple_distance.csv` (lean) or `walking.csv` |
 //! | calibrate | `rmse.csv`, `dl_curves.csv`, `trajectories.csv` |
-//! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `wires.vtu` (with wires: axial force and moment per beam), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `residual.csv` |
+//! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `wires.vtu` (with wires: axial force and moment per beam), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `view.bin`, `bra_view.bin`, `residual.csv` |
 //!
+//! `view.bin` (and a part's `*_view.bin`) is the boundary surface for the browser's 3D view
+//! (`/mesh?format=view`, [`mammasim_io::view_surface`]).
 //! A `.csv` artifact is a curve: `/v1/jobs/{id}/curves/{name}` serves `{name}.csv`.
 
+use mammasim_fe::mesh::Mesh;
 use mammasim_fe::solver::IterationRecord;
 use mammasim_fe::surface::Surface;
 use mammasim_io::curves::write_curves_csv;
 use mammasim_io::surface::write_stl_binary;
+use mammasim_io::view_surface::{nodal_average, ViewField, ViewSurface};
 use mammasim_io::vtu::{write_vtu, write_vtu_lines, write_vtu_triangles, VtuField};
 use mammasim_study::bra_fit::BraFitOutcome;
 use mammasim_study::lesion_compression::{CompressionOutcome, PartialCompression};
@@ -51,6 +55,72 @@ impl Artifact {
 pub const VTU: &str = "model/vtu+xml";
 pub const JSON: &str = "application/json";
 pub const STL: &str = "model/stl";
+/// The browser's 3D view surface ([`mammasim_io::view_surface`]).
+pub const VIEW: &str = "application/vnd.mammasim.view";
+
+/// The boundary of a tet mesh for the 3D view: its faces, its nodes (renumbered in increasing
+/// order) with their displacement, and nodal `fields` (given for every mesh node).
+fn boundary_view(mesh: &Mesh, displacement: &[[f64; 3]], fields: Vec<ViewField>) -> ViewSurface {
+    let nodes = &mesh.nodes;
+    let faces = mammasim_fe::mesh::boundary_faces(mesh);
+    let mut index = vec![usize::MAX; nodes.len()];
+    let mut used: Vec<usize> = faces.iter().flat_map(|f| f.nodes).collect();
+    used.sort_unstable();
+    used.dedup();
+    for (i, &n) in used.iter().enumerate() {
+        index[n] = i;
+    }
+    let pick = |all: &[f64]| -> Vec<f64> {
+        used.iter()
+            .map(|&n| all.get(n).copied().unwrap_or(f64::NAN))
+            .collect()
+    };
+    ViewSurface {
+        reference: used.iter().map(|&n| nodes[n]).collect(),
+        displacement: used
+            .iter()
+            .map(|&n| displacement.get(n).copied().unwrap_or([0.0; 3]))
+            .collect(),
+        triangles: faces.iter().map(|f| f.nodes.map(|n| index[n])).collect(),
+        fields: fields
+            .into_iter()
+            .map(|f| ViewField {
+                values: pick(&f.values),
+                ..f
+            })
+            .collect(),
+    }
+}
+
+fn view_field(name: &str, label: &str, unit: &str, values: Vec<f64>) -> ViewField {
+    ViewField {
+        name: name.into(),
+        label: label.into(),
+        unit: unit.into(),
+        values,
+    }
+}
+
+/// A posture's view: the skin with von Mises stress (the mean of the touching tets') and, for
+/// a mixed element, the pressure.
+pub fn posture_view(o: &StaticOutcome) -> Vec<u8> {
+    let mesh = &o.model.mesh;
+    let mut fields = vec![view_field(
+        "von_mises_kpa",
+        "von Mises stress",
+        "kPa",
+        nodal_average(mesh.n_nodes(), &mesh.tets, &o.fields.von_mises_kpa),
+    )];
+    if let Some(p) = o
+        .solution
+        .pressure
+        .as_ref()
+        .filter(|p| p.len() == mesh.n_nodes())
+    {
+        fields.push(view_field("pressure_kpa", "pressure", "kPa", p.clone()));
+    }
+    boundary_view(mesh, &o.solution.displacement, fields).encode()
+}
 
 fn vtu_bytes(
     nodes: &[[f64; 3]],
@@ -124,6 +194,7 @@ pub fn posture(o: &StaticOutcome) -> std::io::Result<Vec<Artifact>> {
         Artifact::new("deformed.vtu", VTU, deformed_vtu(o)?),
         Artifact::new("deformed.json", JSON, deformed_json(o).into_bytes()),
         Artifact::new("deformed_surface.stl", STL, write_stl_binary(&skin)),
+        Artifact::new("view.bin", VIEW, posture_view(o)),
         Artifact::csv("residual.csv", residual_csv(&o.report.log)),
     ])
 }
@@ -144,6 +215,21 @@ pub fn compression(o: &CompressionOutcome) -> std::io::Result<Vec<Artifact>> {
             components: 3,
             values: &u,
         }];
+        let after_u: Vec<[f64; 3]> = u.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        out.push(Artifact::new(
+            "lesion_view.bin",
+            VIEW,
+            boundary_view(
+                &Mesh {
+                    nodes: before.nodes.clone(),
+                    tets: before.tets.clone(),
+                    ..Default::default()
+                },
+                &after_u,
+                Vec::new(),
+            )
+            .encode(),
+        ));
         out.push(Artifact::new(
             "lesion.vtu",
             VTU,
@@ -406,6 +492,34 @@ pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Ar
         },
     });
     let skin_now = Surface::deformed_boundary(mesh, &o.with_bra.displacement);
+    let bra_effect: Vec<f64> = o
+        .with_bra
+        .displacement
+        .iter()
+        .zip(&o.without_bra.displacement)
+        .map(|(a, b)| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        })
+        .collect();
+    let body_view = boundary_view(
+        mesh,
+        &o.with_bra.displacement,
+        vec![
+            view_field("contact_pressure_kpa", "contact pressure", "kPa", p.clone()),
+            view_field("bra_effect_mm", "shape change by the bra", "mm", bra_effect),
+        ],
+    );
+    let bra_view = ViewSurface {
+        reference: bra.nodes.clone(),
+        displacement: bra.displacement.clone(),
+        triangles: bra.triangles.clone(),
+        fields: vec![view_field(
+            "green_strain",
+            "fabric strain",
+            "",
+            nodal_average(bra.nodes.len(), &bra.triangles, &strain),
+        )],
+    };
     let mut out = vec![
         Artifact::new("deformed.vtu", VTU, deformed),
         Artifact::new("skin.vtu", VTU, skin_vtu),
@@ -413,6 +527,8 @@ pub fn bra_fit(o: &BraFitOutcome, skin: &[[usize; 3]]) -> std::io::Result<Vec<Ar
         Artifact::new("deformed.json", JSON, json.to_string().into_bytes()),
         Artifact::new("deformed_surface.stl", STL, write_stl_binary(&skin_now)),
         Artifact::new("bra.stl", STL, write_stl_binary(&bra_now)),
+        Artifact::new("view.bin", VIEW, body_view.encode()),
+        Artifact::new("bra_view.bin", VIEW, bra_view.encode()),
         Artifact::csv("residual.csv", residual_csv(&o.with_bra.log)),
     ];
     if let Some(w) = wire_vtu {

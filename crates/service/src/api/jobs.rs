@@ -46,7 +46,7 @@ fn parse(body: &[u8]) -> Result<JobSpec, Problem> {
 
 /// A job body is JSON: a `Content-Type` other than `application/json` (or a `+json` type)
 /// is refused with 415; a body without one is read as JSON.
-fn require_json(headers: &HeaderMap) -> Result<(), Problem> {
+pub(crate) fn require_json(headers: &HeaderMap) -> Result<(), Problem> {
     let Some(value) = headers.get(header::CONTENT_TYPE) else {
         return Ok(());
     };
@@ -291,8 +291,8 @@ pub struct MeshQuery {
     part: Option<String>,
 }
 
-/// The deformed mesh of a job as VTU (default, for ParaView), JSON or the deformed skin as
-/// STL; with `part=lesion` the lesion of a compression job (VTU, JSON surface, or STL), with
+/// The deformed mesh of a job as VTU (default, for ParaView), JSON, the deformed skin as
+/// STL, or its boundary for the browser's 3D view (`view`, `mammasim_io::view_surface`); with `part=lesion` the lesion of a compression job (VTU, JSON surface, or STL), with
 /// `part=partial` the state a budget stop reached (VTU, JSON). The artifacts are the files
 /// `mammasim run` writes.
 pub async fn mesh(
@@ -313,6 +313,9 @@ pub async fn mesh(
         ("breast", "vtu") => "deformed.vtu",
         ("breast", "json") => "deformed.json",
         ("breast", "stl") => "deformed_surface.stl",
+        ("breast", "view") => "view.bin",
+        ("lesion", "view") => "lesion_view.bin",
+        ("bra", "view") => "bra_view.bin",
         ("lesion", "vtu") => "lesion.vtu",
         ("lesion", "json") => "lesion.json",
         ("lesion", "stl") => "lesion.stl",
@@ -329,9 +332,9 @@ pub async fn mesh(
                     "unknown format '{other}' for part '{part}' ({})",
                     match part {
                         "partial" => "vtu, json",
-                        "bra" => "vtu, stl",
+                        "bra" => "vtu, stl, view",
                         "skin" | "wires" => "vtu",
-                        _ => "vtu, json, stl",
+                        _ => "vtu, json, stl, view",
                     }
                 ),
             ))

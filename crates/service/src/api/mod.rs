@@ -5,8 +5,10 @@ pub mod auth;
 pub mod config;
 pub mod jobs;
 pub mod meshes;
+pub mod phantoms;
 pub mod problem;
 pub mod traces;
+pub mod web;
 
 use crate::events::EventHub;
 use crate::store::Store;
@@ -72,6 +74,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/meshes"),
     ("get", "/v1/meshes"),
     ("get", "/v1/meshes/{id}"),
+    ("post", "/v1/phantoms"),
     ("post", "/v1/traces"),
     ("get", "/v1/traces"),
     ("get", "/v1/traces/{id}"),
@@ -97,6 +100,7 @@ pub fn router(state: AppState, config: &Config) -> Router {
                 .get(meshes::list),
         )
         .route("/v1/meshes/{id}", get(meshes::get))
+        .route("/v1/phantoms", post(phantoms::create))
         .route(
             "/v1/traces",
             post(traces::upload)
@@ -116,6 +120,8 @@ pub fn router(state: AppState, config: &Config) -> Router {
             state.clone(),
             auth::authenticate,
         ))
+        .route("/", get(web::index))
+        .route("/app/{*path}", get(web::file))
         .fallback(|| async { problem::Problem::not_found("route") })
         .layer(axum::middleware::from_fn(problem::framework_rejections))
         .layer(axum::middleware::from_fn(request_span))
