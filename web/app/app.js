@@ -612,7 +612,7 @@ async function view3d(el, id, doc, kind) {
     h('label', {}, 'colour by ', select),
     h('label', {}, ghost, ' undeformed overlay'),
     h('label', {}, clear, ' see-through skin'),
-    toggles,
+    ...toggles,
   );
   const triangles = decoded.reduce((s, v) => s + v.triangles, 0);
   const ms = performance.now() - t0;
@@ -707,7 +707,7 @@ async function genericCurve(el, id, name) {
   for (const k of ys) byUnit.set(unitOf(k), [...(byUnit.get(unitOf(k)) || []), k]);
   for (const [unit, ks] of byUnit) {
     linePlot(el, {
-      title: `${name.replaceAll('_', ' ')}${unit ? ` (${UNITS[unit.toLowerCase()] || unit})` : ''}`,
+      title: ks.length === 1 ? `${labelOf(ks[0])} against ${labelOf(xName)}` : `${name.replaceAll('_', ' ')} (${UNITS[unit] || unit || 'no unit'})`,
       x: { label: labelOf(xName), values: c[xName] },
       y: ks.length === 1 ? labelOf(ks[0]) : unit,
       series: ks.map((k) => ({ label: labelOf(k), values: c[k] })),

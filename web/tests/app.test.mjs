@@ -74,6 +74,22 @@ async function paintedPixels(page, selector) {
   }, selector);
 }
 
+/** Pixels of a canvas that are clearly red (the lesion), read back in the page. */
+async function redPixels(page, selector) {
+  return page.evaluate((sel) => {
+    const src = document.querySelector(sel);
+    const c = document.createElement('canvas');
+    c.width = src.width;
+    c.height = src.height;
+    const ctx = c.getContext('2d');
+    ctx.drawImage(src, 0, 0);
+    const px = ctx.getImageData(0, 0, c.width, c.height).data;
+    let red = 0;
+    for (let i = 0; i < px.length; i += 4) if (px[i] > px[i + 1] + 60 && px[i] > px[i + 2] + 60) red++;
+    return red;
+  }, selector);
+}
+
 async function noHorizontalScroll(page) {
   return page.evaluate(() => ({
     scrollWidth: document.documentElement.scrollWidth,
@@ -173,6 +189,60 @@ describe('the browser app', { concurrency: false }, () => {
     assert.match(await page.textContent('.colour-bar-title'), /von Mises stress \(kPa\)/);
     await page.check('#view-undeformed');
     await page.screenshot({ path: join(shots, 'result.png'), fullPage: true });
+  });
+
+  test("a compression job's 3D view carries the lesion as a second part", async () => {
+    const spec = readFileSync(join(root, 'examples/compression_embedded.json'), 'utf8');
+    const r = await api('/v1/jobs', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: spec });
+    assert.equal(r.status, 202);
+    const { id } = await r.json();
+    await page.goto(`${server.url}/#/jobs/${id}`);
+    await page.waitForSelector('#job-status .badge.succeeded', { timeout: 240000 });
+    await page.waitForFunction(() => document.getElementById('view3d-time')?.textContent.includes('opened'), null, { timeout: 30000 });
+    assert.deepEqual(await page.evaluate(() => window.mammasimViewer.parts.map((p) => p.name)), ['breast', 'lesion']);
+    assert.ok((await paintedPixels(page, '.view3d canvas')) > 5000, 'the 3D view is blank');
+    const red = await redPixels(page, '.view3d canvas');
+    await page.uncheck('#view-part-lesion');
+    const without = await redPixels(page, '.view3d canvas');
+    assert.ok(red > 50 && without < red / 10, `the lesion (red) shows through the skin: ${red} red pixels, ${without} without it`);
+    await page.check('#view-part-lesion');
+    assert.match(await page.textContent('#result'), /centroid after/);
+    await page.screenshot({ path: join(shots, 'result-compression.png'), fullPage: true });
+  });
+
+  test('a calibration from the form: the RMSE curve with its interval shaded, dL and trajectories', async () => {
+    await page.goto(`${server.url}/#/new?kind=calibrate`);
+    await page.waitForSelector('#job-form');
+    // a quicker search than the defaults: a wider golden-section tolerance, coarser refinement
+    await page.fill('[data-pointer="/settings/epsilon"]', '6');
+    await page.fill('[data-pointer="/settings/refinement_step"]', '0.5');
+    await page.click('#job-form button[type=submit]');
+    await page.waitForURL(/#\/jobs\/[0-9a-f-]+$/);
+    const id = page.url().split('/').pop();
+    await page.waitForSelector('#job-status .badge.succeeded', { timeout: 600000 });
+    await page.waitForFunction(() => document.querySelectorAll('figure.plot canvas').length >= 4, null, { timeout: 30000 });
+    const doc = await (await api(`/v1/jobs/${id}/result`)).json();
+    const [lo, hi] = doc.uncertainty.interval;
+    const titles = await page.$$eval('figure.plot figcaption', (c) => c.map((x) => x.textContent));
+    assert.ok(titles.includes('Eq. 19 RMSE against α'), titles.join('; '));
+    assert.ok(titles.includes('Nipple distance change against lean angle'), titles.join('; '));
+    assert.ok(titles.some((t) => t.includes('nipple in the body frame')), titles.join('; '));
+    const note = await page.textContent('.plot-note');
+    const shown = (note.match(/-?\d+\.\d+/g) || []).map(Number);
+    assert.ok(note.includes('confidence interval') && shown.length === 2, note);
+    assert.ok(Math.abs(shown[0] - lo) < 1e-3 && Math.abs(shown[1] - hi) < 1e-3, `${note} vs [${lo}, ${hi}]`);
+    // the shaded band: pixels of its fill inside the plot between lo and hi
+    const shaded = await page.evaluate(() => {
+      const c = document.querySelector('figure.plot canvas');
+      const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      let n = 0;
+      for (let i = 0; i < px.length; i += 4) if (px[i + 3] > 0 && px[i + 2] > px[i] + 10 && px[i + 3] < 80) n++;
+      return n;
+    });
+    assert.ok(shaded > 500, `no shaded interval (${shaded} pixels)`);
+    for (let k = 0; k < 4; k++) assert.ok((await paintedPixels(page, `figure.plot:nth-of-type(${k + 1}) canvas`)) > 200, `plot ${k + 1} is blank`);
+    assert.match(await page.textContent('#result'), new RegExp(`best α\\s*${doc.best_alpha.toFixed(2)}`));
+    await page.screenshot({ path: join(shots, 'result-calibrate.png'), fullPage: true });
   });
 
   test('the downloaded JSON result is the API result', async () => {
