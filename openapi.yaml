@@ -411,9 +411,9 @@ components:
       description: "The torso phantom's measurements, each defaulting to the built-in phantom's (as a job's {\"phantom\": ...} mesh: PhantomSpec), and a name for the stored mesh"
       properties:
         name: {type: [string, "null"], maxLength: 200}
-        band_cm: {type: number, description: "underbust band circumference, cm (65 to 100)"}
-        cup: {type: string, minLength: 1, maxLength: 1, description: "cup letter, A to E"}
-        ptosis: {type: number, description: "0 to 1"}
+        band_cm: {type: number, minimum: 65, maximum: 100, description: "underbust band circumference, cm"}
+        cup: {enum: [A, B, C, D, E], description: "cup letter"}
+        ptosis: {type: number, minimum: 0, maximum: 1}
         edge_mm: {type: number, minimum: 5, maximum: 40, description: "element edge length, mm"}
         rim_cells: {type: [integer, "null"], minimum: 4, maximum: 10, description: "cells along each side of the breast patch for a deliberately coarse mesh; omit for the regular mesh"}
     TraceSummary:
