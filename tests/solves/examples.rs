@@ -126,6 +126,9 @@ fn artifact_path(id: &str, name: &str) -> String {
         "lesion.vtu" => mesh("part=lesion&format=vtu"),
         "lesion.json" => mesh("part=lesion&format=json"),
         "lesion.stl" => mesh("part=lesion&format=stl"),
+        "view.bin" => mesh("format=view"),
+        "lesion_view.bin" => mesh("part=lesion&format=view"),
+        "bra_view.bin" => mesh("part=bra&format=view"),
         csv => format!(
             "/v1/jobs/{id}/curves/{}?format=csv",
             csv.strip_suffix(".csv").expect("a curve")

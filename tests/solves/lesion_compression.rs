@@ -187,6 +187,40 @@ fn closest_point_loading_reproduces_the_target_surface() {
     );
     let o = &target_run.outcome;
     let target = Surface::deformed_boundary(&o.model.mesh, &o.solution.displacement);
+    // the plates' force against travel, increment by increment: it ends at the plate
+    // report's force and full travel, and the compressing plate's force grows as it closes
+    let path = &target_run.report.plate_path;
+    let plates = &target_run.report.solve.plates;
+    assert_eq!(path.len() % plates.len(), 0);
+    assert_eq!(
+        path.len() / plates.len(),
+        target_run.report.solve.increments
+    );
+    for (k, p) in plates.iter().enumerate() {
+        let last = &path[path.len() - plates.len() + k];
+        assert_eq!((last.name.as_str(), last.t), (p.name.as_str(), 1.0));
+        let f = p.force_mn.iter().map(|x| x * x).sum::<f64>().sqrt() / 1000.0;
+        assert!(
+            (last.force_n - f).abs() <= 1e-12 * f.max(1.0),
+            "{} vs {f}",
+            last.force_n
+        );
+        let travel = p.travel_mm.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!((last.travel_mm - travel).abs() < 1e-9);
+        let own: Vec<_> = path.iter().filter(|s| s.name == p.name).collect();
+        for w in own.windows(2) {
+            assert!(w[1].travel_mm > w[0].travel_mm);
+        }
+    }
+    let pushing: Vec<f64> = path
+        .iter()
+        .filter(|s| s.name == plates[0].name)
+        .map(|s| s.force_n)
+        .collect();
+    assert!(
+        pushing.windows(2).all(|w| w[1] >= w[0] * 0.999),
+        "the compressing plate's force falls as it closes: {pushing:?}"
+    );
 
     // the breast in front of the chest follows the target; the skin layer over the slab and
     // the slab's sides are left free, as the plates left them
@@ -209,6 +243,12 @@ fn closest_point_loading_reproduces_the_target_surface() {
     let run = run(&spec, &[("coarse", &mesh)]);
     let r = &run.report;
     let fit = r.target_fit.expect("a target fit");
+    // the nodal distance the 3D view colours by is the fit's, node by node
+    let nodal = run.target_distance_mm.as_ref().expect("nodal distances");
+    let measured: Vec<f64> = nodal.iter().copied().filter(|d| d.is_finite()).collect();
+    assert_eq!(measured.len(), fit.n);
+    let rms = (measured.iter().map(|d| d * d).sum::<f64>() / fit.n as f64).sqrt();
+    assert!((rms - fit.rms_mm).abs() < 1e-12, "{rms} vs {}", fit.rms_mm);
     // between the nodes: the deformed surface triangles of the loaded nodes, sampled at their
     // centroids, against the target (the nodes themselves sit on it by construction)
     let m = &run.outcome.model.mesh;

@@ -161,7 +161,9 @@ export class Viewer {
       const f = p.view.fields.find((g) => g.name === name);
       const c = p.mesh.geometry.getAttribute('color');
       for (let i = 0; i < p.view.vertices; i++) {
-        const rgb = f ? colour((f.values[i] - lo) / (hi - lo)) : [0.7, 0.7, 0.7];
+        // a vertex the field does not cover (NaN: not on the measured surface) is grey
+        const v = f ? f.values[i] : NaN;
+        const rgb = Number.isFinite(v) ? colour((v - lo) / (hi - lo)) : [0.72, 0.72, 0.72];
         c.setXYZ(i, rgb[0], rgb[1], rgb[2]);
       }
       c.needsUpdate = true;

@@ -5,6 +5,7 @@
 //! solution of the same mesh, the RMS and largest nodal distance.
 
 use mammasim_fe::post::element_fields;
+use mammasim_fe::rigid_plate::RigidPlate;
 use mammasim_fe::solver::{solve_static, Observer, SolveError, StaticOptions, Timings};
 use mammasim_fe::Model;
 use nalgebra::Vector3;
@@ -62,6 +63,41 @@ pub fn nodal_distance(a: &[[f64; 3]], b: &[[f64; 3]]) -> NodalDistance {
         max_mm: max,
         max_node: at,
     }
+}
+
+/// One plate at one converged increment: how far it has moved and how hard it pushes (the
+/// force against travel curve of a compression).
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct PlateSample {
+    pub name: String,
+    /// Load fraction of the increment (`1` at the full travel).
+    pub t: f64,
+    /// Distance the plate has moved from its starting place, mm.
+    pub travel_mm: f64,
+    /// Size of the plate's force on the breast, N.
+    pub force_n: f64,
+    pub nodes_in_contact: usize,
+}
+
+/// Each of `plates` at pseudo-time `t` against the body at `positions` (mm).
+pub fn plate_samples(
+    plates: &[RigidPlate],
+    positions: &[Vector3<f64>],
+    t: f64,
+) -> Vec<PlateSample> {
+    plates
+        .iter()
+        .map(|p| {
+            let (force_mn, nodes_in_contact, _) = p.reaction(positions, t);
+            PlateSample {
+                name: p.name.clone(),
+                t,
+                travel_mm: (p.position(t) - Vector3::from(p.point_mm)).norm(),
+                force_n: Vector3::from(force_mn).norm() / 1000.0,
+                nodes_in_contact,
+            }
+        })
+        .collect()
 }
 
 /// Current node positions: reference `nodes` plus nodal `displacement`, mm.

@@ -7,23 +7,26 @@
 //! solves and measures.
 
 use super::budget::{estimate, CostEstimate};
+use super::compression::{plate_samples, PlateSample};
 use super::lesion::{
     centroid_error, lesion_report, overlap, CentroidError, LesionError, LesionGeometry,
     LesionReport, Overlap, OverlapOptions,
 };
 use super::static_posture::{run_static, PostureSettings, StaticOutcome};
 use super::target_surface::{
-    closest_point_displacements, surface_distance, to_constraints, SurfaceFit, TargetSurface,
-    TargetSurfaceError,
+    closest_point_displacements, distances_to, surface_distance, to_constraints, SurfaceFit,
+    TargetSurface, TargetSurfaceError,
 };
 use mammasim_fe::embedding::{embed_points, Embedded, EmbeddingError, HostIndex, DEFAULT_TOL};
 use mammasim_fe::load_curve::LoadCurve;
 use mammasim_fe::material::Material;
 use mammasim_fe::mesh::{Mesh, MeshError};
 use mammasim_fe::model::EmbeddedBody;
+use mammasim_fe::rigid_plate::RigidPlate;
 use mammasim_fe::solver::{Observer, Progress, SolveError};
 use mammasim_fe::surface::Surface;
 use mammasim_fe::{Formulation, Model};
+use nalgebra::Vector3;
 use serde::Serialize;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -224,6 +227,8 @@ pub struct CompressionReport {
     pub overlap: Option<Overlap>,
     /// Distance of the compressed breast surface to the target (closest-point loading).
     pub target_fit: Option<SurfaceFit>,
+    /// Each plate at each converged increment, in increment order (the `plate_force` curve).
+    pub plate_path: Vec<PlateSample>,
     /// Nodal distance to the `reference` answer, when one is given.
     pub reference: Option<ReferenceComparison>,
     pub budget_minutes: f64,
@@ -238,6 +243,9 @@ pub struct CompressionOutcome {
     /// The lesion before and after (`None` for the single-node model).
     pub lesion_before: Option<LesionGeometry>,
     pub lesion_after: Option<LesionGeometry>,
+    /// Closest-point loading: each breast node's distance to the target after the solve, mm
+    /// (NaN for the nodes not loaded onto it).
+    pub target_distance_mm: Option<Vec<f64>>,
 }
 
 /// How the lesion is represented in the model.
@@ -285,6 +293,10 @@ struct Budgeted<'a> {
     /// Displacements (`3 n` nodal) of the last converged increment.
     last_state: Mutex<Vec<f64>>,
     n_nodes: usize,
+    /// The plates and the reference nodes, to sample each plate at each converged increment.
+    plates: Vec<RigidPlate>,
+    reference: Vec<[f64; 3]>,
+    plate_path: Mutex<Vec<PlateSample>>,
 }
 
 impl Budgeted<'_> {
@@ -305,6 +317,19 @@ impl Observer for Budgeted<'_> {
         if let Ok(mut s) = self.last_state.lock() {
             s.clear();
             s.extend_from_slice(&state[..(3 * self.n_nodes).min(state.len())]);
+        }
+        if !self.plates.is_empty() {
+            let positions: Vec<Vector3<f64>> = self
+                .reference
+                .iter()
+                .enumerate()
+                .map(|(a, x)| {
+                    Vector3::from_fn(|k, _| x[k] + state.get(3 * a + k).copied().unwrap_or(0.0))
+                })
+                .collect();
+            if let Ok(mut path) = self.plate_path.lock() {
+                path.extend(plate_samples(&self.plates, &positions, t));
+            }
         }
         self.inner.increment_converged(t, state)
     }
@@ -566,6 +591,13 @@ impl CompressionProblem {
             last: Mutex::new((0.0, 0)),
             last_state: Mutex::new(Vec::new()),
             n_nodes: model.mesh.n_nodes(),
+            plates: model.plates.clone(),
+            reference: if model.plates.is_empty() {
+                Vec::new()
+            } else {
+                model.mesh.nodes.clone()
+            },
+            plate_path: Mutex::new(Vec::new()),
         };
         let outcome = match run_static(model, &posture, warnings, start, &budgeted) {
             Err(SolveError::Cancelled) if budgeted.over() && !observer.cancelled() => {
@@ -657,12 +689,18 @@ impl CompressionProblem {
             }
             _ => None,
         };
+        let mut target_distance_mm = None;
         let target_fit = target.as_ref().map(|(target, nodes)| {
             let deformed: Vec<[f64; 3]> =
                 super::compression::deformed_positions(&model.mesh.nodes, u)
                     .iter()
                     .map(|x| [x[0], x[1], x[2]])
                     .collect();
+            let mut nodal = vec![f64::NAN; deformed.len()];
+            for (&a, d) in nodes.iter().zip(distances_to(&deformed, nodes, target)) {
+                nodal[a] = d;
+            }
+            target_distance_mm = Some(nodal);
             surface_distance(&deformed, nodes, target)
         });
         let reference = reference.as_ref().map(|r| {
@@ -681,6 +719,11 @@ impl CompressionProblem {
             centroid_error,
             overlap,
             target_fit,
+            plate_path: budgeted
+                .plate_path
+                .lock()
+                .map(|p| p.clone())
+                .unwrap_or_default(),
             reference,
             budget_minutes,
             estimate: cost,
@@ -691,6 +734,7 @@ impl CompressionProblem {
             outcome,
             lesion_before: before,
             lesion_after: after,
+            target_distance_mm,
         })
     }
 }

@@ -325,6 +325,19 @@ pub fn closest_point_displacements(
         .collect()
 }
 
+/// The distance (mm) of the deformed position of each of `surface_nodes` to `target`, in their
+/// order. Panics if an index is out of range of `nodes_deformed`.
+pub fn distances_to(
+    nodes_deformed: &[[f64; 3]],
+    surface_nodes: &[usize],
+    target: &TargetSurface,
+) -> Vec<f64> {
+    surface_nodes
+        .iter()
+        .map(|&node| target.closest_point(nodes_deformed[node]).distance_mm)
+        .collect()
+}
+
 /// Distance statistics of the deformed positions of `surface_nodes` to `target` (after the
 /// solve: does the deformed surface reproduce the target?). All zeros and `max_node: None`
 /// for no nodes; a non-finite position gives NaN statistics. Panics if an index in
@@ -345,8 +358,10 @@ pub fn surface_distance(
         return fit;
     }
     let (mut sum, mut sum2) = (0.0, 0.0);
-    for &node in surface_nodes {
-        let d = target.closest_point(nodes_deformed[node]).distance_mm;
+    for (&node, d) in surface_nodes
+        .iter()
+        .zip(distances_to(nodes_deformed, surface_nodes, target))
+    {
         sum += d;
         sum2 += d * d;
         // The first NaN distance is kept as the maximum, so that it shows in `max_mm`.
