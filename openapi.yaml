@@ -742,6 +742,12 @@ components:
       - mesh
       - materials
       type: object
+    Breast:
+      description: Which breast of a torso phantom.
+      enum:
+      - left
+      - right
+      type: string
     BustPoints:
       description: The bust points (nipples) with and without the bra.
       properties:
@@ -1348,6 +1354,56 @@ components:
         required:
         - mass_centre
         type: object
+    FootprintSpec:
+      anyOf:
+      - description: 'Under a torso phantom''s breast: `fraction` (0.2 to 1, default 0.8) of its base radius.'
+        properties:
+          breast:
+            $ref: '#/components/schemas/Breast'
+          fraction:
+            default: 0.8
+            format: double
+            maximum: 1.0
+            minimum: 0.2
+            type: number
+        required:
+        - breast
+        type: object
+      - description: |-
+          An ellipse on any mesh: centre, normal of its plane, semi-axes (the first horizontal)
+          and how far from the plane a cut face may lie, mm.
+        properties:
+          centre_mm:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          depth_mm:
+            default: 20.0
+            format: double
+            type: number
+          normal:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          radii_mm:
+            items:
+              format: double
+              type: number
+            maxItems: 2
+            minItems: 2
+            type: array
+        required:
+        - centre_mm
+        - normal
+        - radii_mm
+        type: object
+      description: Where a pocket is cut.
     GroupedSurfaceSource:
       anyOf:
       - properties:
@@ -1440,6 +1496,32 @@ components:
       - f1
       - f2
       - width
+      type: object
+    ImplantPocketSpec:
+      additionalProperties: false
+      properties:
+        footprint:
+          $ref: '#/components/schemas/FootprintSpec'
+        lower_region:
+          default: chestwall
+          description: The region under the pocket.
+          type: string
+        name:
+          type: string
+        upper_region:
+          default: breast
+          description: The region the pocket lifts off it.
+          type: string
+        volume_ml:
+          description: The implant's volume, mL (cc), above 0 and at most 1500.
+          format: double
+          maximum: 1500.0
+          minimum: 0.0
+          type: number
+      required:
+      - name
+      - footprint
+      - volume_ml
       type: object
     InlineTrace:
       additionalProperties: false
@@ -1671,6 +1753,11 @@ components:
             anyOf:
             - $ref: '#/components/schemas/Overlap'
             - type: 'null'
+          plate_path:
+            description: Each plate at each converged increment, in increment order (the `plate_force` curve).
+            items:
+              $ref: '#/components/schemas/PlateSample'
+            type: array
           reference:
             anyOf:
             - $ref: '#/components/schemas/ReferenceComparison'
@@ -1698,6 +1785,7 @@ components:
         - centroid_error
         - overlap
         - target_fit
+        - plate_path
         - reference
         - budget_minutes
         - estimate
@@ -1999,6 +2087,35 @@ components:
         - seconds
         - warnings
         - motion
+        - curves
+        - artifacts
+        type: object
+      - additionalProperties: false
+        description: The result of an `implant` job.
+        properties:
+          artifacts:
+            description: The files of the result (`mammasim run` writes them to its output folder).
+            items:
+              type: string
+            type: array
+          curves:
+            description: The result's curves by name (`GET /v1/jobs/{id}/curves/{name}`).
+            items:
+              type: string
+            type: array
+          kind:
+            const: implant
+            type: string
+          pockets:
+            items:
+              $ref: '#/components/schemas/PocketResult'
+            type: array
+          solve:
+            $ref: '#/components/schemas/StaticReport'
+        required:
+        - kind
+        - pockets
+        - solve
         - curves
         - artifacts
         type: object
@@ -2317,6 +2434,23 @@ components:
         required:
         - kind
         - subject
+        type: object
+      - additionalProperties: false
+        properties:
+          implants:
+            description: One pocket per implant (at most one per breast is usual).
+            items:
+              $ref: '#/components/schemas/ImplantPocketSpec'
+            type: array
+          kind:
+            const: implant
+            type: string
+          subject:
+            $ref: '#/components/schemas/StaticSpec'
+        required:
+        - kind
+        - subject
+        - implants
         type: object
     LandmarkResult:
       properties:
@@ -3162,6 +3296,36 @@ components:
       - max_penetration_mm
       - travel_mm
       type: object
+    PlateSample:
+      description: |-
+        One plate at one converged increment: how far it has moved and how hard it pushes (the
+        force against travel curve of a compression).
+      properties:
+        force_n:
+          description: Size of the plate's force on the breast, N.
+          format: double
+          type: number
+        name:
+          type: string
+        nodes_in_contact:
+          format: uint
+          minimum: 0
+          type: integer
+        t:
+          description: Load fraction of the increment (`1` at the full travel).
+          format: double
+          type: number
+        travel_mm:
+          description: Distance the plate has moved from its starting place, mm.
+          format: double
+          type: number
+      required:
+      - name
+      - t
+      - travel_mm
+      - force_n
+      - nodes_in_contact
+      type: object
     PlateSpec:
       additionalProperties: false
       description: |-
@@ -3215,6 +3379,51 @@ components:
       - normal
       - travel_mm
       type: object
+    PocketResult:
+      description: |-
+        What one pocket reached: its pressure, its volume against the target, and the pressure
+        against the volume on the way.
+      properties:
+        curve:
+          items:
+            $ref: '#/components/schemas/PressureVolume'
+          type: array
+        name:
+          type: string
+        pressure_kpa:
+          description: The pressure that holds the implant's volume, kPa.
+          format: double
+          type: number
+        split_nodes:
+          description: Nodes copied to open the pocket.
+          format: uint
+          minimum: 0
+          type: integer
+        target_ml:
+          format: double
+          type: number
+        volume_error:
+          description: '`(volume - target) / target`.'
+          format: double
+          type: number
+        volume_ml:
+          format: double
+          type: number
+        wall_triangles:
+          description: Wall triangles (both sides).
+          format: uint
+          minimum: 0
+          type: integer
+      required:
+      - name
+      - pressure_kpa
+      - volume_ml
+      - target_ml
+      - volume_error
+      - split_nodes
+      - wall_triangles
+      - curve
+      type: object
     PrescribedSpec:
       additionalProperties: false
       properties:
@@ -3243,6 +3452,24 @@ components:
       required:
       - set
       - displacement_mm
+      type: object
+    PressureVolume:
+      description: A pocket at one converged increment.
+      properties:
+        pressure_kpa:
+          format: double
+          type: number
+        t:
+          description: Load fraction.
+          format: double
+          type: number
+        volume_ml:
+          format: double
+          type: number
+      required:
+      - t
+      - volume_ml
+      - pressure_kpa
       type: object
     ProcessedLean:
       description: |-

@@ -401,6 +401,18 @@ fn summarize(report: &Report) {
             println!("  wall time {:.1} s", r.calibration.timings.total_s);
         }
         Report::Dynamic(r) => println!("dynamic: {:.1} s", r.wall_s),
+        Report::Implant(r) => {
+            println!(
+                "implant: {} increments, {} Newton iterations, {:.1} s",
+                r.solve.increments, r.solve.newton_iterations, r.solve.wall_s
+            );
+            for p in &r.pockets {
+                println!(
+                    "  {}: {:.3} kPa holds {:.1} mL (target {:.1} mL)",
+                    p.name, p.pressure_kpa, p.volume_ml, p.target_ml
+                );
+            }
+        }
         Report::BraFit(r) => {
             let p = &r.max_pressure;
             println!(

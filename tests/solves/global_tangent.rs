@@ -4,6 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use mammasim::fe::cavity::Cavity;
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin};
 use mammasim::fe::mesh::generate::{box_mesh, facets_where, nodes_where};
 use mammasim::fe::system::System;
@@ -83,5 +84,88 @@ fn assembled_tangent_matches_directional_finite_differences() {
             }
         }
         assert!(worst < 1e-6, "{form:?}: relative error {worst:e}");
+    }
+}
+
+/// The bordered system of a volume-controlled cavity (crates/fe/src/cavity.rs, Eq. 2): the
+/// tangent, with its pressure row and column, is the derivative of the residual, with the
+/// volume constraint, on a deformed state with a nonzero cavity pressure.
+#[test]
+fn the_bordered_system_of_a_cavity_is_the_derivative_of_its_residual() {
+    // a held volume on both linear elements, and a compressible fill (the gel's compliance)
+    for (form, compliance) in [
+        (Formulation::Tet4, 0.0),
+        (Formulation::Mini, 0.0),
+        (Formulation::Mini, 40.0),
+    ] {
+        let mesh = box_mesh(20.0, 10.0, 10.0, [4, 2, 2]);
+        let mat = Material::new(
+            Law::NeoHookean(mammasim::fe::material::NeoHookean { c10: 0.27 }),
+            bulk_modulus_from_nu(0.54, 0.49),
+            1000.0,
+        );
+        let mut model = Model::new(mesh.clone(), vec![mat], form);
+        model
+            .constraints
+            .push(Constraint::fixed("x0", nodes_where(&mesh, |p| p[0] < 1e-9)));
+        // the top face as the wall of a cone from a point below it (it need not be closed
+        // for the derivative)
+        let wall: Vec<[usize; 3]> = facets_where(&mesh, |p| (p[1] - 10.0).abs() < 1e-9);
+        let mut cavity = Cavity::closed("pocket", wall, &mesh.nodes, 0.0);
+        cavity.apex_mm = [10.0, 4.0, 5.0];
+        cavity.target_mm3 = 1.3 * cavity.volume(|n| mesh.nodes[n].into());
+        cavity.compliance_mm3_per_kpa = compliance;
+        model.cavities.push(cavity);
+        let mut sys = System::new(&model).unwrap();
+        let mut state = sys.initial_state();
+        let n = sys.dofs.n_dofs;
+        let pd = sys.dofs.cavity_dofs[0];
+        assert_eq!(pd, n - 1, "the cavity's pressure is the last unknown");
+        let x0: Vec<f64> = (0..n)
+            .map(|d| match (sys.dofs.eq[d], d == pd) {
+                (u32::MAX, _) => 0.0,
+                (_, true) => 0.37,
+                _ => 0.2 * ((d as f64) * 0.7).sin(),
+            })
+            .collect();
+        let mut r = vec![0.0; n];
+        let mut k = vec![0.0; sys.assembler.pattern.nnz()];
+        sys.evaluate(&x0, &mut state, 0.8, &mut r, Some(&mut k))
+            .unwrap();
+        assert!(r[pd].abs() > 1.0, "the constraint is off at this state");
+        let dir: Vec<f64> = (0..sys.dofs.n_eq)
+            .map(|i| ((i as f64) * 1.3).cos())
+            .collect();
+        let mut kv = vec![0.0; sys.dofs.n_eq];
+        sys.assembler.pattern.matvec(&k, &dir, &mut kv);
+        let h = 1e-6;
+        let shifted = |s: f64| -> Vec<f64> {
+            (0..n)
+                .map(|d| match sys.dofs.eq[d] {
+                    u32::MAX => x0[d],
+                    q => x0[d] + s * dir[q as usize],
+                })
+                .collect()
+        };
+        let (xp, xm) = (shifted(h), shifted(-h));
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        sys.evaluate(&xp, &mut state, 0.8, &mut rp, None).unwrap();
+        sys.evaluate(&xm, &mut state, 0.8, &mut rm, None).unwrap();
+        let scale = kv.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let mut worst = 0.0f64;
+        for d in 0..n {
+            let q = sys.dofs.eq[d];
+            if q != u32::MAX {
+                let fd = (rp[d] - rm[d]) / (2.0 * h);
+                worst = worst.max((fd - kv[q as usize]).abs() / scale);
+            }
+        }
+        // the pressure row on its own, relative to its own size
+        let q = sys.dofs.eq[pd] as usize;
+        let fd = (rp[pd] - rm[pd]) / (2.0 * h);
+        let row = (fd - kv[q]).abs() / kv[q].abs();
+        println!("{form:?}, C = {compliance}: relative error {worst:e}, volume row {row:e}");
+        assert!(worst < 1e-6, "{form:?}: relative error {worst:e}");
+        assert!(row < 1e-6, "{form:?}: volume row relative error {row:e}");
     }
 }

@@ -15,6 +15,7 @@ mod embedded;
 mod examples;
 mod global_tangent;
 mod gravity_breast;
+mod implant;
 mod lesion_compression;
 // `a_`: libtest runs a binary's tests in name order, two at a time here; the longest solve
 // (the NiftySim case, about 6 minutes) then starts first and the others share the second

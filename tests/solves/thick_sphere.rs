@@ -12,6 +12,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
+use mammasim::fe::cavity::Cavity;
 use mammasim::fe::material::{bulk_modulus_from_nu, Law, Material, NeoHookean};
 use mammasim::fe::mesh::generate::sphere_shell_octant;
 use mammasim::fe::solver::Observer;
@@ -147,5 +148,100 @@ fn inner_radius_follows_the_closed_form_up_to_stretch_1_5() {
     assert!(
         worst < 0.01,
         "inner radius within 1% of the closed form (worst {worst})"
+    );
+}
+
+/// Records the cavity pressure (the last unknown) after every accepted increment.
+struct PressureRecorder(std::sync::Mutex<Vec<(f64, f64)>>);
+
+impl Observer for PressureRecorder {
+    fn increment_converged(&self, t: f64, x: &[f64]) {
+        if let Some(&p) = x.last() {
+            self.0.lock().unwrap().push((t, p));
+        }
+    }
+}
+
+/// The same sphere inflated by volume instead of pressure (crates/fe/src/cavity.rs): the
+/// cavity's volume is prescribed up to a stretch of 2.2 of its radius, past the pressure's
+/// maximum (near 1.9 here), where pressure control cannot go, and the pressure the solve finds
+/// follows the closed form within 2 %.
+#[test]
+fn a_volume_controlled_cavity_follows_the_closed_form_past_the_pressure_maximum() {
+    let mu = 1.0;
+    let mesh = sphere_shell_octant(A, B, 8, 8);
+    let mat = Material::new(
+        Law::NeoHookean(NeoHookean { c10: 0.5 * mu }),
+        bulk_modulus_from_nu(mu, 0.499),
+        0.0,
+    );
+    let mut model = Model::new(mesh.clone(), vec![mat], Formulation::Mini);
+    for (name, axis) in [("x0", 0), ("y0", 1), ("z0", 2)] {
+        let mut c = Constraint::fixed(name, mesh.node_sets[name].clone());
+        c.components = [axis == 0, axis == 1, axis == 2];
+        model.constraints.push(c);
+    }
+    // the wall oriented out of the cavity; the symmetry planes meet at the apex, the centre
+    let wall: Vec<[usize; 3]> = mesh.facet_sets["inner"]
+        .iter()
+        .map(|f| [f[0], f[2], f[1]])
+        .collect();
+    let stretch: f64 = 2.2;
+    let mut cavity = Cavity::closed("cavity", wall, &mesh.nodes, 0.0);
+    cavity.apex_mm = [0.0; 3];
+    let v0 = cavity.volume(|n| mesh.nodes[n].into());
+    let exact_octant = std::f64::consts::PI * A.powi(3) / 6.0;
+    assert!(
+        (v0 - exact_octant).abs() < 0.03 * exact_octant,
+        "{v0} vs {exact_octant}"
+    );
+    cavity.target_mm3 = v0 * stretch.powi(3);
+    model.cavities.push(cavity);
+    let rec = PressureRecorder(Default::default());
+    let sol = solve_static(
+        &model,
+        &StaticOptions {
+            steps: 24,
+            ..Default::default()
+        },
+        &rec,
+    )
+    .expect("the volume-controlled sphere converges");
+    let state = &sol.cavities[0];
+    assert!(
+        (state.volume_mm3 - state.target_mm3).abs() < 1e-6 * state.target_mm3,
+        "{state:?}"
+    );
+    let history = rec.0.into_inner().unwrap();
+    assert!(history.len() >= 24);
+    let mut worst = 0.0f64;
+    let mut peak = (0.0, 0.0);
+    for &(t, p) in &history {
+        // the stretch of the faceted cavity's volume, as the closed form's of the sphere's
+        let l = (1.0 + (stretch.powi(3) - 1.0) * t).cbrt();
+        let exact = closed_form(l) * mu;
+        let rel = (p - exact).abs() / exact;
+        println!(
+            "stretch {l:.3}: p = {p:.4} kPa, closed form {exact:.4} kPa, error {:.2}%",
+            100.0 * rel
+        );
+        worst = worst.max(rel);
+        if p > peak.1 {
+            peak = (l, p);
+        }
+    }
+    assert!(
+        worst < 0.02,
+        "cavity pressure within 2% of the closed form (worst {worst})"
+    );
+    // the solve went over the top: the last pressure is below the largest
+    let last = history.last().unwrap().1;
+    assert!(
+        peak.0 < 2.1 && last < peak.1,
+        "the pressure passed its maximum ({peak:?}, last {last})"
+    );
+    println!(
+        "peak {:.4} kPa at stretch {:.3}; {} Newton iterations in {} increments",
+        peak.1, peak.0, sol.newton_iterations, sol.increments
     );
 }

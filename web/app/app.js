@@ -661,6 +661,7 @@ async function resultView(id, kind, doc, signal) {
     out.append(plots);
     if ((doc.curves || []).includes('residual')) tasks.push(residualPlot(grid, id));
     if ((doc.curves || []).includes('walking')) tasks.push(genericCurve(grid, id, 'walking'));
+    if ((doc.curves || []).includes('plate_force')) tasks.push(plateForcePlots(grid, id));
     tasks.push(view3d(out, id, doc, kind));
   } else if (kind === 'calibrate') {
     const u = doc.uncertainty;
@@ -711,6 +712,20 @@ async function genericCurve(el, id, name) {
       x: { label: labelOf(xName), values: c[xName] },
       y: ks.length === 1 ? labelOf(ks[0]) : unit,
       series: ks.map((k) => ({ label: labelOf(k), values: c[k] })),
+    });
+  }
+}
+
+/** Each plate's force on the breast against its travel, increment by increment. */
+async function plateForcePlots(el, id) {
+  const c = await curve(id, 'plate_force');
+  const plates = Object.keys(c).filter((k) => k.endsWith('_travel_mm')).map((k) => k.slice(0, -'_travel_mm'.length));
+  for (const p of plates) {
+    linePlot(el, {
+      title: `${p.replaceAll('_', ' ')} plate: force against travel`,
+      x: { label: 'plate travel (mm)', values: c[`${p}_travel_mm`] },
+      y: 'force on the breast (N)',
+      series: [{ label: `${p} force`, values: c[`${p}_force_n`], points: true }],
     });
   }
 }

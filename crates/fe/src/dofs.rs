@@ -40,6 +40,9 @@ pub struct DofMap {
     pub n_eq: usize,
     /// Equations that are displacement components (for force-residual norms).
     pub is_displacement_eq: Vec<bool>,
+    /// The pressure unknown of each cavity (model order), after every other unknown; its
+    /// equation is the cavity's volume constraint, measured with the volumetric residuals.
+    pub cavity_dofs: Vec<usize>,
 }
 
 impl DofMap {
@@ -93,7 +96,10 @@ impl DofMap {
                     .collect()
             })
             .collect();
-        let n_dofs = next_rotation;
+        let cavity_dofs: Vec<usize> = (0..model.cavities.len())
+            .map(|i| next_rotation + i)
+            .collect();
+        let n_dofs = next_rotation + cavity_dofs.len();
         let mut constrained = vec![false; n_dofs];
         for c in &model.constraints {
             for &n in &c.nodes {
@@ -135,8 +141,10 @@ impl DofMap {
             if !constrained[d] {
                 *e = next;
                 next += 1;
-                // a beam node's moments count with the forces
-                is_displacement_eq.push(d < 3 * n_disp_nodes || d >= rotation_base);
+                // a beam node's moments count with the forces; a cavity's volume constraint
+                // with the volumetric residuals
+                is_displacement_eq
+                    .push(d < 3 * n_disp_nodes || (d >= rotation_base && d < next_rotation));
             }
         }
         Self {
@@ -152,6 +160,7 @@ impl DofMap {
             eq,
             n_eq: next as usize,
             is_displacement_eq,
+            cavity_dofs,
         }
     }
 

@@ -7,6 +7,7 @@
 
 pub mod assembly;
 pub mod beams;
+pub mod cavity;
 pub mod contact;
 pub mod dofs;
 pub mod dynamics;

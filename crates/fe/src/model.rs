@@ -91,6 +91,9 @@ pub struct Model {
     pub beams: Vec<BeamPart>,
     /// Dead point forces on single nodes.
     pub point_loads: Vec<PointLoad>,
+    /// Cavities held at a prescribed volume, each with its pressure as an unknown
+    /// ([`crate::cavity`]).
+    pub cavities: Vec<crate::cavity::Cavity>,
 }
 
 /// A node of the model: a mesh vertex, or a node of a membrane or beam part.
@@ -276,6 +279,7 @@ impl Model {
             contacts: Vec::new(),
             beams: Vec::new(),
             point_loads: Vec::new(),
+            cavities: Vec::new(),
         }
     }
 

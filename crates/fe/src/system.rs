@@ -36,6 +36,8 @@ pub enum SetupError {
     Beam(#[from] BeamError),
     #[error("point load '{0}' names a missing node")]
     PointLoad(String),
+    #[error("cavity '{name}': {message}")]
+    Cavity { name: String, message: String },
 }
 
 /// Per-element local unknown lists for either formulation.
@@ -66,6 +68,8 @@ pub struct System<'m> {
     beams: BeamSet,
     /// Each point load's displacement node.
     point_load_nodes: Vec<usize>,
+    /// Each cavity's reference volume `V_0` (Eq. 1 of [`crate::cavity`]), mm³.
+    cavity_v0: Vec<f64>,
 }
 
 /// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
@@ -190,9 +194,22 @@ impl<'m> System<'m> {
                     .ok_or_else(|| SetupError::PointLoad(l.name.clone()))
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let cavity_v0 = cavity_reference_volumes(model)?;
         let mut couplings = fabric.couplings();
         couplings.extend(contact.couplings());
         couplings.extend(beams.couplings());
+        // a cavity's pressure couples with the nodes of each of its wall triangles
+        for (c, &pd) in model.cavities.iter().zip(&dofs.cavity_dofs) {
+            for f in &c.facets {
+                couplings.push(std::array::from_fn(|i| {
+                    if i < 9 {
+                        3 * f[i / 3] + i % 3
+                    } else {
+                        pd
+                    }
+                }));
+            }
+        }
         let (element_dofs, assembler) = match model.formulation {
             Formulation::Tet4 => {
                 let ed: Vec<[usize; 12]> = mesh.tets.iter().map(|t| dofs.tet4_dofs(t)).collect();
@@ -275,7 +292,136 @@ impl<'m> System<'m> {
             contact,
             beams,
             point_load_nodes,
+            cavity_v0,
         })
+    }
+
+    /// Each cavity's pressure, volume and target at state `x` and pseudo-time `t`.
+    pub fn cavity_states(&self, x: &[f64], t: f64) -> Vec<crate::cavity::CavityState> {
+        let nodes = &self.model.mesh.nodes;
+        let at = |n: usize| {
+            Vector3::new(
+                nodes[n][0] + x[3 * n],
+                nodes[n][1] + x[3 * n + 1],
+                nodes[n][2] + x[3 * n + 2],
+            )
+        };
+        self.model
+            .cavities
+            .iter()
+            .zip(&self.dofs.cavity_dofs)
+            .zip(&self.cavity_v0)
+            .map(|((c, &pd), &v0)| crate::cavity::CavityState {
+                name: c.name.clone(),
+                pressure_kpa: x[pd],
+                volume_mm3: c.volume(at),
+                target_mm3: c.target_at(v0, t),
+            })
+            .collect()
+    }
+
+    /// The forces a correction `du` (over the equations) changes through the cavities'
+    /// pressures, `‖Σ_c Δp_c ∂V_c/∂x‖` over the free displacement equations at state `x`:
+    /// what a pressure-controlled increment of the same pressure change would start with.
+    /// A volume-controlled increment starts in equilibrium with only its volume off, so this
+    /// is its force scale (see `Newton::increment`).
+    pub fn cavity_force_change(&self, x: &[f64], du: &[f64]) -> f64 {
+        use crate::cavity::cone_volume_gradient;
+        let nodes = &self.model.mesh.nodes;
+        let mut f = vec![0.0; self.dofs.n_eq];
+        for (c, &pd) in self.model.cavities.iter().zip(&self.dofs.cavity_dofs) {
+            let q = self.dofs.eq[pd];
+            if q == super::dofs::NONE {
+                continue;
+            }
+            let dp = du[q as usize];
+            let apex = Vector3::from(c.apex_mm);
+            for t in &c.facets {
+                let xc = t.map(|n| {
+                    Vector3::new(
+                        nodes[n][0] + x[3 * n],
+                        nodes[n][1] + x[3 * n + 1],
+                        nodes[n][2] + x[3 * n + 2],
+                    ) - apex
+                });
+                let g = cone_volume_gradient(&xc);
+                for a in 0..3 {
+                    for k in 0..3 {
+                        let e = self.dofs.eq[3 * t[a] + k];
+                        if e != super::dofs::NONE {
+                            f[e as usize] += dp * g[a][k];
+                        }
+                    }
+                }
+            }
+        }
+        f.iter().map(|v| v * v).sum::<f64>().sqrt()
+    }
+
+    /// Adds each cavity's follower pressure, volume constraint and their tangent (Eq. 2 of
+    /// [`crate::cavity`]); returns their share of the potential, `−p (V − V_t)`.
+    fn cavity_contribution(
+        &self,
+        x: &[f64],
+        t: f64,
+        residual: &mut [f64],
+        mut values: Option<&mut [f64]>,
+    ) -> f64 {
+        use crate::cavity::{cone_volume, cone_volume_gradient, cone_volume_hessian};
+        let nodes = &self.model.mesh.nodes;
+        let mut energy = 0.0;
+        for ((c, &pd), &v0) in self
+            .model
+            .cavities
+            .iter()
+            .zip(&self.dofs.cavity_dofs)
+            .zip(&self.cavity_v0)
+        {
+            let p = x[pd];
+            let apex = Vector3::from(c.apex_mm);
+            let mut volume = 0.0;
+            for f in &c.facets {
+                let xc = f.map(|n| {
+                    Vector3::new(
+                        nodes[n][0] + x[3 * n],
+                        nodes[n][1] + x[3 * n + 1],
+                        nodes[n][2] + x[3 * n + 2],
+                    ) - apex
+                });
+                volume += cone_volume(&xc);
+                let g = cone_volume_gradient(&xc);
+                for a in 0..3 {
+                    for k in 0..3 {
+                        residual[3 * f[a] + k] -= p * g[a][k];
+                    }
+                }
+                if let Some(v) = values.as_deref_mut() {
+                    let h = cone_volume_hessian(&xc);
+                    let mut block = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+                    for i in 0..9 {
+                        for j in 0..9 {
+                            block[(i, j)] = -p * h[(i, j)];
+                        }
+                        block[(i, 9)] = -g[i / 3][i % 3];
+                        block[(9, i)] = -g[i / 3][i % 3];
+                    }
+                    let gd: [usize; 10] =
+                        std::array::from_fn(|i| if i < 9 { 3 * f[i / 3] + i % 3 } else { pd });
+                    self.assembler.add_block(&self.dofs, &gd, &block, v);
+                }
+            }
+            let gap = volume - c.target_at(v0, t);
+            let compliance = c.compliance_mm3_per_kpa;
+            residual[pd] -= gap + compliance * p;
+            energy -= p * gap + 0.5 * compliance * p * p;
+            if compliance != 0.0 {
+                if let Some(v) = values.as_deref_mut() {
+                    let block = nalgebra::SMatrix::<f64, 1, 1>::new(-compliance);
+                    self.assembler.add_block(&self.dofs, &[pd], &block, v);
+                }
+            }
+        }
+        energy
     }
 
     /// Displacement of every node of every embedded body (in model order), interpolated from
@@ -467,9 +613,11 @@ impl<'m> System<'m> {
         energy
     }
 
-    /// True when the tangent is symmetric (no follower pressure).
+    /// True when the tangent is symmetric and a factorization without pivoting serves it
+    /// (no follower pressure on an open surface; no cavity, whose bordered system has a
+    /// zero diagonal and is factored by LU).
     pub fn is_symmetric(&self) -> bool {
-        self.model.pressures.is_empty()
+        self.model.pressures.is_empty() && self.model.cavities.is_empty()
     }
 
     /// Residual (all unknowns, reactions at constrained ones) and optionally the tangent on
@@ -545,6 +693,7 @@ impl<'m> System<'m> {
         };
         energy += self.embedded_contribution(x, residual, values.as_deref_mut())?;
         energy += self.plate_contact(x, t, residual, values.as_deref_mut());
+        energy += self.cavity_contribution(x, t, residual, values.as_deref_mut());
         for (load, &n) in model.point_loads.iter().zip(&self.point_load_nodes) {
             let f = load.curve.value(t);
             for k in 0..3 {
@@ -631,4 +780,48 @@ impl<'m> System<'m> {
         }
         Ok(energy)
     }
+}
+
+/// Each cavity's volume in the reference configuration, after checking its wall: vertex
+/// triangles (a quadratic mesh's curved faces are not yet cavity walls) and a finite target.
+fn cavity_reference_volumes(model: &Model) -> Result<Vec<f64>, SetupError> {
+    let nodes = &model.mesh.nodes;
+    model
+        .cavities
+        .iter()
+        .map(|c| {
+            let fail = |message: String| SetupError::Cavity {
+                name: c.name.clone(),
+                message,
+            };
+            if model.formulation == Formulation::Tet10 {
+                return Err(fail(
+                    "a cavity needs a linear element (tet4 or mini)".into(),
+                ));
+            }
+            if c.facets.is_empty() {
+                return Err(fail("the cavity has no wall triangles".into()));
+            }
+            if let Some(f) = c
+                .facets
+                .iter()
+                .position(|f| f.iter().any(|&n| n >= nodes.len()))
+            {
+                return Err(fail(format!("wall triangle {f} names a missing node")));
+            }
+            if !c.target_mm3.is_finite() || c.target_mm3 < 0.0 {
+                return Err(fail(format!(
+                    "target volume {} mm3 is not a volume",
+                    c.target_mm3
+                )));
+            }
+            if !c.compliance_mm3_per_kpa.is_finite() || c.compliance_mm3_per_kpa < 0.0 {
+                return Err(fail(format!(
+                    "compliance {} mm3/kPa is not a compliance",
+                    c.compliance_mm3_per_kpa
+                )));
+            }
+            Ok(c.volume(|n| Vector3::from(nodes[n])))
+        })
+        .collect()
 }

@@ -5,9 +5,10 @@
 //! | kind | artifacts |
 //! |---|---|
 //! | static | `deformed.vtu`, `deformed.json`, `deformed_surface.stl`, `view.bin`, `residual.csv` |
-//! | compression | the static ones, and `lesion.vtu`, `lesion.stl`, `lesion.json`, `lesion_view.bin` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
+//! | compression | the static ones, `plate_force.csv` (with plates), and `lesion.vtu`, `lesion.stl`, `lesion.json`, `lesion_view.bin` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
 //! | dynamic | `nipple_distance.csv` (lean) or `walking.csv` |
 //! | calibrate | `rmse.csv`, `dl_curves.csv`, `trajectories.csv` |
+//! | implant | the static ones, and `pocket_pressure.csv` (each pocket's pressure against its volume) |
 //! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `wires.vtu` (with wires: axial force and moment per beam), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `view.bin`, `bra_view.bin`, `residual.csv` |
 //!
 //! `view.bin` (and a part's `*_view.bin`) is the boundary surface for the browser's 3D view
@@ -103,7 +104,7 @@ fn view_field(name: &str, label: &str, unit: &str, values: Vec<f64>) -> ViewFiel
 
 /// A posture's view: the skin with von Mises stress (the mean of the touching tets') and, for
 /// a mixed element, the pressure.
-pub fn posture_view(o: &StaticOutcome) -> Vec<u8> {
+pub fn posture_view(o: &StaticOutcome, extra: Vec<ViewField>) -> Vec<u8> {
     let mesh = &o.model.mesh;
     let mut fields = vec![view_field(
         "von_mises_kpa",
@@ -119,6 +120,7 @@ pub fn posture_view(o: &StaticOutcome) -> Vec<u8> {
     {
         fields.push(view_field("pressure_kpa", "pressure", "kPa", p.clone()));
     }
+    fields.extend(extra);
     boundary_view(mesh, &o.solution.displacement, fields).encode()
 }
 
@@ -189,20 +191,111 @@ pub fn residual_csv(log: &[IterationRecord]) -> String {
 
 /// The artifacts of a solved posture (static jobs, and the breast of a compression).
 pub fn posture(o: &StaticOutcome) -> std::io::Result<Vec<Artifact>> {
+    posture_with(o, Vec::new())
+}
+
+/// [`posture`] with more nodal fields in its view surface.
+fn posture_with(o: &StaticOutcome, view_fields: Vec<ViewField>) -> std::io::Result<Vec<Artifact>> {
     let skin = Surface::deformed_boundary(&o.model.mesh, &o.solution.displacement);
     Ok(vec![
         Artifact::new("deformed.vtu", VTU, deformed_vtu(o)?),
         Artifact::new("deformed.json", JSON, deformed_json(o).into_bytes()),
         Artifact::new("deformed_surface.stl", STL, write_stl_binary(&skin)),
-        Artifact::new("view.bin", VIEW, posture_view(o)),
+        Artifact::new("view.bin", VIEW, posture_view(o, view_fields)),
         Artifact::csv("residual.csv", residual_csv(&o.report.log)),
     ])
+}
+
+/// An implant job's files: the posture's (the breast with its pockets inflated), and each
+/// pocket's pressure against its volume at every converged increment (`pocket_pressure.csv`:
+/// `t`, then `{pocket}_volume_ml`, `{pocket}_pressure_kpa`).
+pub fn implant(
+    o: &StaticOutcome,
+    pockets: &[mammasim_study::implant::PocketResult],
+) -> std::io::Result<Vec<Artifact>> {
+    let mut out = posture(o)?;
+    let safe = |s: &str| -> String {
+        s.chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect()
+    };
+    let rows = pockets.iter().map(|p| p.curve.len()).min().unwrap_or(0);
+    if rows > 0 {
+        let mut cols: Vec<(String, Vec<f64>)> = vec![(
+            "t".into(),
+            pockets[0].curve[..rows].iter().map(|s| s.t).collect(),
+        )];
+        for p in pockets {
+            let name = safe(&p.name);
+            cols.push((
+                format!("{name}_volume_ml"),
+                p.curve[..rows].iter().map(|s| s.volume_ml).collect(),
+            ));
+            cols.push((
+                format!("{name}_pressure_kpa"),
+                p.curve[..rows].iter().map(|s| s.pressure_kpa).collect(),
+            ));
+        }
+        let refs: Vec<(&str, &[f64])> = cols
+            .iter()
+            .map(|(n, v)| (n.as_str(), v.as_slice()))
+            .collect();
+        out.push(Artifact::csv(
+            "pocket_pressure.csv",
+            write_curves_csv(&refs),
+        ));
+    }
+    Ok(out)
+}
+
+/// Each plate's travel (mm) and force (N) at each converged increment: columns `t`, then
+/// `{plate}_travel_mm`, `{plate}_force_n` per plate (`None` without plates).
+fn plate_force_csv(
+    path: &[mammasim_study::compression::PlateSample],
+    plates: usize,
+) -> Option<String> {
+    if plates == 0 || path.is_empty() {
+        return None;
+    }
+    let rows: Vec<&[mammasim_study::compression::PlateSample]> =
+        path.chunks_exact(plates).collect();
+    let column =
+        |name: String, f: &dyn Fn(&mammasim_study::compression::PlateSample) -> f64, k: usize| {
+            (name, rows.iter().map(|r| f(&r[k])).collect::<Vec<f64>>())
+        };
+    let safe = |s: &str| -> String {
+        s.chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect()
+    };
+    let mut cols = vec![column("t".into(), &|p| p.t, 0)];
+    for (k, p) in rows[0].iter().enumerate() {
+        let name = safe(&p.name);
+        cols.push(column(format!("{name}_travel_mm"), &|p| p.travel_mm, k));
+        cols.push(column(format!("{name}_force_n"), &|p| p.force_n, k));
+    }
+    let refs: Vec<(&str, &[f64])> = cols
+        .iter()
+        .map(|(n, v)| (n.as_str(), v.as_slice()))
+        .collect();
+    Some(write_curves_csv(&refs))
 }
 
 /// The artifacts of a finished compression: the breast's, and when the lesion has a volume
 /// the lesion before and after (VTU with displacement, STL and JSON of the deformed surface).
 pub fn compression(o: &CompressionOutcome) -> std::io::Result<Vec<Artifact>> {
-    let mut out = posture(&o.outcome)?;
+    let distance = o.target_distance_mm.as_ref().map(|d| {
+        view_field(
+            "distance_to_target_mm",
+            "distance to the target",
+            "mm",
+            d.clone(),
+        )
+    });
+    let mut out = posture_with(&o.outcome, distance.into_iter().collect())?;
+    if let Some(csv) = plate_force_csv(&o.report.plate_path, o.outcome.model.plates.len()) {
+        out.push(Artifact::csv("plate_force.csv", csv));
+    }
     if let (Some(before), Some(after)) = (&o.lesion_before, &o.lesion_after) {
         let u: Vec<f64> = before
             .nodes

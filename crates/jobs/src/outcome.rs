@@ -55,6 +55,7 @@ pub enum Report {
     Dynamic(DynamicReport),
     Calibrate(CalibrateReport),
     BraFit(BraFitReport),
+    Implant(mammasim_study::implant::ImplantReport),
 }
 
 /// What a job produces: its report and its files.

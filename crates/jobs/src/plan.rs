@@ -3,6 +3,7 @@
 
 use crate::bra_fit_job::BraFitPlan;
 use crate::compression_job::CompressionPlan;
+use crate::implant_job::ImplantPlan;
 use crate::lean_jobs::{CalibratePlan, DynamicPlan};
 use crate::outcome::{JobOutput, PlanFacts, RunError};
 use crate::static_job::StaticPlan;
@@ -14,6 +15,7 @@ pub(crate) enum Work {
     Dynamic(Box<DynamicPlan>),
     Calibrate(Box<CalibratePlan>),
     BraFit(Box<BraFitPlan>),
+    Implant(Box<ImplantPlan>),
 }
 
 /// A job ready to run ([`crate::JobSpec::compile`]).
@@ -37,6 +39,7 @@ impl Plan {
             Work::Dynamic(p) => p.run(observer),
             Work::Calibrate(p) => p.run(observer),
             Work::BraFit(p) => p.run(observer),
+            Work::Implant(p) => p.run(observer),
         }
     }
 

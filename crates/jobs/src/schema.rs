@@ -7,6 +7,7 @@
 use crate::lean_report::{CalibrateReport, DynamicReport};
 use crate::spec::JobSpec;
 use mammasim_study::bra_fit::BraFitReport;
+use mammasim_study::implant::ImplantReport;
 use mammasim_study::lesion_compression::CompressionReport;
 use mammasim_study::StaticReport;
 use schemars::generate::SchemaSettings;
@@ -28,6 +29,7 @@ enum JobResult {
     Dynamic(DynamicResult),
     Calibrate(CalibrateResult),
     BraFit(BraFitResult),
+    Implant(ImplantResult),
 }
 
 macro_rules! result_of {
@@ -63,6 +65,11 @@ result_of!(
     "The result of a `calibrate` job."
 );
 result_of!(BraFitResult, BraFitReport, "The result of a `bra_fit` job.");
+result_of!(
+    ImplantResult,
+    ImplantReport,
+    "The result of an `implant` job."
+);
 
 /// `JobSpec`, `NativeMesh` and `JobResult` with every type they refer to by `#/components/schemas/<Type>`.
 /// A type that both reads and writes and whose two schemas differ is an error.

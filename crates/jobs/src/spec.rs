@@ -3,6 +3,7 @@
 
 use crate::bra_fit_spec::BraFitSpec;
 use crate::compression_spec::{CompressionSpec, LesionSpec};
+use crate::implant_spec::ImplantSpec;
 use crate::inputs::{Inputs, Upload};
 use crate::lean_spec::{CalibrateSpec, DynamicSpec};
 use crate::plan::{Plan, Work};
@@ -22,10 +23,18 @@ pub enum JobSpec {
     Calibrate(CalibrateSpec),
     Compression(CompressionSpec),
     BraFit(BraFitSpec),
+    Implant(ImplantSpec),
 }
 
 /// The kinds, in the order the errors list them.
-const KINDS: [&str; 5] = ["static", "dynamic", "calibrate", "compression", "bra_fit"];
+const KINDS: [&str; 6] = [
+    "static",
+    "dynamic",
+    "calibrate",
+    "compression",
+    "bra_fit",
+    "implant",
+];
 
 /// The longest piece of the request an error message quotes, characters: a 1 MB unknown key
 /// is named by its start, not echoed whole.
@@ -111,6 +120,7 @@ impl JobSpec {
             "calibrate" => variant(v).map(JobSpec::Calibrate),
             "compression" => variant(v).map(JobSpec::Compression),
             "bra_fit" => variant(v).map(JobSpec::BraFit),
+            "implant" => variant(v).map(JobSpec::Implant),
             other => Err(SpecError::new(
                 "/kind",
                 format!("unknown kind '{}' ({})", short(other), KINDS.join(", ")),
@@ -125,6 +135,7 @@ impl JobSpec {
             JobSpec::Calibrate(_) => "calibrate",
             JobSpec::Compression(_) => "compression",
             JobSpec::BraFit(_) => "bra_fit",
+            JobSpec::Implant(_) => "implant",
         }
     }
 
@@ -153,6 +164,10 @@ impl JobSpec {
                 let (p, f) = b.compile(inputs)?;
                 (Work::BraFit(Box::new(p)), f)
             }
+            JobSpec::Implant(i) => {
+                let (p, f) = i.compile(inputs)?;
+                (Work::Implant(Box::new(p)), f)
+            }
         };
         Ok(Plan { facts, work })
     }
@@ -164,6 +179,7 @@ impl JobSpec {
             JobSpec::Dynamic(d) => vec![(&d.subject.mesh, "/subject/mesh")],
             JobSpec::Calibrate(c) => vec![(&c.subject.mesh, "/subject/mesh")],
             JobSpec::BraFit(b) => vec![(&b.subject.mesh, "/subject/mesh")],
+            JobSpec::Implant(i) => vec![(&i.subject.mesh, "/subject/mesh")],
             JobSpec::Compression(c) => {
                 let mut v = vec![(&c.breast.mesh, "/breast/mesh")];
                 if let LesionSpec::Embedded { mesh, .. } = &c.lesion {
@@ -183,7 +199,10 @@ impl JobSpec {
     /// Every trace the job reads, with its pointer.
     pub fn traces(&self) -> Vec<(&TraceSource, &'static str)> {
         match self {
-            JobSpec::Static(_) | JobSpec::Compression(_) | JobSpec::BraFit(_) => Vec::new(),
+            JobSpec::Static(_)
+            | JobSpec::Compression(_)
+            | JobSpec::BraFit(_)
+            | JobSpec::Implant(_) => Vec::new(),
             JobSpec::Dynamic(d) => d
                 .motion
                 .trace()

@@ -12,6 +12,7 @@ pub mod calibrate;
 pub mod compression;
 pub mod drive_sensitivity;
 pub mod field_error;
+pub mod implant;
 pub mod landmarks;
 pub mod lean;
 pub mod lesion;

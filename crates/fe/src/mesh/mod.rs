@@ -7,6 +7,7 @@
 
 mod boundary;
 pub mod generate;
+pub mod pocket;
 pub mod quadratic;
 mod quality;
 pub mod refine;

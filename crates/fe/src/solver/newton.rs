@@ -398,6 +398,19 @@ impl<'a> Newton<'a> {
             }
             prev_rel = rel;
             self.direction(sys, linear, &mut du, forcing)?;
+            if it == 0 && !sys.dofs.cavity_dofs.is_empty() {
+                // a volume-controlled increment starts in equilibrium with only its volumes
+                // off: its force scale is that of the pressure change its first correction
+                // makes, as a pressure-controlled increment's would be
+                let load = sys.cavity_force_change(&current.x, &du);
+                if load > monitor.force_scale {
+                    monitor.force_scale = load;
+                    self.last_force_scale = load;
+                    if !self.predicted && inc.t > inc.t_prev {
+                        self.scale = Some((load, inc.length()));
+                    }
+                }
+            }
             let s0 = self.directional(sys, &du, &self.residual);
             monitor.record_energy(it, s0.abs());
             eta = match self.line_search(sys, current, inc.t, &du, s0) {

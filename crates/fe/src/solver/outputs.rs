@@ -38,6 +38,7 @@ impl StaticSolve<'_> {
             part_displacement: self.sys.part_displacements(x),
             fabric: self.sys.fabric_stresses(x, 1.0),
             contact: self.sys.contact_touches(x, 1.0),
+            cavities: self.sys.cavity_states(x, 1.0),
             beam_state: self.sys.beam_states(x),
             beam_forces: self.sys.beam_forces(x),
             log: self.newton.log,

@@ -68,6 +68,9 @@ pub struct StaticSolution {
     /// Every slave node in contact: pressure, penetration, force.
     #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
     pub contact: Vec<crate::contact::NodeTouch>,
+    /// Each cavity's pressure and volume (model order).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Vec::is_empty"))]
+    pub cavities: Vec<crate::cavity::CavityState>,
     pub log: Vec<IterationRecord>,
     pub increments: usize,
     pub cutbacks: usize,

@@ -1,0 +1,174 @@
+//! The `implant` experiment (seed 003): breast augmentation planned before surgery. A pocket
+//! is cut under each breast (sub-glandular: between the breast and the chest wall) and
+//! inflated by volume control to its implant's volume; the report gives the pocket pressure
+//! that holds it, the pressure against the volume on the way, and the breast's new shape.
+//!
+//! ```json
+//! {"kind": "implant",
+//!  "subject": {"mesh": "phantom", "materials": {...}, "fixed": ["posterior"],
+//!              "gravity_m_s2": [0, 0, -9.81], "landmarks": ["nipple_left"], "steps": 10},
+//!  "implants": [{"name": "left", "footprint": {"breast": "left"}, "volume_ml": 365},
+//!               {"name": "right", "footprint": {"breast": "right"}, "volume_ml": 365}]}
+//! ```
+//!
+//! `subject` is a `static` job without its `kind` (its gravity is the posture: supine
+//! `[0, 0, -9.81]`, standing `[0, -9.81, 0]`). A footprint is `{"breast": "left" | "right"}`
+//! under a torso phantom's breast (`fraction` of its base radius, 0.8 by default), or an
+//! ellipse on any mesh: `{"centre_mm", "normal", "radii_mm", "depth_mm"}`.
+
+use crate::spec_error::SpecError;
+use crate::static_spec::StaticSpec;
+use serde::{Deserialize, Serialize};
+
+/// The largest implant a job takes, mL (catalogues end near 800).
+pub const MAX_IMPLANT_ML: f64 = 1500.0;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImplantSpec {
+    pub subject: StaticSpec,
+    /// One pocket per implant (at most one per breast is usual).
+    pub implants: Vec<ImplantPocketSpec>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImplantPocketSpec {
+    pub name: String,
+    pub footprint: FootprintSpec,
+    /// The implant's volume, mL (cc), above 0 and at most 1500.
+    #[schemars(range(min = 0.0, max = 1500.0))]
+    pub volume_ml: f64,
+    /// The region under the pocket.
+    #[serde(default = "default_lower")]
+    pub lower_region: String,
+    /// The region the pocket lifts off it.
+    #[serde(default = "default_upper")]
+    pub upper_region: String,
+}
+
+fn default_lower() -> String {
+    "chestwall".into()
+}
+
+fn default_upper() -> String {
+    "breast".into()
+}
+
+/// Which breast of a torso phantom.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Breast {
+    Left,
+    Right,
+}
+
+/// Where a pocket is cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum FootprintSpec {
+    /// Under a torso phantom's breast: `fraction` (0.2 to 1, default 0.8) of its base radius.
+    Breast {
+        breast: Breast,
+        #[serde(default = "default_fraction")]
+        #[schemars(range(min = 0.2, max = 1.0))]
+        fraction: f64,
+    },
+    /// An ellipse on any mesh: centre, normal of its plane, semi-axes (the first horizontal)
+    /// and how far from the plane a cut face may lie, mm.
+    Ellipse {
+        centre_mm: [f64; 3],
+        normal: [f64; 3],
+        radii_mm: [f64; 2],
+        #[serde(default = "default_depth")]
+        depth_mm: f64,
+    },
+}
+
+fn default_fraction() -> f64 {
+    0.8
+}
+
+fn default_depth() -> f64 {
+    20.0
+}
+
+impl ImplantSpec {
+    pub(crate) fn check(&self) -> Result<(), SpecError> {
+        if self.implants.is_empty() {
+            return Err(SpecError::new("/implants", "name at least one implant"));
+        }
+        for (i, p) in self.implants.iter().enumerate() {
+            let at = |f: &str| format!("/implants/{i}/{f}");
+            if p.name.trim().is_empty() {
+                return Err(SpecError::new(at("name"), "an implant needs a name"));
+            }
+            if self.implants[..i].iter().any(|q| q.name == p.name) {
+                return Err(SpecError::new(
+                    at("name"),
+                    format!("a second implant named '{}'", p.name),
+                ));
+            }
+            if !(p.volume_ml.is_finite() && p.volume_ml > 0.0 && p.volume_ml <= MAX_IMPLANT_ML) {
+                return Err(SpecError::new(
+                    at("volume_ml"),
+                    format!(
+                        "{} mL is not an implant's volume (above 0, at most {MAX_IMPLANT_ML})",
+                        p.volume_ml
+                    ),
+                ));
+            }
+            for (field, region) in [
+                ("lower_region", &p.lower_region),
+                ("upper_region", &p.upper_region),
+            ] {
+                if !self.subject.materials.contains_key(region) {
+                    return Err(SpecError::new(
+                        at(field),
+                        format!("region '{region}' has no material in /subject/materials"),
+                    ));
+                }
+            }
+            match &p.footprint {
+                FootprintSpec::Breast { fraction, .. } => {
+                    if !(fraction.is_finite() && (0.2..=1.0).contains(fraction)) {
+                        return Err(SpecError::new(
+                            at("footprint/fraction"),
+                            format!("{fraction} is not in 0.2..=1"),
+                        ));
+                    }
+                }
+                FootprintSpec::Ellipse {
+                    centre_mm,
+                    normal,
+                    radii_mm,
+                    depth_mm,
+                } => {
+                    if !centre_mm.iter().all(|x| x.is_finite()) {
+                        return Err(SpecError::new(at("footprint/centre_mm"), "not finite"));
+                    }
+                    let n2: f64 = normal.iter().map(|x| x * x).sum();
+                    if !(n2.is_finite() && n2 > 1e-12) {
+                        return Err(SpecError::new(
+                            at("footprint/normal"),
+                            "a normal is a nonzero direction",
+                        ));
+                    }
+                    if !radii_mm.iter().all(|r| r.is_finite() && *r > 0.0) {
+                        return Err(SpecError::new(
+                            at("footprint/radii_mm"),
+                            "the semi-axes must be positive",
+                        ));
+                    }
+                    if !(depth_mm.is_finite() && *depth_mm > 0.0) {
+                        return Err(SpecError::new(
+                            at("footprint/depth_mm"),
+                            "the depth must be positive",
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

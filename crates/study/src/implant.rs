@@ -1,0 +1,280 @@
+//! Seed 003: a breast augmentation planned before surgery. A pocket is cut under each breast
+//! (sub-glandular: between the gland and the chest wall; [`mammasim_fe::mesh::pocket`]) and
+//! inflated by volume control to its implant's volume ([`mammasim_fe::cavity`]): the pocket's
+//! pressure is an unknown of the solve, so the volume is reached exactly, not by an outer loop
+//! on the pressure, and the breast takes the shape the implant gives it. The paper found 0.25
+//! and 0.24 kPa for two 365 cc implants (`implant_003` in shared/reference/papers.json).
+
+use super::static_posture::{run_static, PostureSettings, StaticOutcome};
+use mammasim_fe::cavity::Cavity;
+use mammasim_fe::mesh::generate::TorsoGeometry;
+use mammasim_fe::mesh::pocket::{open_pocket, Pocket, PocketError};
+use mammasim_fe::mesh::Mesh;
+use mammasim_fe::solver::{Observer, Progress, SolveError};
+use mammasim_fe::Model;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Where a pocket is cut: the faces between two regions whose centroid, seen along the
+/// footprint's normal, falls inside its ellipse and lies within `depth_mm` of its plane.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct Footprint {
+    /// Centre of the ellipse, mm.
+    pub centre_mm: [f64; 3],
+    /// Normal of its plane (towards the breast).
+    pub normal: [f64; 3],
+    /// Semi-axes, mm: the first along the horizontal direction of the plane (its cross
+    /// product with the body's long axis y), the second across it.
+    pub radii_mm: [f64; 2],
+    /// How far from the plane a face may lie, mm (the chest is curved under the footprint).
+    pub depth_mm: f64,
+}
+
+impl Footprint {
+    /// The plane's unit normal and its two in-plane axes.
+    fn frame(&self) -> Option<[Vector3<f64>; 3]> {
+        let n = Vector3::from(self.normal).try_normalize(1e-12)?;
+        let u = n
+            .cross(&Vector3::y())
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vector3::x);
+        Some([n, u, n.cross(&u)])
+    }
+
+    pub fn contains(&self, c: [f64; 3]) -> bool {
+        let Some([n, u, v]) = self.frame() else {
+            return false;
+        };
+        let d = Vector3::from(c) - Vector3::from(self.centre_mm);
+        let (a, b) = (d.dot(&u) / self.radii_mm[0], d.dot(&v) / self.radii_mm[1]);
+        a * a + b * b <= 1.0 && d.dot(&n).abs() <= self.depth_mm
+    }
+
+    /// Under a breast of the torso phantom (`left`: at `+s_c`): the centre of its base on
+    /// the chest, the chest's normal there, `fraction` of the base radius.
+    pub fn under_phantom_breast(g: &TorsoGeometry, left: bool, fraction: f64) -> Self {
+        let s = if left { g.breast_arc } else { -g.breast_arc };
+        // the breast sits on the chest wall's outer surface (depth T from the rib cage)
+        let on = Vector3::from(g.chest_point(s, g.breast_y, g.thickness));
+        let below = Vector3::from(g.chest_point(s, g.breast_y, g.thickness - 1.0));
+        let r = fraction * g.base_radius;
+        Self {
+            centre_mm: on.into(),
+            normal: (on - below).into(),
+            radii_mm: [r, r],
+            depth_mm: 0.5 * g.base_radius,
+        }
+    }
+}
+
+/// One planned pocket: where it is cut and the volume its implant fills.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PocketPlan {
+    pub name: String,
+    /// The region under the cut (the chest wall) and the one moved off it (the breast).
+    pub lower: String,
+    pub upper: String,
+    pub footprint: Footprint,
+    /// The implant's volume, mL (cc).
+    pub volume_ml: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ImplantError {
+    #[error("pocket '{name}': {source}")]
+    Pocket {
+        name: String,
+        #[source]
+        source: PocketError,
+    },
+    #[error("pocket '{name}': its volume {volume_ml} mL is not a volume (above 0, finite)")]
+    Volume { name: String, volume_ml: f64 },
+    #[error("pockets '{0}' and '{1}' overlap")]
+    Overlap(String, String),
+}
+
+impl ImplantError {
+    /// The pocket the error concerns.
+    pub fn pocket(&self) -> &str {
+        match self {
+            ImplantError::Pocket { name, .. } | ImplantError::Volume { name, .. } => name,
+            ImplantError::Overlap(a, _) => a,
+        }
+    }
+}
+
+/// Cuts each planned pocket into `mesh` (before a model is built on it) and returns them, in
+/// plan order.
+pub fn open_pockets(mesh: &mut Mesh, plans: &[PocketPlan]) -> Result<Vec<Pocket>, ImplantError> {
+    let mut out: Vec<Pocket> = Vec::with_capacity(plans.len());
+    for p in plans {
+        if !(p.volume_ml.is_finite() && p.volume_ml > 0.0) {
+            return Err(ImplantError::Volume {
+                name: p.name.clone(),
+                volume_ml: p.volume_ml,
+            });
+        }
+        let pocket = open_pocket(mesh, &p.lower, &p.upper, |c| p.footprint.contains(c)).map_err(
+            |source| ImplantError::Pocket {
+                name: p.name.clone(),
+                source,
+            },
+        )?;
+        // a second cut over the same faces finds them already split and so empty; one over
+        // part of them shares rim nodes with the first only
+        for (q, other) in plans.iter().zip(&out) {
+            if pocket
+                .split
+                .iter()
+                .any(|(n, _)| other.split.iter().any(|(m, _)| m == n))
+            {
+                return Err(ImplantError::Overlap(q.name.clone(), p.name.clone()));
+            }
+        }
+        out.push(pocket);
+    }
+    Ok(out)
+}
+
+/// The cavities of opened pockets, each inflated from empty to its implant's volume.
+pub fn pocket_cavities(mesh: &Mesh, plans: &[PocketPlan], pockets: &[Pocket]) -> Vec<Cavity> {
+    plans
+        .iter()
+        .zip(pockets)
+        .map(|(p, k)| Cavity::closed(&p.name, k.wall.clone(), &mesh.nodes, 1000.0 * p.volume_ml))
+        .collect()
+}
+
+/// A pocket at one converged increment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct PressureVolume {
+    /// Load fraction.
+    pub t: f64,
+    pub volume_ml: f64,
+    pub pressure_kpa: f64,
+}
+
+/// What one pocket reached: its pressure, its volume against the target, and the pressure
+/// against the volume on the way.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct PocketResult {
+    pub name: String,
+    /// The pressure that holds the implant's volume, kPa.
+    pub pressure_kpa: f64,
+    pub volume_ml: f64,
+    pub target_ml: f64,
+    /// `(volume - target) / target`.
+    pub volume_error: f64,
+    /// Nodes copied to open the pocket.
+    pub split_nodes: usize,
+    /// Wall triangles (both sides).
+    pub wall_triangles: usize,
+    pub curve: Vec<PressureVolume>,
+}
+
+/// The `implant` job's report: each pocket, and the posture solve that inflated them.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct ImplantReport {
+    pub pockets: Vec<PocketResult>,
+    pub solve: super::StaticReport,
+}
+
+/// Records each cavity's pressure and volume at every converged increment.
+struct PocketRecorder<'a> {
+    inner: &'a dyn Observer,
+    cavities: Vec<Cavity>,
+    nodes: Vec<[f64; 3]>,
+    n_cavities: usize,
+    history: Mutex<Vec<Vec<PressureVolume>>>,
+}
+
+impl Observer for PocketRecorder<'_> {
+    fn progress(&self, p: &Progress) {
+        self.inner.progress(p)
+    }
+    fn increment_converged(&self, t: f64, state: &[f64]) {
+        let first = state.len().saturating_sub(self.n_cavities);
+        let at = |n: usize| {
+            Vector3::from_fn(|k, _| self.nodes[n][k] + state.get(3 * n + k).copied().unwrap_or(0.0))
+        };
+        if let Ok(mut h) = self.history.lock() {
+            for (i, c) in self.cavities.iter().enumerate() {
+                h[i].push(PressureVolume {
+                    t,
+                    volume_ml: c.volume(at) / 1000.0,
+                    pressure_kpa: state.get(first + i).copied().unwrap_or(f64::NAN),
+                });
+            }
+        }
+        self.inner.increment_converged(t, state)
+    }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled()
+    }
+}
+
+/// Solves `model` (whose cavities are the pockets, last) and reports each pocket.
+pub fn run_implant(
+    model: Model,
+    pockets: &[Pocket],
+    settings: &PostureSettings,
+    warnings: Vec<String>,
+    start: Instant,
+    observer: &dyn Observer,
+) -> Result<(Vec<PocketResult>, StaticOutcome), SolveError> {
+    let recorder = PocketRecorder {
+        inner: observer,
+        cavities: model.cavities.clone(),
+        nodes: model.mesh.nodes.clone(),
+        n_cavities: model.cavities.len(),
+        history: Mutex::new(vec![Vec::new(); model.cavities.len()]),
+    };
+    let outcome = run_static(model, settings, warnings, start, &recorder)?;
+    let history = recorder.history.into_inner().unwrap_or_default();
+    let results = outcome
+        .solution
+        .cavities
+        .iter()
+        .zip(pockets)
+        .zip(history)
+        .map(|((s, k), curve)| PocketResult {
+            name: s.name.clone(),
+            pressure_kpa: s.pressure_kpa,
+            volume_ml: s.volume_mm3 / 1000.0,
+            target_ml: s.target_mm3 / 1000.0,
+            volume_error: (s.volume_mm3 - s.target_mm3) / s.target_mm3,
+            split_nodes: k.split.len(),
+            wall_triangles: k.wall.len(),
+            curve,
+        })
+        .collect();
+    Ok((results, outcome))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_footprint_holds_its_ellipse_and_depth() {
+        let f = Footprint {
+            centre_mm: [0.0, 0.0, 100.0],
+            normal: [0.0, 0.0, 2.0],
+            radii_mm: [30.0, 20.0],
+            depth_mm: 5.0,
+        };
+        // u = n x y = -x, v = n x u = -y: the semi-axes along x then y
+        assert!(f.contains([29.0, 0.0, 100.0]));
+        assert!(!f.contains([31.0, 0.0, 100.0]));
+        assert!(f.contains([0.0, -19.0, 103.0]));
+        assert!(!f.contains([0.0, 21.0, 100.0]));
+        assert!(!f.contains([0.0, 0.0, 106.0]));
+        let bad = Footprint {
+            normal: [0.0; 3],
+            ..f
+        };
+        assert!(!bad.contains([0.0, 0.0, 100.0]));
+    }
+}
