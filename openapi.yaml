@@ -305,7 +305,7 @@ paths:
   /v1/jobs/{id}/curves/{name}:
     get:
       operationId: getJobCurve
-      summary: A named curve of the result, one of its `curves` (static, compression - residual; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves, trajectories), JSON columns or CSV
+      summary: A named curve of the result, one of its `curves` (static - residual; compression - residual, plate_force; implant - residual, pocket_pressure; dynamic - nipple_distance or walking; calibrate - rmse, dl_curves, trajectories), JSON columns or CSV
       parameters:
         - {$ref: "#/components/parameters/id"}
         - {name: name, in: path, required: true, schema: {type: string}}
@@ -349,7 +349,7 @@ components:
       additionalProperties: false
       properties:
         id: {type: string}
-        kind: {enum: [static, dynamic, calibrate, compression, bra_fit]}
+        kind: {enum: [static, dynamic, calibrate, compression, bra_fit, implant]}
         status: {enum: [queued, running, succeeded, failed, cancelled]}
         priority: {type: integer}
         attempts: {type: integer, minimum: 0}

@@ -1316,3 +1316,89 @@ async fn a_full_disk_loses_nothing_acknowledged() {
     assert_eq!(ids.len(), 2 + 4 - refused, "{ids:?}");
     server.stop().await;
 }
+
+/// An implant job through the service: pockets inflated to their volumes, the pressure
+/// against the volume as a curve, the view surface; and each bad field named.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
+    let server = Server::start().await;
+    let spec: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/implant.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let bad = |f: &dyn Fn(&mut Value)| {
+        let mut s = spec.clone();
+        f(&mut s);
+        s
+    };
+    for (body, pointer) in [
+        (
+            bad(&|s| s["implants"][0]["volume_ml"] = json!(0)),
+            "/implants/0/volume_ml",
+        ),
+        (
+            bad(&|s| s["implants"][1]["volume_ml"] = json!(-40)),
+            "/implants/1/volume_ml",
+        ),
+        (
+            bad(&|s| s["subject"]["mesh"] = json!("breast_on_slab")),
+            "/implants/0/footprint/breast",
+        ),
+        (
+            bad(&|s| s["subject"]["element"] = json!("tet10")),
+            "/subject/element",
+        ),
+        (
+            bad(&|s| s["implants"][0]["lower_region"] = json!("muscle")),
+            "/implants/0/lower_region",
+        ),
+        (
+            bad(&|s| s["implants"][1]["name"] = json!("left")),
+            "/implants/1/name",
+        ),
+        (bad(&|s| s["implants"] = json!([])), "/implants"),
+        (
+            bad(&|s| {
+                s["implants"][0]["footprint"] =
+                    json!({"centre_mm": [0, 900, 0], "normal": [0, 0, 1], "radii_mm": [30, 30]})
+            }),
+            "/implants/0/footprint",
+        ),
+    ] {
+        let (status, p) = server.post_json("/v1/jobs", &body).await;
+        assert_eq!(status, 422, "{p}");
+        assert_eq!(p["pointer"], pointer, "{p}");
+    }
+    let r = server.post("/v1/jobs", &spec).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let location = r.location();
+    server
+        .wait_status(&location, "succeeded", Duration::from_secs(240))
+        .await;
+    let result = server.get_json(&format!("{location}/result")).await;
+    assert_eq!(result["kind"], "implant");
+    for p in result["pockets"].as_array().unwrap() {
+        let (v, t) = (
+            p["volume_ml"].as_f64().unwrap(),
+            p["target_ml"].as_f64().unwrap(),
+        );
+        assert!((v - t).abs() < 0.005 * t, "{p}");
+        assert!(p["pressure_kpa"].as_f64().unwrap() > 0.0);
+    }
+    let curve = server
+        .get_json(&format!("{location}/curves/pocket_pressure"))
+        .await;
+    let p = curve["left_pressure_kpa"].as_array().unwrap();
+    assert_eq!(p.len(), curve["left_volume_ml"].as_array().unwrap().len());
+    assert!(p.windows(2).all(|w| w[1].as_f64() > w[0].as_f64()));
+    let view = server
+        .get_reply(&format!("{location}/mesh?format=view"))
+        .await;
+    assert_eq!(view.status, 200);
+    mammasim::io::view_surface::ViewSurface::decode(&view.body).unwrap();
+    server.stop().await;
+}

@@ -629,8 +629,8 @@ async function resultView(id, kind, doc, signal) {
   const grid = h('div', { class: 'plots-grid' });
   const plots = h('section', { class: 'card plots' }, h('h3', {}, 'Curves'), grid);
   const tasks = [];
-  if (kind === 'static' || kind === 'compression' || kind === 'bra_fit') {
-    const s = kind === 'compression' ? doc.solve : doc;
+  if (kind === 'static' || kind === 'compression' || kind === 'bra_fit' || kind === 'implant') {
+    const s = kind === 'compression' || kind === 'implant' ? doc.solve : doc;
     summary.append(facts([
       ['element', s?.element],
       ['largest displacement', s?.max_displacement_mm !== undefined ? `${fmt(s.max_displacement_mm)} mm` : undefined],
@@ -644,6 +644,21 @@ async function resultView(id, kind, doc, signal) {
     if (kind === 'compression') {
       summary.append(h('h4', {}, 'Lesion'), tableByName({ lesion: doc.lesion }, 'part'));
       if (s?.plates?.length) summary.append(h('h4', {}, 'Plates'), table(s.plates));
+    }
+    if (kind === 'implant') {
+      summary.append(
+        h('h4', {}, 'Pockets'),
+        table(
+          (doc.pockets || []).map((p) => ({
+            pocket: p.name,
+            'pressure (kPa)': p.pressure_kpa,
+            'volume (mL)': p.volume_ml,
+            'target (mL)': p.target_ml,
+            'volume error': p.volume_error,
+            'nodes split': p.split_nodes,
+          })),
+        ),
+      );
     }
     if (kind === 'bra_fit') {
       const mp = doc.max_pressure;
@@ -662,6 +677,7 @@ async function resultView(id, kind, doc, signal) {
     if ((doc.curves || []).includes('residual')) tasks.push(residualPlot(grid, id));
     if ((doc.curves || []).includes('walking')) tasks.push(genericCurve(grid, id, 'walking'));
     if ((doc.curves || []).includes('plate_force')) tasks.push(plateForcePlots(grid, id));
+    if ((doc.curves || []).includes('pocket_pressure')) tasks.push(pocketPlot(grid, id));
     tasks.push(view3d(out, id, doc, kind));
   } else if (kind === 'calibrate') {
     const u = doc.uncertainty;
@@ -712,6 +728,20 @@ async function genericCurve(el, id, name) {
       x: { label: labelOf(xName), values: c[xName] },
       y: ks.length === 1 ? labelOf(ks[0]) : unit,
       series: ks.map((k) => ({ label: labelOf(k), values: c[k] })),
+    });
+  }
+}
+
+/** Each pocket's pressure against its volume, increment by increment. */
+async function pocketPlot(el, id) {
+  const c = await curve(id, 'pocket_pressure');
+  const pockets = Object.keys(c).filter((k) => k.endsWith('_volume_ml')).map((k) => k.slice(0, -'_volume_ml'.length));
+  for (const p of pockets) {
+    linePlot(el, {
+      title: `${p} pocket: pressure against volume`,
+      x: { label: 'pocket volume (mL)', values: c[`${p}_volume_ml`] },
+      y: 'pressure (kPa)',
+      series: [{ label: `${p} pressure`, values: c[`${p}_pressure_kpa`], points: true }],
     });
   }
 }

@@ -145,6 +145,38 @@ export const KINDS = {
       },
     ],
   },
+  implant: {
+    title: 'Implant',
+    blurb: 'Breast augmentation before surgery (seed 003): a pocket cut under each breast and inflated to the implant volume; the pocket pressure that holds it and the shape it gives.',
+    base: {
+      kind: 'implant',
+      subject: { fixed: ['posterior'], landmarks: ['nipple_left', 'nipple_right'] },
+      implants: [
+        { name: 'left', footprint: { breast: 'left' } },
+        { name: 'right', footprint: { breast: 'right' } },
+      ],
+    },
+    groups: [
+      { title: 'Subject', fields: [{ key: '/subject/mesh', label: 'mesh (a torso phantom)', type: 'mesh', value: 'phantom_coarse' }, { key: '/subject/element', ...ELEMENT, options: ['default', 'mini', 'tet4'] }, ...material('/subject/materials/breast', BREAST)] },
+      { title: 'Chest wall', fields: material('/subject/materials/chestwall', { model: 'neo_hookean', c10_kpa: 5.0, nu: 0.495, density_kg_m3: 1000 }), closed: true },
+      {
+        title: 'Implants',
+        fields: [
+          { key: '/implants/0/volume_ml', label: 'left implant', unit: 'mL', value: 150 },
+          { key: '/implants/0/footprint/fraction', label: 'left pocket footprint', unit: 'of the base radius', value: 0.8 },
+          { key: '/implants/1/volume_ml', label: 'right implant', unit: 'mL', value: 150 },
+          { key: '/implants/1/footprint/fraction', label: 'right pocket footprint', unit: 'of the base radius', value: 0.8 },
+        ],
+      },
+      {
+        title: 'Posture',
+        fields: [
+          { key: '/subject/gravity_m_s2', label: 'posture', type: 'posture', value: 'supine', help: 'supine, as seed 003; standing, which the paper could not do' },
+          { key: '/subject/steps', label: 'load steps', value: 10, integer: true },
+        ],
+      },
+    ],
+  },
   bra_fit: {
     title: 'Bra fit',
     blurb: 'A bra on the subject: contact pressure on the skin, fabric strain, the shape it gives.',

@@ -245,6 +245,32 @@ describe('the browser app', { concurrency: false }, () => {
     await page.screenshot({ path: join(shots, 'result-calibrate.png'), fullPage: true });
   });
 
+  test('an implant job from the form: each pocket reaches its volume, the pressure-volume curve is drawn', async () => {
+    await page.goto(`${server.url}/#/new?kind=implant`);
+    await page.waitForSelector('#job-form');
+    await page.fill('[data-pointer="/implants/0/volume_ml"]', '120');
+    await page.fill('[data-pointer="/implants/1/volume_ml"]', '120');
+    await page.click('#job-form button[type=submit]');
+    await page.waitForURL(/#\/jobs\/[0-9a-f-]+$/);
+    const id = page.url().split('/').pop();
+    await page.waitForSelector('#job-status .badge.succeeded', { timeout: 300000 });
+    const doc = await (await api(`/v1/jobs/${id}/result`)).json();
+    assert.equal(doc.kind, 'implant');
+    for (const p of doc.pockets) assert.ok(Math.abs(p.volume_ml - 120) < 0.6, `${p.name}: ${p.volume_ml} mL`);
+    await page.waitForFunction(() => [...document.querySelectorAll('figure.plot figcaption')].some((c) => c.textContent.includes('pressure against volume')), null, { timeout: 30000 });
+    assert.match(await page.textContent('#result'), /Pockets/);
+    await page.waitForFunction(() => document.getElementById('view3d-time')?.textContent.includes('opened'), null, { timeout: 30000 });
+    await page.screenshot({ path: join(shots, 'result-implant.png'), fullPage: true });
+    // a volume the API refuses is shown at its field
+    await page.goto(`${server.url}/#/new?kind=implant`);
+    await page.waitForSelector('#job-form');
+    await page.fill('[data-pointer="/implants/0/volume_ml"]', '-5');
+    await page.click('#job-form button[type=submit]');
+    const slot = page.locator('label.field:has([data-pointer="/implants/0/volume_ml"]) .error');
+    await slot.waitFor({ state: 'visible' });
+    assert.match(await slot.textContent(), /not an implant's volume/);
+  });
+
   test('the downloaded JSON result is the API result', async () => {
     await page.goto(`${server.url}/#/jobs/${jobId}`);
     await page.waitForSelector('button[data-download$="result.json"]');
@@ -298,7 +324,7 @@ describe('the browser app', { concurrency: false }, () => {
   test('every page fits a 1280 px and a 390 px wide window', async () => {
     for (const [name, viewport] of [['desktop', DESKTOP], ['phone', PHONE]]) {
       await page.setViewportSize(viewport);
-      for (const path of ['#/jobs', '#/subjects', '#/traces', '#/new?kind=static', '#/new?kind=compression', '#/new?kind=calibrate', '#/new?kind=bra_fit', `#/jobs/${jobId}`]) {
+      for (const path of ['#/jobs', '#/subjects', '#/traces', '#/new?kind=static', '#/new?kind=compression', '#/new?kind=calibrate', '#/new?kind=bra_fit', '#/new?kind=implant', `#/jobs/${jobId}`]) {
         await page.goto(`${server.url}/${path}`);
         await page.waitForSelector('main h2');
         if (path.startsWith('#/jobs/')) await page.waitForFunction(() => document.getElementById('view3d-time')?.textContent.includes('opened'), null, { timeout: 30000 });

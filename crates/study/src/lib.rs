@@ -20,6 +20,7 @@ pub mod lesion_compression;
 pub mod lesion_surface;
 pub mod search;
 pub mod static_posture;
+pub mod surface_comparison;
 pub mod target_surface;
 pub mod trace_processing;
 pub mod twin;
