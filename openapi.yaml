@@ -429,6 +429,40 @@ components:
         duration_s: {type: number}
         gaps: {type: array, items: {type: object}}
     # --- generated from the Rust types: MAMMASIM_BLESS=1 cargo test --test docs; do not edit below ---
+    Alignment:
+      description: |-
+        How the scan was aligned: the motion that takes the model's frame to the scan's, and the
+        chest-wall points' distance to the scan after it.
+      properties:
+        angle_deg:
+          description: The rotation's angle, degrees, and the translation's length, mm.
+          format: double
+          type: number
+        iterations:
+          format: uint
+          minimum: 0
+          type: integer
+        model_to_scan:
+          $ref: '#/components/schemas/RigidMotion'
+        points:
+          format: uint
+          minimum: 0
+          type: integer
+        rms_mm:
+          description: RMS of the chest-wall points' distance to the scan after alignment, mm.
+          format: double
+          type: number
+        shift_mm:
+          format: double
+          type: number
+      required:
+      - model_to_scan
+      - angle_deg
+      - shift_mm
+      - rms_mm
+      - points
+      - iterations
+      type: object
     AngleGrid:
       description: |-
         The lean-angle sample grid of §3.3: from the initial upright angle (1.87°) to the end
@@ -1404,6 +1438,37 @@ components:
         - radii_mm
         type: object
       description: Where a pocket is cut.
+    GroupDistance:
+      description: The distance of one group of predicted nodes (a breast) to the scan.
+      properties:
+        max_mm:
+          format: double
+          type: number
+        mean_mm:
+          description: Mean of the node-to-closest-point vectors per axis, mm (a systematic shift).
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        name:
+          type: string
+        nodes:
+          format: uint
+          minimum: 0
+          type: integer
+        rms_mm:
+          description: Seed 003 Eq. 3, mm.
+          format: double
+          type: number
+      required:
+      - name
+      - nodes
+      - rms_mm
+      - max_mm
+      - mean_mm
+      type: object
     GroupedSurfaceSource:
       anyOf:
       - properties:
@@ -2110,12 +2175,17 @@ components:
             items:
               $ref: '#/components/schemas/PocketResult'
             type: array
+          post_op:
+            anyOf:
+            - $ref: '#/components/schemas/PostOpReport'
+            - type: 'null'
           solve:
             $ref: '#/components/schemas/StaticReport'
         required:
         - kind
         - pockets
         - solve
+        - post_op
         - curves
         - artifacts
         type: object
@@ -2445,6 +2515,12 @@ components:
           kind:
             const: implant
             type: string
+          post_op:
+            anyOf:
+            - $ref: '#/components/schemas/PostOpSpec'
+            - type: 'null'
+            default: null
+            description: The patient's surface after surgery, to measure the prediction against.
           subject:
             $ref: '#/components/schemas/StaticSpec'
         required:
@@ -2452,6 +2528,35 @@ components:
         - subject
         - implants
         type: object
+    LandmarkDistance:
+      description: One landmark predicted and measured after surgery.
+      properties:
+        distance_mm:
+          format: double
+          type: number
+        measured_mm:
+          description: The measured landmark moved into the model's frame, mm.
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+        name:
+          type: string
+        predicted_mm:
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+      required:
+      - name
+      - predicted_mm
+      - measured_mm
+      - distance_mm
+      type: object
     LandmarkResult:
       properties:
         displacement_mm:
@@ -3424,6 +3529,62 @@ components:
       - wall_triangles
       - curve
       type: object
+    PostOpReport:
+      description: |-
+        The prediction against the patient's surface after surgery (seed 003 §2.5): the scan
+        aligned on the chest wall, each breast's distance to it (Eq. 3) and the landmark table.
+      properties:
+        comparison:
+          $ref: '#/components/schemas/SurfaceComparison'
+        landmark_mean_mm:
+          description: Mean and RMS of the landmark distances, mm.
+          format: double
+          type: number
+        landmark_rms_mm:
+          format: double
+          type: number
+        landmarks:
+          items:
+            $ref: '#/components/schemas/LandmarkDistance'
+          type: array
+      required:
+      - comparison
+      - landmarks
+      - landmark_mean_mm
+      - landmark_rms_mm
+      type: object
+    PostOpSpec:
+      additionalProperties: false
+      description: |-
+        The patient after surgery (seed 003 §2.5): the scanned surface (STL, OBJ; any frame: it
+        is aligned rigidly on the chest wall), landmarks measured on it in its frame, and the node
+        set to align on (default: the skin off the breasts).
+      properties:
+        align_set:
+          default: null
+          type:
+          - string
+          - 'null'
+        landmarks:
+          additionalProperties:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          default: {}
+          description: |-
+            Measured landmarks by name, mm (seed 003's: left_nipple, right_nipple,
+            upper_left_pole, upper_right_pole, lower_left_pole, lower_right_pole, medial_left,
+            medial_right, axilar_left, axilar_right, sternum); each is compared with the subject's
+            landmark of the same name.
+          type: object
+        surface:
+          $ref: '#/components/schemas/SurfaceSource'
+      required:
+      - surface
+      type: object
     PrescribedSpec:
       additionalProperties: false
       properties:
@@ -3636,6 +3797,33 @@ components:
       - root_mean_square_pct
       - points_used
       - points_excluded
+      type: object
+    RigidMotion:
+      description: A rigid motion `x ↦ R x + t`.
+      properties:
+        rotation:
+          description: '`R`, row by row.'
+          items:
+            items:
+              format: double
+              type: number
+            maxItems: 3
+            minItems: 3
+            type: array
+          maxItems: 3
+          minItems: 3
+          type: array
+        translation_mm:
+          description: '`t`, mm.'
+          items:
+            format: double
+            type: number
+          maxItems: 3
+          minItems: 3
+          type: array
+      required:
+      - rotation
+      - translation_mm
       type: object
     SearchMethod:
       oneOf:
@@ -3993,6 +4181,20 @@ components:
       required:
       - mesh
       - materials
+      type: object
+    SurfaceComparison:
+      description: The predicted surface against the scan, after alignment.
+      properties:
+        alignment:
+          $ref: '#/components/schemas/Alignment'
+        groups:
+          description: Each group, then all of them together (`"both"`).
+          items:
+            $ref: '#/components/schemas/GroupDistance'
+          type: array
+      required:
+      - alignment
+      - groups
       type: object
     SurfaceFit:
       description: Distance statistics of surface nodes to the target surface, mm.

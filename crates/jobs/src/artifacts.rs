@@ -212,8 +212,17 @@ fn posture_with(o: &StaticOutcome, view_fields: Vec<ViewField>) -> std::io::Resu
 pub fn implant(
     o: &StaticOutcome,
     pockets: &[mammasim_study::implant::PocketResult],
+    post_op: Option<&mammasim_study::implant::PostOpReport>,
 ) -> std::io::Result<Vec<Artifact>> {
-    let mut out = posture(o)?;
+    let distance = post_op.map(|p| {
+        view_field(
+            "distance_to_post_op_mm",
+            "distance to the patient after surgery",
+            "mm",
+            p.comparison.signed_mm.clone(),
+        )
+    });
+    let mut out = posture_with(o, distance.into_iter().collect())?;
     let safe = |s: &str| -> String {
         s.chars()
             .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })

@@ -8,18 +8,29 @@ use crate::outcome::{facts, solve_error, JobOutput, PlanFacts, Report, RunError}
 use crate::spec_error::SpecError;
 use mammasim_fe::mesh::pocket::Pocket;
 use mammasim_fe::solver::Observer;
+use mammasim_fe::surface::Surface;
 use mammasim_fe::{Formulation, Model};
 use mammasim_study::implant::{
-    open_pockets, pocket_cavities, run_implant, Footprint, ImplantReport, PocketPlan,
+    compare_post_op, open_pockets, pocket_cavities, run_implant, Footprint, ImplantReport,
+    PocketPlan, PostOp,
 };
 use mammasim_study::PostureSettings;
 use std::time::Instant;
 
 pub(crate) struct ImplantPlan {
     model: Model,
+    plans: Vec<PocketPlan>,
     pockets: Vec<Pocket>,
     warnings: Vec<String>,
     settings: PostureSettings,
+    post_op: Option<PostOpInput>,
+}
+
+/// The post-operative surface and landmarks, resolved at compile.
+struct PostOpInput {
+    surface: Surface,
+    landmarks: Vec<(String, [f64; 3])>,
+    align_nodes: Option<Vec<usize>>,
 }
 
 impl ImplantSpec {
@@ -84,6 +95,28 @@ impl ImplantSpec {
             let i = plans.iter().position(|p| p.name == e.pocket()).unwrap_or(0);
             SpecError::new(format!("/implants/{i}/footprint"), e.to_string())
         })?;
+        let post_op = match &self.post_op {
+            None => None,
+            Some(p) => {
+                let surface = inputs.surface(&p.surface, "/post_op/surface")?;
+                mammasim_study::target_surface::TargetSurface::new(&surface)
+                    .map_err(|e| SpecError::new("/post_op/surface", e.to_string()))?;
+                let align_nodes = match &p.align_set {
+                    None => None,
+                    Some(set) => Some(mesh.node_sets.get(set).cloned().ok_or_else(|| {
+                        SpecError::new(
+                            "/post_op/align_set",
+                            format!("the subject's mesh has no node set '{set}'"),
+                        )
+                    })?),
+                };
+                Some(PostOpInput {
+                    surface,
+                    landmarks: p.landmarks.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+                    align_nodes,
+                })
+            }
+        };
         let (mut model, warnings) = self
             .subject
             .to_model(mesh)
@@ -93,9 +126,11 @@ impl ImplantSpec {
         Ok((
             ImplantPlan {
                 model,
+                plans,
                 pockets,
                 warnings,
                 settings: self.subject.posture_settings(),
+                post_op,
             },
             facts,
         ))
@@ -114,13 +149,30 @@ impl ImplantPlan {
             observer,
         )
         .map_err(solve_error)?;
-        let artifacts =
-            artifacts::implant(&outcome, &pockets).map_err(|e| RunError::Failed(e.to_string()))?;
+        let post_op = match &self.post_op {
+            None => None,
+            Some(p) => Some(
+                compare_post_op(
+                    &outcome,
+                    &self.plans,
+                    &self.pockets,
+                    &PostOp {
+                        surface: &p.surface,
+                        landmarks: &p.landmarks,
+                        align_nodes: p.align_nodes.as_deref(),
+                    },
+                )
+                .map_err(|e| RunError::Failed(format!("the post-operative comparison: {e}")))?,
+            ),
+        };
+        let artifacts = artifacts::implant(&outcome, &pockets, post_op.as_ref())
+            .map_err(|e| RunError::Failed(e.to_string()))?;
         Ok(JobOutput {
             kind: "implant",
             report: Report::Implant(ImplantReport {
                 pockets,
                 solve: outcome.report,
+                post_op,
             }),
             artifacts,
         })

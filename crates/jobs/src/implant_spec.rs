@@ -16,6 +16,7 @@
 //! under a torso phantom's breast (`fraction` of its base radius, 0.8 by default), or an
 //! ellipse on any mesh: `{"centre_mm", "normal", "radii_mm", "depth_mm"}`.
 
+use crate::source::SurfaceSource;
 use crate::spec_error::SpecError;
 use crate::static_spec::StaticSpec;
 use serde::{Deserialize, Serialize};
@@ -29,6 +30,26 @@ pub struct ImplantSpec {
     pub subject: StaticSpec,
     /// One pocket per implant (at most one per breast is usual).
     pub implants: Vec<ImplantPocketSpec>,
+    /// The patient's surface after surgery, to measure the prediction against.
+    #[serde(default)]
+    pub post_op: Option<PostOpSpec>,
+}
+
+/// The patient after surgery (seed 003 §2.5): the scanned surface (STL, OBJ; any frame: it
+/// is aligned rigidly on the chest wall), landmarks measured on it in its frame, and the node
+/// set to align on (default: the skin off the breasts).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PostOpSpec {
+    pub surface: SurfaceSource,
+    /// Measured landmarks by name, mm (seed 003's: left_nipple, right_nipple,
+    /// upper_left_pole, upper_right_pole, lower_left_pole, lower_right_pole, medial_left,
+    /// medial_right, axilar_left, axilar_right, sternum); each is compared with the subject's
+    /// landmark of the same name.
+    #[serde(default)]
+    pub landmarks: std::collections::BTreeMap<String, [f64; 3]>,
+    #[serde(default)]
+    pub align_set: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -95,6 +116,19 @@ fn default_depth() -> f64 {
 
 impl ImplantSpec {
     pub(crate) fn check(&self) -> Result<(), SpecError> {
+        if let Some(p) = &self.post_op {
+            for (name, x) in &p.landmarks {
+                if !x.iter().all(|v| v.is_finite()) {
+                    return Err(SpecError::new(
+                        format!(
+                            "/post_op/landmarks/{}",
+                            crate::spec_error::pointer_key(name)
+                        ),
+                        "not finite",
+                    ));
+                }
+            }
+        }
         if self.implants.is_empty() {
             return Err(SpecError::new("/implants", "name at least one implant"));
         }

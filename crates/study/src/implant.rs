@@ -6,14 +6,21 @@
 //! and 0.24 kPa for two 365 cc implants (`implant_003` in shared/reference/papers.json).
 
 use super::static_posture::{run_static, PostureSettings, StaticOutcome};
+use super::surface_comparison::{
+    align, compare, landmark_table, LandmarkDistance, SurfaceComparison,
+};
+use super::target_surface::TargetSurfaceError;
 use mammasim_fe::cavity::Cavity;
+use mammasim_fe::mesh::boundary_faces;
 use mammasim_fe::mesh::generate::TorsoGeometry;
 use mammasim_fe::mesh::pocket::{open_pocket, Pocket, PocketError};
 use mammasim_fe::mesh::Mesh;
 use mammasim_fe::solver::{Observer, Progress, SolveError};
+use mammasim_fe::surface::Surface;
 use mammasim_fe::Model;
 use nalgebra::Vector3;
 use serde::Serialize;
+use std::collections::{BTreeSet, HashSet};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -174,11 +181,112 @@ pub struct PocketResult {
     pub curve: Vec<PressureVolume>,
 }
 
-/// The `implant` job's report: each pocket, and the posture solve that inflated them.
+/// The `implant` job's report: each pocket, the posture solve that inflated them, and the
+/// prediction against the patient's surface after surgery when one was given.
 #[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ImplantReport {
     pub pockets: Vec<PocketResult>,
     pub solve: super::StaticReport,
+    pub post_op: Option<PostOpReport>,
+}
+
+/// The prediction against the patient's surface after surgery (seed 003 §2.5): the scan
+/// aligned on the chest wall, each breast's distance to it (Eq. 3) and the landmark table.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct PostOpReport {
+    pub comparison: SurfaceComparison,
+    pub landmarks: Vec<LandmarkDistance>,
+    /// Mean and RMS of the landmark distances, mm.
+    pub landmark_mean_mm: f64,
+    pub landmark_rms_mm: f64,
+}
+
+/// What the patient looked like after surgery: the surface (any frame), landmarks measured
+/// on it in the same frame, and the nodes to align on (default: the skin off the breasts).
+pub struct PostOp<'a> {
+    pub surface: &'a Surface,
+    pub landmarks: &'a [(String, [f64; 3])],
+    pub align_nodes: Option<&'a [usize]>,
+}
+
+/// Compares the inflated prediction `outcome` with `post`: aligns the scan on the
+/// chest-wall skin (or `align_nodes`), measures each pocket's breast skin (the skin nodes of
+/// the pockets' upper regions, each given to the pocket whose footprint centre is nearest)
+/// and the landmarks the prediction reports.
+pub fn compare_post_op(
+    outcome: &StaticOutcome,
+    plans: &[PocketPlan],
+    pockets: &[Pocket],
+    post: &PostOp,
+) -> Result<PostOpReport, TargetSurfaceError> {
+    let mesh = &outcome.model.mesh;
+    let u = &outcome.solution.displacement;
+    let x: Vec<[f64; 3]> = mesh
+        .nodes
+        .iter()
+        .zip(u)
+        .map(|(p, d)| [p[0] + d[0], p[1] + d[1], p[2] + d[2]])
+        .collect();
+    let sorted = |f: [usize; 3]| {
+        let mut k = f;
+        k.sort_unstable();
+        k
+    };
+    let wall: HashSet<[usize; 3]> = pockets
+        .iter()
+        .flat_map(|p| p.wall.iter().map(|&f| sorted(f)))
+        .collect();
+    let skin: BTreeSet<usize> = boundary_faces(mesh)
+        .iter()
+        .filter(|f| !wall.contains(&sorted(f.nodes)))
+        .flat_map(|f| f.nodes)
+        .collect();
+    let upper: HashSet<usize> = plans
+        .iter()
+        .filter_map(|p| mesh.regions.iter().position(|r| *r == p.upper))
+        .collect();
+    let mut on_upper = vec![false; mesh.n_nodes()];
+    for (e, t) in mesh.tets.iter().enumerate() {
+        if upper.contains(&mesh.tet_region[e]) {
+            for &n in t {
+                on_upper[n] = true;
+            }
+        }
+    }
+    let points: Vec<[f64; 3]> = match post.align_nodes {
+        Some(nodes) => nodes.iter().filter_map(|&n| x.get(n).copied()).collect(),
+        None => skin
+            .iter()
+            .filter(|&&n| !on_upper[n])
+            .map(|&n| x[n])
+            .collect(),
+    };
+    let alignment = align(&points, post.surface)?;
+    let mut groups: Vec<(String, Vec<usize>)> =
+        plans.iter().map(|p| (p.name.clone(), Vec::new())).collect();
+    for &n in skin.iter().filter(|&&n| on_upper[n]) {
+        let d = |p: &PocketPlan| {
+            (Vector3::from(mesh.nodes[n]) - Vector3::from(p.footprint.centre_mm)).norm()
+        };
+        if let Some(k) = (0..plans.len()).min_by(|&a, &b| d(&plans[a]).total_cmp(&d(&plans[b]))) {
+            groups[k].1.push(n);
+        }
+    }
+    let comparison = compare(&x, &groups, post.surface, alignment.clone())?;
+    let predicted: Vec<(String, [f64; 3])> = outcome
+        .report
+        .landmarks
+        .iter()
+        .map(|(name, l)| (name.clone(), l.final_mm))
+        .collect();
+    let (landmarks, landmark_mean_mm, landmark_rms_mm) =
+        landmark_table(&predicted, post.landmarks, &alignment);
+    Ok(PostOpReport {
+        comparison,
+        landmarks,
+        landmark_mean_mm,
+        landmark_rms_mm,
+    })
 }
 
 /// Records each cavity's pressure and volume at every converged increment.
