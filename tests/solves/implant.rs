@@ -9,7 +9,8 @@ use mammasim::fe::mesh::Mesh;
 use mammasim::fe::surface::Surface;
 use mammasim::fe::{Constraint, Formulation, Model, StaticOptions};
 use mammasim::study::implant::{
-    compare_post_op, open_pockets, pocket_cavities, run_implant, Footprint, PocketPlan, PostOp,
+    compare_post_op, open_pockets, phantom_pockets, pocket_cavities, run_implant, PocketPlan,
+    PocketResult, PostOp,
 };
 use mammasim::study::PostureSettings;
 use mammasim::study::StaticOutcome;
@@ -26,20 +27,9 @@ fn neo_hookean(c10: f64, nu: f64) -> Material {
 /// volume is reached, the pressure rises with it, and the symmetric body gives both the same.
 #[test]
 fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
-    let phantom = TorsoPhantom::default();
-    let g = phantom.geometry().unwrap();
-    let mut mesh = phantom.coarse_mesh(6).unwrap();
-    let plans: Vec<PocketPlan> = [("left", true), ("right", false)]
-        .into_iter()
-        .map(|(name, left)| PocketPlan {
-            name: name.into(),
-            lower: "chestwall".into(),
-            upper: "breast".into(),
-            footprint: Footprint::under_phantom_breast(&g, left, 0.8),
-            volume_ml: 150.0,
-        })
-        .collect();
-    let pockets = open_pockets(&mut mesh, &plans).unwrap();
+    let start = std::time::Instant::now();
+    let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
+    let (plans, pockets, outcome, results) = inflate(mesh, 150.0, [0.0, 0.0, -9.81]);
     for p in &pockets {
         assert!(
             p.split.len() >= 4 && !p.rim.is_empty(),
@@ -47,39 +37,6 @@ fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
             p.split.len()
         );
     }
-    let materials = mesh
-        .regions
-        .iter()
-        .map(|r| match r.as_str() {
-            "breast" => neo_hookean(0.54, 0.495),
-            _ => neo_hookean(5.0, 0.495),
-        })
-        .collect();
-    let cavities = pocket_cavities(&mesh, &plans, &pockets);
-    let mut model = Model::new(mesh.clone(), materials, Formulation::Mini);
-    model.gravity_m_s2 = [0.0, 0.0, -9.81];
-    model.constraints.push(Constraint::fixed(
-        "posterior",
-        mesh.node_sets["posterior"].clone(),
-    ));
-    model.cavities = cavities;
-    let settings = PostureSettings {
-        solver: StaticOptions {
-            steps: 10,
-            ..Default::default()
-        },
-        landmarks: vec!["nipple_left".into(), "nipple_right".into()],
-    };
-    let start = std::time::Instant::now();
-    let (results, outcome) = run_implant(
-        model,
-        &pockets,
-        &settings,
-        Vec::new(),
-        start,
-        &mammasim::fe::solver::Silent,
-    )
-    .expect("the pockets inflate");
     for r in &results {
         println!(
             "{}: {:.4} kPa at {:.2} mL (target {:.1}), {} increments, {} nodes split",
@@ -136,18 +93,10 @@ fn inflate(
     Vec<PocketPlan>,
     Vec<mammasim::fe::mesh::pocket::Pocket>,
     StaticOutcome,
+    Vec<PocketResult>,
 ) {
     let g = TorsoPhantom::default().geometry().unwrap();
-    let plans: Vec<PocketPlan> = [("left", true), ("right", false)]
-        .into_iter()
-        .map(|(name, left)| PocketPlan {
-            name: name.into(),
-            lower: "chestwall".into(),
-            upper: "breast".into(),
-            footprint: Footprint::under_phantom_breast(&g, left, 0.8),
-            volume_ml,
-        })
-        .collect();
+    let plans = phantom_pockets(&g, volume_ml);
     let pockets = open_pockets(&mut mesh, &plans).unwrap();
     let materials = mesh
         .regions
@@ -172,7 +121,7 @@ fn inflate(
         },
         landmarks: vec!["nipple_left".into(), "nipple_right".into()],
     };
-    let (_, outcome) = run_implant(
+    let (results, outcome) = run_implant(
         model,
         &pockets,
         &settings,
@@ -181,7 +130,7 @@ fn inflate(
         &mammasim::fe::solver::Silent,
     )
     .expect("the pockets inflate");
-    (plans, pockets, outcome)
+    (plans, pockets, outcome, results)
 }
 
 /// The deformed skin of an outcome: its boundary without the pockets' walls.
@@ -222,9 +171,9 @@ fn the_coarse_prediction_lies_within_a_millimetre_of_the_refined_one() {
     let fine_mesh = refine_uniform(&coarse_mesh);
     let supine = [0.0, 0.0, -9.81];
     let t0 = std::time::Instant::now();
-    let (plans, pockets, coarse) = inflate(coarse_mesh, 150.0, supine);
+    let (plans, pockets, coarse, _) = inflate(coarse_mesh, 150.0, supine);
     let t1 = t0.elapsed().as_secs_f64();
-    let (_, fine_pockets, fine) = inflate(fine_mesh, 150.0, supine);
+    let (_, fine_pockets, fine, _) = inflate(fine_mesh, 150.0, supine);
     let t2 = t0.elapsed().as_secs_f64() - t1;
     // the scan: the refined run's skin, moved as a scanner's frame would be
     let motion = |x: [f64; 3]| {
@@ -281,7 +230,7 @@ fn the_coarse_prediction_lies_within_a_millimetre_of_the_refined_one() {
 #[test]
 fn standing_pockets_reach_their_volume_too() {
     let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
-    let (_, _, outcome) = inflate(mesh, 150.0, [0.0, -9.81, 0.0]);
+    let (_, _, outcome, _) = inflate(mesh, 150.0, [0.0, -9.81, 0.0]);
     for c in &outcome.solution.cavities {
         assert!(
             (c.volume_mm3 - c.target_mm3).abs() < 0.005 * c.target_mm3,

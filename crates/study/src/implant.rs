@@ -88,6 +88,21 @@ pub struct PocketPlan {
     pub volume_ml: f64,
 }
 
+/// Sub-glandular pockets under both breasts of a torso phantom (`left` and `right`, the
+/// footprint 0.8 of the base radius), each for an implant of `volume_ml`.
+pub fn phantom_pockets(g: &TorsoGeometry, volume_ml: f64) -> Vec<PocketPlan> {
+    [("left", true), ("right", false)]
+        .into_iter()
+        .map(|(name, left)| PocketPlan {
+            name: name.into(),
+            lower: "chestwall".into(),
+            upper: "breast".into(),
+            footprint: Footprint::under_phantom_breast(g, left, 0.8),
+            volume_ml,
+        })
+        .collect()
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ImplantError {
     #[error("pocket '{name}': {source}")]
