@@ -2507,6 +2507,13 @@ components:
         type: object
       - additionalProperties: false
         properties:
+          budget_minutes:
+            default: 30.0
+            description: |-
+              The clinical budget, minutes: a job whose estimate exceeds it is refused (422 with the
+              estimate), and a run that exceeds it stops with the state it reached.
+            format: double
+            type: number
           implants:
             description: One pocket per implant (at most one per breast is usual).
             items:

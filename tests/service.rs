@@ -1362,6 +1362,10 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
         ),
         (bad(&|s| s["implants"] = json!([])), "/implants"),
         (
+            bad(&|s| s["budget_minutes"] = json!(0.001)),
+            "/budget_minutes",
+        ),
+        (
             bad(&|s| {
                 s["implants"][0]["footprint"] =
                     json!({"centre_mm": [0, 900, 0], "normal": [0, 0, 1], "radii_mm": [30, 30]})

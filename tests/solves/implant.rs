@@ -245,3 +245,35 @@ fn standing_pockets_reach_their_volume_too() {
         nipple.displacement_mm
     );
 }
+
+/// A run past its clinical budget stops with the state it reached and says where it was.
+#[test]
+fn an_implant_past_its_budget_stops_with_its_partial_state() {
+    let text = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/implant.json"
+    ))
+    .unwrap();
+    let job = mammasim::jobs::JobSpec::from_json(&text).unwrap();
+    let builtins = mammasim::jobs::builtin::Builtins::new();
+    let plan = job
+        .compile(&mammasim::jobs::Resolver::uploads(&builtins))
+        .unwrap();
+    assert!(plan
+        .facts()
+        .estimate_minutes
+        .is_some_and(|m| m > 0.0 && m < 30.0));
+    match plan.run_within(&mammasim::fe::solver::Silent, 0.5) {
+        Err(mammasim::jobs::RunError::OverBudget { message, partial }) => {
+            assert!(message.contains("stopped at its budget"), "{message}");
+            assert!(
+                message.contains("left") && message.contains("kPa"),
+                "{message}"
+            );
+            let names: Vec<&str> = partial.iter().map(|a| a.name).collect();
+            assert_eq!(names, ["partial.vtu", "partial.json"]);
+        }
+        Ok(_) => panic!("the example finished inside half a second"),
+        Err(e) => panic!("{e}"),
+    }
+}

@@ -374,6 +374,31 @@ pub fn partial_compression(
     ])
 }
 
+/// What a solve stopped by its budget leaves (kinds other than compression): the mesh at the
+/// last converged increment (`partial.vtu`, with its displacement, from the first `3 n` entries
+/// of `state`) and `partial.json` (load fraction, increments).
+pub fn partial_state(
+    nodes: &[[f64; 3]],
+    tets: &[[usize; 4]],
+    state: &[f64],
+    t: f64,
+    increments: usize,
+) -> std::io::Result<Vec<Artifact>> {
+    let u: Vec<f64> = (0..3 * nodes.len())
+        .map(|i| state.get(i).copied().unwrap_or(0.0))
+        .collect();
+    let point = [VtuField {
+        name: "displacement",
+        components: 3,
+        values: &u,
+    }];
+    let json = serde_json::json!({"t": t, "increments": increments});
+    Ok(vec![
+        Artifact::new("partial.vtu", VTU, vtu_bytes(nodes, tets, &point, &[])?),
+        Artifact::new("partial.json", JSON, json.to_string().into_bytes()),
+    ])
+}
+
 /// The bra's fabric as one triangle surface in its deformed place: nodes (all components,
 /// component by component), triangles, the component of each triangle and its displacement.
 struct BraMesh {

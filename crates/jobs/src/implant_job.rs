@@ -24,6 +24,40 @@ pub(crate) struct ImplantPlan {
     warnings: Vec<String>,
     settings: PostureSettings,
     post_op: Option<PostOpInput>,
+    /// The clinical budget, seconds.
+    budget_s: f64,
+}
+
+/// Stops the solve at the budget and keeps the last converged state.
+struct BudgetStop<'a> {
+    inner: &'a dyn Observer,
+    start: Instant,
+    budget_s: f64,
+    last: std::sync::Mutex<(f64, usize, Vec<f64>)>,
+}
+
+impl BudgetStop<'_> {
+    fn over(&self) -> bool {
+        self.start.elapsed().as_secs_f64() > self.budget_s
+    }
+}
+
+impl Observer for BudgetStop<'_> {
+    fn progress(&self, p: &mammasim_fe::solver::Progress) {
+        self.inner.progress(p)
+    }
+    fn increment_converged(&self, t: f64, state: &[f64]) {
+        if let Ok(mut l) = self.last.lock() {
+            l.0 = t;
+            l.1 += 1;
+            l.2.clear();
+            l.2.extend_from_slice(state);
+        }
+        self.inner.increment_converged(t, state)
+    }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled() || self.over()
+    }
 }
 
 /// The post-operative surface and landmarks, resolved at compile.
@@ -122,7 +156,28 @@ impl ImplantSpec {
             .to_model(mesh)
             .map_err(|e| e.within("/subject"))?;
         model.cavities = pocket_cavities(&model.mesh, &plans, &pockets);
-        let facts = facts("implant", &model, &warnings);
+        let mut facts = facts("implant", &model, &warnings);
+        let solver = self.subject.solver_options();
+        let estimate = mammasim_study::budget::estimate_bordered(
+            facts.equations,
+            facts.tets,
+            mammasim_study::budget::load_steps(solver.steps, solver.max_increment),
+        );
+        if estimate.minutes > self.budget_minutes {
+            return Err(SpecError::new(
+                "/budget_minutes",
+                format!(
+                    "the solve is estimated at {:.1} min ({} equations, {:.0} iterations of \
+                     {:.2} s), over the budget of {} min: coarsen the mesh or raise the budget",
+                    estimate.minutes,
+                    estimate.equations,
+                    estimate.iterations,
+                    estimate.seconds_per_iteration,
+                    self.budget_minutes
+                ),
+            ));
+        }
+        facts.estimate_minutes = Some(estimate.minutes);
         Ok((
             ImplantPlan {
                 model,
@@ -131,6 +186,7 @@ impl ImplantSpec {
                 warnings,
                 settings: self.subject.posture_settings(),
                 post_op,
+                budget_s: 60.0 * self.budget_minutes,
             },
             facts,
         ))
@@ -138,17 +194,57 @@ impl ImplantSpec {
 }
 
 impl ImplantPlan {
-    pub(crate) fn run(self, observer: &dyn Observer) -> Result<JobOutput, RunError> {
+    /// Runs the job, stopped at `budget_s` seconds instead of the spec's budget when given.
+    pub(crate) fn run(
+        self,
+        observer: &dyn Observer,
+        budget_s: Option<f64>,
+    ) -> Result<JobOutput, RunError> {
         let start = Instant::now();
-        let (pockets, outcome) = run_implant(
+        let stop = BudgetStop {
+            inner: observer,
+            start,
+            budget_s: budget_s.unwrap_or(self.budget_s),
+            last: std::sync::Mutex::new((0.0, 0, Vec::new())),
+        };
+        let (nodes, tets) = (self.model.mesh.nodes.clone(), self.model.mesh.tets.clone());
+        let n_cavities = self.model.cavities.len();
+        let names: Vec<String> = self.model.cavities.iter().map(|c| c.name.clone()).collect();
+        let (pockets, outcome) = match run_implant(
             self.model,
             &self.pockets,
             &self.settings,
             self.warnings,
             start,
-            observer,
-        )
-        .map_err(solve_error)?;
+            &stop,
+        ) {
+            Ok(done) => done,
+            Err(mammasim_fe::solver::SolveError::Cancelled)
+                if stop.over() && !observer.cancelled() =>
+            {
+                let (t, increments, state) =
+                    stop.last
+                        .lock()
+                        .map(|l| l.clone())
+                        .unwrap_or((0.0, 0, Vec::new()));
+                let pressures = &state[state.len().saturating_sub(n_cavities)..];
+                let held: Vec<String> = names
+                    .iter()
+                    .zip(pressures)
+                    .map(|(n, p)| format!("{n} {p:.3} kPa"))
+                    .collect();
+                let message = format!(
+                    "stopped at its budget of {:.1} min after {increments} increments, at load \
+                     fraction {t:.3} (pockets: {})",
+                    stop.budget_s / 60.0,
+                    held.join(", ")
+                );
+                let partial = artifacts::partial_state(&nodes, &tets, &state, t, increments)
+                    .map_err(|e| RunError::Failed(e.to_string()))?;
+                return Err(RunError::OverBudget { message, partial });
+            }
+            Err(e) => return Err(solve_error(e)),
+        };
         let post_op = match &self.post_op {
             None => None,
             Some(p) => Some(

@@ -33,6 +33,14 @@ pub struct ImplantSpec {
     /// The patient's surface after surgery, to measure the prediction against.
     #[serde(default)]
     pub post_op: Option<PostOpSpec>,
+    /// The clinical budget, minutes: a job whose estimate exceeds it is refused (422 with the
+    /// estimate), and a run that exceeds it stops with the state it reached.
+    #[serde(default = "default_budget")]
+    pub budget_minutes: f64,
+}
+
+fn default_budget() -> f64 {
+    30.0
 }
 
 /// The patient after surgery (seed 003 §2.5): the scanned surface (STL, OBJ; any frame: it
@@ -116,6 +124,12 @@ fn default_depth() -> f64 {
 
 impl ImplantSpec {
     pub(crate) fn check(&self) -> Result<(), SpecError> {
+        if !(self.budget_minutes.is_finite() && self.budget_minutes > 0.0) {
+            return Err(SpecError::new(
+                "/budget_minutes",
+                "the budget must be a positive number of minutes",
+            ));
+        }
         if let Some(p) = &self.post_op {
             for (name, x) in &p.landmarks {
                 if !x.iter().all(|v| v.is_finite()) {

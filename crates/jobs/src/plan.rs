@@ -39,7 +39,7 @@ impl Plan {
             Work::Dynamic(p) => p.run(observer),
             Work::Calibrate(p) => p.run(observer),
             Work::BraFit(p) => p.run(observer),
-            Work::Implant(p) => p.run(observer),
+            Work::Implant(p) => p.run(observer, None),
         }
     }
 
@@ -48,6 +48,7 @@ impl Plan {
     pub fn run_within(self, observer: &dyn Observer, budget_s: f64) -> Result<JobOutput, RunError> {
         match self.work {
             Work::Compression(p) => p.run(observer, Some(budget_s)),
+            Work::Implant(p) => p.run(observer, Some(budget_s)),
             _ => self.run(observer),
         }
     }

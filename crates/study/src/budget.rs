@@ -45,6 +45,11 @@ pub struct CostEstimate {
     pub minutes: f64,
 }
 
+/// LU of a bordered system (a pocket's pressure beside the MINI unknowns), seconds per
+/// squared equation: `benches/implant.rs` at seed 003's size, 71.4 s over 43 factorizations of
+/// 91,216 equations.
+pub const LU_BORDERED_S_PER_EQ2: f64 = 2.0e-10;
+
 /// The load steps a solve takes: `steps`, or fewer when the largest increment lets the
 /// adaptive stepping grow past `1 / steps` (twice `1 / max_increment` covers the growth
 /// from a small first increment).
@@ -58,12 +63,22 @@ pub fn load_steps(steps: usize, max_increment: Option<f64>) -> usize {
 /// The estimated wall time of a static solve with `equations` unknowns on `tets` elements
 /// (embedded ones included) in `steps` load steps; `mixed`: a displacement-pressure element.
 pub fn estimate(equations: usize, tets: usize, steps: usize, mixed: bool) -> CostEstimate {
-    let n = equations as f64;
     let a = if mixed {
         FACTOR_S_PER_EQ2
     } else {
         FACTOR_S_PER_EQ2_DISPLACEMENT
     };
+    estimate_with(a, equations, tets, steps)
+}
+
+/// [`estimate`] for a system with a cavity's bordered pressure (factored by LU).
+pub fn estimate_bordered(equations: usize, tets: usize, steps: usize) -> CostEstimate {
+    estimate_with(LU_BORDERED_S_PER_EQ2, equations, tets, steps)
+}
+
+/// The estimate with `a` seconds of factorization per squared equation.
+fn estimate_with(a: f64, equations: usize, tets: usize, steps: usize) -> CostEstimate {
+    let n = equations as f64;
     let per_iteration = a * n * n + 2.0 * ASSEMBLY_S_PER_TET * tets as f64;
     let increments = INCREMENTS_PER_STEP * steps.max(1) as f64;
     let iterations = increments * ITERATIONS_PER_INCREMENT;
@@ -98,6 +113,12 @@ mod tests {
         // job's 30-minute budget (the example is accepted)
         let whole = estimate(51_613, 95_865, load_steps(40, Some(0.06)), false).minutes;
         assert!(whole > 4.2 && whole < 30.0, "{whole}");
+        // the bordered LU of seed 003's size: 1.66 s per factorization, and the whole
+        // benchmark (104.5 s, 43 iterations) below the estimate
+        let b = estimate_bordered(91_216, 0, 1).seconds_per_iteration;
+        assert!((b - 1.66).abs() < 0.05, "{b}");
+        let whole = estimate_bordered(91_216, 123_936, 10).minutes;
+        assert!(whole > 104.5 / 60.0 && whole < 30.0, "{whole}");
         // the estimate grows with the steps and the mesh
         let e = |n, t, s| estimate(n, t, s, true).minutes;
         assert!(e(10_000, 12_500, 40) > e(10_000, 12_500, 20));
