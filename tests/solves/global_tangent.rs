@@ -10,6 +10,48 @@ use mammasim::fe::mesh::generate::{box_mesh, facets_where, nodes_where};
 use mammasim::fe::system::System;
 use mammasim::fe::{Constraint, Formulation, Model, Pressure, Traction};
 
+/// The assembled tangent at `x0` (pseudo-time 0.8) against central differences of the
+/// residual along a fixed direction over the free equations: the largest error relative to
+/// the largest entry of `K d`, and each equation's (difference, `K d`).
+fn directional_check(sys: &mut System, x0: &[f64]) -> (f64, Vec<(f64, f64)>) {
+    let mut state = sys.initial_state();
+    let n = sys.dofs.n_dofs;
+    let mut r = vec![0.0; n];
+    let mut k = vec![0.0; sys.assembler.pattern.nnz()];
+    sys.evaluate(x0, &mut state, 0.8, &mut r, Some(&mut k))
+        .unwrap();
+    let dir: Vec<f64> = (0..sys.dofs.n_eq)
+        .map(|i| ((i as f64) * 1.3).cos())
+        .collect();
+    let mut kv = vec![0.0; sys.dofs.n_eq];
+    sys.assembler.pattern.matvec(&k, &dir, &mut kv);
+    let h = 1e-6;
+    let shifted = |s: f64| -> Vec<f64> {
+        (0..n)
+            .map(|d| match sys.dofs.eq[d] {
+                u32::MAX => x0[d],
+                q => x0[d] + s * dir[q as usize],
+            })
+            .collect()
+    };
+    let (xp, xm) = (shifted(h), shifted(-h));
+    let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+    sys.evaluate(&xp, &mut state, 0.8, &mut rp, None).unwrap();
+    sys.evaluate(&xm, &mut state, 0.8, &mut rm, None).unwrap();
+    let scale = kv.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let mut rows = vec![(0.0, 0.0); sys.dofs.n_eq];
+    let mut worst = 0.0f64;
+    for d in 0..n {
+        let q = sys.dofs.eq[d];
+        if q != u32::MAX {
+            let fd = (rp[d] - rm[d]) / (2.0 * h);
+            rows[q as usize] = (fd, kv[q as usize]);
+            worst = worst.max((fd - kv[q as usize]).abs() / scale);
+        }
+    }
+    (worst, rows)
+}
+
 #[test]
 fn assembled_tangent_matches_directional_finite_differences() {
     for form in [Formulation::Tet4, Formulation::Mini, Formulation::Tet10] {
@@ -40,49 +82,13 @@ fn assembled_tangent_matches_directional_finite_differences() {
             curve: Default::default(),
         });
         let mut sys = System::new(&model).unwrap();
-        let mut state = sys.initial_state();
-        let n = sys.dofs.n_dofs;
-        let free = |d: usize| sys.dofs.eq[d] != u32::MAX;
-        let x0: Vec<f64> = (0..n)
-            .map(|d| {
-                if free(d) {
-                    0.2 * ((d as f64) * 0.7).sin()
-                } else {
-                    0.0
-                }
+        let x0: Vec<f64> = (0..sys.dofs.n_dofs)
+            .map(|d| match sys.dofs.eq[d] {
+                u32::MAX => 0.0,
+                _ => 0.2 * ((d as f64) * 0.7).sin(),
             })
             .collect();
-        let mut r = vec![0.0; n];
-        let mut k = vec![0.0; sys.assembler.pattern.nnz()];
-        sys.evaluate(&x0, &mut state, 0.8, &mut r, Some(&mut k))
-            .unwrap();
-        let dir: Vec<f64> = (0..sys.dofs.n_eq)
-            .map(|i| ((i as f64) * 1.3).cos())
-            .collect();
-        let mut kv = vec![0.0; sys.dofs.n_eq];
-        sys.assembler.pattern.matvec(&k, &dir, &mut kv);
-        let h = 1e-6;
-        let shifted = |s: f64| -> Vec<f64> {
-            (0..n)
-                .map(|d| match sys.dofs.eq[d] {
-                    u32::MAX => x0[d],
-                    q => x0[d] + s * dir[q as usize],
-                })
-                .collect()
-        };
-        let (xp, xm) = (shifted(h), shifted(-h));
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        sys.evaluate(&xp, &mut state, 0.8, &mut rp, None).unwrap();
-        sys.evaluate(&xm, &mut state, 0.8, &mut rm, None).unwrap();
-        let scale = kv.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        let mut worst = 0.0f64;
-        for d in 0..n {
-            let q = sys.dofs.eq[d];
-            if q != u32::MAX {
-                let fd = (rp[d] - rm[d]) / (2.0 * h);
-                worst = worst.max((fd - kv[q as usize]).abs() / scale);
-            }
-        }
+        let (worst, _) = directional_check(&mut sys, &x0);
         assert!(worst < 1e-6, "{form:?}: relative error {worst:e}");
     }
 }
@@ -117,7 +123,6 @@ fn the_bordered_system_of_a_cavity_is_the_derivative_of_its_residual() {
         cavity.compliance_mm3_per_kpa = compliance;
         model.cavities.push(cavity);
         let mut sys = System::new(&model).unwrap();
-        let mut state = sys.initial_state();
         let n = sys.dofs.n_dofs;
         let pd = sys.dofs.cavity_dofs[0];
         assert_eq!(pd, n - 1, "the cavity's pressure is the last unknown");
@@ -129,41 +134,13 @@ fn the_bordered_system_of_a_cavity_is_the_derivative_of_its_residual() {
             })
             .collect();
         let mut r = vec![0.0; n];
-        let mut k = vec![0.0; sys.assembler.pattern.nnz()];
-        sys.evaluate(&x0, &mut state, 0.8, &mut r, Some(&mut k))
-            .unwrap();
+        let mut state = sys.initial_state();
+        sys.evaluate(&x0, &mut state, 0.8, &mut r, None).unwrap();
         assert!(r[pd].abs() > 1.0, "the constraint is off at this state");
-        let dir: Vec<f64> = (0..sys.dofs.n_eq)
-            .map(|i| ((i as f64) * 1.3).cos())
-            .collect();
-        let mut kv = vec![0.0; sys.dofs.n_eq];
-        sys.assembler.pattern.matvec(&k, &dir, &mut kv);
-        let h = 1e-6;
-        let shifted = |s: f64| -> Vec<f64> {
-            (0..n)
-                .map(|d| match sys.dofs.eq[d] {
-                    u32::MAX => x0[d],
-                    q => x0[d] + s * dir[q as usize],
-                })
-                .collect()
-        };
-        let (xp, xm) = (shifted(h), shifted(-h));
-        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-        sys.evaluate(&xp, &mut state, 0.8, &mut rp, None).unwrap();
-        sys.evaluate(&xm, &mut state, 0.8, &mut rm, None).unwrap();
-        let scale = kv.iter().map(|v| v.abs()).fold(0.0, f64::max);
-        let mut worst = 0.0f64;
-        for d in 0..n {
-            let q = sys.dofs.eq[d];
-            if q != u32::MAX {
-                let fd = (rp[d] - rm[d]) / (2.0 * h);
-                worst = worst.max((fd - kv[q as usize]).abs() / scale);
-            }
-        }
+        let (worst, rows) = directional_check(&mut sys, &x0);
         // the pressure row on its own, relative to its own size
-        let q = sys.dofs.eq[pd] as usize;
-        let fd = (rp[pd] - rm[pd]) / (2.0 * h);
-        let row = (fd - kv[q]).abs() / kv[q].abs();
+        let (fd, kv) = rows[sys.dofs.eq[pd] as usize];
+        let row = (fd - kv).abs() / kv.abs();
         println!("{form:?}, C = {compliance}: relative error {worst:e}, volume row {row:e}");
         assert!(worst < 1e-6, "{form:?}: relative error {worst:e}");
         assert!(row < 1e-6, "{form:?}: volume row relative error {row:e}");

@@ -94,22 +94,29 @@ impl Observer for Recorder<'_> {
     }
 }
 
-#[test]
-fn inner_radius_follows_the_closed_form_up_to_stretch_1_5() {
-    let mu = 1.0;
+/// The sphere's octant (8 x 8 cells, MINI, neo-Hookean `mu`, nu = 0.499) on its three
+/// symmetry planes, unloaded.
+fn octant_model(mu: f64) -> (mammasim::fe::mesh::Mesh, Model) {
     let mesh = sphere_shell_octant(A, B, 8, 8);
     let mat = Material::new(
         Law::NeoHookean(NeoHookean { c10: 0.5 * mu }),
         bulk_modulus_from_nu(mu, 0.499),
         0.0,
     );
-    let p_max = closed_form(1.5) * mu;
     let mut model = Model::new(mesh.clone(), vec![mat], Formulation::Mini);
     for (name, axis) in [("x0", 0), ("y0", 1), ("z0", 2)] {
         let mut c = Constraint::fixed(name, mesh.node_sets[name].clone());
         c.components = [axis == 0, axis == 1, axis == 2];
         model.constraints.push(c);
     }
+    (mesh, model)
+}
+
+#[test]
+fn inner_radius_follows_the_closed_form_up_to_stretch_1_5() {
+    let mu = 1.0;
+    let (mesh, mut model) = octant_model(mu);
+    let p_max = closed_form(1.5) * mu;
     model.pressures.push(Pressure {
         name: "inner".into(),
         facets: mesh.facet_sets["inner"].clone(),
@@ -169,18 +176,7 @@ impl Observer for PressureRecorder {
 #[test]
 fn a_volume_controlled_cavity_follows_the_closed_form_past_the_pressure_maximum() {
     let mu = 1.0;
-    let mesh = sphere_shell_octant(A, B, 8, 8);
-    let mat = Material::new(
-        Law::NeoHookean(NeoHookean { c10: 0.5 * mu }),
-        bulk_modulus_from_nu(mu, 0.499),
-        0.0,
-    );
-    let mut model = Model::new(mesh.clone(), vec![mat], Formulation::Mini);
-    for (name, axis) in [("x0", 0), ("y0", 1), ("z0", 2)] {
-        let mut c = Constraint::fixed(name, mesh.node_sets[name].clone());
-        c.components = [axis == 0, axis == 1, axis == 2];
-        model.constraints.push(c);
-    }
+    let (mesh, mut model) = octant_model(mu);
     // the wall oriented out of the cavity; the symmetry planes meet at the apex, the centre
     let wall: Vec<[usize; 3]> = mesh.facet_sets["inner"]
         .iter()

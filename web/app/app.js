@@ -676,8 +676,12 @@ async function resultView(id, kind, doc, signal) {
     out.append(plots);
     if ((doc.curves || []).includes('residual')) tasks.push(residualPlot(grid, id));
     if ((doc.curves || []).includes('walking')) tasks.push(genericCurve(grid, id, 'walking'));
-    if ((doc.curves || []).includes('plate_force')) tasks.push(plateForcePlots(grid, id));
-    if ((doc.curves || []).includes('pocket_pressure')) tasks.push(pocketPlot(grid, id));
+    if ((doc.curves || []).includes('plate_force')) {
+      tasks.push(perPartPlots(grid, id, 'plate_force', { x: '_travel_mm', y: '_force_n', title: (p) => `${p} plate: force against travel`, xLabel: 'plate travel (mm)', yLabel: 'force on the breast (N)', series: 'force' }));
+    }
+    if ((doc.curves || []).includes('pocket_pressure')) {
+      tasks.push(perPartPlots(grid, id, 'pocket_pressure', { x: '_volume_ml', y: '_pressure_kpa', title: (p) => `${p} pocket: pressure against volume`, xLabel: 'pocket volume (mL)', yLabel: 'pressure (kPa)', series: 'pressure' }));
+    }
     tasks.push(view3d(out, id, doc, kind));
   } else if (kind === 'calibrate') {
     const u = doc.uncertainty;
@@ -732,30 +736,19 @@ async function genericCurve(el, id, name) {
   }
 }
 
-/** Each pocket's pressure against its volume, increment by increment. */
-async function pocketPlot(el, id) {
-  const c = await curve(id, 'pocket_pressure');
-  const pockets = Object.keys(c).filter((k) => k.endsWith('_volume_ml')).map((k) => k.slice(0, -'_volume_ml'.length));
-  for (const p of pockets) {
+/**
+ * One plot per part of a curve whose columns come in pairs, `{part}{x}` and `{part}{y}`
+ * (each plate's force against travel, each pocket's pressure against volume).
+ */
+async function perPartPlots(el, id, name, { x, y, title, xLabel, yLabel, series }) {
+  const c = await curve(id, name);
+  const parts = Object.keys(c).filter((k) => k.endsWith(x)).map((k) => k.slice(0, -x.length));
+  for (const p of parts) {
     linePlot(el, {
-      title: `${p} pocket: pressure against volume`,
-      x: { label: 'pocket volume (mL)', values: c[`${p}_volume_ml`] },
-      y: 'pressure (kPa)',
-      series: [{ label: `${p} pressure`, values: c[`${p}_pressure_kpa`], points: true }],
-    });
-  }
-}
-
-/** Each plate's force on the breast against its travel, increment by increment. */
-async function plateForcePlots(el, id) {
-  const c = await curve(id, 'plate_force');
-  const plates = Object.keys(c).filter((k) => k.endsWith('_travel_mm')).map((k) => k.slice(0, -'_travel_mm'.length));
-  for (const p of plates) {
-    linePlot(el, {
-      title: `${p.replaceAll('_', ' ')} plate: force against travel`,
-      x: { label: 'plate travel (mm)', values: c[`${p}_travel_mm`] },
-      y: 'force on the breast (N)',
-      series: [{ label: `${p} force`, values: c[`${p}_force_n`], points: true }],
+      title: title(p.replaceAll('_', ' ')),
+      x: { label: xLabel, values: c[`${p}${x}`] },
+      y: yLabel,
+      series: [{ label: `${p} ${series}`, values: c[`${p}${y}`], points: true }],
     });
   }
 }

@@ -1,7 +1,7 @@
 //! The discrete system of a [`Model`]: unknown numbering, reference geometry, sparsity
 //! pattern, and the evaluation of residual and tangent at a state.
 
-use super::assembly::{Assembler, BlockSink};
+use super::assembly::{current_position, Assembler, BlockSink};
 use super::beams::{BeamError, BeamSet, SectionForces};
 use super::contact::{ContactError, ContactSet, FrictionState, NodeTouch, Uzawa};
 use super::dofs::DofMap;
@@ -298,14 +298,7 @@ impl<'m> System<'m> {
 
     /// Each cavity's pressure, volume and target at state `x` and pseudo-time `t`.
     pub fn cavity_states(&self, x: &[f64], t: f64) -> Vec<crate::cavity::CavityState> {
-        let nodes = &self.model.mesh.nodes;
-        let at = |n: usize| {
-            Vector3::new(
-                nodes[n][0] + x[3 * n],
-                nodes[n][1] + x[3 * n + 1],
-                nodes[n][2] + x[3 * n + 2],
-            )
-        };
+        let at = |n: usize| current_position(&self.positions, x, n);
         self.model
             .cavities
             .iter()
@@ -327,7 +320,6 @@ impl<'m> System<'m> {
     /// is its force scale (see `Newton::increment`).
     pub fn cavity_force_change(&self, x: &[f64], du: &[f64]) -> f64 {
         use crate::cavity::cone_volume_gradient;
-        let nodes = &self.model.mesh.nodes;
         let mut f = vec![0.0; self.dofs.n_eq];
         for (c, &pd) in self.model.cavities.iter().zip(&self.dofs.cavity_dofs) {
             let q = self.dofs.eq[pd];
@@ -337,13 +329,7 @@ impl<'m> System<'m> {
             let dp = du[q as usize];
             let apex = Vector3::from(c.apex_mm);
             for t in &c.facets {
-                let xc = t.map(|n| {
-                    Vector3::new(
-                        nodes[n][0] + x[3 * n],
-                        nodes[n][1] + x[3 * n + 1],
-                        nodes[n][2] + x[3 * n + 2],
-                    ) - apex
-                });
+                let xc = t.map(|n| current_position(&self.positions, x, n) - apex);
                 let g = cone_volume_gradient(&xc);
                 for a in 0..3 {
                     for k in 0..3 {
@@ -368,7 +354,6 @@ impl<'m> System<'m> {
         mut values: Option<&mut [f64]>,
     ) -> f64 {
         use crate::cavity::{cone_volume, cone_volume_gradient, cone_volume_hessian};
-        let nodes = &self.model.mesh.nodes;
         let mut energy = 0.0;
         for ((c, &pd), &v0) in self
             .model
@@ -381,13 +366,7 @@ impl<'m> System<'m> {
             let apex = Vector3::from(c.apex_mm);
             let mut volume = 0.0;
             for f in &c.facets {
-                let xc = f.map(|n| {
-                    Vector3::new(
-                        nodes[n][0] + x[3 * n],
-                        nodes[n][1] + x[3 * n + 1],
-                        nodes[n][2] + x[3 * n + 2],
-                    ) - apex
-                });
+                let xc = f.map(|n| current_position(&self.positions, x, n) - apex);
                 volume += cone_volume(&xc);
                 let g = cone_volume_gradient(&xc);
                 for a in 0..3 {

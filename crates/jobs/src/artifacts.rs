@@ -62,27 +62,21 @@ pub const VIEW: &str = "application/vnd.mammasim.view";
 /// The boundary of a tet mesh for the 3D view: its faces, its nodes (renumbered in increasing
 /// order) with their displacement, and nodal `fields` (given for every mesh node).
 fn boundary_view(mesh: &Mesh, displacement: &[[f64; 3]], fields: Vec<ViewField>) -> ViewSurface {
-    let nodes = &mesh.nodes;
-    let faces = mammasim_fe::mesh::boundary_faces(mesh);
-    let mut index = vec![usize::MAX; nodes.len()];
-    let mut used: Vec<usize> = faces.iter().flat_map(|f| f.nodes).collect();
-    used.sort_unstable();
-    used.dedup();
-    for (i, &n) in used.iter().enumerate() {
-        index[n] = i;
-    }
+    // the reference boundary, its vertices the boundary nodes in increasing order
+    let skin = Surface::deformed_boundary(mesh, &[]);
+    let used = mesh.boundary_node_ids();
     let pick = |all: &[f64]| -> Vec<f64> {
         used.iter()
             .map(|&n| all.get(n).copied().unwrap_or(f64::NAN))
             .collect()
     };
     ViewSurface {
-        reference: used.iter().map(|&n| nodes[n]).collect(),
         displacement: used
             .iter()
             .map(|&n| displacement.get(n).copied().unwrap_or([0.0; 3]))
             .collect(),
-        triangles: faces.iter().map(|f| f.nodes.map(|n| index[n])).collect(),
+        reference: skin.vertices,
+        triangles: skin.triangles,
         fields: fields
             .into_iter()
             .map(|f| ViewField {
@@ -206,6 +200,14 @@ fn posture_with(o: &StaticOutcome, view_fields: Vec<ViewField>) -> std::io::Resu
     ])
 }
 
+/// A part's name as the start of a CSV column name (`{name}_force_n`): letters and digits
+/// kept, anything else `_`.
+fn curve_column(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
 /// An implant job's files: the posture's (the breast with its pockets inflated), and each
 /// pocket's pressure against its volume at every converged increment (`pocket_pressure.csv`:
 /// `t`, then `{pocket}_volume_ml`, `{pocket}_pressure_kpa`).
@@ -223,11 +225,6 @@ pub fn implant(
         )
     });
     let mut out = posture_with(o, distance.into_iter().collect())?;
-    let safe = |s: &str| -> String {
-        s.chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-            .collect()
-    };
     let rows = pockets.iter().map(|p| p.curve.len()).min().unwrap_or(0);
     if rows > 0 {
         let mut cols: Vec<(String, Vec<f64>)> = vec![(
@@ -235,7 +232,7 @@ pub fn implant(
             pockets[0].curve[..rows].iter().map(|s| s.t).collect(),
         )];
         for p in pockets {
-            let name = safe(&p.name);
+            let name = curve_column(&p.name);
             cols.push((
                 format!("{name}_volume_ml"),
                 p.curve[..rows].iter().map(|s| s.volume_ml).collect(),
@@ -272,14 +269,9 @@ fn plate_force_csv(
         |name: String, f: &dyn Fn(&mammasim_study::compression::PlateSample) -> f64, k: usize| {
             (name, rows.iter().map(|r| f(&r[k])).collect::<Vec<f64>>())
         };
-    let safe = |s: &str| -> String {
-        s.chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-            .collect()
-    };
     let mut cols = vec![column("t".into(), &|p| p.t, 0)];
     for (k, p) in rows[0].iter().enumerate() {
-        let name = safe(&p.name);
+        let name = curve_column(&p.name);
         cols.push(column(format!("{name}_travel_mm"), &|p| p.travel_mm, k));
         cols.push(column(format!("{name}_force_n"), &|p| p.force_n, k));
     }

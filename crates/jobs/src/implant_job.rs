@@ -10,6 +10,7 @@ use mammasim_fe::mesh::pocket::Pocket;
 use mammasim_fe::solver::Observer;
 use mammasim_fe::surface::Surface;
 use mammasim_fe::{Formulation, Model};
+use mammasim_study::budget::{BudgetStop, LastIncrement};
 use mammasim_study::implant::{
     compare_post_op, open_pockets, pocket_cavities, run_implant, Footprint, ImplantReport,
     PocketPlan, PostOp,
@@ -26,38 +27,6 @@ pub(crate) struct ImplantPlan {
     post_op: Option<PostOpInput>,
     /// The clinical budget, seconds.
     budget_s: f64,
-}
-
-/// Stops the solve at the budget and keeps the last converged state.
-struct BudgetStop<'a> {
-    inner: &'a dyn Observer,
-    start: Instant,
-    budget_s: f64,
-    last: std::sync::Mutex<(f64, usize, Vec<f64>)>,
-}
-
-impl BudgetStop<'_> {
-    fn over(&self) -> bool {
-        self.start.elapsed().as_secs_f64() > self.budget_s
-    }
-}
-
-impl Observer for BudgetStop<'_> {
-    fn progress(&self, p: &mammasim_fe::solver::Progress) {
-        self.inner.progress(p)
-    }
-    fn increment_converged(&self, t: f64, state: &[f64]) {
-        if let Ok(mut l) = self.last.lock() {
-            l.0 = t;
-            l.1 += 1;
-            l.2.clear();
-            l.2.extend_from_slice(state);
-        }
-        self.inner.increment_converged(t, state)
-    }
-    fn cancelled(&self) -> bool {
-        self.inner.cancelled() || self.over()
-    }
 }
 
 /// The post-operative surface and landmarks, resolved at compile.
@@ -201,12 +170,7 @@ impl ImplantPlan {
         budget_s: Option<f64>,
     ) -> Result<JobOutput, RunError> {
         let start = Instant::now();
-        let stop = BudgetStop {
-            inner: observer,
-            start,
-            budget_s: budget_s.unwrap_or(self.budget_s),
-            last: std::sync::Mutex::new((0.0, 0, Vec::new())),
-        };
+        let stop = BudgetStop::new(observer, start, budget_s.unwrap_or(self.budget_s));
         let (nodes, tets) = (self.model.mesh.nodes.clone(), self.model.mesh.tets.clone());
         let n_cavities = self.model.cavities.len();
         let names: Vec<String> = self.model.cavities.iter().map(|c| c.name.clone()).collect();
@@ -219,14 +183,12 @@ impl ImplantPlan {
             &stop,
         ) {
             Ok(done) => done,
-            Err(mammasim_fe::solver::SolveError::Cancelled)
-                if stop.over() && !observer.cancelled() =>
-            {
-                let (t, increments, state) =
-                    stop.last
-                        .lock()
-                        .map(|l| l.clone())
-                        .unwrap_or((0.0, 0, Vec::new()));
+            Err(mammasim_fe::solver::SolveError::Cancelled) if stop.stopped() => {
+                let LastIncrement {
+                    t,
+                    increments,
+                    state,
+                } = stop.last();
                 let pressures = &state[state.len().saturating_sub(n_cavities)..];
                 let held: Vec<String> = names
                     .iter()
@@ -236,7 +198,7 @@ impl ImplantPlan {
                 let message = format!(
                     "stopped at its budget of {:.1} min after {increments} increments, at load \
                      fraction {t:.3} (pockets: {})",
-                    stop.budget_s / 60.0,
+                    stop.budget_s() / 60.0,
                     held.join(", ")
                 );
                 let partial = artifacts::partial_state(&nodes, &tets, &state, t, increments)

@@ -45,9 +45,9 @@ fn short(message: &str) -> String {
     crate::spec_error::shorten(message, QUOTED_MAX)
 }
 
-/// A variant's spec from the JSON object (without its `kind`), errors at the pointer serde
-/// reached: `/steps` for `"steps": "two"`, `/subject/mesh` for a missing mesh.
-fn variant<T: DeserializeOwned>(v: serde_json::Value) -> Result<T, SpecError> {
+/// A variant's spec (or any other request document) from its JSON value, errors at the
+/// pointer serde reached: `/steps` for `"steps": "two"`, `/subject/mesh` for a missing mesh.
+pub fn variant<T: DeserializeOwned>(v: serde_json::Value) -> Result<T, SpecError> {
     serde_path_to_error::deserialize(v).map_err(|e| {
         let message = e.inner().to_string();
         let mut segments: Vec<_> = e.path().iter().collect();

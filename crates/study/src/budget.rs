@@ -1,4 +1,4 @@
-//! The solve-time cost model of a compression job, for the clinical budget (seed 002: the
+//! The solve-time cost model of a clinical job (compression, implant), for the clinical budget (seed 002: the
 //! planner has 30 minutes; the paper's embedded model took 3).
 //!
 //! A static solve costs, per Newton iteration, one numeric factorization of the tangent and a
@@ -18,7 +18,10 @@
 //! requested step (cut-backs), measured on the same case. The estimate is meant to be pessimistic by up to 2x on small
 //! meshes (where the factorization is cheaper than `n^2`), never optimistic.
 
+use mammasim_fe::solver::{Observer, Progress};
 use serde::Serialize;
+use std::sync::Mutex;
+use std::time::Instant;
 
 /// Seconds per squared equation of one factorization (mixed element: four unknowns per
 /// vertex couple more densely).
@@ -89,6 +92,71 @@ fn estimate_with(a: f64, equations: usize, tets: usize, steps: usize) -> CostEst
         iterations,
         seconds_per_iteration: per_iteration,
         minutes: iterations * per_iteration / 60.0,
+    }
+}
+
+/// The last converged increment a solve reached: its load fraction, how many increments had
+/// converged, and the state (all unknowns, nodal displacements first).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LastIncrement {
+    pub t: f64,
+    pub increments: usize,
+    pub state: Vec<f64>,
+}
+
+/// Stops a solve at its wall-clock budget (its `cancelled` turns true) and keeps the last
+/// converged increment, so that a stopped job can say how far it got and leave that state.
+pub struct BudgetStop<'a> {
+    inner: &'a dyn Observer,
+    start: Instant,
+    budget_s: f64,
+    last: Mutex<LastIncrement>,
+}
+
+impl<'a> BudgetStop<'a> {
+    pub fn new(inner: &'a dyn Observer, start: Instant, budget_s: f64) -> Self {
+        Self {
+            inner,
+            start,
+            budget_s,
+            last: Mutex::new(LastIncrement::default()),
+        }
+    }
+
+    /// Past the budget.
+    pub fn over(&self) -> bool {
+        self.start.elapsed().as_secs_f64() > self.budget_s
+    }
+
+    pub fn budget_s(&self) -> f64 {
+        self.budget_s
+    }
+
+    /// Stopped by the budget, not by the caller's own cancellation.
+    pub fn stopped(&self) -> bool {
+        self.over() && !self.inner.cancelled()
+    }
+
+    pub fn last(&self) -> LastIncrement {
+        self.last.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+}
+
+impl Observer for BudgetStop<'_> {
+    fn progress(&self, p: &Progress) {
+        self.inner.progress(p)
+    }
+    fn increment_converged(&self, t: f64, state: &[f64]) {
+        if let Ok(mut l) = self.last.lock() {
+            l.t = t;
+            l.increments += 1;
+            l.state.clear();
+            l.state.extend_from_slice(state);
+        }
+        self.inner.increment_converged(t, state)
+    }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled() || self.over()
     }
 }
 

@@ -6,7 +6,7 @@
 //! name the input they concern ([`CompressionError::input`]). [`CompressionProblem::run`]
 //! solves and measures.
 
-use super::budget::{estimate, CostEstimate};
+use super::budget::{estimate, BudgetStop, CostEstimate, LastIncrement};
 use super::compression::{plate_samples, PlateSample};
 use super::lesion::{
     centroid_error, lesion_report, overlap, CentroidError, LesionError, LesionGeometry,
@@ -284,40 +284,19 @@ impl std::fmt::Debug for PartialCompression {
     }
 }
 
-/// Stops the solve at the budget and keeps the last converged increment.
-struct Budgeted<'a> {
+/// Samples each plate at each converged increment (the force against travel curve).
+struct PlateRecorder<'a> {
     inner: &'a dyn Observer,
-    start: Instant,
-    budget_s: f64,
-    last: Mutex<(f64, usize)>,
-    /// Displacements (`3 n` nodal) of the last converged increment.
-    last_state: Mutex<Vec<f64>>,
-    n_nodes: usize,
-    /// The plates and the reference nodes, to sample each plate at each converged increment.
     plates: Vec<RigidPlate>,
     reference: Vec<[f64; 3]>,
-    plate_path: Mutex<Vec<PlateSample>>,
+    path: Mutex<Vec<PlateSample>>,
 }
 
-impl Budgeted<'_> {
-    fn over(&self) -> bool {
-        self.start.elapsed().as_secs_f64() > self.budget_s
-    }
-}
-
-impl Observer for Budgeted<'_> {
+impl Observer for PlateRecorder<'_> {
     fn progress(&self, p: &Progress) {
         self.inner.progress(p)
     }
     fn increment_converged(&self, t: f64, state: &[f64]) {
-        if let Ok(mut l) = self.last.lock() {
-            l.0 = t;
-            l.1 += 1;
-        }
-        if let Ok(mut s) = self.last_state.lock() {
-            s.clear();
-            s.extend_from_slice(&state[..(3 * self.n_nodes).min(state.len())]);
-        }
         if !self.plates.is_empty() {
             let positions: Vec<Vector3<f64>> = self
                 .reference
@@ -327,14 +306,14 @@ impl Observer for Budgeted<'_> {
                     Vector3::from_fn(|k, _| x[k] + state.get(3 * a + k).copied().unwrap_or(0.0))
                 })
                 .collect();
-            if let Ok(mut path) = self.plate_path.lock() {
+            if let Ok(mut path) = self.path.lock() {
                 path.extend(plate_samples(&self.plates, &positions, t));
             }
         }
         self.inner.increment_converged(t, state)
     }
     fn cancelled(&self) -> bool {
-        self.inner.cancelled() || self.over()
+        self.inner.cancelled()
     }
 }
 
@@ -584,30 +563,25 @@ impl CompressionProblem {
         } = self;
         let span = tracing::info_span!("compression", lesion = lesion_model);
         let _guard = span.enter();
-        let budgeted = Budgeted {
-            inner: observer,
-            start,
-            budget_s,
-            last: Mutex::new((0.0, 0)),
-            last_state: Mutex::new(Vec::new()),
-            n_nodes: model.mesh.n_nodes(),
+        let stop = BudgetStop::new(observer, start, budget_s);
+        let recorder = PlateRecorder {
+            inner: &stop,
             plates: model.plates.clone(),
             reference: if model.plates.is_empty() {
                 Vec::new()
             } else {
                 model.mesh.nodes.clone()
             },
-            plate_path: Mutex::new(Vec::new()),
+            path: Mutex::new(Vec::new()),
         };
-        let outcome = match run_static(model, &posture, warnings, start, &budgeted) {
-            Err(SolveError::Cancelled) if budgeted.over() && !observer.cancelled() => {
-                let (t, increments) = budgeted.last.lock().map(|l| *l).unwrap_or((0.0, 0));
-                let state = budgeted
-                    .last_state
-                    .lock()
-                    .map(|s| s.clone())
-                    .unwrap_or_default();
-                let n = budgeted.n_nodes;
+        let n = model.mesh.n_nodes();
+        let outcome = match run_static(model, &posture, warnings, start, &recorder) {
+            Err(SolveError::Cancelled) if stop.stopped() => {
+                let LastIncrement {
+                    t,
+                    increments,
+                    state,
+                } = stop.last();
                 let displacement: Vec<[f64; 3]> = (0..n)
                     .map(|a| std::array::from_fn(|k| state.get(3 * a + k).copied().unwrap_or(0.0)))
                     .collect();
@@ -719,11 +693,7 @@ impl CompressionProblem {
             centroid_error,
             overlap,
             target_fit,
-            plate_path: budgeted
-                .plate_path
-                .lock()
-                .map(|p| p.clone())
-                .unwrap_or_default(),
+            plate_path: recorder.path.lock().map(|p| p.clone()).unwrap_or_default(),
             reference,
             budget_minutes,
             estimate: cost,

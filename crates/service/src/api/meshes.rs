@@ -64,9 +64,31 @@ pub async fn upload(
         }
     });
     let f = format.clone();
-    // parsing, quality statistics and compression are CPU work: off the runtime threads
+    let tenant = tenant(&who);
+    store(
+        &state,
+        &tenant,
+        q.name.as_deref(),
+        &format,
+        move || parse(&f, &body),
+        serde_json::Map::new(),
+    )
+    .await
+}
+
+/// Makes a mesh off the runtime threads (`make`: parsing or generating, then the quality
+/// statistics and compression are CPU work), stores it with its summary, `name`,
+/// `source_format` and the `extra` fields, and answers 201 with the summary and its Location.
+pub(crate) async fn store(
+    state: &AppState,
+    tenant: &str,
+    name: Option<&str>,
+    source_format: &str,
+    make: impl FnOnce() -> Result<Mesh, Problem> + Send + 'static,
+    extra: serde_json::Map<String, serde_json::Value>,
+) -> Result<Response, Problem> {
     let (counts, summary, data) = tokio::task::spawn_blocking(move || {
-        let mesh = parse(&f, &body)?;
+        let mesh = make()?;
         let summary = MeshSummary::of(&mesh);
         let data =
             crate::store::encode_mesh(&mesh).map_err(|e| Problem::internal(e.to_string()))?;
@@ -74,17 +96,19 @@ pub async fn upload(
     })
     .await
     .map_err(|e| Problem::internal(e.to_string()))??;
-    let tenant = tenant(&who);
     let mut info = serde_json::to_value(&summary).map_err(|e| Problem::internal(e.to_string()))?;
-    info["name"] = serde_json::json!(q.name);
-    info["source_format"] = serde_json::json!(format);
+    info["name"] = serde_json::json!(name);
+    info["source_format"] = serde_json::json!(source_format);
+    for (k, v) in extra {
+        info[k] = v;
+    }
     let stored = state
         .store
-        .insert_mesh(&tenant, q.name.as_deref(), &format, counts, &info, &data)
+        .insert_mesh(tenant, name, source_format, counts, &info, &data)
         .await?;
     // the id goes into the stored info so that GET returns it
     info["id"] = serde_json::json!(stored);
-    state.store.set_mesh_info(&tenant, &stored, &info).await?;
+    state.store.set_mesh_info(tenant, &stored, &info).await?;
     let location = format!("/v1/meshes/{stored}");
     Ok((
         StatusCode::CREATED,

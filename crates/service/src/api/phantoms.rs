@@ -8,11 +8,9 @@ use super::problem::Problem;
 use super::AppState;
 use axum::body::Bytes;
 use axum::extract::State;
-use axum::http::{header, HeaderMap, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::http::HeaderMap;
+use axum::response::Response;
 use axum::Extension;
-use axum::Json;
-use mammasim_fe::mesh::MeshSummary;
 use mammasim_jobs::source::PhantomSpec;
 
 /// The request: the phantom's measurements (each defaults to the built-in `phantom`'s, as
@@ -36,15 +34,7 @@ fn parse(body: &[u8]) -> Result<(PhantomSpec, Option<String>), Problem> {
             ))
         }
     };
-    let spec: PhantomSpec = serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let pointer = if path == "." {
-            String::new()
-        } else {
-            format!("/{}", path.replace('.', "/"))
-        };
-        Problem::unprocessable(&pointer, e.inner().to_string())
-    })?;
+    let spec: PhantomSpec = mammasim_jobs::spec::variant(value).map_err(Problem::from)?;
     Ok((spec, name))
 }
 
@@ -62,39 +52,20 @@ pub async fn create(
             spec.band_cm, spec.cup, spec.ptosis, spec.edge_mm
         )
     });
-    // meshing takes up to seconds: off the runtime threads
-    let (counts, summary, data) = tokio::task::spawn_blocking(move || {
-        // the spec's pointers are a job's (`.../phantom/band_cm`); here the body is the phantom
-        let mesh = spec.mesh("").map_err(|e| {
+    let mut extra = serde_json::Map::new();
+    extra.insert(
+        "phantom".into(),
+        serde_json::to_value(spec).map_err(|e| Problem::internal(e.to_string()))?,
+    );
+    // the spec's pointers are a job's (`.../phantom/band_cm`); here the body is the phantom
+    let make = move || {
+        spec.mesh("").map_err(|e| {
             let pointer = e.pointer.strip_prefix("/phantom").unwrap_or(&e.pointer);
             Problem::unprocessable(pointer, e.message.clone())
-        })?;
-        let summary = MeshSummary::of(&mesh);
-        let data =
-            crate::store::encode_mesh(&mesh).map_err(|e| Problem::internal(e.to_string()))?;
-        Ok::<_, Problem>(((mesh.n_nodes(), mesh.n_tets()), summary, data))
-    })
-    .await
-    .map_err(|e| Problem::internal(e.to_string()))??;
-    let tenant = tenant(&who);
-    let mut info = serde_json::to_value(&summary).map_err(|e| Problem::internal(e.to_string()))?;
-    info["name"] = serde_json::json!(name);
-    info["source_format"] = serde_json::json!("phantom");
-    info["phantom"] = serde_json::to_value(spec).map_err(|e| Problem::internal(e.to_string()))?;
-    let stored = state
-        .store
-        .insert_mesh(&tenant, Some(&name), "phantom", counts, &info, &data)
-        .await?;
-    info["id"] = serde_json::json!(stored);
-    state.store.set_mesh_info(&tenant, &stored, &info).await?;
-    Ok((
-        StatusCode::CREATED,
-        [(header::LOCATION, format!("/v1/meshes/{stored}"))],
-        Json(info),
-    )
-        .into_response())
+        })
+    };
+    super::meshes::store(&state, &tenant(&who), Some(&name), "phantom", make, extra).await
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
