@@ -287,7 +287,7 @@ paths:
         - {$ref: "#/components/parameters/id"}
         - {name: format, in: query, schema: {enum: [vtu, json, stl, view], default: vtu}, description: "view: the boundary surface with displacement and nodal fields (MSVIEW01: a JSON header, then little-endian f32 positions, f32 displacement, u32 triangles, f32 fields); breast, lesion and bra parts"}
         - {name: frame, in: query, schema: {type: integer, minimum: 0, default: 0}}
-        - {name: part, in: query, description: "breast; the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl); partial: the state a compression stopped by its budget reached (vtu, json); bra: a bra fit's fabric with strain and membrane force per triangle (vtu, stl); skin: a bra fit's skin with the contact pressure per node and face (vtu); wires: a bra fit's under-wires and gore with axial force and bending moment per beam (vtu)", schema: {enum: [breast, lesion, partial, bra, skin, wires], default: breast}}
+        - {name: part, in: query, description: "breast; the lesion of a compression job (vtu: lesion mesh with displacement; json: deformed surface; stl); partial: the state a compression stopped by its budget reached (vtu, json); bra: a bra fit's fabric with strain and membrane force per triangle (vtu, stl); skin: a bra fit's skin with the contact pressure per node and face (vtu); wires: a bra fit's under-wires and gore with axial force and bending moment per beam (vtu); implant: an implant job's solid implants with their displacement from where they were set in, von Mises stress and pressure (vtu, stl, view)", schema: {enum: [breast, lesion, partial, bra, skin, wires, implant], default: breast}}
       responses:
         "200":
           description: the mesh
@@ -1341,6 +1341,61 @@ components:
       - ldlt
       - lu
       type: string
+    FillSpec:
+      description: What fills the pockets once they are inflated to the implants' volume.
+      oneOf:
+      - additionalProperties: false
+        description: 'Nothing: each pocket held open at its implant''s volume by its pressure (Ω₁).'
+        properties:
+          type:
+            const: none
+            type: string
+        required:
+        - type
+        type: object
+      - additionalProperties: false
+        description: |-
+          A silicone gel of bulk modulus `bulk_modulus_kpa`: the volume gives way under the
+          pressure, `V = V_t (1 − p / K)`.
+        properties:
+          bulk_modulus_kpa:
+            format: double
+            type: number
+          type:
+            const: gel
+            type: string
+        required:
+        - type
+        - bulk_modulus_kpa
+        type: object
+      - additionalProperties: false
+        description: |-
+          Seed 003's implants: meshed in the inflated pockets, tied to their walls and
+          stress-free there; then the pockets' pressure is released and breast and implants
+          settle together (Ω₁ → Ω₂). `material` default: neo-Hookean C10 0.71 kPa, nu 0.495,
+          1000 kg/m³; `layers` of tets between the walls, 0 (default): as many as the pocket's
+          depth takes, up to 8.
+        properties:
+          layers:
+            default: 0
+            format: uint
+            maximum: 8
+            minimum: 0
+            type: integer
+          material:
+            $ref: '#/components/schemas/MaterialSpec'
+            default:
+              c10_kpa: 0.71
+              d1_per_kpa: null
+              density_kg_m3: 1000.0
+              model: neo_hookean
+              nu: 0.495
+          type:
+            const: solid
+            type: string
+        required:
+        - type
+        type: object
     FixedSpec:
       anyOf:
       - type: string
@@ -1587,6 +1642,49 @@ components:
       - name
       - footprint
       - volume_ml
+      type: object
+    ImplantResult:
+      description: A solid implant set into its inflated pocket, after the pocket's pressure was released.
+      properties:
+        mean_pressure_kpa:
+          description: Its mean pressure once settled, volume-weighted (what holds the pocket open), kPa.
+          format: double
+          type: number
+        name:
+          type: string
+        nodes:
+          description: Nodes of its own (its surface's are the pocket's).
+          format: uint
+          minimum: 0
+          type: integer
+        placed_volume_ml:
+          description: Its volume where it was set in (the inflated pocket's), mL.
+          format: double
+          type: number
+        settle_max_mm:
+          description: 'How far the pocket''s wall moved as it settled: largest and RMS over its nodes, mm.'
+          format: double
+          type: number
+        settle_rms_mm:
+          format: double
+          type: number
+        tets:
+          format: uint
+          minimum: 0
+          type: integer
+        volume_ml:
+          description: Its volume once settled, mL.
+          format: double
+          type: number
+      required:
+      - name
+      - tets
+      - nodes
+      - placed_volume_ml
+      - volume_ml
+      - mean_pressure_kpa
+      - settle_max_mm
+      - settle_rms_mm
       type: object
     InlineTrace:
       additionalProperties: false
@@ -2168,6 +2266,15 @@ components:
             items:
               type: string
             type: array
+          implants:
+            items:
+              $ref: '#/components/schemas/ImplantResult'
+            type: array
+          inflation:
+            anyOf:
+            - $ref: '#/components/schemas/StaticReport'
+            - type: 'null'
+            description: The inflation of the pockets (Ω₁), when solid implants then settled in them.
           kind:
             const: implant
             type: string
@@ -2514,6 +2621,20 @@ components:
               estimate), and a run that exceeds it stops with the state it reached.
             format: double
             type: number
+          fill:
+            $ref: '#/components/schemas/FillSpec'
+            default:
+              layers: 0
+              material:
+                c10_kpa: 0.71
+                d1_per_kpa: null
+                density_kg_m3: 1000.0
+                model: neo_hookean
+                nu: 0.495
+              type: solid
+            description: |-
+              What fills the pockets: solid implants set into them (seed 003, the default), a gel,
+              or nothing (the pockets held open at the implants' volume).
           implants:
             description: One pocket per implant (at most one per breast is usual).
             items:

@@ -1366,6 +1366,21 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
             "/budget_minutes",
         ),
         (
+            bad(&|s| s["fill"] = json!({"type": "solid", "layers": 20})),
+            "/fill/layers",
+        ),
+        (
+            bad(&|s| s["fill"] = json!({"type": "gel", "bulk_modulus_kpa": -1})),
+            "/fill/bulk_modulus_kpa",
+        ),
+        (
+            bad(&|s| {
+                s["fill"] = json!({"type": "solid", "material":
+                    {"model": "neo_hookean", "c10_kpa": 0.71, "nu": 0.7}})
+            }),
+            "/fill/material/nu",
+        ),
+        (
             bad(&|s| {
                 s["implants"][0]["footprint"] =
                     json!({"centre_mm": [0, 900, 0], "normal": [0, 0, 1], "radii_mm": [30, 30]})
@@ -1404,5 +1419,63 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
         .await;
     assert_eq!(view.status, 200);
     mammasim::io::view_surface::ViewSurface::decode(&view.body).unwrap();
+    // the solid implants (the default fill), settled, and as a part of their own
+    let implants = result["implants"].as_array().unwrap();
+    assert_eq!(implants.len(), 2);
+    for i in implants {
+        let (v, v0) = (
+            i["volume_ml"].as_f64().unwrap(),
+            i["placed_volume_ml"].as_f64().unwrap(),
+        );
+        assert!((v / v0 - 1.0).abs() < 0.03, "{i}");
+    }
+    assert!(result["inflation"]["newton_iterations"].as_u64().unwrap() > 0);
+    let part = server
+        .get_reply(&format!("{location}/mesh?part=implant&format=view"))
+        .await;
+    assert_eq!(part.status, 200);
+    let part = mammasim::io::view_surface::ViewSurface::decode(&part.body).unwrap();
+    assert!(!part.triangles.is_empty());
+    let vtu = server
+        .get_reply(&format!("{location}/mesh?part=implant"))
+        .await;
+    assert_eq!(vtu.status, 200);
+    assert!(String::from_utf8_lossy(&vtu.body).contains("von_mises_kpa"));
+    let bad_format = server
+        .get_reply(&format!("{location}/mesh?part=implant&format=json"))
+        .await;
+    assert_eq!(bad_format.status, 422);
+    let p = bad_format.json();
+    assert_eq!(p["pointer"], "/query/format");
+    // the prediction against "the patient after surgery": its own skin moved as a scanner's
+    // frame would be, given inline; the distance is nil, in the result and in the VTU
+    let stl = server
+        .get_reply(&format!("{location}/mesh?format=stl"))
+        .await;
+    let scan = mammasim::io::surface::read_stl(&stl.body).unwrap();
+    let moved: Vec<[f64; 3]> = scan
+        .vertices
+        .iter()
+        .map(|v| [v[0] + 7.0, v[2] - 3.0, -v[1] + 1.0])
+        .collect();
+    let mut with_scan = spec.clone();
+    with_scan["post_op"] = json!({"surface": {"vertices": moved, "triangles": scan.triangles}});
+    let r = server.post("/v1/jobs", &with_scan).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let second = r.location();
+    server
+        .wait_status(&second, "succeeded", Duration::from_secs(240))
+        .await;
+    let result = server.get_json(&format!("{second}/result")).await;
+    let both = result["post_op"]["comparison"]["groups"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    assert_eq!(both["name"], "both");
+    assert!(both["rms_mm"].as_f64().unwrap() < 0.01, "{both}");
+    let vtu = server.get_reply(&format!("{second}/mesh")).await;
+    assert!(String::from_utf8_lossy(&vtu.body).contains("distance_to_post_op_mm"));
     server.stop().await;
 }

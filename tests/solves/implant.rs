@@ -9,8 +9,8 @@ use mammasim::fe::mesh::Mesh;
 use mammasim::fe::surface::Surface;
 use mammasim::fe::{Constraint, Formulation, Model, StaticOptions};
 use mammasim::study::implant::{
-    compare_post_op, open_pockets, phantom_pockets, pocket_cavities, run_implant, PocketPlan,
-    PocketResult, PostOp,
+    compare_post_op, open_pockets, phantom_pockets, pocket_cavities, run_implant, Fill, ImplantRun,
+    PocketPlan, PostOp,
 };
 use mammasim::study::PostureSettings;
 use mammasim::study::StaticOutcome;
@@ -29,7 +29,8 @@ fn neo_hookean(c10: f64, nu: f64) -> Material {
 fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
     let start = std::time::Instant::now();
     let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
-    let (plans, pockets, outcome, results) = inflate(mesh, 150.0, [0.0, 0.0, -9.81]);
+    let (plans, pockets, run) = inflate(mesh, 150.0, [0.0, 0.0, -9.81], Fill::Empty);
+    let (outcome, results) = (run.outcome, run.pockets);
     for p in &pockets {
         assert!(
             p.split.len() >= 4 && !p.rim.is_empty(),
@@ -84,16 +85,16 @@ fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
     assert!(lift > 5.0, "{lift}");
 }
 
-/// The pockets' job on `mesh` (cut there): its plans, pockets and outcome.
+/// The pockets' job on `mesh` (cut there) with `fill`: its plans, pockets and run.
 fn inflate(
     mut mesh: Mesh,
     volume_ml: f64,
     gravity: [f64; 3],
+    fill: Fill,
 ) -> (
     Vec<PocketPlan>,
     Vec<mammasim::fe::mesh::pocket::Pocket>,
-    StaticOutcome,
-    Vec<PocketResult>,
+    ImplantRun,
 ) {
     let g = TorsoPhantom::default().geometry().unwrap();
     let plans = phantom_pockets(&g, volume_ml);
@@ -106,7 +107,7 @@ fn inflate(
             _ => neo_hookean(5.0, 0.495),
         })
         .collect();
-    let cavities = pocket_cavities(&mesh, &plans, &pockets);
+    let cavities = pocket_cavities(&mesh, &plans, &pockets, &fill);
     let mut model = Model::new(mesh.clone(), materials, Formulation::Mini);
     model.gravity_m_s2 = gravity;
     model.constraints.push(Constraint::fixed(
@@ -121,16 +122,17 @@ fn inflate(
         },
         landmarks: vec!["nipple_left".into(), "nipple_right".into()],
     };
-    let (results, outcome) = run_implant(
+    let run = run_implant(
         model,
         &pockets,
+        &fill,
         &settings,
         Vec::new(),
         std::time::Instant::now(),
         &mammasim::fe::solver::Silent,
     )
     .expect("the pockets inflate");
-    (plans, pockets, outcome, results)
+    (plans, pockets, run)
 }
 
 /// The deformed skin of an outcome: its boundary without the pockets' walls.
@@ -171,9 +173,11 @@ fn the_coarse_prediction_lies_within_a_millimetre_of_the_refined_one() {
     let fine_mesh = refine_uniform(&coarse_mesh);
     let supine = [0.0, 0.0, -9.81];
     let t0 = std::time::Instant::now();
-    let (plans, pockets, coarse, _) = inflate(coarse_mesh, 150.0, supine);
+    let (plans, pockets, coarse) = inflate(coarse_mesh, 150.0, supine, solid());
+    let coarse = coarse.outcome;
     let t1 = t0.elapsed().as_secs_f64();
-    let (_, fine_pockets, fine, _) = inflate(fine_mesh, 150.0, supine);
+    let (_, fine_pockets, fine) = inflate(fine_mesh, 150.0, supine, solid());
+    let fine = fine.outcome;
     let t2 = t0.elapsed().as_secs_f64() - t1;
     // the scan: the refined run's skin, moved as a scanner's frame would be
     let motion = |x: [f64; 3]| {
@@ -226,18 +230,179 @@ fn the_coarse_prediction_lies_within_a_millimetre_of_the_refined_one() {
     assert!(report.landmark_rms_mm < 3.0, "{}", report.landmark_rms_mm);
 }
 
+/// Seed 003's implants: neo-Hookean C1 0.71 kPa, nu 0.495, as many layers as the pockets'
+/// depth takes.
+fn solid() -> Fill {
+    Fill::Solid {
+        material: neo_hookean(0.71, 0.495),
+        layers: 0,
+    }
+}
+
+/// Seed 003's Ω₁ → Ω₂: solid implants meshed in the inflated pockets, the pressure released.
+/// The nearly incompressible implants keep their volume and now hold the pockets open with
+/// a mean pressure near the pocket's (what the released pressure carried); an implant far
+/// stiffer than the breast holds the inflated shape, one far softer lets it fall back.
+#[test]
+fn solid_implants_set_into_the_pockets_hold_them_open() {
+    let mesh = || TorsoPhantom::default().coarse_mesh(6).unwrap();
+    let supine = [0.0, 0.0, -9.81];
+    let t0 = std::time::Instant::now();
+    let (_, _, run) = inflate(mesh(), 150.0, supine, solid());
+    println!("solid: {:.1} s", t0.elapsed().as_secs_f64());
+    let inflation = run.inflation.as_ref().expect("the inflation's report");
+    assert!(inflation.newton_iterations > 0);
+    assert_eq!(run.implants.len(), 2);
+    let lift = |r: &ImplantRun| {
+        let n = &r.outcome.report.landmarks["nipple_left"];
+        n.distance_mm
+    };
+    for (p, i) in run.pockets.iter().zip(&run.implants) {
+        println!("{p:?}\n{i:?}");
+        assert!(i.tets > 0 && i.nodes > 0);
+        assert!(
+            (i.placed_volume_ml / p.volume_ml - 1.0).abs() < 1e-9,
+            "{i:?}"
+        );
+        assert!(
+            (i.volume_ml / i.placed_volume_ml - 1.0).abs() < 0.03,
+            "{i:?}"
+        );
+        assert!(
+            i.mean_pressure_kpa > 0.3 * p.pressure_kpa
+                && i.mean_pressure_kpa < 1.2 * p.pressure_kpa,
+            "implant {} kPa, pocket {} kPa",
+            i.mean_pressure_kpa,
+            p.pressure_kpa
+        );
+        assert!(i.settle_max_mm > 0.0);
+        hydrostatic(i, &neo_hookean(0.71, 0.495));
+    }
+    // an implant 40 times stiffer than the breast and weightless: the breast stays near
+    // where the inflation put it (a real implant's weight, 150 g here, moves it further)
+    let (_, _, stiff) = inflate(
+        mesh(),
+        150.0,
+        supine,
+        Fill::Solid {
+            material: Material {
+                density_kg_m3: 0.0,
+                ..neo_hookean(20.0, 0.495)
+            },
+            layers: 0,
+        },
+    );
+    let settle = |r: &ImplantRun| {
+        r.implants
+            .iter()
+            .map(|i| i.settle_max_mm)
+            .fold(0.0, f64::max)
+    };
+    let (_, _, empty) = inflate(mesh(), 150.0, supine, Fill::Empty);
+    let (a, b, c) = (lift(&stiff), lift(&run), lift(&empty));
+    println!(
+        "nipple moves: empty pocket {c:.2}, stiff {a:.2}, C1 0.71: {b:.2} mm; settling {:.3} \
+         (stiff) and {:.3} mm",
+        settle(&stiff),
+        settle(&run)
+    );
+    assert!(settle(&stiff) < 0.02 * settle(&run));
+    assert!((a - c).abs() < 0.02, "{a} vs {c}");
+    // a very soft, compressible fill gives way: the breast falls back towards the chest
+    let (_, _, soft) = inflate(
+        mesh(),
+        150.0,
+        supine,
+        Fill::Solid {
+            material: neo_hookean(0.3, 0.45),
+            layers: 0,
+        },
+    );
+    for i in &soft.implants {
+        println!("soft: {i:?}");
+        assert!(i.volume_ml < 0.9 * i.placed_volume_ml, "{i:?}");
+        hydrostatic(i, &neo_hookean(0.3, 0.45));
+    }
+    assert!(lift(&soft) < b, "{} vs {b}", lift(&soft));
+}
+
+/// An implant's mean pressure is its volumetric law's, `K (1 − V / V_placed)` for
+/// `U = K/2 (J − 1)²` (exact for a uniform `J`; within 2 % here).
+fn hydrostatic(i: &mammasim::study::implant::ImplantResult, m: &Material) {
+    let p = m.bulk_modulus * (1.0 - i.volume_ml / i.placed_volume_ml);
+    assert!(
+        (i.mean_pressure_kpa - p).abs() < 0.02 * p,
+        "{}: {} kPa against K (1 - V/V0) = {p} kPa",
+        i.name,
+        i.mean_pressure_kpa
+    );
+}
+
+/// A gel is a solid without shear: the gel fill (the pocket's volume constraint with the
+/// gel's compliance, `V = V_t (1 − p / K)`) and a solid implant of the same bulk modulus and
+/// almost no shear stiffness, set in and settled, end at the same volume and pressure.
+#[test]
+fn a_gel_fill_and_a_shear_free_solid_implant_agree() {
+    let mesh = || TorsoPhantom::default().coarse_mesh(6).unwrap();
+    let supine = [0.0, 0.0, -9.81];
+    let k = 6.0;
+    let (_, _, gel) = inflate(
+        mesh(),
+        150.0,
+        supine,
+        Fill::Gel {
+            bulk_modulus_kpa: k,
+        },
+    );
+    let (_, _, solid) = inflate(
+        mesh(),
+        150.0,
+        supine,
+        Fill::Solid {
+            // weightless, as the gel's cavity is
+            material: Material::new(Law::NeoHookean(NeoHookean { c10: 0.01 }), k, 0.0),
+            layers: 0,
+        },
+    );
+    for (g, s) in gel.pockets.iter().zip(&solid.implants) {
+        println!("gel {g:?}\nsolid {s:?}");
+        // the gel's own law, held exactly by the bordered solve
+        let law = 150.0 * (1.0 - g.pressure_kpa / k);
+        assert!(
+            (g.volume_ml - law).abs() < 1e-9 * law,
+            "{} vs {law}",
+            g.volume_ml
+        );
+        assert!(g.volume_ml < 140.0, "{g:?}");
+        assert!(
+            (s.volume_ml - g.volume_ml).abs() < 0.01 * g.volume_ml,
+            "solid {} mL, gel {} mL",
+            s.volume_ml,
+            g.volume_ml
+        );
+        assert!(
+            (s.mean_pressure_kpa - g.pressure_kpa).abs() < 0.02 * g.pressure_kpa,
+            "solid {} kPa, gel {} kPa",
+            s.mean_pressure_kpa,
+            g.pressure_kpa
+        );
+    }
+}
+
 /// Standing, which seed 003 could not do: the pockets fill the same, the breast hangs.
 #[test]
 fn standing_pockets_reach_their_volume_too() {
     let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
-    let (_, _, outcome, _) = inflate(mesh, 150.0, [0.0, -9.81, 0.0]);
-    for c in &outcome.solution.cavities {
+    let (_, _, run) = inflate(mesh, 150.0, [0.0, -9.81, 0.0], solid());
+    for (p, i) in run.pockets.iter().zip(&run.implants) {
+        assert!(p.volume_error.abs() < 0.005, "{p:?}");
+        assert!(p.pressure_kpa > 0.0);
         assert!(
-            (c.volume_mm3 - c.target_mm3).abs() < 0.005 * c.target_mm3,
-            "{c:?}"
+            (i.volume_ml / i.placed_volume_ml - 1.0).abs() < 0.03,
+            "{i:?}"
         );
-        assert!(c.pressure_kpa > 0.0);
     }
+    let outcome = run.outcome;
     let nipple = &outcome.report.landmarks["nipple_left"];
     assert!(
         nipple.displacement_mm[1] < 0.0,
@@ -274,6 +439,42 @@ fn an_implant_past_its_budget_stops_with_its_partial_state() {
             assert_eq!(names, ["partial.vtu", "partial.json"]);
         }
         Ok(_) => panic!("the example finished inside half a second"),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// A volume the pocket cannot take (1500 mL under a footprint a fifth of the breast's base,
+/// ten times what the breast holds): the job fails and says why, it does not hang.
+#[test]
+fn an_unreachable_volume_fails_with_its_reason() {
+    let mut spec: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/implant.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    for i in 0..2 {
+        spec["implants"][i]["volume_ml"] = serde_json::json!(1500);
+        spec["implants"][i]["footprint"]["fraction"] = serde_json::json!(0.2);
+    }
+    let job = mammasim::jobs::JobSpec::from_json(spec.to_string().as_bytes()).unwrap();
+    let builtins = mammasim::jobs::builtin::Builtins::new();
+    let plan = job
+        .compile(&mammasim::jobs::Resolver::uploads(&builtins))
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    match plan.run(&mammasim::fe::solver::Silent) {
+        Err(mammasim::jobs::RunError::Failed(reason)) => {
+            println!("{reason} after {:.1} s", t0.elapsed().as_secs_f64());
+            assert!(
+                reason.contains("could not be inflated past left"),
+                "{reason}"
+            );
+            assert!(reason.contains("of 1500 mL"), "{reason}");
+        }
+        Ok(out) => panic!("1500 mL went in: {:?}", out.report),
         Err(e) => panic!("{e}"),
     }
 }

@@ -527,6 +527,8 @@ function artifactUrl(id, name) {
     'bra.stl': 'part=bra&format=stl',
     'skin.vtu': 'part=skin&format=vtu',
     'wires.vtu': 'part=wires&format=vtu',
+    'implant.vtu': 'part=implant&format=vtu',
+    'implant.stl': 'part=implant&format=stl',
   }[name];
   return mesh ? `${base}/mesh?${mesh}` : null;
 }
@@ -574,13 +576,15 @@ async function view3d(el, id, doc, kind) {
   const views = [['breast', 'format=view']];
   if (has('lesion_view.bin')) views.push(['lesion', 'part=lesion&format=view']);
   if (has('bra_view.bin')) views.push(['bra', 'part=bra&format=view']);
+  if (has('implant_view.bin')) views.push(['implant', 'part=implant&format=view']);
   const decoded = await Promise.all(views.map(([, q]) => api(`/v1/jobs/${id}/mesh?${q}`, { as: 'bytes' }).then(decodeView)));
   const viewer = new Viewer(box);
-  const seeThrough = kind === 'compression';
+  const seeThrough = kind === 'compression' || has('implant_view.bin');
   const parts = decoded.map((v, i) => {
     const name = views[i][0];
     if (i === 0) return viewer.add(name, v, { coloured: true, opacity: seeThrough ? 0.35 : 1 });
-    return viewer.add(name, v, { coloured: false, colour: name === 'lesion' ? 0xd62728 : 0xf0d0e8, opacity: name === 'bra' ? 0.55 : 1 });
+    const colour = { lesion: 0xd62728, implant: 0x6baed6 }[name] ?? 0xf0d0e8;
+    return viewer.add(name, v, { coloured: false, colour, opacity: name === 'bra' ? 0.55 : 1 });
   });
   const select = h('select', { id: 'view-field', 'aria-label': 'colour by' }, viewer.fields().map((f) => h('option', { value: f.name }, f.unit ? `${f.label} (${f.unit})` : f.label)));
   select.addEventListener('change', () => viewer.colourBy(select.value));
@@ -659,6 +663,22 @@ async function resultView(id, kind, doc, signal) {
           })),
         ),
       );
+      if (doc.implants?.length) {
+        summary.append(
+          h('h4', {}, 'Implants (set in and settled)'),
+          table(
+            doc.implants.map((i) => ({
+              implant: i.name,
+              'volume (mL)': i.volume_ml,
+              'as placed (mL)': i.placed_volume_ml,
+              'mean pressure (kPa)': i.mean_pressure_kpa,
+              'wall settled, max (mm)': i.settle_max_mm,
+              'wall settled, RMS (mm)': i.settle_rms_mm,
+              tets: i.tets,
+            })),
+          ),
+        );
+      }
     }
     if (kind === 'bra_fit') {
       const mp = doc.max_pressure;

@@ -147,7 +147,7 @@ export const KINDS = {
   },
   implant: {
     title: 'Implant',
-    blurb: 'Breast augmentation before surgery (seed 003): a pocket cut under each breast and inflated to the implant volume; the pocket pressure that holds it and the shape it gives.',
+    blurb: 'Breast augmentation before surgery (seed 003): a pocket cut under each breast and inflated to the implant volume, the implant set into it and the breast settled around it; the pocket pressure and the shape it gives.',
     base: {
       kind: 'implant',
       subject: { fixed: ['posterior'], landmarks: ['nipple_left', 'nipple_right'] },
@@ -166,6 +166,11 @@ export const KINDS = {
           { key: '/implants/0/footprint/fraction', label: 'left pocket footprint', unit: 'of the base radius', value: 0.8 },
           { key: '/implants/1/volume_ml', label: 'right implant', unit: 'mL', value: 150 },
           { key: '/implants/1/footprint/fraction', label: 'right pocket footprint', unit: 'of the base radius', value: 0.8 },
+          { key: '/fill/type', label: 'fill', type: 'select', options: ['solid', 'gel', 'none'], value: 'solid', help: 'solid: the implant meshed in the pocket and settled (seed 003); gel: a fluid of a bulk modulus; none: the pocket held open' },
+          { key: '/fill/material/c10_kpa', label: 'implant C1', unit: 'kPa', value: 0.71, showIf: (v) => v['/fill/type'] === 'solid' },
+          { key: '/fill/material/model', label: 'implant model', type: 'select', options: ['neo_hookean'], value: 'neo_hookean', showIf: (v) => v['/fill/type'] === 'solid' },
+          { key: '/fill/material/nu', label: 'implant ν', unit: '–', value: 0.495, showIf: (v) => v['/fill/type'] === 'solid' },
+          { key: '/fill/bulk_modulus_kpa', label: 'gel bulk modulus', unit: 'kPa', value: 2000, showIf: (v) => v['/fill/type'] === 'gel' },
         ],
       },
       {

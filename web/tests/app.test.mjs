@@ -259,7 +259,12 @@ describe('the browser app', { concurrency: false }, () => {
     for (const p of doc.pockets) assert.ok(Math.abs(p.volume_ml - 120) < 0.6, `${p.name}: ${p.volume_ml} mL`);
     await page.waitForFunction(() => [...document.querySelectorAll('figure.plot figcaption')].some((c) => c.textContent.includes('pressure against volume')), null, { timeout: 30000 });
     assert.match(await page.textContent('#result'), /Pockets/);
+    // the implants set in (the default solid fill): their table and their part in the view
+    assert.equal(doc.implants.length, 2);
+    assert.match(await page.textContent('#result'), /Implants \(set in and settled\)/);
     await page.waitForFunction(() => document.getElementById('view3d-time')?.textContent.includes('opened'), null, { timeout: 30000 });
+    assert.deepEqual(await page.evaluate(() => window.mammasimViewer.parts.map((p) => p.name)), ['breast', 'implant']);
+    assert.ok(await page.isChecked('#view-part-implant'));
     await page.screenshot({ path: join(shots, 'result-implant.png'), fullPage: true });
     // a volume the API refuses is shown at its field
     await page.goto(`${server.url}/#/new?kind=implant`);

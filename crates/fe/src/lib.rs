@@ -26,6 +26,7 @@ pub mod mesh;
 pub mod model;
 pub mod ordering;
 pub mod pattern;
+pub mod placement;
 pub mod post;
 pub mod quadrature;
 pub mod rigid_plate;

@@ -94,6 +94,9 @@ pub struct Model {
     /// Cavities held at a prescribed volume, each with its pressure as an unknown
     /// ([`crate::cavity`]).
     pub cavities: Vec<crate::cavity::Cavity>,
+    /// Tets stress-free where they were set in, not at the reference (an implant placed in
+    /// its inflated pocket; [`crate::placement`]).
+    pub placements: Vec<crate::placement::Placement>,
 }
 
 /// A node of the model: a mesh vertex, or a node of a membrane or beam part.
@@ -280,11 +283,29 @@ impl Model {
             beams: Vec::new(),
             point_loads: Vec::new(),
             cavities: Vec::new(),
+            placements: Vec::new(),
         }
     }
 
     pub fn material_of(&self, tet: usize) -> &Material {
         &self.materials[self.mesh.tet_region[tet]]
+    }
+
+    /// Holds every load, prescribed motion and pre-stretch at its value at the end of the
+    /// load path (`t = 1`): the start of a second solve from a converged first (an implant
+    /// set into the breast its pocket's inflation deformed).
+    pub fn hold_loads(&mut self) {
+        let hold = |c: &mut LoadCurve| *c = LoadCurve::constant(c.value(1.0));
+        hold(&mut self.gravity_curve);
+        self.constraints.iter_mut().for_each(|c| hold(&mut c.curve));
+        self.pressures.iter_mut().for_each(|c| hold(&mut c.curve));
+        self.tractions.iter_mut().for_each(|c| hold(&mut c.curve));
+        self.plates.iter_mut().for_each(|c| hold(&mut c.curve));
+        self.point_loads.iter_mut().for_each(|c| hold(&mut c.curve));
+        self.cavities.iter_mut().for_each(|c| hold(&mut c.curve));
+        self.membranes
+            .iter_mut()
+            .for_each(|c| hold(&mut c.pre_stretch_curve));
     }
 
     /// Moves the stress-free reference of the mesh to `nodes` (an unloaded shape), and with

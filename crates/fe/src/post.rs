@@ -8,6 +8,7 @@
 use super::element::{deformation_gradient, TetGeometry};
 use super::material::{isochoric_response, volumetric_response};
 use super::model::Model;
+use super::placement::TetShifts;
 use super::tensor::from_voigt;
 use nalgebra::{Matrix3, Vector3};
 
@@ -37,15 +38,17 @@ pub fn element_fields(
 ) -> ElementFields {
     let mesh = &model.mesh;
     let mut out = ElementFields::default();
+    // a placement that does not fit was refused by the solve; unplaced fields are the fallback
+    let shifts = TetShifts::new(mesh.n_tets(), &model.placements).unwrap_or_default();
     for (e, t) in mesh.tets.iter().enumerate() {
-        let Some(geom) = TetGeometry::new(t.map(|n| mesh.nodes[n])) else {
+        let Some(geom) = TetGeometry::new(shifts.corners(mesh, e)) else {
             out.jacobian.push(f64::NAN);
             out.cauchy_kpa.push([f64::NAN; 6]);
             out.von_mises_kpa.push(f64::NAN);
             out.strain_energy_kpa.push(f64::NAN);
             continue;
         };
-        let u = t.map(|n| Vector3::from(displacement[n]));
+        let u = shifts.from_placement(e, t.map(|n| Vector3::from(displacement[n])));
         let f = deformation_gradient(&u, &geom.grad);
         let j = f.determinant();
         let c = f.transpose() * f;

@@ -13,6 +13,7 @@ use super::embedding::{embed_points, Embedded, HostIndex, DEFAULT_TOL};
 use super::fabric::{FabricError, FabricSet, TriangleStress};
 use super::loads::{dead_traction, dead_traction6, follower_pressure, follower_pressure6};
 use super::model::{Formulation, Model};
+use super::placement::TetShifts;
 use super::units::body_force_mn_per_mm3;
 use nalgebra::Vector3;
 
@@ -38,6 +39,10 @@ pub enum SetupError {
     PointLoad(String),
     #[error("cavity '{name}': {message}")]
     Cavity { name: String, message: String },
+    #[error(transparent)]
+    Placement(#[from] crate::placement::PlacementError),
+    #[error("placed tets need a linear element (tet4 or mini)")]
+    PlacementOrder,
 }
 
 /// Per-element local unknown lists for either formulation.
@@ -70,6 +75,8 @@ pub struct System<'m> {
     point_load_nodes: Vec<usize>,
     /// Each cavity's reference volume `V_0` (Eq. 1 of [`crate::cavity`]), mm³.
     cavity_v0: Vec<f64>,
+    /// The placed tets' shifts ([`crate::placement`]).
+    shifts: TetShifts,
 }
 
 /// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
@@ -151,13 +158,12 @@ impl<'m> System<'m> {
                 mesh.regions.len(),
             ));
         }
-        let geometry = mesh
-            .tets
-            .iter()
-            .enumerate()
-            .map(|(e, t)| {
-                TetGeometry::new(t.map(|n| mesh.nodes[n])).ok_or(SetupError::DegenerateTet(e))
-            })
+        let shifts = TetShifts::new(mesh.n_tets(), &model.placements)?;
+        if !model.placements.is_empty() && model.formulation == Formulation::Tet10 {
+            return Err(SetupError::PlacementOrder);
+        }
+        let geometry = (0..mesh.n_tets())
+            .map(|e| TetGeometry::new(shifts.corners(mesh, e)).ok_or(SetupError::DegenerateTet(e)))
             .collect::<Result<Vec<_>, _>>()?;
         let dofs = DofMap::new(model);
         if dofs.n_eq == 0 {
@@ -293,6 +299,7 @@ impl<'m> System<'m> {
             beams,
             point_load_nodes,
             cavity_v0,
+            shifts,
         })
     }
 
@@ -621,13 +628,14 @@ impl<'m> System<'m> {
         let dofs = &self.dofs;
         let disp = |n: usize| Vector3::new(x[3 * n], x[3 * n + 1], x[3 * n + 2]);
         let geometry = &self.geometry;
+        let shifts = &self.shifts;
         let mut energy = match &self.element_dofs {
             ElementDofs::Tet4(ed) => self.assembler.assemble(
                 ed,
                 &mut self.units,
                 |e, _, out| {
                     let tet = &mesh.tets[e];
-                    let u = tet.map(disp);
+                    let u = shifts.from_placement(e, tet.map(disp));
                     let r = mesh.tet_region[e];
                     tet4(&geometry[e], &u, &model.materials[r], &body[r], out)
                 },
@@ -641,7 +649,7 @@ impl<'m> System<'m> {
                     &mut state.bubbles,
                     |e, b, out| {
                         let tet = &mesh.tets[e];
-                        let u = tet.map(disp);
+                        let u = shifts.from_placement(e, tet.map(disp));
                         let p = tp[e].map(|q| x[dofs.pressure_dof(q)]);
                         let r = mesh.tet_region[e];
                         mini_linearized(&geometry[e], &u, &p, b, &model.materials[r], &body[r], out)

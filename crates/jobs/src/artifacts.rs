@@ -8,7 +8,7 @@
 //! | compression | the static ones, `plate_force.csv` (with plates), and `lesion.vtu`, `lesion.stl`, `lesion.json`, `lesion_view.bin` when the lesion has a volume; `partial.vtu`, `partial.json` when stopped by its budget |
 //! | dynamic | `nipple_distance.csv` (lean) or `walking.csv` |
 //! | calibrate | `rmse.csv`, `dl_curves.csv`, `trajectories.csv` |
-//! | implant | the static ones, and `pocket_pressure.csv` (each pocket's pressure against its volume) |
+//! | implant | the static ones (with `distance_to_post_op_mm` given a post-operative surface), `pocket_pressure.csv` (each pocket's pressure against its volume), and with solid implants `implant.vtu`, `implant.stl`, `implant_view.bin` |
 //! | bra_fit | `deformed.vtu` (with `contact_pressure_kpa`), `skin.vtu` (pressure per skin node and face), `bra.vtu` (strain and force per fabric triangle), `wires.vtu` (with wires: axial force and moment per beam), `deformed.json`, `deformed_surface.stl`, `bra.stl`, `view.bin`, `bra_view.bin`, `residual.csv` |
 //!
 //! `view.bin` (and a part's `*_view.bin`) is the boundary surface for the browser's 3D view
@@ -132,6 +132,11 @@ fn vtu_bytes(
 /// The reference mesh with displacement (and pressure) as point data and the element fields
 /// (region, J, von Mises and Cauchy stress, strain energy) as cell data, for ParaView.
 pub fn deformed_vtu(o: &StaticOutcome) -> std::io::Result<Vec<u8>> {
+    deformed_vtu_with(o, &[])
+}
+
+/// [`deformed_vtu`] with more nodal fields (given for every mesh node; NaN where undefined).
+fn deformed_vtu_with(o: &StaticOutcome, extra: &[ViewField]) -> std::io::Result<Vec<u8>> {
     let mesh = &o.model.mesh;
     let u: Vec<f64> = o.solution.displacement.iter().flatten().copied().collect();
     let region: Vec<f64> = mesh.tet_region.iter().map(|&r| r as f64).collect();
@@ -145,6 +150,12 @@ pub fn deformed_vtu(o: &StaticOutcome) -> std::io::Result<Vec<u8>> {
     if let Some(p) = &o.solution.pressure {
         point.push(f("pressure", 1, p));
     }
+    point.extend(
+        extra
+            .iter()
+            .filter(|v| v.values.len() == mesh.n_nodes())
+            .map(|v| f(&v.name, 1, &v.values)),
+    );
     let cell = [
         f("region", 1, &region[..]),
         f("J", 1, &o.fields.jacobian),
@@ -189,10 +200,11 @@ pub fn posture(o: &StaticOutcome) -> std::io::Result<Vec<Artifact>> {
 }
 
 /// [`posture`] with more nodal fields in its view surface.
+/// The posture's files with more nodal fields, in the VTU and the 3D view.
 fn posture_with(o: &StaticOutcome, view_fields: Vec<ViewField>) -> std::io::Result<Vec<Artifact>> {
     let skin = Surface::deformed_boundary(&o.model.mesh, &o.solution.displacement);
     Ok(vec![
-        Artifact::new("deformed.vtu", VTU, deformed_vtu(o)?),
+        Artifact::new("deformed.vtu", VTU, deformed_vtu_with(o, &view_fields)?),
         Artifact::new("deformed.json", JSON, deformed_json(o).into_bytes()),
         Artifact::new("deformed_surface.stl", STL, write_stl_binary(&skin)),
         Artifact::new("view.bin", VIEW, posture_view(o, view_fields)),
@@ -208,12 +220,16 @@ fn curve_column(name: &str) -> String {
         .collect()
 }
 
-/// An implant job's files: the posture's (the breast with its pockets inflated), and each
-/// pocket's pressure against its volume at every converged increment (`pocket_pressure.csv`:
-/// `t`, then `{pocket}_volume_ml`, `{pocket}_pressure_kpa`).
+/// An implant job's files: the posture's (the breast with its pockets inflated or its
+/// implants settled; the distance to the post-operative surface in the VTU and the view),
+/// each pocket's pressure against its volume at every converged increment
+/// (`pocket_pressure.csv`: `t`, then `{pocket}_volume_ml`, `{pocket}_pressure_kpa`), and with
+/// solid implants the implants as a part (`implant.vtu`, `implant.stl`, `implant_view.bin`:
+/// displacement from where they were set in, von Mises stress, pressure).
 pub fn implant(
     o: &StaticOutcome,
     pockets: &[mammasim_study::implant::PocketResult],
+    implants: &[mammasim_study::implant::ImplantResult],
     post_op: Option<&mammasim_study::implant::PostOpReport>,
 ) -> std::io::Result<Vec<Artifact>> {
     let distance = post_op.map(|p| {
@@ -251,7 +267,98 @@ pub fn implant(
             write_curves_csv(&refs),
         ));
     }
+    if !implants.is_empty() {
+        out.extend(placed_part(o)?);
+    }
     Ok(out)
+}
+
+/// The placed tets of `o` ([`mammasim_fe::placement`]) as a part of their own, in the place
+/// they were set in, with their displacement from there: `implant.vtu`, `implant.stl`,
+/// `implant_view.bin`.
+fn placed_part(o: &StaticOutcome) -> std::io::Result<Vec<Artifact>> {
+    let mesh = &o.model.mesh;
+    let u = &o.solution.displacement;
+    let mut local: std::collections::BTreeMap<usize, usize> = Default::default();
+    let mut built: Vec<[f64; 3]> = Vec::new();
+    let mut tets = Vec::new();
+    let mut cells = Vec::new();
+    for p in &o.model.placements {
+        for (&e, shift) in p.tets.iter().zip(&p.shift_mm) {
+            let t = mesh.tets[e];
+            tets.push(std::array::from_fn(|a| {
+                *local.entry(t[a]).or_insert_with(|| {
+                    built.push(std::array::from_fn(|k| mesh.nodes[t[a]][k] + shift[a][k]));
+                    built.len() - 1
+                })
+            }));
+            cells.push(e);
+        }
+    }
+    let mut from_built = vec![[0.0; 3]; built.len()];
+    for (&n, &i) in &local {
+        let d = u.get(n).copied().unwrap_or([0.0; 3]);
+        from_built[i] = std::array::from_fn(|k| mesh.nodes[n][k] + d[k] - built[i][k]);
+    }
+    let part = Mesh {
+        nodes: built,
+        tets,
+        ..Default::default()
+    };
+    let von_mises: Vec<f64> = cells.iter().map(|&e| o.fields.von_mises_kpa[e]).collect();
+    let pressure: Vec<f64> = cells
+        .iter()
+        .map(|&e| {
+            let s = o.fields.cauchy_kpa[e];
+            -(s[0] + s[1] + s[2]) / 3.0
+        })
+        .collect();
+    let flat: Vec<f64> = from_built.iter().flatten().copied().collect();
+    let vtu = vtu_bytes(
+        &part.nodes,
+        &part.tets,
+        &[VtuField {
+            name: "displacement",
+            components: 3,
+            values: &flat,
+        }],
+        &[
+            VtuField {
+                name: "von_mises_kpa",
+                components: 1,
+                values: &von_mises,
+            },
+            VtuField {
+                name: "pressure_kpa",
+                components: 1,
+                values: &pressure,
+            },
+        ],
+    )?;
+    let fields = vec![
+        view_field(
+            "von_mises_kpa",
+            "von Mises stress",
+            "kPa",
+            nodal_average(part.n_nodes(), &part.tets, &von_mises),
+        ),
+        view_field(
+            "pressure_kpa",
+            "pressure",
+            "kPa",
+            nodal_average(part.n_nodes(), &part.tets, &pressure),
+        ),
+    ];
+    let skin = Surface::deformed_boundary(&part, &from_built);
+    Ok(vec![
+        Artifact::new("implant.vtu", VTU, vtu),
+        Artifact::new("implant.stl", STL, write_stl_binary(&skin)),
+        Artifact::new(
+            "implant_view.bin",
+            VIEW,
+            boundary_view(&part, &from_built, fields).encode(),
+        ),
+    ])
 }
 
 /// Each plate's travel (mm) and force (N) at each converged increment: columns `t`, then

@@ -2,18 +2,19 @@
 //! built on it once, with a volume-controlled cavity per pocket; the run inflates them.
 
 use crate::artifacts;
-use crate::implant_spec::{Breast, FootprintSpec, ImplantSpec};
+use crate::implant_spec::{Breast, FillSpec, FootprintSpec, ImplantSpec};
 use crate::inputs::Inputs;
 use crate::outcome::{facts, solve_error, JobOutput, PlanFacts, Report, RunError};
 use crate::spec_error::SpecError;
+use mammasim_fe::dofs::DofMap;
 use mammasim_fe::mesh::pocket::Pocket;
-use mammasim_fe::solver::Observer;
+use mammasim_fe::solver::{Observer, SolveError};
 use mammasim_fe::surface::Surface;
 use mammasim_fe::{Formulation, Model};
 use mammasim_study::budget::{BudgetStop, LastIncrement};
 use mammasim_study::implant::{
-    compare_post_op, open_pockets, pocket_cavities, run_implant, Footprint, ImplantReport,
-    PocketPlan, PostOp,
+    compare_post_op, open_pockets, pocket_cavities, run_implant, Fill, Footprint, ImplantReport,
+    ImplantRun, ImplantRunError, PocketPlan, PostOp,
 };
 use mammasim_study::PostureSettings;
 use std::time::Instant;
@@ -27,6 +28,7 @@ pub(crate) struct ImplantPlan {
     post_op: Option<PostOpInput>,
     /// The clinical budget, seconds.
     budget_s: f64,
+    fill: Fill,
 }
 
 /// The post-operative surface and landmarks, resolved at compile.
@@ -124,14 +126,36 @@ impl ImplantSpec {
             .subject
             .to_model(mesh)
             .map_err(|e| e.within("/subject"))?;
-        model.cavities = pocket_cavities(&model.mesh, &plans, &pockets);
+        let fill = match &self.fill {
+            FillSpec::None => Fill::Empty,
+            FillSpec::Gel { bulk_modulus_kpa } => Fill::Gel {
+                bulk_modulus_kpa: *bulk_modulus_kpa,
+            },
+            FillSpec::Solid { material, layers } => Fill::Solid {
+                material: material.to_material("/fill/material")?.0,
+                layers: *layers,
+            },
+        };
+        model.cavities = pocket_cavities(&model.mesh, &plans, &pockets, &fill);
         let mut facts = facts("implant", &model, &warnings);
         let solver = self.subject.solver_options();
-        let estimate = mammasim_study::budget::estimate_bordered(
-            facts.equations,
-            facts.tets,
-            mammasim_study::budget::load_steps(solver.steps, solver.max_increment),
-        );
+        let steps = mammasim_study::budget::load_steps(solver.steps, solver.max_increment);
+        let mut estimate =
+            mammasim_study::budget::estimate_bordered(facts.equations, facts.tets, steps);
+        if let FillSpec::Solid { layers, .. } = &self.fill {
+            // the settling solve: each implant's nodes (3 displacements and a pressure each)
+            // and its wall's pressures on top of the tissue's; about three tets per layer
+            // and wall triangle
+            let layers = if *layers == 0 { 4 } else { *layers };
+            let (mut equations, mut tets) = (facts.equations, facts.tets);
+            for p in &pockets {
+                equations += 4 * p.split.len() * (layers - 1) + p.wall.len() / 2;
+                tets += 3 * layers * p.wall.len() / 2;
+            }
+            let mixed = model.formulation != Formulation::Tet4;
+            let settle = mammasim_study::budget::estimate(equations, tets, steps, mixed);
+            estimate.minutes += settle.minutes;
+        }
         if estimate.minutes > self.budget_minutes {
             return Err(SpecError::new(
                 "/budget_minutes",
@@ -156,6 +180,7 @@ impl ImplantSpec {
                 settings: self.subject.posture_settings(),
                 post_op,
                 budget_s: 60.0 * self.budget_minutes,
+                fill,
             },
             facts,
         ))
@@ -174,39 +199,76 @@ impl ImplantPlan {
         let (nodes, tets) = (self.model.mesh.nodes.clone(), self.model.mesh.tets.clone());
         let n_cavities = self.model.cavities.len();
         let names: Vec<String> = self.model.cavities.iter().map(|c| c.name.clone()).collect();
-        let (pockets, outcome) = match run_implant(
+        let inflation_unknowns = DofMap::new(&self.model).n_dofs;
+        let targets: Vec<(String, f64)> = self
+            .plans
+            .iter()
+            .map(|p| (p.name.clone(), p.volume_ml))
+            .collect();
+        let run = match run_implant(
             self.model,
             &self.pockets,
+            &self.fill,
             &self.settings,
             self.warnings,
             start,
             &stop,
         ) {
             Ok(done) => done,
-            Err(mammasim_fe::solver::SolveError::Cancelled) if stop.stopped() => {
+            Err(e) if stop.stopped() && matches!(e.solve(), Some(SolveError::Cancelled)) => {
                 let LastIncrement {
                     t,
                     increments,
                     state,
                 } = stop.last();
-                let pressures = &state[state.len().saturating_sub(n_cavities)..];
-                let held: Vec<String> = names
-                    .iter()
-                    .zip(pressures)
-                    .map(|(n, p)| format!("{n} {p:.3} kPa"))
-                    .collect();
+                // the inflation's state ends with the pockets' pressures; the settling's
+                // (solid implants set in) releases them
+                let stage = if state.len() == inflation_unknowns {
+                    let pressures = &state[state.len().saturating_sub(n_cavities)..];
+                    let held: Vec<String> = names
+                        .iter()
+                        .zip(pressures)
+                        .map(|(n, p)| format!("{n} {p:.3} kPa"))
+                        .collect();
+                    format!("inflating the pockets: {}", held.join(", "))
+                } else {
+                    "the implants settling as the pockets' pressure is released".to_string()
+                };
                 let message = format!(
                     "stopped at its budget of {:.1} min after {increments} increments, at load \
-                     fraction {t:.3} (pockets: {})",
+                     fraction {t:.3} ({stage})",
                     stop.budget_s() / 60.0,
-                    held.join(", ")
                 );
                 let partial = artifacts::partial_state(&nodes, &tets, &state, t, increments)
                     .map_err(|e| RunError::Failed(e.to_string()))?;
                 return Err(RunError::OverBudget { message, partial });
             }
-            Err(e) => return Err(solve_error(e)),
+            Err(ImplantRunError::Inflate(
+                e @ (SolveError::NonConvergence { t, .. } | SolveError::ElementInversion { t, .. }),
+            )) => {
+                // the volume follows the load fraction: t of each target was reached
+                let reached: Vec<String> = targets
+                    .iter()
+                    .map(|(n, v)| format!("{n} {:.0} of {v:.0} mL", t * v))
+                    .collect();
+                return Err(RunError::Failed(format!(
+                    "the pockets could not be inflated past {} ({e}): the tissue around them \
+                     gives way before the volume is reached; a larger footprint or a smaller \
+                     implant may fit",
+                    reached.join(", ")
+                )));
+            }
+            Err(ImplantRunError::Inflate(e) | ImplantRunError::Settle(e)) => {
+                return Err(solve_error(e))
+            }
+            Err(e @ ImplantRunError::Fill { .. }) => return Err(RunError::Failed(e.to_string())),
         };
+        let ImplantRun {
+            pockets,
+            implants,
+            inflation,
+            outcome,
+        } = run;
         let post_op = match &self.post_op {
             None => None,
             Some(p) => Some(
@@ -223,13 +285,15 @@ impl ImplantPlan {
                 .map_err(|e| RunError::Failed(format!("the post-operative comparison: {e}")))?,
             ),
         };
-        let artifacts = artifacts::implant(&outcome, &pockets, post_op.as_ref())
+        let artifacts = artifacts::implant(&outcome, &pockets, &implants, post_op.as_ref())
             .map_err(|e| RunError::Failed(e.to_string()))?;
         Ok(JobOutput {
             kind: "implant",
             report: Report::Implant(ImplantReport {
                 pockets,
+                implants,
                 solve: outcome.report,
+                inflation,
                 post_op,
             }),
             artifacts,

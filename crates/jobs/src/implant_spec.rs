@@ -11,11 +11,16 @@
 //!               {"name": "right", "footprint": {"breast": "right"}, "volume_ml": 365}]}
 //! ```
 //!
+//! `fill` (default `{"type": "solid"}`: seed 003's implants, set into the inflated pockets
+//! and settled there; `{"type": "gel", "bulk_modulus_kpa": ...}`; `{"type": "none"}`: the
+//! pockets only).
+//!
 //! `subject` is a `static` job without its `kind` (its gravity is the posture: supine
 //! `[0, 0, -9.81]`, standing `[0, -9.81, 0]`). A footprint is `{"breast": "left" | "right"}`
 //! under a torso phantom's breast (`fraction` of its base radius, 0.8 by default), or an
 //! ellipse on any mesh: `{"centre_mm", "normal", "radii_mm", "depth_mm"}`.
 
+use crate::material_spec::MaterialSpec;
 use crate::source::SurfaceSource;
 use crate::spec_error::SpecError;
 use crate::static_spec::StaticSpec;
@@ -37,10 +42,56 @@ pub struct ImplantSpec {
     /// estimate), and a run that exceeds it stops with the state it reached.
     #[serde(default = "default_budget")]
     pub budget_minutes: f64,
+    /// What fills the pockets: solid implants set into them (seed 003, the default), a gel,
+    /// or nothing (the pockets held open at the implants' volume).
+    #[serde(default)]
+    pub fill: FillSpec,
 }
 
 fn default_budget() -> f64 {
     30.0
+}
+
+/// What fills the pockets once they are inflated to the implants' volume.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FillSpec {
+    /// Nothing: each pocket held open at its implant's volume by its pressure (Ω₁).
+    None,
+    /// A silicone gel of bulk modulus `bulk_modulus_kpa`: the volume gives way under the
+    /// pressure, `V = V_t (1 − p / K)`.
+    Gel { bulk_modulus_kpa: f64 },
+    /// Seed 003's implants: meshed in the inflated pockets, tied to their walls and
+    /// stress-free there; then the pockets' pressure is released and breast and implants
+    /// settle together (Ω₁ → Ω₂). `material` default: neo-Hookean C10 0.71 kPa, nu 0.495,
+    /// 1000 kg/m³; `layers` of tets between the walls, 0 (default): as many as the pocket's
+    /// depth takes, up to 8.
+    Solid {
+        #[serde(default = "implant_material")]
+        material: MaterialSpec,
+        #[serde(default)]
+        #[schemars(range(max = 8))]
+        layers: usize,
+    },
+}
+
+impl Default for FillSpec {
+    fn default() -> Self {
+        FillSpec::Solid {
+            material: implant_material(),
+            layers: 0,
+        }
+    }
+}
+
+/// Seed 003's implant: neo-Hookean, C1 = 0.71 kPa.
+fn implant_material() -> MaterialSpec {
+    MaterialSpec::NeoHookean {
+        c10_kpa: 0.71,
+        nu: Some(0.495),
+        d1_per_kpa: None,
+        density_kg_m3: 1000.0,
+    }
 }
 
 /// The patient after surgery (seed 003 §2.5): the scanned surface (STL, OBJ; any frame: it
@@ -139,6 +190,29 @@ impl ImplantSpec {
                             crate::spec_error::pointer_key(name)
                         ),
                         "not finite",
+                    ));
+                }
+            }
+        }
+        match &self.fill {
+            FillSpec::None => {}
+            FillSpec::Gel { bulk_modulus_kpa } => {
+                if !(bulk_modulus_kpa.is_finite() && *bulk_modulus_kpa > 0.0) {
+                    return Err(SpecError::new(
+                        "/fill/bulk_modulus_kpa",
+                        "a bulk modulus is a positive number of kPa",
+                    ));
+                }
+            }
+            FillSpec::Solid { material, layers } => {
+                material.to_material("/fill/material")?;
+                if *layers > mammasim_fe::mesh::pocket_fill::MAX_LAYERS {
+                    return Err(SpecError::new(
+                        "/fill/layers",
+                        format!(
+                            "at most {} layers (0: chosen by the pocket's depth)",
+                            mammasim_fe::mesh::pocket_fill::MAX_LAYERS
+                        ),
                     ));
                 }
             }

@@ -33,6 +33,7 @@ use super::search::{
     fixed_step_points, outward_bracket, Brent, Evaluation, GoldenSection, GssStep, SearchError,
     PAPER_RATIO,
 };
+use super::share::Share;
 use super::trace_processing::process_lean;
 use super::trace_processing::{
     nipple_distance_change_pct, relative_rmse, resample_on_angle_within, AngleGrid, ProcessedLean,
@@ -44,7 +45,7 @@ use super::uncertainty::{
 };
 use super::unloaded::{UnloadOptions, UnloadReport};
 use mammasim_fe::material::Law;
-use mammasim_fe::solver::{Observer, Progress, StaticOptions};
+use mammasim_fe::solver::{Observer, StaticOptions};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -508,33 +509,6 @@ fn experiment<'a>(
     })
 }
 
-/// Maps the progress of one evaluation into the progress of the whole calibration.
-struct Share<'a> {
-    inner: &'a dyn Observer,
-    done: Mutex<f64>,
-    total: f64,
-}
-
-impl Observer for Share<'_> {
-    fn progress(&self, p: &Progress) {
-        let done = self.done.lock().map(|d| *d).unwrap_or(0.0);
-        let mut q = p.clone();
-        q.fraction = ((done + p.fraction.clamp(0.0, 1.0)) / self.total).min(1.0);
-        self.inner.progress(&q);
-    }
-    fn cancelled(&self) -> bool {
-        self.inner.cancelled()
-    }
-}
-
-impl Share<'_> {
-    fn finish_one(&self) {
-        if let Ok(mut d) = self.done.lock() {
-            *d += 1.0;
-        }
-    }
-}
-
 /// Runs `f` on every point, at most `parallel` at a time, keeping the order.
 fn evaluate_all<T: Send>(
     points: &[f64],
@@ -945,11 +919,10 @@ pub fn calibrate(
     } else {
         ((b - a).min(4.0 * settings.epsilon) / settings.refinement_step) as usize + 1
     };
-    let share = Share {
-        inner: observer,
-        done: Mutex::new(0.0),
-        total: (n_static + n_dynamic + settings.uncertainty.drive_draws).max(1) as f64,
-    };
+    let share = Share::new(
+        observer,
+        n_static + n_dynamic + settings.uncertainty.drive_draws,
+    );
     // Static stage.
     let static_evals: Mutex<Vec<StaticEvaluation>> = Mutex::new(Vec::new());
     let eval_static = |alpha: f64| -> Result<f64, CalibrationError> {

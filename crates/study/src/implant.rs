@@ -5,19 +5,26 @@
 //! on the pressure, and the breast takes the shape the implant gives it. The paper found 0.25
 //! and 0.24 kPa for two 365 cc implants (`implant_003` in shared/reference/papers.json).
 
-use super::static_posture::{run_static, PostureSettings, StaticOutcome};
+use super::share::Share;
+use super::static_posture::{run_static, run_static_from, PostureSettings, StaticOutcome};
 use super::surface_comparison::{
     align, compare, landmark_table, LandmarkDistance, SurfaceComparison,
 };
 use super::target_surface::TargetSurfaceError;
 use mammasim_fe::cavity::Cavity;
+use mammasim_fe::dofs::DofMap;
+use mammasim_fe::load_curve::LoadCurve;
+use mammasim_fe::material::Material;
 use mammasim_fe::mesh::boundary_faces;
 use mammasim_fe::mesh::generate::TorsoGeometry;
 use mammasim_fe::mesh::pocket::{open_pocket, Pocket, PocketError};
+use mammasim_fe::mesh::pocket_fill::{fill_pocket, layers_for, FillError, PocketFill};
 use mammasim_fe::mesh::Mesh;
+use mammasim_fe::placement::Placement;
 use mammasim_fe::solver::{Observer, Progress, SolveError};
 use mammasim_fe::surface::Surface;
 use mammasim_fe::Model;
+use mammasim_fe::Pressure;
 use nalgebra::Vector3;
 use serde::Serialize;
 use std::collections::{BTreeSet, HashSet};
@@ -160,12 +167,38 @@ pub fn open_pockets(mesh: &mut Mesh, plans: &[PocketPlan]) -> Result<Vec<Pocket>
     Ok(out)
 }
 
-/// The cavities of opened pockets, each inflated from empty to its implant's volume.
-pub fn pocket_cavities(mesh: &Mesh, plans: &[PocketPlan], pockets: &[Pocket]) -> Vec<Cavity> {
+/// What goes into the opened pockets (seed 003 §2.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fill {
+    /// Nothing: each pocket held open at its implant's volume by its pressure (Ω₁).
+    Empty,
+    /// A silicone gel of bulk modulus `K`, kPa: the volume gives way under the pressure,
+    /// `V = V_t (1 − p / K)` (the cavity's compliance `V_t / K`).
+    Gel { bulk_modulus_kpa: f64 },
+    /// A solid implant meshed in each inflated pocket (`layers` layers of tets between its
+    /// walls), tied to them and stress-free there; then the pockets' pressure is released
+    /// and the breast and the implants settle together (Ω₁ → Ω₂).
+    Solid { material: Material, layers: usize },
+}
+
+/// The cavities of opened pockets, each inflated from empty to its implant's volume (with a
+/// gel fill, through the gel's compliance).
+pub fn pocket_cavities(
+    mesh: &Mesh,
+    plans: &[PocketPlan],
+    pockets: &[Pocket],
+    fill: &Fill,
+) -> Vec<Cavity> {
     plans
         .iter()
         .zip(pockets)
-        .map(|(p, k)| Cavity::closed(&p.name, k.wall.clone(), &mesh.nodes, 1000.0 * p.volume_ml))
+        .map(|(p, k)| {
+            let mut c = Cavity::closed(&p.name, k.wall.clone(), &mesh.nodes, 1000.0 * p.volume_ml);
+            if let Fill::Gel { bulk_modulus_kpa } = fill {
+                c.compliance_mm3_per_kpa = c.target_mm3 / bulk_modulus_kpa;
+            }
+            c
+        })
         .collect()
 }
 
@@ -196,13 +229,38 @@ pub struct PocketResult {
     pub curve: Vec<PressureVolume>,
 }
 
-/// The `implant` job's report: each pocket, the posture solve that inflated them, and the
-/// prediction against the patient's surface after surgery when one was given.
+/// The `implant` job's report: each pocket; each solid implant set into it; the solve of the
+/// final shape (the inflation, or with solid implants the settling after it, whose report the
+/// inflation's precedes); and the prediction against the patient's surface after surgery
+/// when one was given.
 #[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ImplantReport {
     pub pockets: Vec<PocketResult>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub implants: Vec<ImplantResult>,
     pub solve: super::StaticReport,
+    /// The inflation of the pockets (Ω₁), when solid implants then settled in them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inflation: Option<super::StaticReport>,
     pub post_op: Option<PostOpReport>,
+}
+
+/// A solid implant set into its inflated pocket, after the pocket's pressure was released.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct ImplantResult {
+    pub name: String,
+    pub tets: usize,
+    /// Nodes of its own (its surface's are the pocket's).
+    pub nodes: usize,
+    /// Its volume where it was set in (the inflated pocket's), mL.
+    pub placed_volume_ml: f64,
+    /// Its volume once settled, mL.
+    pub volume_ml: f64,
+    /// Its mean pressure once settled, volume-weighted (what holds the pocket open), kPa.
+    pub mean_pressure_kpa: f64,
+    /// How far the pocket's wall moved as it settled: largest and RMS over its nodes, mm.
+    pub settle_max_mm: f64,
+    pub settle_rms_mm: f64,
 }
 
 /// The prediction against the patient's surface after surgery (seed 003 §2.5): the scan
@@ -338,25 +396,46 @@ impl Observer for PocketRecorder<'_> {
     }
 }
 
-/// Solves `model` (whose cavities are the pockets, last) and reports each pocket.
+/// An implant job's outcome: each pocket, each solid implant, the inflation's report when
+/// solid implants settled after it, and the final state.
+pub struct ImplantRun {
+    pub pockets: Vec<PocketResult>,
+    pub implants: Vec<ImplantResult>,
+    pub inflation: Option<super::StaticReport>,
+    pub outcome: StaticOutcome,
+}
+
+/// Solves `model` (whose cavities are the pockets, last): inflates them and, for a solid
+/// fill, sets the implants in and lets them settle ([`place_implants`]); reports each pocket
+/// and implant. The progress runs over both solves.
 pub fn run_implant(
     model: Model,
     pockets: &[Pocket],
+    fill: &Fill,
     settings: &PostureSettings,
     warnings: Vec<String>,
     start: Instant,
     observer: &dyn Observer,
-) -> Result<(Vec<PocketResult>, StaticOutcome), SolveError> {
+) -> Result<ImplantRun, ImplantRunError> {
+    let share = Share::new(
+        observer,
+        if matches!(fill, Fill::Solid { .. }) {
+            2
+        } else {
+            1
+        },
+    );
     let recorder = PocketRecorder {
-        inner: observer,
+        inner: &share,
         cavities: model.cavities.clone(),
         nodes: model.mesh.nodes.clone(),
         n_cavities: model.cavities.len(),
         history: Mutex::new(vec![Vec::new(); model.cavities.len()]),
     };
-    let outcome = run_static(model, settings, warnings, start, &recorder)?;
+    let inflated = run_static(model, settings, warnings, start, &recorder)
+        .map_err(ImplantRunError::Inflate)?;
     let history = recorder.history.into_inner().unwrap_or_default();
-    let results = outcome
+    let results = inflated
         .solution
         .cavities
         .iter()
@@ -373,7 +452,193 @@ pub fn run_implant(
             curve,
         })
         .collect();
-    Ok((results, outcome))
+    let Fill::Solid { material, layers } = *fill else {
+        return Ok(ImplantRun {
+            pockets: results,
+            implants: Vec::new(),
+            inflation: None,
+            outcome: inflated,
+        });
+    };
+    share.finish_one();
+    let (implants, mut outcome) = place_implants(
+        &inflated, pockets, material, layers, settings, start, &share,
+    )?;
+    let mut warnings = inflated.report.warnings.clone();
+    warnings.append(&mut outcome.report.warnings);
+    outcome.report.warnings = warnings;
+    Ok(ImplantRun {
+        pockets: results,
+        implants,
+        inflation: Some(inflated.report),
+        outcome,
+    })
+}
+
+/// Why an implant job's solve stopped: a solve, or a solid implant that could not be set in.
+#[derive(Debug, thiserror::Error)]
+pub enum ImplantRunError {
+    #[error("implant '{name}': {source}")]
+    Fill {
+        name: String,
+        #[source]
+        source: FillError,
+    },
+    /// The inflation of the pockets failed.
+    #[error("inflating the pockets: {0}")]
+    Inflate(SolveError),
+    /// The solid implants' settling failed.
+    #[error("the implants settling: {0}")]
+    Settle(SolveError),
+}
+
+impl ImplantRunError {
+    /// The solve's error, whichever stage.
+    pub fn solve(&self) -> Option<&SolveError> {
+        match self {
+            ImplantRunError::Inflate(e) | ImplantRunError::Settle(e) => Some(e),
+            ImplantRunError::Fill { .. } => None,
+        }
+    }
+}
+
+/// The region the solid implants take.
+pub const IMPLANT_REGION: &str = "implant";
+
+/// Seed 003's Ω₁ → Ω₂: meshes a solid implant of `material` in every pocket of `inflated`
+/// (`layers` layers of tets between its walls, stress-free at Ω₁ and tied to them), replaces
+/// each pocket's volume constraint by the follower pressure it held, `p₁ (1 − t)`, holds every
+/// other load at its full value, and solves from Ω₁ while the pressure is released: the
+/// implants then carry the pockets open. Returns each implant and the settled outcome
+/// (displacements from the reference before surgery; an implant's own nodes from where they
+/// were set in).
+pub fn place_implants(
+    inflated: &StaticOutcome,
+    pockets: &[Pocket],
+    material: Material,
+    layers: usize,
+    settings: &PostureSettings,
+    start: Instant,
+    observer: &dyn Observer,
+) -> Result<(Vec<ImplantResult>, StaticOutcome), ImplantRunError> {
+    let (model, initial, fills) = implant_model(inflated, pockets, material, layers)?;
+    let outcome = run_static_from(model, Some(&initial), settings, Vec::new(), start, observer)
+        .map_err(ImplantRunError::Settle)?;
+    Ok((
+        implant_results(inflated, pockets, &fills, &outcome),
+        outcome,
+    ))
+}
+
+/// The settling model of [`place_implants`], the state to start it from (Ω₁) and each fill.
+pub fn implant_model(
+    inflated: &StaticOutcome,
+    pockets: &[Pocket],
+    material: Material,
+    layers: usize,
+) -> Result<(Model, Vec<f64>, Vec<PocketFill>), ImplantRunError> {
+    let old = &inflated.model;
+    let mut model = old.clone();
+    let mut u = inflated.solution.displacement.clone();
+    let mut fills = Vec::with_capacity(pockets.len());
+    for (cavity, pocket) in old.cavities.iter().zip(pockets) {
+        let layers = match layers {
+            0 => layers_for(&model.mesh, pocket, &u),
+            n => n,
+        };
+        let fill =
+            fill_pocket(&mut model.mesh, pocket, &u, layers, IMPLANT_REGION).map_err(|source| {
+                ImplantRunError::Fill {
+                    name: cavity.name.clone(),
+                    source,
+                }
+            })?;
+        u.resize(model.mesh.n_nodes(), [0.0; 3]);
+        model.placements.push(Placement {
+            name: cavity.name.clone(),
+            tets: fill.tets.clone(),
+            shift_mm: fill.shift_mm.clone(),
+        });
+        fills.push(fill);
+    }
+    if model.materials.len() < model.mesh.regions.len() {
+        model.materials.push(material);
+    }
+    // the loads that brought Ω₁ are held; the pockets' pressure goes
+    model.hold_loads();
+    for (cavity, state) in old.cavities.iter().zip(&inflated.solution.cavities) {
+        model.pressures.push(Pressure {
+            name: format!("{} pocket", cavity.name),
+            facets: cavity.facets.clone(),
+            pressure_kpa: state.pressure_kpa,
+            curve: LoadCurve {
+                points: vec![[0.0, 1.0], [1.0, 0.0]],
+            },
+        });
+    }
+    model.cavities.clear();
+    // Ω₁: the inflated displacements and the tissue's pressures (numbered as before: the
+    // implants' tets come after the tissue's), the implants' nodes and pressures at rest
+    let (before, after) = (DofMap::new(old), DofMap::new(&model));
+    let mut x = vec![0.0; after.n_dofs];
+    let state = &inflated.solution.state;
+    for n in 0..before.n_nodes {
+        for k in 0..3 {
+            x[3 * n + k] = state.get(3 * n + k).copied().unwrap_or(0.0);
+        }
+    }
+    for q in 0..before.pressure_node.len() {
+        x[after.pressure_dof(q)] = state.get(before.pressure_dof(q)).copied().unwrap_or(0.0);
+    }
+    Ok((model, x, fills))
+}
+
+fn implant_results(
+    inflated: &StaticOutcome,
+    pockets: &[Pocket],
+    fills: &[PocketFill],
+    settled: &StaticOutcome,
+) -> Vec<ImplantResult> {
+    let mesh = &settled.model.mesh;
+    let (u1, u2) = (
+        &inflated.solution.displacement,
+        &settled.solution.displacement,
+    );
+    let x = |n: usize| Vector3::from(mesh.nodes[n]) + Vector3::from(u2[n]);
+    inflated
+        .model
+        .cavities
+        .iter()
+        .zip(pockets)
+        .zip(fills)
+        .map(|((cavity, pocket), fill)| {
+            let (mut volume, mut pv) = (0.0, 0.0);
+            for &e in &fill.tets {
+                let [a, b, c, d] = mesh.tets[e].map(x);
+                let v = (b - a).dot(&(c - a).cross(&(d - a))) / 6.0;
+                let s = settled.fields.cauchy_kpa[e];
+                volume += v;
+                pv -= v * (s[0] + s[1] + s[2]) / 3.0;
+            }
+            let wall: BTreeSet<usize> = pocket.wall.iter().flatten().copied().collect();
+            let moved: Vec<f64> = wall
+                .iter()
+                .map(|&n| (Vector3::from(u2[n]) - Vector3::from(u1[n])).norm())
+                .collect();
+            ImplantResult {
+                name: cavity.name.clone(),
+                tets: fill.tets.len(),
+                nodes: fill.nodes.len(),
+                placed_volume_ml: fill.volume_mm3 / 1000.0,
+                volume_ml: volume / 1000.0,
+                mean_pressure_kpa: pv / volume,
+                settle_max_mm: moved.iter().copied().fold(0.0, f64::max),
+                settle_rms_mm: (moved.iter().map(|m| m * m).sum::<f64>()
+                    / moved.len().max(1) as f64)
+                    .sqrt(),
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

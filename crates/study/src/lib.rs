@@ -19,6 +19,7 @@ pub mod lesion;
 pub mod lesion_compression;
 pub mod lesion_surface;
 pub mod search;
+mod share;
 pub mod static_posture;
 pub mod surface_comparison;
 pub mod target_surface;

@@ -4,7 +4,7 @@
 use super::landmarks::landmark_displacement;
 use mammasim_fe::post::{element_fields, ElementFields};
 use mammasim_fe::solver::{
-    solve_static, Observer, SolveError, StaticOptions, StaticSolution, Timings,
+    solve_static_from, Observer, SolveError, StaticOptions, StaticSolution, Timings,
 };
 use mammasim_fe::{Formulation, Model};
 use serde::Serialize;
@@ -70,13 +70,26 @@ pub struct StaticOutcome {
 pub fn run_static(
     model: Model,
     settings: &PostureSettings,
+    warnings: Vec<String>,
+    start: Instant,
+    observer: &dyn Observer,
+) -> Result<StaticOutcome, SolveError> {
+    run_static_from(model, None, settings, warnings, start, observer)
+}
+
+/// [`run_static`] with Newton started from `initial` (all unknowns; see
+/// [`mammasim_fe::solver::solve_static_from`]).
+pub fn run_static_from(
+    model: Model,
+    initial: Option<&[f64]>,
+    settings: &PostureSettings,
     mut warnings: Vec<String>,
     start: Instant,
     observer: &dyn Observer,
 ) -> Result<StaticOutcome, SolveError> {
     let span = tracing::info_span!("static", tets = model.mesh.n_tets());
     let _guard = span.enter();
-    let sol = solve_static(&model, &settings.solver, observer)?;
+    let sol = solve_static_from(&model, &settings.solver, initial, observer)?;
     if sol.stabilization_left > 0.0 {
         warnings.push(format!(
             "the stabilization could not be removed entirely: springs of {:.1e} mu h per node \

@@ -8,6 +8,7 @@
 mod boundary;
 pub mod generate;
 pub mod pocket;
+pub mod pocket_fill;
 pub mod quadratic;
 mod quality;
 pub mod refine;

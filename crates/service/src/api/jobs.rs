@@ -286,14 +286,16 @@ pub async fn events(
 pub struct MeshQuery {
     format: Option<String>,
     frame: Option<usize>,
-    /// `breast` (default), `lesion` (a compression job's lesion) or `partial` (the state a
-    /// compression stopped by its budget reached).
+    /// `breast` (default), `lesion` (a compression job's lesion), `partial` (the state a job
+    /// stopped by its budget reached), `bra`, `skin`, `wires` (a bra fit's) or `implant` (an
+    /// implant job's solid implants).
     part: Option<String>,
 }
 
 /// The deformed mesh of a job as VTU (default, for ParaView), JSON, the deformed skin as
 /// STL, or its boundary for the browser's 3D view (`view`, `mammasim_io::view_surface`); with `part=lesion` the lesion of a compression job (VTU, JSON surface, or STL), with
-/// `part=partial` the state a budget stop reached (VTU, JSON). The artifacts are the files
+/// `part=partial` the state a budget stop reached (VTU, JSON), with `part=implant` an implant
+/// job's solid implants (VTU, STL, view). The artifacts are the files
 /// `mammasim run` writes.
 pub async fn mesh(
     State(state): State<AppState>,
@@ -316,6 +318,9 @@ pub async fn mesh(
         ("breast", "view") => "view.bin",
         ("lesion", "view") => "lesion_view.bin",
         ("bra", "view") => "bra_view.bin",
+        ("implant", "view") => "implant_view.bin",
+        ("implant", "vtu") => "implant.vtu",
+        ("implant", "stl") => "implant.stl",
         ("lesion", "vtu") => "lesion.vtu",
         ("lesion", "json") => "lesion.json",
         ("lesion", "stl") => "lesion.stl",
@@ -325,14 +330,14 @@ pub async fn mesh(
         ("bra", "stl") => "bra.stl",
         ("wires", "vtu") => "wires.vtu",
         ("skin", "vtu") => "skin.vtu",
-        ("breast" | "lesion" | "partial" | "bra" | "skin" | "wires", other) => {
+        ("breast" | "lesion" | "partial" | "bra" | "skin" | "wires" | "implant", other) => {
             return Err(Problem::unprocessable(
                 "/query/format",
                 format!(
                     "unknown format '{other}' for part '{part}' ({})",
                     match part {
                         "partial" => "vtu, json",
-                        "bra" => "vtu, stl, view",
+                        "bra" | "implant" => "vtu, stl, view",
                         "skin" | "wires" => "vtu",
                         _ => "vtu, json, stl, view",
                     }
@@ -342,7 +347,9 @@ pub async fn mesh(
         (other, _) => {
             return Err(Problem::unprocessable(
                 "/query/part",
-                format!("unknown part '{other}' (breast, lesion, partial, bra, skin, wires)"),
+                format!(
+                    "unknown part '{other}' (breast, lesion, partial, bra, skin, wires, implant)"
+                ),
             ))
         }
     };
