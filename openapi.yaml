@@ -3961,16 +3961,52 @@ components:
       - const: brent
         description: Brent's method (parabolic steps with a golden-section safeguard), to `epsilon`.
         type: string
+    SkinPolynomial:
+      additionalProperties: false
+      description: |-
+        The N = 2 polynomial of an incompressible skin sheet, kPa (seed 003: C10 31, C01 30,
+        C11 22.5, C20 50, C02 60 Pa).
+      properties:
+        c01_kpa:
+          default: 0.0
+          format: double
+          type: number
+        c02_kpa:
+          default: 0.0
+          format: double
+          type: number
+        c10_kpa:
+          format: double
+          type: number
+        c11_kpa:
+          default: 0.0
+          format: double
+          type: number
+        c20_kpa:
+          default: 0.0
+          format: double
+          type: number
+      required:
+      - c10_kpa
+      type: object
     SkinSpec:
       additionalProperties: false
       description: |-
         `{"surface": "skin", "thickness_mm": 1.0, "young_kpa": 650, "poisson": 0.3}`: a
         St. Venant–Kirchhoff membrane on the facet set `surface` (default `skin`), sharing its
-        nodes (no bending stiffness).
+        nodes (no bending stiffness); or with `"polynomial_kpa": {"c10_kpa": 0.031, "c01_kpa":
+        0.030, "c11_kpa": 0.0225, "c20_kpa": 0.050, "c02_kpa": 0.060}` in place of `young_kpa` and
+        `poisson`, an incompressible hyperelastic sheet with the N = 2 polynomial (seed 003's skin).
       properties:
         poisson:
           format: double
-          type: number
+          type:
+          - number
+          - 'null'
+        polynomial_kpa:
+          anyOf:
+          - $ref: '#/components/schemas/SkinPolynomial'
+          - type: 'null'
         surface:
           default: skin
           type: string
@@ -3979,11 +4015,11 @@ components:
           type: number
         young_kpa:
           format: double
-          type: number
+          type:
+          - number
+          - 'null'
       required:
       - thickness_mm
-      - young_kpa
-      - poisson
       type: object
     SolverSpec:
       additionalProperties: false

@@ -262,6 +262,7 @@ impl FabricSpec {
             young_kpa,
             poisson: self.poisson,
             thickness_mm,
+            polynomial_kpa: None,
         })
     }
 }

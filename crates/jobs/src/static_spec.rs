@@ -174,15 +174,37 @@ pub struct PlateSpec {
 
 /// `{"surface": "skin", "thickness_mm": 1.0, "young_kpa": 650, "poisson": 0.3}`: a
 /// St. Venant–Kirchhoff membrane on the facet set `surface` (default `skin`), sharing its
-/// nodes (no bending stiffness).
+/// nodes (no bending stiffness); or with `"polynomial_kpa": {"c10_kpa": 0.031, "c01_kpa":
+/// 0.030, "c11_kpa": 0.0225, "c20_kpa": 0.050, "c02_kpa": 0.060}` in place of `young_kpa` and
+/// `poisson`, an incompressible hyperelastic sheet with the N = 2 polynomial (seed 003's skin).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SkinSpec {
     #[serde(default = "default_skin_surface")]
     pub surface: String,
     pub thickness_mm: f64,
-    pub young_kpa: f64,
-    pub poisson: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub young_kpa: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polynomial_kpa: Option<SkinPolynomial>,
+}
+
+/// The N = 2 polynomial of an incompressible skin sheet, kPa (seed 003: C10 31, C01 30,
+/// C11 22.5, C20 50, C02 60 Pa).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SkinPolynomial {
+    pub c10_kpa: f64,
+    #[serde(default)]
+    pub c01_kpa: f64,
+    #[serde(default)]
+    pub c11_kpa: f64,
+    #[serde(default)]
+    pub c20_kpa: f64,
+    #[serde(default)]
+    pub c02_kpa: f64,
 }
 
 fn default_skin_surface() -> String {
@@ -202,17 +224,55 @@ impl SkinSpec {
                 ))
             }
         };
-        if !(self.poisson.is_finite() && (0.0..0.5).contains(&self.poisson)) {
-            return Err(SpecError::new(
+        let thickness = positive("thickness_mm", self.thickness_mm)?;
+        match (self.young_kpa, self.poisson, &self.polynomial_kpa) {
+            (None, None, Some(k)) => {
+                let c = [k.c10_kpa, k.c01_kpa, k.c11_kpa, k.c20_kpa, k.c02_kpa];
+                for (name, v) in ["c10_kpa", "c01_kpa", "c11_kpa", "c20_kpa", "c02_kpa"]
+                    .iter()
+                    .zip(c)
+                {
+                    if !v.is_finite() || v.abs() > crate::material_spec::MAX_COEFFICIENT_KPA {
+                        return Err(SpecError::new(
+                            format!("/skin/polynomial_kpa/{name}"),
+                            format!("{v} is not a coefficient in kPa"),
+                        ));
+                    }
+                }
+                if k.c10_kpa + k.c01_kpa <= 0.0 {
+                    return Err(SpecError::new(
+                        "/skin/polynomial_kpa/c10_kpa",
+                        "c10_kpa + c01_kpa (half the shear modulus) must be positive",
+                    ));
+                }
+                Ok(mammasim_fe::model::Fabric::polynomial(c, thickness))
+            }
+            (Some(young), Some(poisson), None) => {
+                if !(poisson.is_finite() && (0.0..0.5).contains(&poisson)) {
+                    return Err(SpecError::new(
+                        "/skin/poisson",
+                        format!("{poisson} is not in [0, 0.5)"),
+                    ));
+                }
+                Ok(mammasim_fe::model::Fabric::linear(
+                    positive("young_kpa", young)?,
+                    poisson,
+                    thickness,
+                ))
+            }
+            (_, _, Some(_)) => Err(SpecError::new(
+                "/skin/polynomial_kpa",
+                "give either young_kpa and poisson (a linear sheet) or polynomial_kpa, not both",
+            )),
+            (None, _, None) => Err(SpecError::new(
+                "/skin/young_kpa",
+                "give young_kpa and poisson, or polynomial_kpa",
+            )),
+            (Some(_), None, None) => Err(SpecError::new(
                 "/skin/poisson",
-                format!("{} is not in [0, 0.5)", self.poisson),
-            ));
+                "a linear sheet needs poisson with young_kpa",
+            )),
         }
-        Ok(mammasim_fe::model::Fabric {
-            young_kpa: positive("young_kpa", self.young_kpa)?,
-            poisson: self.poisson,
-            thickness_mm: positive("thickness_mm", self.thickness_mm)?,
-        })
     }
 
     /// The skin membrane on `mesh`; errors at their pointer below `at` (the pointer of the
@@ -745,7 +805,40 @@ mod tests {
             model.membranes[0].tied.len(),
             model.membranes[0].nodes.len()
         );
+        assert_eq!(model.membranes[0].fabric.polynomial_kpa, None);
+        // seed 003's skin: the N = 2 polynomial sheet
+        let mut m = mesh();
+        let outer: Vec<[usize; 3]> = mammasim_fe::mesh::boundary_faces(&m)
+            .into_iter()
+            .map(|f| f.nodes)
+            .collect();
+        m.facet_sets.insert("skin".into(), outer);
+        let (model, _) = spec(&with(
+            r#"{"thickness_mm": 1, "polynomial_kpa": {"c10_kpa": 0.031, "c01_kpa": 0.030,
+                "c11_kpa": 0.0225, "c20_kpa": 0.050, "c02_kpa": 0.060}}"#,
+        ))
+        .to_model(m)
+        .unwrap();
+        assert_eq!(
+            model.membranes[0].fabric.polynomial_kpa,
+            Some([0.031, 0.030, 0.0225, 0.050, 0.060])
+        );
         for (skin, pointer) in [
+            (r#"{"thickness_mm": 1, "young_kpa": 650}"#, "/skin/poisson"),
+            (r#"{"thickness_mm": 1}"#, "/skin/young_kpa"),
+            (
+                r#"{"thickness_mm": 1, "young_kpa": 650, "poisson": 0.3,
+                    "polynomial_kpa": {"c10_kpa": 0.03}}"#,
+                "/skin/polynomial_kpa",
+            ),
+            (
+                r#"{"thickness_mm": 1, "polynomial_kpa": {"c10_kpa": -0.03}}"#,
+                "/skin/polynomial_kpa/c10_kpa",
+            ),
+            (
+                r#"{"thickness_mm": 1, "polynomial_kpa": {"c10_kpa": 0.03, "c02_kpa": 1e9}}"#,
+                "/skin/polynomial_kpa/c02_kpa",
+            ),
             (
                 r#"{"thickness_mm": 0, "young_kpa": 650, "poisson": 0.3}"#,
                 "/skin/thickness_mm",

@@ -41,12 +41,14 @@ impl Default for BraFabrics {
             young_kpa: 1318.0,
             poisson: 0.34,
             thickness_mm: 0.75,
+            polynomial_kpa: None,
         };
         Self {
             cup: Fabric {
                 young_kpa: 3500.0,
                 poisson: 0.32,
                 thickness_mm: 1.05,
+                polynomial_kpa: None,
             },
             band,
             strap: band,

@@ -268,6 +268,7 @@ mod tests {
             young_kpa: 100.0,
             poisson: 0.3,
             thickness_mm: 1.0,
+            polynomial_kpa: None,
         };
         let skin = MembranePart::on_surface("skin", &mesh, &skin, fabric);
         let posterior = mesh.node_sets["posterior"].clone();

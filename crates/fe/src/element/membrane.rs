@@ -22,6 +22,7 @@
 //! K_ab = A_0 t [ (G_a . S G_b) I + F (dS/dE : sym(F^T . G_b)) G_a ]                            (6)
 //! ```
 
+use super::sheet_law::{self, SheetStress};
 use super::ElementOutput;
 use nalgebra::{Matrix2, Matrix3x2, Vector2, Vector3};
 
@@ -34,13 +35,50 @@ pub struct Fabric {
     pub young_kpa: f64,
     pub poisson: f64,
     pub thickness_mm: f64,
+    /// An incompressible hyperelastic sheet instead of Eq. 3: the N = 2 polynomial
+    /// `(C10, C01, C11, C20, C02)`, kPa ([`super::sheet_law`]; seed 003's skin). `young_kpa`
+    /// and `poisson` then only describe its small-strain stiffness (for bending hinges).
+    pub polynomial_kpa: Option<[f64; 5]>,
 }
 
 impl Fabric {
+    /// A St. Venant–Kirchhoff fabric (Eq. 3).
+    pub const fn linear(young_kpa: f64, poisson: f64, thickness_mm: f64) -> Self {
+        Self {
+            young_kpa,
+            poisson,
+            thickness_mm,
+            polynomial_kpa: None,
+        }
+    }
+
+    /// An incompressible N = 2 polynomial sheet `k = (C10, C01, C11, C20, C02)` kPa, with its
+    /// small-strain modulus `E = 6 (C10 + C01)` and `nu` just under 1/2 for the hinges.
+    pub fn polynomial(k: [f64; 5], thickness_mm: f64) -> Self {
+        Self {
+            young_kpa: 6.0 * (k[0] + k[1]),
+            poisson: 0.499,
+            thickness_mm,
+            polynomial_kpa: Some(k),
+        }
+    }
+
     /// Plane-stress Lamé constants `(lam, mu)`, kPa (Eq. 3).
     pub fn plane_stress_lame(&self) -> (f64, f64) {
         let (e, nu) = (self.young_kpa, self.poisson);
         (e * nu / (1.0 - nu * nu), e / (2.0 * (1.0 + nu)))
+    }
+
+    /// The sheet's energy, stress and tangent at Green strain `e`.
+    #[inline]
+    pub fn response(&self, e: &Matrix2<f64>) -> SheetStress {
+        match &self.polynomial_kpa {
+            Some(k) => sheet_law::polynomial(e, k),
+            None => {
+                let (lam, mu) = self.plane_stress_lame();
+                sheet_law::saint_venant(e, lam, mu)
+            }
+        }
     }
 }
 
@@ -97,21 +135,20 @@ impl MembraneGeometry {
     }
 }
 
-/// `F`, the Green strain `E` and the stress `S` of Eqs. (1)–(3).
+/// `F`, the Green strain `E` and the law's response of Eqs. (1)–(3).
 #[inline]
 fn kinematics(
     grad: &[Vector2<f64>; 3],
     x: &[Vector3<f64>; 3],
-    lam: f64,
-    mu: f64,
-) -> (Matrix3x2<f64>, Matrix2<f64>, Matrix2<f64>) {
+    fabric: &Fabric,
+) -> (Matrix3x2<f64>, Matrix2<f64>, SheetStress) {
     let mut f = Matrix3x2::zeros();
     for a in 0..3 {
         f += x[a] * grad[a].transpose();
     }
     let e = (f.transpose() * f - Matrix2::identity()) * 0.5;
-    let s = Matrix2::identity() * (lam * e.trace()) + e * (2.0 * mu);
-    (f, e, s)
+    let r = fabric.response(&e);
+    (f, e, r)
 }
 
 /// Energy, residual (internal force, mN) and tangent of one membrane triangle at current
@@ -125,12 +162,11 @@ pub fn membrane(
     fabric: &Fabric,
     out: &mut ElementOutput<NDOF>,
 ) {
-    let (lam, mu) = fabric.plane_stress_lame();
     let vol = area * fabric.thickness_mm;
-    let (f, e, s) = kinematics(grad, x, lam, mu);
-    let tr = e.trace();
+    let (f, _, r) = kinematics(grad, x, fabric);
+    let s = r.stress;
     // (4)
-    out.energy = vol * (0.5 * lam * tr * tr + mu * e.component_mul(&e).sum());
+    out.energy = vol * r.energy;
     // (5)
     let fs = f * s;
     for a in 0..3 {
@@ -145,7 +181,7 @@ pub fn membrane(
             let fk = Vector2::new(f[(k, 0)], f[(k, 1)]);
             let h = fk * grad[b].transpose();
             let de = (h + h.transpose()) * 0.5;
-            let ds = Matrix2::identity() * (lam * de.trace()) + de * (2.0 * mu);
+            let ds = r.stress_change(&de);
             let col = 3 * b + k;
             for a in 0..3 {
                 let material = f * (ds * grad[a]) * vol;
@@ -167,8 +203,8 @@ pub fn membrane_stress(
     x: &[Vector3<f64>; 3],
     fabric: &Fabric,
 ) -> ([f64; 2], f64) {
-    let (lam, mu) = fabric.plane_stress_lame();
-    let (f, e, s) = kinematics(grad, x, lam, mu);
+    let (f, e, r) = kinematics(grad, x, fabric);
+    let s = r.stress;
     let c = f.transpose() * f;
     // Cauchy membrane force n = F S F^T t / J_s with J_s = sqrt(det C) the area ratio
     let js = c.determinant().max(0.0).sqrt();
@@ -188,11 +224,7 @@ mod tests {
         MembraneGeometry::new([[0.0, 0.0, 0.0], [4.0, 0.5, 0.3], [1.0, 3.0, -0.4]]).unwrap()
     }
 
-    const FABRIC: Fabric = Fabric {
-        young_kpa: 1318.0,
-        poisson: 0.34,
-        thickness_mm: 0.75,
-    };
+    const FABRIC: Fabric = Fabric::linear(1318.0, 0.34, 0.75);
 
     fn positions() -> [Vector3<f64>; 3] {
         // stretched, rotated and slightly sheared
@@ -208,11 +240,17 @@ mod tests {
     #[test]
     fn residual_and_tangent_match_finite_differences() {
         let g = triangle();
-        for (lambda_0, dir) in [(1.0, Vector3::x()), (1.2, Vector3::new(1.0, 0.3, 0.0))] {
+        let skin = Fabric::polynomial([0.031, 0.030, 0.0225, 0.050, 0.060], 1.0);
+        for (lambda_0, dir, fabric) in [
+            (1.0, Vector3::x(), FABRIC),
+            (1.2, Vector3::new(1.0, 0.3, 0.0), FABRIC),
+            (1.0, Vector3::x(), skin),
+            (1.2, Vector3::new(1.0, 0.3, 0.0), skin),
+        ] {
             let (grad, area) = g.rest(lambda_0, &dir);
             let x0 = positions();
             let mut out = ElementOutput::<NDOF>::zeros();
-            membrane(&grad, area, &x0, &FABRIC, &mut out);
+            membrane(&grad, area, &x0, &fabric, &mut out);
             let scale_r = out.residual.amax();
             let scale_k = out.tangent.amax();
             let h = 1e-6;
@@ -221,8 +259,8 @@ mod tests {
                 xp[col / 3][col % 3] += h;
                 xm[col / 3][col % 3] -= h;
                 let (mut op, mut om) = (ElementOutput::zeros(), ElementOutput::zeros());
-                membrane(&grad, area, &xp, &FABRIC, &mut op);
-                membrane(&grad, area, &xm, &FABRIC, &mut om);
+                membrane(&grad, area, &xp, &fabric, &mut op);
+                membrane(&grad, area, &xm, &fabric, &mut om);
                 let de = (op.energy - om.energy) / (2.0 * h);
                 assert!(
                     (de - out.residual[col]).abs() / scale_r < 1e-6,

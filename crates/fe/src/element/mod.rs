@@ -12,6 +12,7 @@ mod kinematics;
 pub mod membrane;
 pub mod mini;
 mod mixed_point;
+pub mod sheet_law;
 pub mod tet10;
 pub mod tet4;
 

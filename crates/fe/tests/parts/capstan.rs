@@ -108,6 +108,7 @@ fn band_model(mu: f64, pull: Option<f64>) -> (Model, Vec<[f64; 3]>) {
         young_kpa: 1318.0,
         poisson: 0.34,
         thickness_mm: 0.75,
+        polynomial_kpa: None,
     };
     let stiff = Material::new(
         Law::NeoHookean(NeoHookean { c10: 1e4 }),

@@ -1,4 +1,5 @@
-//! An inflated spherical St. Venant–Kirchhoff balloon against its closed form.
+//! Inflated spherical balloons against their closed forms: a St. Venant–Kirchhoff fabric and
+//! an incompressible N = 2 polynomial sheet (seed 003's skin).
 //!
 //! A sphere of radius `R0` and thickness `t` inflated to radius `r = lambda R0` stretches
 //! equibiaxially, `E = (lambda^2 - 1) / 2`, `S = E_y E / (1 - nu)` (plane stress), and carries
@@ -114,11 +115,35 @@ fn evaluate(
 #[test]
 fn inflated_balloon_follows_laplace_law() {
     let r0 = 50.0;
-    let fabric = Fabric {
-        young_kpa: 3500.0,
-        poisson: 0.32,
-        thickness_mm: 1.05,
+    let fabric = Fabric::linear(3500.0, 0.32, 1.05);
+    let closed_form = |lambda: f64| {
+        fabric.young_kpa * fabric.thickness_mm * (lambda * lambda - 1.0)
+            / ((1.0 - fabric.poisson) * lambda * r0)
     };
+    inflate(r0, &fabric, &closed_form);
+}
+
+/// The incompressible N = 2 polynomial sheet (seed 003's skin, ten times thicker to keep the
+/// pressures out of round-off): by energy, `p dV = d(W V_shell)` with
+/// `W(λ) = W(I1 = 2 λ² + λ⁻⁴, I2 = λ⁴ + 2 λ⁻²)`, so `p = t W'(λ) / (R0 λ²)`.
+#[test]
+fn an_inflated_polynomial_skin_balloon_follows_its_closed_form() {
+    let r0 = 50.0;
+    let k = [0.031, 0.030, 0.0225, 0.050, 0.060];
+    let fabric = Fabric::polynomial(k, 10.0);
+    let closed_form = |l: f64| {
+        let (i1, i2) = (2.0 * l * l + l.powi(-4), l.powi(4) + 2.0 * l.powi(-2));
+        let w1 = k[0] + k[2] * (i2 - 3.0) + 2.0 * k[3] * (i1 - 3.0);
+        let w2 = k[1] + k[2] * (i1 - 3.0) + 2.0 * k[4] * (i2 - 3.0);
+        let dw = w1 * (4.0 * l - 4.0 * l.powi(-5)) + w2 * (4.0 * l.powi(3) - 4.0 * l.powi(-3));
+        fabric.thickness_mm * dw / (r0 * l * l)
+    };
+    inflate(r0, &fabric, &closed_form);
+}
+
+/// Inflates the icosphere balloon of radius `r0` by pressure to three stretches of
+/// `closed_form` (pressure against stretch) and checks it against it (2 %).
+fn inflate(r0: f64, fabric: &Fabric, closed_form: &dyn Fn(f64) -> f64) {
     let (nodes, tris) = icosphere(r0, 2);
     // orient every triangle outward
     let tris: Vec<[usize; 3]> = tris
@@ -153,10 +178,6 @@ fn inflated_balloon_follows_laplace_law() {
     fixed[3 * east + 1] = true;
     fixed[3 * east + 2] = true;
     let free: Vec<usize> = (0..fixed.len()).filter(|&d| !fixed[d]).collect();
-    let closed_form = |lambda: f64| {
-        fabric.young_kpa * fabric.thickness_mm * (lambda * lambda - 1.0)
-            / ((1.0 - fabric.poisson) * lambda * r0)
-    };
     let mut x = nodes.clone();
     let mut p_prev = 0.0;
     for lambda_target in [1.05, 1.15, 1.3] {
@@ -166,7 +187,7 @@ fn inflated_balloon_follows_laplace_law() {
             let s = sub as f64 / 4.0;
             let ps = p * s + p_prev * (1.0 - s);
             for it in 0..30 {
-                let (r, k) = evaluate(&geom, &tris, &x, &fabric, ps);
+                let (r, k) = evaluate(&geom, &tris, &x, fabric, ps);
                 let rf = DVector::from_iterator(free.len(), free.iter().map(|&d| r[d]));
                 let norm = rf.norm();
                 if norm < 1e-9 * ps.max(1e-3) * r0 * r0 {

@@ -78,6 +78,7 @@ fn mid_span_deflection(across: bool) {
         young_kpa: 3500.0,
         poisson: 0.0,
         thickness_mm: 1.05,
+        polynomial_kpa: None,
     };
     let d = plate_stiffness(fabric.young_kpa, fabric.poisson, fabric.thickness_mm);
     let (nodes, tris) = if across {

@@ -79,6 +79,7 @@ fn a_tied_skin_adds_its_membrane_stiffness() {
         young_kpa: 650.0,
         poisson: 0.0,
         thickness_mm: 1.0,
+        polynomial_kpa: None,
     };
     for formulation in [Formulation::Tet4, Formulation::Mini, Formulation::Tet10] {
         let bare = pull(None, formulation);
