@@ -1450,11 +1450,13 @@ components:
           breast:
             $ref: '#/components/schemas/Breast'
           fraction:
-            default: 0.8
+            description: Default 0.8, or with an `implant` its width.
             format: double
             maximum: 1.0
             minimum: 0.2
-            type: number
+            type:
+            - number
+            - 'null'
         required:
         - breast
         type: object
@@ -1617,11 +1619,40 @@ components:
       - f2
       - width
       type: object
+    ImplantChoice:
+      anyOf:
+      - type: string
+      - properties:
+          projection_mm:
+            format: double
+            type: number
+          volume_ml:
+            format: double
+            type: number
+          width_mm:
+            format: double
+            type: number
+        required:
+        - volume_ml
+        - width_mm
+        - projection_mm
+        type: object
+      description: An implant by catalogue id or by its dimensions.
     ImplantPocketSpec:
       additionalProperties: false
       properties:
         footprint:
           $ref: '#/components/schemas/FootprintSpec'
+        implant:
+          anyOf:
+          - $ref: '#/components/schemas/ImplantChoice'
+          - type: 'null'
+          description: |-
+            The implant by its dimensions: a catalogue id (`"round_moderate_350"`; the built-in
+            catalogue is generic: `mammasim_jobs::implant_catalogue`) or `{"volume_ml", "width_mm",
+            "projection_mm"}`. Its volume is the pocket's, its width the footprint's (under a
+            phantom's breast, unless `fraction` is given) and a solid implant settles towards its
+            dome. Instead of `volume_ml`.
         lower_region:
           default: chestwall
           description: The region under the pocket.
@@ -1633,15 +1664,16 @@ components:
           description: The region the pocket lifts off it.
           type: string
         volume_ml:
-          description: The implant's volume, mL (cc), above 0 and at most 1500.
+          description: The implant's volume, mL (cc), above 0 and at most 1500; or `implant`.
           format: double
           maximum: 1500.0
           minimum: 0.0
-          type: number
+          type:
+          - number
+          - 'null'
       required:
       - name
       - footprint
-      - volume_ml
       type: object
     ImplantResult:
       description: A solid implant set into its inflated pocket, after the pocket's pressure was released.
@@ -1661,6 +1693,12 @@ components:
           description: Its volume where it was set in (the inflated pocket's), mL.
           format: double
           type: number
+        projection_mm:
+          description: |-
+            Its height once settled along the footprint's normal, from the footprint's centre on the
+            chest to the implant's highest point, mm (against a catalogue entry's projection).
+          format: double
+          type: number
         settle_max_mm:
           description: 'How far the pocket''s wall moved as it settled: largest and RMS over its nodes, mm.'
           format: double
@@ -1668,6 +1706,11 @@ components:
         settle_rms_mm:
           format: double
           type: number
+        shape:
+          anyOf:
+          - $ref: '#/components/schemas/ImplantShape'
+          - type: 'null'
+          description: The implant's own shape, when it was given by its dimensions.
         tets:
           format: uint
           minimum: 0
@@ -1685,6 +1728,30 @@ components:
       - mean_pressure_kpa
       - settle_max_mm
       - settle_rms_mm
+      - projection_mm
+      type: object
+    ImplantShape:
+      description: 'One implant: its volume, base width and projection.'
+      properties:
+        id:
+          type: string
+        profile:
+          type: string
+        projection_mm:
+          format: double
+          type: number
+        volume_ml:
+          format: double
+          type: number
+        width_mm:
+          format: double
+          type: number
+      required:
+      - id
+      - profile
+      - volume_ml
+      - width_mm
+      - projection_mm
       type: object
     InlineTrace:
       additionalProperties: false

@@ -1370,6 +1370,41 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
             "/fill/layers",
         ),
         (
+            bad(&|s| {
+                s["implants"][0]["implant"] = json!("round_moderate_999");
+                s["implants"][0]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("volume_ml");
+            }),
+            "/implants/0/implant",
+        ),
+        (
+            bad(&|s| s["implants"][0]["implant"] = json!("round_moderate_150")),
+            "/implants/0/volume_ml",
+        ),
+        (
+            bad(&|s| {
+                s["implants"][0]["implant"] =
+                    json!({"volume_ml": 300, "width_mm": 120, "projection_mm": 4});
+                s["implants"][0]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("volume_ml");
+            }),
+            "/implants/0/implant",
+        ),
+        (
+            bad(&|s| {
+                s["implants"][0]["implant"] = json!("round_low_750");
+                s["implants"][0]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("volume_ml");
+            }),
+            "/implants/0/implant",
+        ),
+        (
             bad(&|s| s["fill"] = json!({"type": "gel", "bulk_modulus_kpa": -1})),
             "/fill/bulk_modulus_kpa",
         ),

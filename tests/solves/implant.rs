@@ -124,6 +124,7 @@ fn inflate(
     };
     let run = run_implant(
         model,
+        &plans,
         &pockets,
         &fill,
         &settings,
@@ -477,4 +478,68 @@ fn an_unreachable_volume_fails_with_its_reason() {
         Ok(out) => panic!("1500 mL went in: {:?}", out.report),
         Err(e) => panic!("{e}"),
     }
+}
+
+/// Two catalogue implants of the same volume: the high profile is narrower (its pocket is cut
+/// to its width) and taller than the moderate one, and the breast shows it: the settled
+/// implant stands higher and the nipple comes further forward. Both keep their volume.
+#[test]
+fn a_high_profile_implant_projects_further_than_a_moderate_one_of_its_volume() {
+    let run = |id: &str| {
+        let mut spec: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/examples/implant.json"
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        for i in 0..2 {
+            let p = &mut spec["implants"][i];
+            p.as_object_mut().unwrap().remove("volume_ml");
+            p["implant"] = serde_json::json!(id);
+        }
+        let job = mammasim::jobs::JobSpec::from_json(spec.to_string().as_bytes()).unwrap();
+        let builtins = mammasim::jobs::builtin::Builtins::new();
+        let plan = job
+            .compile(&mammasim::jobs::Resolver::uploads(&builtins))
+            .unwrap();
+        let out = plan.run(&mammasim::fe::solver::Silent).unwrap();
+        serde_json::to_value(&out.report).unwrap()
+    };
+    let (moderate, high) = (run("round_moderate_200"), run("round_high_200"));
+    let first = |r: &serde_json::Value, f: &str| r["implants"][0][f].as_f64().unwrap();
+    for r in [&moderate, &high] {
+        let i = &r["implants"][0];
+        println!("{}", serde_json::to_string(i).unwrap());
+        assert!((first(r, "volume_ml") / 200.0 - 1.0).abs() < 0.03, "{i}");
+        assert_eq!(r["pockets"][0]["target_ml"].as_f64(), Some(200.0));
+    }
+    // forward: the phantom's breasts point along +z
+    let lift = |r: &serde_json::Value| {
+        r["solve"]["landmarks"]["nipple_left"]["displacement_mm"][2]
+            .as_f64()
+            .unwrap()
+    };
+    println!(
+        "projection: moderate {:.1} mm (nominal {}), high {:.1} mm (nominal {}); nipple moves \
+         {:.2} and {:.2} mm",
+        first(&moderate, "projection_mm"),
+        moderate["implants"][0]["shape"]["projection_mm"],
+        first(&high, "projection_mm"),
+        high["implants"][0]["shape"]["projection_mm"],
+        lift(&moderate),
+        lift(&high)
+    );
+    assert!(first(&high, "projection_mm") > first(&moderate, "projection_mm") + 1.0);
+    // the breast over it flattens the dome a little
+    for r in [&moderate, &high] {
+        let nominal = r["implants"][0]["shape"]["projection_mm"].as_f64().unwrap();
+        let p = first(r, "projection_mm") / nominal;
+        assert!(
+            (0.8..1.02).contains(&p),
+            "settled at {p} of its nominal projection"
+        );
+    }
+    assert!(lift(&high) > lift(&moderate));
 }

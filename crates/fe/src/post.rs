@@ -39,7 +39,9 @@ pub fn element_fields(
     let mesh = &model.mesh;
     let mut out = ElementFields::default();
     // a placement that does not fit was refused by the solve; unplaced fields are the fallback
-    let shifts = TetShifts::new(mesh.n_tets(), &model.placements).unwrap_or_default();
+    let mut shifts = TetShifts::new(mesh.n_tets(), &model.placements).unwrap_or_default();
+    // the fields of a converged solve: the placements at the end of the load path
+    shifts.set_time(1.0);
     for (e, t) in mesh.tets.iter().enumerate() {
         let Some(geom) = TetGeometry::new(shifts.corners(mesh, e)) else {
             out.jacobian.push(f64::NAN);

@@ -623,6 +623,15 @@ impl<'m> System<'m> {
         }
         let model = self.model;
         let mesh = &model.mesh;
+        // placed tets pulled towards a rest shape of their own move their geometry with t
+        if self.shifts.set_time(t) {
+            for e in self.shifts.moving_tets() {
+                match TetGeometry::new(self.shifts.corners(mesh, e)).filter(|g| g.volume > 0.0) {
+                    Some(g) => self.geometry[e] = g,
+                    None => return Err((e, ElementFailure::Inverted { jacobian: 0.0 })),
+                }
+            }
+        }
         let gscale = model.gravity_curve.value(t);
         let body: Vec<Vector3<f64>> = self.body_force.iter().map(|b| b * gscale).collect();
         let dofs = &self.dofs;

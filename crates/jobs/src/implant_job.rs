@@ -2,7 +2,7 @@
 //! built on it once, with a volume-controlled cavity per pocket; the run inflates them.
 
 use crate::artifacts;
-use crate::implant_spec::{Breast, FillSpec, FootprintSpec, ImplantSpec};
+use crate::implant_spec::{Breast, FillSpec, FootprintSpec, ImplantSpec, DEFAULT_FRACTION};
 use crate::inputs::Inputs;
 use crate::outcome::{facts, solve_error, JobOutput, PlanFacts, Report, RunError};
 use crate::spec_error::SpecError;
@@ -61,10 +61,31 @@ impl ImplantSpec {
             .iter()
             .enumerate()
             .map(|(i, p)| {
+                let shape = p.implant.as_ref().and_then(|c| c.shape().ok());
                 let footprint = match &p.footprint {
                     FootprintSpec::Breast { breast, fraction } => match &geometry {
                         Some(g) => {
-                            Footprint::under_phantom_breast(g, *breast == Breast::Left, *fraction)
+                            // the implant's width, unless a fraction is given
+                            let fraction = match (fraction, &shape) {
+                                (Some(f), _) => *f,
+                                (None, Some(s)) => {
+                                    let f = 0.5 * s.width_mm / g.base_radius;
+                                    if f > 1.0 {
+                                        return Err(SpecError::new(
+                                            format!("/implants/{i}/implant"),
+                                            format!(
+                                                "the implant is {} mm wide, the breast's base {:.0} \
+                                                 mm: choose a narrower one",
+                                                s.width_mm,
+                                                2.0 * g.base_radius
+                                            ),
+                                        ));
+                                    }
+                                    f
+                                }
+                                (None, None) => DEFAULT_FRACTION,
+                            };
+                            Footprint::under_phantom_breast(g, *breast == Breast::Left, fraction)
                         }
                         None => {
                             return Err(SpecError::new(
@@ -92,7 +113,8 @@ impl ImplantSpec {
                     lower: p.lower_region.clone(),
                     upper: p.upper_region.clone(),
                     footprint,
-                    volume_ml: p.volume_ml,
+                    volume_ml: p.volume(),
+                    shape,
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -207,6 +229,7 @@ impl ImplantPlan {
             .collect();
         let run = match run_implant(
             self.model,
+            &self.plans,
             &self.pockets,
             &self.fill,
             &self.settings,

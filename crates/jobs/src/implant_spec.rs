@@ -116,9 +116,17 @@ pub struct PostOpSpec {
 pub struct ImplantPocketSpec {
     pub name: String,
     pub footprint: FootprintSpec,
-    /// The implant's volume, mL (cc), above 0 and at most 1500.
+    /// The implant's volume, mL (cc), above 0 and at most 1500; or `implant`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(range(min = 0.0, max = 1500.0))]
-    pub volume_ml: f64,
+    pub volume_ml: Option<f64>,
+    /// The implant by its dimensions: a catalogue id (`"round_moderate_350"`; the built-in
+    /// catalogue is generic: `mammasim_jobs::implant_catalogue`) or `{"volume_ml", "width_mm",
+    /// "projection_mm"}`. Its volume is the pocket's, its width the footprint's (under a
+    /// phantom's breast, unless `fraction` is given) and a solid implant settles towards its
+    /// dome. Instead of `volume_ml`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub implant: Option<ImplantChoice>,
     /// The region under the pocket.
     #[serde(default = "default_lower")]
     pub lower_region: String,
@@ -133,6 +141,57 @@ fn default_lower() -> String {
 
 fn default_upper() -> String {
     "breast".into()
+}
+
+/// An implant by catalogue id or by its dimensions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum ImplantChoice {
+    Catalogue(String),
+    Dimensions {
+        volume_ml: f64,
+        width_mm: f64,
+        projection_mm: f64,
+    },
+}
+
+impl ImplantChoice {
+    /// The implant's shape, or why there is none (the message for `/implants/{i}/implant`).
+    pub fn shape(&self) -> Result<mammasim_study::implant_shape::ImplantShape, String> {
+        let shape = match self {
+            ImplantChoice::Catalogue(id) => crate::implant_catalogue::catalogue_entry(id)
+                .ok_or_else(|| {
+                    format!("no implant '{id}' in the catalogue (ids like round_moderate_350)")
+                })?,
+            ImplantChoice::Dimensions {
+                volume_ml,
+                width_mm,
+                projection_mm,
+            } => mammasim_study::implant_shape::ImplantShape {
+                id: "custom".into(),
+                profile: "custom".into(),
+                volume_ml: *volume_ml,
+                width_mm: *width_mm,
+                projection_mm: *projection_mm,
+            },
+        };
+        shape.check()?;
+        Ok(shape)
+    }
+}
+
+impl ImplantPocketSpec {
+    /// The implant's volume, mL, from `volume_ml` or `implant` (checked by the spec's check).
+    pub fn volume(&self) -> f64 {
+        match (
+            &self.volume_ml,
+            self.implant.as_ref().and_then(|i| i.shape().ok()),
+        ) {
+            (Some(v), _) => *v,
+            (None, Some(s)) => s.volume_ml,
+            (None, None) => f64::NAN,
+        }
+    }
 }
 
 /// Which breast of a torso phantom.
@@ -150,9 +209,10 @@ pub enum FootprintSpec {
     /// Under a torso phantom's breast: `fraction` (0.2 to 1, default 0.8) of its base radius.
     Breast {
         breast: Breast,
-        #[serde(default = "default_fraction")]
+        /// Default 0.8, or with an `implant` its width.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
         #[schemars(range(min = 0.2, max = 1.0))]
-        fraction: f64,
+        fraction: Option<f64>,
     },
     /// An ellipse on any mesh: centre, normal of its plane, semi-axes (the first horizontal)
     /// and how far from the plane a cut face may lie, mm.
@@ -165,9 +225,8 @@ pub enum FootprintSpec {
     },
 }
 
-fn default_fraction() -> f64 {
-    0.8
-}
+/// The footprint's share of a phantom breast's base radius when no implant width says.
+pub const DEFAULT_FRACTION: f64 = 0.8;
 
 fn default_depth() -> f64 {
     20.0
@@ -231,12 +290,36 @@ impl ImplantSpec {
                     format!("a second implant named '{}'", p.name),
                 ));
             }
-            if !(p.volume_ml.is_finite() && p.volume_ml > 0.0 && p.volume_ml <= MAX_IMPLANT_ML) {
+            match (&p.volume_ml, &p.implant) {
+                (Some(_), Some(_)) => {
+                    return Err(SpecError::new(
+                        at("volume_ml"),
+                        "give the volume or the implant (whose volume it is), not both",
+                    ))
+                }
+                (None, None) => {
+                    return Err(SpecError::new(
+                        at("volume_ml"),
+                        "give the implant's volume_ml or the implant (a catalogue id or its \
+                         volume_ml, width_mm, projection_mm)",
+                    ))
+                }
+                (None, Some(i)) => {
+                    i.shape().map_err(|m| SpecError::new(at("implant"), m))?;
+                }
+                (Some(_), None) => {}
+            }
+            let volume = p.volume();
+            let field = if p.volume_ml.is_some() {
+                "volume_ml"
+            } else {
+                "implant"
+            };
+            if !(volume.is_finite() && volume > 0.0 && volume <= MAX_IMPLANT_ML) {
                 return Err(SpecError::new(
-                    at("volume_ml"),
+                    at(field),
                     format!(
-                        "{} mL is not an implant's volume (above 0, at most {MAX_IMPLANT_ML})",
-                        p.volume_ml
+                        "{volume} mL is not an implant's volume (above 0, at most {MAX_IMPLANT_ML})"
                     ),
                 ));
             }
@@ -252,7 +335,10 @@ impl ImplantSpec {
                 }
             }
             match &p.footprint {
-                FootprintSpec::Breast { fraction, .. } => {
+                FootprintSpec::Breast {
+                    fraction: Some(fraction),
+                    ..
+                } => {
                     if !(fraction.is_finite() && (0.2..=1.0).contains(fraction)) {
                         return Err(SpecError::new(
                             at("footprint/fraction"),
@@ -260,6 +346,7 @@ impl ImplantSpec {
                         ));
                     }
                 }
+                FootprintSpec::Breast { fraction: None, .. } => {}
                 FootprintSpec::Ellipse {
                     centre_mm,
                     normal,

@@ -12,6 +12,7 @@ pub mod bra_fit_spec;
 pub mod builtin;
 pub mod compression_job;
 pub mod compression_spec;
+pub mod implant_catalogue;
 pub mod implant_job;
 pub mod implant_spec;
 pub mod inputs;

@@ -5,6 +5,7 @@
 //! on the pressure, and the breast takes the shape the implant gives it. The paper found 0.25
 //! and 0.24 kPa for two 365 cc implants (`implant_003` in shared/reference/papers.json).
 
+use super::implant_shape::ImplantShape;
 use super::share::Share;
 use super::static_posture::{run_static, run_static_from, PostureSettings, StaticOutcome};
 use super::surface_comparison::{
@@ -27,7 +28,7 @@ use mammasim_fe::Model;
 use mammasim_fe::Pressure;
 use nalgebra::Vector3;
 use serde::Serialize;
-use std::collections::{BTreeSet, HashSet};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -48,7 +49,7 @@ pub struct Footprint {
 
 impl Footprint {
     /// The plane's unit normal and its two in-plane axes.
-    fn frame(&self) -> Option<[Vector3<f64>; 3]> {
+    pub fn frame(&self) -> Option<[Vector3<f64>; 3]> {
         let n = Vector3::from(self.normal).try_normalize(1e-12)?;
         let u = n
             .cross(&Vector3::y())
@@ -93,6 +94,9 @@ pub struct PocketPlan {
     pub footprint: Footprint,
     /// The implant's volume, mL (cc).
     pub volume_ml: f64,
+    /// The implant's own shape (a catalogue entry), which a solid implant settles towards;
+    /// `None`: it rests in the shape of the inflated pocket.
+    pub shape: Option<ImplantShape>,
 }
 
 /// Sub-glandular pockets under both breasts of a torso phantom (`left` and `right`, the
@@ -106,6 +110,7 @@ pub fn phantom_pockets(g: &TorsoGeometry, volume_ml: f64) -> Vec<PocketPlan> {
             upper: "breast".into(),
             footprint: Footprint::under_phantom_breast(g, left, 0.8),
             volume_ml,
+            shape: None,
         })
         .collect()
 }
@@ -261,6 +266,12 @@ pub struct ImplantResult {
     /// How far the pocket's wall moved as it settled: largest and RMS over its nodes, mm.
     pub settle_max_mm: f64,
     pub settle_rms_mm: f64,
+    /// Its height once settled along the footprint's normal, from the footprint's centre on the
+    /// chest to the implant's highest point, mm (against a catalogue entry's projection).
+    pub projection_mm: f64,
+    /// The implant's own shape, when it was given by its dimensions.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<ImplantShape>,
 }
 
 /// The prediction against the patient's surface after surgery (seed 003 §2.5): the scan
@@ -410,6 +421,7 @@ pub struct ImplantRun {
 /// and implant. The progress runs over both solves.
 pub fn run_implant(
     model: Model,
+    plans: &[PocketPlan],
     pockets: &[Pocket],
     fill: &Fill,
     settings: &PostureSettings,
@@ -462,7 +474,7 @@ pub fn run_implant(
     };
     share.finish_one();
     let (implants, mut outcome) = place_implants(
-        &inflated, pockets, material, layers, settings, start, &share,
+        &inflated, plans, pockets, material, layers, settings, start, &share,
     )?;
     let mut warnings = inflated.report.warnings.clone();
     warnings.append(&mut outcome.report.warnings);
@@ -514,6 +526,7 @@ pub const IMPLANT_REGION: &str = "implant";
 /// were set in).
 pub fn place_implants(
     inflated: &StaticOutcome,
+    plans: &[PocketPlan],
     pockets: &[Pocket],
     material: Material,
     layers: usize,
@@ -521,11 +534,11 @@ pub fn place_implants(
     start: Instant,
     observer: &dyn Observer,
 ) -> Result<(Vec<ImplantResult>, StaticOutcome), ImplantRunError> {
-    let (model, initial, fills) = implant_model(inflated, pockets, material, layers)?;
+    let (model, initial, fills) = implant_model(inflated, plans, pockets, material, layers)?;
     let outcome = run_static_from(model, Some(&initial), settings, Vec::new(), start, observer)
         .map_err(ImplantRunError::Settle)?;
     Ok((
-        implant_results(inflated, pockets, &fills, &outcome),
+        implant_results(inflated, plans, pockets, &fills, &outcome),
         outcome,
     ))
 }
@@ -533,6 +546,7 @@ pub fn place_implants(
 /// The settling model of [`place_implants`], the state to start it from (Ω₁) and each fill.
 pub fn implant_model(
     inflated: &StaticOutcome,
+    plans: &[PocketPlan],
     pockets: &[Pocket],
     material: Material,
     layers: usize,
@@ -541,7 +555,7 @@ pub fn implant_model(
     let mut model = old.clone();
     let mut u = inflated.solution.displacement.clone();
     let mut fills = Vec::with_capacity(pockets.len());
-    for (cavity, pocket) in old.cavities.iter().zip(pockets) {
+    for ((cavity, pocket), plan) in old.cavities.iter().zip(pockets).zip(plans) {
         let layers = match layers {
             0 => layers_for(&model.mesh, pocket, &u),
             n => n,
@@ -554,11 +568,13 @@ pub fn implant_model(
                 }
             })?;
         u.resize(model.mesh.n_nodes(), [0.0; 3]);
-        model.placements.push(Placement {
-            name: cavity.name.clone(),
-            tets: fill.tets.clone(),
-            shift_mm: fill.shift_mm.clone(),
-        });
+        let mut placement =
+            Placement::built(&cavity.name, fill.tets.clone(), fill.shift_mm.clone());
+        if let Some(shape) = &plan.shape {
+            placement.rest_shift_mm =
+                Some(rest_shifts(&model.mesh, pocket, &fill, &u, plan, shape));
+        }
+        model.placements.push(placement);
         fills.push(fill);
     }
     if model.materials.len() < model.mesh.regions.len() {
@@ -593,8 +609,82 @@ pub fn implant_model(
     Ok((model, x, fills))
 }
 
+/// Each filling tet's corners in the implant's own shape (the dome of Eq. 1 of
+/// [`crate::implant_shape`] standing on the pocket's lower wall at Ω₁, its columns along
+/// the footprint's normal), as shifts from their reference positions. A column where the dome
+/// has no height keeps a fifth of its depth at Ω₁, so that no tet of the rest shape is flat.
+fn rest_shifts(
+    mesh: &Mesh,
+    pocket: &Pocket,
+    fill: &PocketFill,
+    u: &[[f64; 3]],
+    plan: &PocketPlan,
+    shape: &ImplantShape,
+) -> Vec<[[f64; 3]; 4]> {
+    let Some([n, a, b]) = plan.footprint.frame() else {
+        return fill.shift_mm.clone();
+    };
+    let c = Vector3::from(plan.footprint.centre_mm);
+    let at = |m: usize| Vector3::from(mesh.nodes[m]) + Vector3::from(u[m]);
+    let layers = fill.layers.max(1) as f64;
+    // each column's base (its lower wall node at Ω₁) and height in the rest shape
+    let top: HashMap<usize, usize> = pocket.split.iter().copied().collect();
+    let column = |m: usize| -> (Vector3<f64>, f64) {
+        let base = at(m);
+        let d = base - c;
+        let r = (d.dot(&a).powi(2) + d.dot(&b).powi(2)).sqrt();
+        let depth = top.get(&m).map_or(0.0, |&t| (at(t) - base).norm());
+        (base, shape.height(r).max(0.2 * depth))
+    };
+    // where every node of the filling rests: a lower node stays, a copy tops its column, a
+    // new node sits at its level; the heights scaled so that the rest shape holds the
+    // implant's volume on this mesh (the volume is linear in the heights over a flat base:
+    // two passes reach it on a curved one)
+    let place = |scale: f64| -> HashMap<usize, Vector3<f64>> {
+        let mut rest: HashMap<usize, Vector3<f64>> = HashMap::new();
+        for &(m, t) in &pocket.split {
+            let (base, h) = column(m);
+            rest.insert(m, base);
+            rest.insert(t, base + n * (scale * h));
+        }
+        for (&node, &(m, k)) in fill.nodes.iter().zip(&fill.levels) {
+            let (base, h) = column(m);
+            rest.insert(node, base + n * (scale * h * k as f64 / layers));
+        }
+        rest
+    };
+    let volume = |rest: &HashMap<usize, Vector3<f64>>| -> f64 {
+        fill.tets
+            .iter()
+            .map(|&e| {
+                let [p, q, r, w] =
+                    mesh.tets[e].map(|m| rest.get(&m).copied().unwrap_or_else(|| at(m)));
+                (q - p).dot(&(r - p).cross(&(w - p))) / 6.0
+            })
+            .sum()
+    };
+    let mut scale = 1.0;
+    for _ in 0..3 {
+        let v = volume(&place(scale));
+        if v > 0.0 {
+            scale *= 1000.0 * plan.volume_ml / v;
+        }
+    }
+    let rest = place(scale);
+    fill.tets
+        .iter()
+        .map(|&e| {
+            mesh.tets[e].map(|m| {
+                let y = rest.get(&m).copied().unwrap_or_else(|| at(m));
+                (y - Vector3::from(mesh.nodes[m])).into()
+            })
+        })
+        .collect()
+}
+
 fn implant_results(
     inflated: &StaticOutcome,
+    plans: &[PocketPlan],
     pockets: &[Pocket],
     fills: &[PocketFill],
     settled: &StaticOutcome,
@@ -611,7 +701,8 @@ fn implant_results(
         .iter()
         .zip(pockets)
         .zip(fills)
-        .map(|((cavity, pocket), fill)| {
+        .zip(plans)
+        .map(|(((cavity, pocket), fill), plan)| {
             let (mut volume, mut pv) = (0.0, 0.0);
             for &e in &fill.tets {
                 let [a, b, c, d] = mesh.tets[e].map(x);
@@ -625,8 +716,19 @@ fn implant_results(
                 .iter()
                 .map(|&n| (Vector3::from(u2[n]) - Vector3::from(u1[n])).norm())
                 .collect();
+            let normal = plan.footprint.frame().map_or(Vector3::z(), |[n, _, _]| n);
+            let height = |n: usize| x(n).dot(&normal);
+            let base = Vector3::from(plan.footprint.centre_mm).dot(&normal);
+            let top = wall
+                .iter()
+                .copied()
+                .chain(fill.nodes.iter().copied())
+                .map(height)
+                .fold(f64::NEG_INFINITY, f64::max);
             ImplantResult {
                 name: cavity.name.clone(),
+                projection_mm: top - base,
+                shape: plan.shape.clone(),
                 tets: fill.tets.len(),
                 nodes: fill.nodes.len(),
                 placed_volume_ml: fill.volume_mm3 / 1000.0,

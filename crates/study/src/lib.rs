@@ -13,6 +13,7 @@ pub mod compression;
 pub mod drive_sensitivity;
 pub mod field_error;
 pub mod implant;
+pub mod implant_shape;
 pub mod landmarks;
 pub mod lean;
 pub mod lesion;

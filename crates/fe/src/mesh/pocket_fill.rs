@@ -23,6 +23,10 @@ pub struct PocketFill {
     pub tets: Vec<usize>,
     /// The new nodes (mesh indices).
     pub nodes: Vec<usize>,
+    /// Per new node, its column (the lower wall's node under it) and level (1 to
+    /// `layers - 1`; the lower wall is level 0, the upper `layers`).
+    pub levels: Vec<(usize, usize)>,
+    pub layers: usize,
     /// Per new tet, the shift of each corner from its reference position to where the tet
     /// was built (the wall's displacement; zero at a new node), mm.
     pub shift_mm: Vec<[[f64; 3]; 4]>,
@@ -44,9 +48,11 @@ pub enum FillError {
 
 /// The most layers a pocket is filled with by [`layers_for`].
 pub const MAX_LAYERS: usize = 8;
+/// The fewest: two, so that the filling has nodes of its own between the walls.
+pub const MIN_LAYERS: usize = 2;
 
 /// Layers enough for the filling's tets to be about as deep as the wall's triangles are wide
-/// where the pocket is deepest (1 to [`MAX_LAYERS`]).
+/// where the pocket is deepest ([`MIN_LAYERS`] to [`MAX_LAYERS`]).
 pub fn layers_for(mesh: &Mesh, pocket: &Pocket, displacement: &[[f64; 3]]) -> usize {
     let at = |n: usize| {
         Vector3::from(mesh.nodes[n])
@@ -66,9 +72,9 @@ pub fn layers_for(mesh: &Mesh, pocket: &Pocket, displacement: &[[f64; 3]]) -> us
     }
     let edge = edges / n.max(1) as f64;
     if !(edge > 0.0 && depth.is_finite()) {
-        return 1;
+        return MIN_LAYERS;
     }
-    ((depth / edge).round() as usize).clamp(1, MAX_LAYERS)
+    ((depth / edge).round() as usize).clamp(MIN_LAYERS, MAX_LAYERS)
 }
 
 /// Fills `pocket` (opened in `mesh`, deformed by `displacement` per node) with `layers`
@@ -108,6 +114,7 @@ pub fn fill_pocket(
     // the node of column `n` at level `k`: the wall at 0 and `layers`, new nodes between
     let mut level_nodes: HashMap<(usize, usize), usize> = HashMap::new();
     let mut new_nodes = Vec::new();
+    let mut levels = Vec::new();
     let mut node_at = |mesh: &mut Mesh, n: usize, k: usize| -> usize {
         let top = upper(n);
         if k == 0 || top == n {
@@ -121,6 +128,7 @@ pub fn fill_pocket(
             let x = built[n] * (1.0 - s) + built[top] * s;
             mesh.nodes.push(x.into());
             new_nodes.push(mesh.nodes.len() - 1);
+            levels.push((n, k));
             mesh.nodes.len() - 1
         })
     };
@@ -178,6 +186,8 @@ pub fn fill_pocket(
     Ok(PocketFill {
         tets: (first_tet..mesh.n_tets()).collect(),
         nodes: new_nodes,
+        levels,
+        layers,
         shift_mm,
         volume_mm3,
     })
