@@ -10,7 +10,7 @@ use mammasim::fe::surface::Surface;
 use mammasim::fe::{Constraint, Formulation, Model, StaticOptions};
 use mammasim::study::implant::{
     compare_post_op, open_pockets, phantom_pockets, pocket_cavities, run_implant, Fill, ImplantRun,
-    PocketPlan, PostOp,
+    Planned, PocketPlan, PostOp,
 };
 use mammasim::study::PostureSettings;
 use mammasim::study::StaticOutcome;
@@ -124,8 +124,10 @@ fn inflate(
     };
     let run = run_implant(
         model,
-        &plans,
-        &pockets,
+        Planned {
+            plans: &plans,
+            pockets: &pockets,
+        },
         &fill,
         &settings,
         Vec::new(),

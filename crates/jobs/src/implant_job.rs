@@ -14,7 +14,7 @@ use mammasim_fe::{Formulation, Model};
 use mammasim_study::budget::{BudgetStop, LastIncrement};
 use mammasim_study::implant::{
     compare_post_op, open_pockets, pocket_cavities, run_implant, Fill, Footprint, ImplantReport,
-    ImplantRun, ImplantRunError, PocketPlan, PostOp,
+    ImplantRun, ImplantRunError, Planned, PocketPlan, PostOp,
 };
 use mammasim_study::PostureSettings;
 use std::time::Instant;
@@ -229,8 +229,10 @@ impl ImplantPlan {
             .collect();
         let run = match run_implant(
             self.model,
-            &self.plans,
-            &self.pockets,
+            Planned {
+                plans: &self.plans,
+                pockets: &self.pockets,
+            },
             &self.fill,
             &self.settings,
             self.warnings,

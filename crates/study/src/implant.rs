@@ -407,6 +407,13 @@ impl Observer for PocketRecorder<'_> {
     }
 }
 
+/// The pockets as planned and as cut into the mesh, in the same order.
+#[derive(Debug, Clone, Copy)]
+pub struct Planned<'a> {
+    pub plans: &'a [PocketPlan],
+    pub pockets: &'a [Pocket],
+}
+
 /// An implant job's outcome: each pocket, each solid implant, the inflation's report when
 /// solid implants settled after it, and the final state.
 pub struct ImplantRun {
@@ -421,14 +428,14 @@ pub struct ImplantRun {
 /// and implant. The progress runs over both solves.
 pub fn run_implant(
     model: Model,
-    plans: &[PocketPlan],
-    pockets: &[Pocket],
+    planned: Planned,
     fill: &Fill,
     settings: &PostureSettings,
     warnings: Vec<String>,
     start: Instant,
     observer: &dyn Observer,
 ) -> Result<ImplantRun, ImplantRunError> {
+    let Planned { pockets, .. } = planned;
     let share = Share::new(
         observer,
         if matches!(fill, Fill::Solid { .. }) {
@@ -474,7 +481,7 @@ pub fn run_implant(
     };
     share.finish_one();
     let (implants, mut outcome) = place_implants(
-        &inflated, plans, pockets, material, layers, settings, start, &share,
+        &inflated, planned, material, layers, settings, start, &share,
     )?;
     let mut warnings = inflated.report.warnings.clone();
     warnings.append(&mut outcome.report.warnings);
@@ -526,15 +533,15 @@ pub const IMPLANT_REGION: &str = "implant";
 /// were set in).
 pub fn place_implants(
     inflated: &StaticOutcome,
-    plans: &[PocketPlan],
-    pockets: &[Pocket],
+    planned: Planned,
     material: Material,
     layers: usize,
     settings: &PostureSettings,
     start: Instant,
     observer: &dyn Observer,
 ) -> Result<(Vec<ImplantResult>, StaticOutcome), ImplantRunError> {
-    let (model, initial, fills) = implant_model(inflated, plans, pockets, material, layers)?;
+    let Planned { plans, pockets } = planned;
+    let (model, initial, fills) = implant_model(inflated, planned, material, layers)?;
     let outcome = run_static_from(model, Some(&initial), settings, Vec::new(), start, observer)
         .map_err(ImplantRunError::Settle)?;
     Ok((
@@ -546,8 +553,7 @@ pub fn place_implants(
 /// The settling model of [`place_implants`], the state to start it from (Ω₁) and each fill.
 pub fn implant_model(
     inflated: &StaticOutcome,
-    plans: &[PocketPlan],
-    pockets: &[Pocket],
+    Planned { plans, pockets }: Planned,
     material: Material,
     layers: usize,
 ) -> Result<(Model, Vec<f64>, Vec<PocketFill>), ImplantRunError> {
