@@ -1,5 +1,6 @@
 //! Benchmark: the `implant` job (seed 003's pockets: sub-glandular under both breasts of the
-//! torso phantom, 150 mL each, supine, MINI, 10 load steps) at three sizes: the coarse phantom
+//! torso phantom, 150 mL each, supine, MINI, 10 load steps; then the solid implants set in and
+//! settled, the default fill) at three sizes: the coarse phantom
 //! (rim 6), the regular 20 mm phantom, and the regular phantom at 8.5 mm, about seed 003's
 //! 25,088 nodes. Each size runs in its own process so that its peak resident memory (VmHWM)
 //! is its own.
@@ -34,7 +35,9 @@ fn run_one(label: &str) {
             "materials": {"breast": m(0.54), "chestwall": m(5.0)},
             "gravity_m_s2": [0, 0, -9.81], "fixed": ["posterior"],
             "landmarks": ["nipple_left"], "steps": 10},
-        "implants": [pocket("left"), pocket("right")]
+        "implants": [pocket("left"), pocket("right")],
+        // the bench measures; the clinical budget's estimate is checked by the tests
+        "budget_minutes": 120
     });
     let job = JobSpec::from_json(spec.to_string().as_bytes()).expect("bench spec");
     let builtins = Builtins::new();
@@ -48,29 +51,35 @@ fn run_one(label: &str) {
     let Report::Implant(r) = out.report else {
         panic!("an implant report");
     };
-    let t = &r.solve.timings;
+    let inflation = r.inflation.as_ref().expect("the solid fill's inflation");
+    let (a, b) = (&inflation.timings, &r.solve.timings);
     let left = &r.pockets[0];
+    let implant = &r.implants[0];
     println!(
-        "| {label} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {:.1e} |",
+        "| {label} | {} | {} | {} | {} + {} | {} + {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.0} | {:.3} | {:.1e} | {} | {:.1} |",
         facts.tets,
         facts.nodes,
         facts.equations,
+        inflation.increments,
         r.solve.increments,
+        inflation.newton_iterations,
         r.solve.newton_iterations,
         wall,
-        t.assembly_s,
-        t.factorization_s,
-        t.solve_s,
+        a.assembly_s + b.assembly_s,
+        a.factorization_s + b.factorization_s,
+        a.solve_s + b.solve_s,
         peak_rss_mb(),
         left.pressure_kpa,
         left.volume_error.abs(),
+        implant.tets,
+        implant.volume_ml,
     );
 }
 
 fn main() {
     common::run_sizes(
         &SIZES,
-        "| size | tets | nodes | equations | increments | Newton iterations | wall s | assembly s | factorization s | solve s | peak RSS MB | left pocket kPa | volume error |",
+        "| size | tets | nodes | equations | increments (inflate + settle) | Newton iterations (inflate + settle) | wall s | assembly s | factorization s | solve s | peak RSS MB | left pocket kPa | volume error | left implant tets | settled mL |",
         run_one,
     );
 }

@@ -545,3 +545,30 @@ fn a_high_profile_implant_projects_further_than_a_moderate_one_of_its_volume() {
     }
     assert!(lift(&high) > lift(&moderate));
 }
+
+/// Seed 003's size (the regular phantom at 8.5 mm, about 25k nodes) is planned inside the
+/// 30-minute budget, both solves counted: it runs in 2.6 min (benches/implant.rs), so an
+/// estimate over the budget would refuse a case the product handles.
+#[test]
+fn a_seed_003_sized_implant_is_planned_inside_the_clinical_budget() {
+    let m = |c10: f64| serde_json::json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495, "density_kg_m3": 1000});
+    let pocket = |side: &str| serde_json::json!({"name": side, "footprint": {"breast": side}, "volume_ml": 150});
+    let spec = serde_json::json!({
+        "kind": "implant",
+        "subject": {"mesh": {"phantom": {"edge_mm": 8.5}},
+            "materials": {"breast": m(0.54), "chestwall": m(5.0)},
+            "gravity_m_s2": [0, 0, -9.81], "fixed": ["posterior"], "steps": 10},
+        "implants": [pocket("left"), pocket("right")]
+    });
+    let job = mammasim::jobs::JobSpec::from_json(spec.to_string().as_bytes()).unwrap();
+    let builtins = mammasim::jobs::builtin::Builtins::new();
+    let plan = job
+        .compile(&mammasim::jobs::Resolver::uploads(&builtins))
+        .expect("inside the budget");
+    let facts = plan.facts();
+    let minutes = facts.estimate_minutes.unwrap();
+    println!("{} equations: estimated {minutes:.1} min", facts.equations);
+    assert!(facts.equations > 80_000);
+    // the estimate errs on the safe side of the measured 2.6 min
+    assert!((2.6..30.0).contains(&minutes), "{minutes}");
+}

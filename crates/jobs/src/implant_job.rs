@@ -174,8 +174,10 @@ impl ImplantSpec {
                 equations += 4 * p.split.len() * (layers - 1) + p.wall.len() / 2;
                 tets += 3 * layers * p.wall.len() / 2;
             }
-            let mixed = model.formulation != Formulation::Tet4;
-            let settle = mammasim_study::budget::estimate(equations, tets, steps, mixed);
+            // the settling's symmetric factorization costs about what the inflation's LU does
+            // per equation squared on these meshes (benches/implant.rs: 53 s against 104 s at
+            // seed 003's size, with 10 % more equations)
+            let settle = mammasim_study::budget::estimate_bordered(equations, tets, steps);
             estimate.minutes += settle.minutes;
         }
         if estimate.minutes > self.budget_minutes {
