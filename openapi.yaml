@@ -1637,7 +1637,15 @@ components:
         - width_mm
         - projection_mm
         type: object
-      description: An implant by catalogue id or by its dimensions.
+      - properties:
+          surface:
+            $ref: '#/components/schemas/SurfaceSource'
+        required:
+        - surface
+        type: object
+      description: |-
+        An implant by catalogue id, by its dimensions, or by its closed surface (a scan or a
+        design: STL, OBJ, inline) in its own frame, base on z = 0 and axis +z.
     ImplantPocketSpec:
       additionalProperties: false
       properties:
@@ -1731,7 +1739,7 @@ components:
       - projection_mm
       type: object
     ImplantShape:
-      description: 'One implant: its volume, base width and projection.'
+      description: 'One implant: its volume, base width and projection (and its surface, when given as one).'
       properties:
         id:
           type: string

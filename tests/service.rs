@@ -1512,5 +1512,22 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
     assert!(both["rms_mm"].as_f64().unwrap() < 0.01, "{both}");
     let vtu = server.get_reply(&format!("{second}/mesh")).await;
     assert!(String::from_utf8_lossy(&vtu.body).contains("distance_to_post_op_mm"));
+    // a volume the pocket cannot take: the job fails and says how far each pocket got
+    let mut too_big = spec.clone();
+    for i in 0..2 {
+        too_big["implants"][i]["volume_ml"] = json!(1500);
+        too_big["implants"][i]["footprint"]["fraction"] = json!(0.2);
+    }
+    let r = server.post("/v1/jobs", &too_big).await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let third = r.location();
+    let job = server
+        .wait_status(&third, "failed", Duration::from_secs(240))
+        .await;
+    let reason = job.to_string();
+    assert!(
+        reason.contains("could not be inflated past left"),
+        "{reason}"
+    );
     server.stop().await;
 }

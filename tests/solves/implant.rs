@@ -487,28 +487,7 @@ fn an_unreachable_volume_fails_with_its_reason() {
 /// implant stands higher and the nipple comes further forward. Both keep their volume.
 #[test]
 fn a_high_profile_implant_projects_further_than_a_moderate_one_of_its_volume() {
-    let run = |id: &str| {
-        let mut spec: serde_json::Value = serde_json::from_slice(
-            &std::fs::read(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/examples/implant.json"
-            ))
-            .unwrap(),
-        )
-        .unwrap();
-        for i in 0..2 {
-            let p = &mut spec["implants"][i];
-            p.as_object_mut().unwrap().remove("volume_ml");
-            p["implant"] = serde_json::json!(id);
-        }
-        let job = mammasim::jobs::JobSpec::from_json(spec.to_string().as_bytes()).unwrap();
-        let builtins = mammasim::jobs::builtin::Builtins::new();
-        let plan = job
-            .compile(&mammasim::jobs::Resolver::uploads(&builtins))
-            .unwrap();
-        let out = plan.run(&mammasim::fe::solver::Silent).unwrap();
-        serde_json::to_value(&out.report).unwrap()
-    };
+    let run = |id: &str| run_with_implant(serde_json::json!(id));
     let (moderate, high) = (run("round_moderate_200"), run("round_high_200"));
     let first = |r: &serde_json::Value, f: &str| r["implants"][0][f].as_f64().unwrap();
     for r in [&moderate, &high] {
@@ -571,4 +550,92 @@ fn a_seed_003_sized_implant_is_planned_inside_the_clinical_budget() {
     assert!(facts.equations > 80_000);
     // the estimate errs on the safe side of the measured 2.6 min
     assert!((2.6..30.0).contains(&minutes), "{minutes}");
+}
+
+/// examples/implant.json with both pockets' `implant` set to `implant` (in place of
+/// `volume_ml`): the report as JSON.
+fn run_with_implant(implant: serde_json::Value) -> serde_json::Value {
+    let mut spec: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/implant.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    for i in 0..2 {
+        let p = &mut spec["implants"][i];
+        p.as_object_mut().unwrap().remove("volume_ml");
+        p["implant"] = implant.clone();
+    }
+    let job = mammasim::jobs::JobSpec::from_json(spec.to_string().as_bytes()).unwrap();
+    let builtins = mammasim::jobs::builtin::Builtins::new();
+    let plan = job
+        .compile(&mammasim::jobs::Resolver::uploads(&builtins))
+        .unwrap();
+    let out = plan.run(&mammasim::fe::solver::Silent).unwrap();
+    serde_json::to_value(&out.report).unwrap()
+}
+
+/// An implant given by its surface (a designer's file, in its own frame): a faceted
+/// half-ellipsoid as wide and high as the catalogue's round_moderate_200 (whose dome is that
+/// half-ellipsoid) gives the same breast: volume, settled projection and nipple within 2 %.
+#[test]
+fn an_implant_given_by_its_surface_settles_as_the_dome_it_is() {
+    let (r, p, n, m) = (0.5 * 106.1, 33.9, 24, 64);
+    let mut vertices = vec![[0.0, 0.0, p]];
+    for i in 1..=n {
+        let th = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
+        for j in 0..m {
+            let ph = std::f64::consts::TAU * j as f64 / m as f64;
+            vertices.push([
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                p * th.cos(),
+            ]);
+        }
+    }
+    let ring = |i: usize, j: usize| 1 + (i - 1) * m + j % m;
+    let mut triangles: Vec<[usize; 3]> = (0..m).map(|j| [0, ring(1, j), ring(1, j + 1)]).collect();
+    for i in 1..n {
+        for j in 0..m {
+            let (a, b, c, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
+            triangles.extend([[a, c, d], [a, d, b]]);
+        }
+    }
+    vertices.push([0.0, 0.0, 0.0]);
+    let centre = vertices.len() - 1;
+    triangles.extend((0..m).map(|j| [centre, ring(n, j + 1), ring(n, j)]));
+    let scan = run_with_implant(
+        serde_json::json!({"surface": {"vertices": vertices, "triangles": triangles}}),
+    );
+    let dome = run_with_implant(serde_json::json!("round_moderate_200"));
+    let get = |r: &serde_json::Value, f: &str| r["implants"][0][f].as_f64().unwrap();
+    let forward = |r: &serde_json::Value| {
+        r["solve"]["landmarks"]["nipple_left"]["displacement_mm"][2]
+            .as_f64()
+            .unwrap()
+    };
+    println!(
+        "surface: {} mL, projection {:.2} mm, nipple {:.2} mm; dome: {} mL, {:.2} mm, {:.2} mm",
+        scan["pockets"][0]["target_ml"],
+        get(&scan, "projection_mm"),
+        forward(&scan),
+        dome["pockets"][0]["target_ml"],
+        get(&dome, "projection_mm"),
+        forward(&dome)
+    );
+    let close = |a: f64, b: f64| (a - b).abs() < 0.02 * b.abs();
+    assert!(close(get(&scan, "volume_ml"), get(&dome, "volume_ml")));
+    assert!(close(
+        get(&scan, "projection_mm"),
+        get(&dome, "projection_mm")
+    ));
+    assert!(close(forward(&scan), forward(&dome)));
+    assert_eq!(scan["implants"][0]["shape"]["profile"], "surface");
 }

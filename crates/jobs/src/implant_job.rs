@@ -61,7 +61,17 @@ impl ImplantSpec {
             .iter()
             .enumerate()
             .map(|(i, p)| {
-                let shape = p.implant.as_ref().and_then(|c| c.shape().ok());
+                let at = format!("/implants/{i}/implant");
+                let shape = match &p.implant {
+                    None => None,
+                    Some(c) => c.resolve(Some(inputs), &at)?,
+                };
+                let volume_ml = match (&p.volume_ml, &shape) {
+                    (Some(v), _) => *v,
+                    (None, Some(s)) => s.volume_ml,
+                    (None, None) => f64::NAN,
+                };
+                crate::implant_spec::check_volume(volume_ml, &at)?;
                 let footprint = match &p.footprint {
                     FootprintSpec::Breast { breast, fraction } => match &geometry {
                         Some(g) => {
@@ -113,7 +123,7 @@ impl ImplantSpec {
                     lower: p.lower_region.clone(),
                     upper: p.upper_region.clone(),
                     footprint,
-                    volume_ml: p.volume(),
+                    volume_ml,
                     shape,
                 })
             })

@@ -143,7 +143,8 @@ fn default_upper() -> String {
     "breast".into()
 }
 
-/// An implant by catalogue id or by its dimensions.
+/// An implant by catalogue id, by its dimensions, or by its closed surface (a scan or a
+/// design: STL, OBJ, inline) in its own frame, base on z = 0 and axis +z.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum ImplantChoice {
@@ -153,12 +154,39 @@ pub enum ImplantChoice {
         width_mm: f64,
         projection_mm: f64,
     },
+    Surface {
+        surface: SurfaceSource,
+    },
 }
 
 impl ImplantChoice {
-    /// The implant's shape, or why there is none (the message for `/implants/{i}/implant`).
+    /// The implant's shape, or why there is none (the message for `/implants/{i}/implant`);
+    /// a surface is read through `inputs` (`None`: not yet, `Ok(None)`).
+    pub fn resolve(
+        &self,
+        inputs: Option<&dyn crate::inputs::Inputs>,
+        pointer: &str,
+    ) -> Result<Option<mammasim_study::implant_shape::ImplantShape>, SpecError> {
+        if let ImplantChoice::Surface { surface } = self {
+            let Some(inputs) = inputs else {
+                return Ok(None);
+            };
+            let s = inputs.surface(surface, &format!("{pointer}/surface"))?;
+            let shape = mammasim_study::implant_shape::ImplantShape::from_surface("surface", s)
+                .map_err(|m| SpecError::new(format!("{pointer}/surface"), m))?;
+            return Ok(Some(shape));
+        }
+        self.shape()
+            .map(Some)
+            .map_err(|m| SpecError::new(pointer, m))
+    }
+
+    /// The shape of a catalogue id or of dimensions, or why there is none.
     pub fn shape(&self) -> Result<mammasim_study::implant_shape::ImplantShape, String> {
         let shape = match self {
+            ImplantChoice::Surface { .. } => {
+                return Err("an implant's surface is read when the job is planned".into())
+            }
             ImplantChoice::Catalogue(id) => crate::implant_catalogue::catalogue_entry(id)
                 .ok_or_else(|| {
                     format!("no implant '{id}' in the catalogue (ids like round_moderate_350)")
@@ -173,6 +201,7 @@ impl ImplantChoice {
                 volume_ml: *volume_ml,
                 width_mm: *width_mm,
                 projection_mm: *projection_mm,
+                surface: None,
             },
         };
         shape.check()?;
@@ -192,6 +221,17 @@ impl ImplantPocketSpec {
             (None, None) => f64::NAN,
         }
     }
+}
+
+/// An implant's volume, mL: above 0 and at most [`MAX_IMPLANT_ML`].
+pub(crate) fn check_volume(volume: f64, pointer: &str) -> Result<(), SpecError> {
+    if volume.is_finite() && volume > 0.0 && volume <= MAX_IMPLANT_ML {
+        return Ok(());
+    }
+    Err(SpecError::new(
+        pointer,
+        format!("{volume} mL is not an implant's volume (above 0, at most {MAX_IMPLANT_ML})"),
+    ))
 }
 
 /// Which breast of a torso phantom.
@@ -305,23 +345,19 @@ impl ImplantSpec {
                     ))
                 }
                 (None, Some(i)) => {
-                    i.shape().map_err(|m| SpecError::new(at("implant"), m))?;
+                    i.resolve(None, &at("implant"))?;
                 }
                 (Some(_), None) => {}
             }
-            let volume = p.volume();
-            let field = if p.volume_ml.is_some() {
-                "volume_ml"
-            } else {
-                "implant"
-            };
-            if !(volume.is_finite() && volume > 0.0 && volume <= MAX_IMPLANT_ML) {
-                return Err(SpecError::new(
-                    at(field),
-                    format!(
-                        "{volume} mL is not an implant's volume (above 0, at most {MAX_IMPLANT_ML})"
-                    ),
-                ));
+            // a surface's volume is checked when it is read
+            let surface = matches!(p.implant, Some(ImplantChoice::Surface { .. }));
+            if !surface {
+                let field = if p.volume_ml.is_some() {
+                    "volume_ml"
+                } else {
+                    "implant"
+                };
+                check_volume(p.volume(), &at(field))?;
             }
             for (field, region) in [
                 ("lower_region", &p.lower_region),

@@ -638,9 +638,8 @@ fn rest_shifts(
     let column = |m: usize| -> (Vector3<f64>, f64) {
         let base = at(m);
         let d = base - c;
-        let r = (d.dot(&a).powi(2) + d.dot(&b).powi(2)).sqrt();
         let depth = top.get(&m).map_or(0.0, |&t| (at(t) - base).norm());
-        (base, shape.height(r).max(0.2 * depth))
+        (base, shape.height_at(d.dot(&a), d.dot(&b)).max(0.2 * depth))
     };
     // where every node of the filling rests: a lower node stays, a copy tops its column, a
     // new node sits at its level; the heights scaled so that the rest shape holds the
