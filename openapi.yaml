@@ -1494,6 +1494,15 @@ components:
         - normal
         - radii_mm
         type: object
+      - description: |-
+          The faces of a facet set of the mesh (a planner's marked pocket surface), those of
+          them between the two regions.
+        properties:
+          facet_set:
+            type: string
+        required:
+        - facet_set
+        type: object
       description: Where a pocket is cut.
     GroupDistance:
       description: The distance of one group of predicted nodes (a breast) to the scan.

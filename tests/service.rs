@@ -1370,6 +1370,10 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
             "/fill/layers",
         ),
         (
+            bad(&|s| s["implants"][0]["footprint"] = json!({"facet_set": "pocket_left"})),
+            "/implants/0/footprint/facet_set",
+        ),
+        (
             bad(&|s| {
                 s["implants"][0]["implant"] = json!("round_moderate_999");
                 s["implants"][0]

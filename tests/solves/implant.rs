@@ -14,6 +14,7 @@ use mammasim::study::implant::{
 };
 use mammasim::study::PostureSettings;
 use mammasim::study::StaticOutcome;
+use nalgebra::Vector3;
 
 fn neo_hookean(c10: f64, nu: f64) -> Material {
     Material::new(
@@ -87,7 +88,7 @@ fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
 
 /// The pockets' job on `mesh` (cut there) with `fill`: its plans, pockets and run.
 fn inflate(
-    mut mesh: Mesh,
+    mesh: Mesh,
     volume_ml: f64,
     gravity: [f64; 3],
     fill: Fill,
@@ -97,8 +98,21 @@ fn inflate(
     ImplantRun,
 ) {
     let g = TorsoPhantom::default().geometry().unwrap();
-    let plans = phantom_pockets(&g, volume_ml);
-    let pockets = open_pockets(&mut mesh, &plans).unwrap();
+    inflate_plans(mesh, phantom_pockets(&g, volume_ml), gravity, fill)
+}
+
+/// [`inflate`] with its plans given.
+fn inflate_plans(
+    mut mesh: Mesh,
+    mut plans: Vec<PocketPlan>,
+    gravity: [f64; 3],
+    fill: Fill,
+) -> (
+    Vec<PocketPlan>,
+    Vec<mammasim::fe::mesh::pocket::Pocket>,
+    ImplantRun,
+) {
+    let pockets = open_pockets(&mut mesh, &mut plans).unwrap();
     let materials = mesh
         .regions
         .iter()
@@ -638,4 +652,70 @@ fn an_implant_given_by_its_surface_settles_as_the_dome_it_is() {
     ));
     assert!(close(forward(&scan), forward(&dome)));
     assert_eq!(scan["implants"][0]["shape"]["profile"], "surface");
+}
+
+/// A pocket marked as a facet set of the mesh (as a planner would on a patient's mesh) cuts
+/// the faces it names: marked as the faces under the phantom's footprints, it gives the same
+/// pockets and pressures, and a footprint measured on the cut near the phantom's.
+#[test]
+fn a_pocket_marked_as_a_facet_set_cuts_the_faces_it_names() {
+    let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
+    let g = TorsoPhantom::default().geometry().unwrap();
+    let plans = phantom_pockets(&g, 150.0);
+    // the faces between chest wall and breast under each footprint, as facet sets
+    let (cw, br) = (
+        mesh.regions.iter().position(|r| r == "chestwall").unwrap(),
+        mesh.regions.iter().position(|r| r == "breast").unwrap(),
+    );
+    let mut owners: std::collections::HashMap<[usize; 3], Vec<usize>> = Default::default();
+    for (e, t) in mesh.tets.iter().enumerate() {
+        for f in [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]] {
+            let mut k = f.map(|a| t[a]);
+            k.sort_unstable();
+            owners.entry(k).or_default().push(mesh.tet_region[e]);
+        }
+    }
+    let marked: Vec<PocketPlan> = plans
+        .iter()
+        .map(|p| {
+            let faces: Vec<[usize; 3]> = owners
+                .iter()
+                .filter(|(_, r)| r.contains(&cw) && r.contains(&br))
+                .map(|(k, _)| *k)
+                .filter(|k| {
+                    let c = std::array::from_fn(|d| {
+                        k.iter().map(|&n| mesh.nodes[n][d]).sum::<f64>() / 3.0
+                    });
+                    p.footprint.contains(c)
+                })
+                .collect();
+            assert!(faces.len() > 10);
+            PocketPlan {
+                faces: Some(faces),
+                ..p.clone()
+            }
+        })
+        .collect();
+    let supine = [0.0, 0.0, -9.81];
+    let (_, by_ellipse, a) = inflate_plans(mesh.clone(), plans.clone(), supine, Fill::Empty);
+    let (cut_plans, by_set, b) = inflate_plans(mesh, marked, supine, Fill::Empty);
+    for ((p, q), (e, f)) in by_ellipse
+        .iter()
+        .zip(&by_set)
+        .zip(plans.iter().zip(&cut_plans))
+    {
+        assert_eq!(p.wall, q.wall);
+        let d =
+            (Vector3::from(e.footprint.centre_mm) - Vector3::from(f.footprint.centre_mm)).norm();
+        let n = |x: &PocketPlan| Vector3::from(x.footprint.normal).normalize();
+        let angle = n(e).dot(&n(f)).clamp(-1.0, 1.0).acos().to_degrees();
+        println!(
+            "{}: centre {d:.1} mm off, normal {angle:.1} deg, radius {:.1} mm",
+            f.name, f.footprint.radii_mm[0]
+        );
+        assert!(d < 10.0 && angle < 10.0, "{d} mm, {angle} deg");
+    }
+    for (x, y) in a.pockets.iter().zip(&b.pockets) {
+        assert!((x.pressure_kpa - y.pressure_kpa).abs() < 1e-9 * x.pressure_kpa);
+    }
 }

@@ -62,6 +62,7 @@ impl ImplantSpec {
             .enumerate()
             .map(|(i, p)| {
                 let at = format!("/implants/{i}/implant");
+                let mut faces_of_set = None;
                 let shape = match &p.implant {
                     None => None,
                     Some(c) => c.resolve(Some(inputs), &at)?,
@@ -117,6 +118,25 @@ impl ImplantSpec {
                         radii_mm: *radii_mm,
                         depth_mm: *depth_mm,
                     },
+                    FootprintSpec::FacetSet { facet_set } => {
+                        let faces = mesh.facet_sets.get(facet_set).ok_or_else(|| {
+                            SpecError::new(
+                                format!("/implants/{i}/footprint/facet_set"),
+                                format!(
+                                    "the subject's mesh has no facet set '{facet_set}' (it has {:?})",
+                                    mesh.facet_sets.keys().collect::<Vec<_>>()
+                                ),
+                            )
+                        })?;
+                        faces_of_set = Some(faces.clone());
+                        // measured on the cut (Footprint::of_cut)
+                        Footprint {
+                            centre_mm: [0.0; 3],
+                            normal: [0.0, 0.0, 1.0],
+                            radii_mm: [1.0, 1.0],
+                            depth_mm: 1.0,
+                        }
+                    }
                 };
                 Ok(PocketPlan {
                     name: p.name.clone(),
@@ -125,10 +145,12 @@ impl ImplantSpec {
                     footprint,
                     volume_ml,
                     shape,
+                    faces: faces_of_set,
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let pockets = open_pockets(&mut mesh, &plans).map_err(|e| {
+        let mut plans = plans;
+        let pockets = open_pockets(&mut mesh, &mut plans).map_err(|e| {
             let i = plans.iter().position(|p| p.name == e.pocket()).unwrap_or(0);
             SpecError::new(format!("/implants/{i}/footprint"), e.to_string())
         })?;

@@ -17,8 +17,9 @@
 //!
 //! `subject` is a `static` job without its `kind` (its gravity is the posture: supine
 //! `[0, 0, -9.81]`, standing `[0, -9.81, 0]`). A footprint is `{"breast": "left" | "right"}`
-//! under a torso phantom's breast (`fraction` of its base radius, 0.8 by default), or an
-//! ellipse on any mesh: `{"centre_mm", "normal", "radii_mm", "depth_mm"}`.
+//! under a torso phantom's breast (`fraction` of its base radius, 0.8 by default), an
+//! ellipse on any mesh: `{"centre_mm", "normal", "radii_mm", "depth_mm"}`, or the faces of a
+//! facet set: `{"facet_set": "pocket_left"}`.
 
 use crate::material_spec::MaterialSpec;
 use crate::source::SurfaceSource;
@@ -263,6 +264,9 @@ pub enum FootprintSpec {
         #[serde(default = "default_depth")]
         depth_mm: f64,
     },
+    /// The faces of a facet set of the mesh (a planner's marked pocket surface), those of
+    /// them between the two regions.
+    FacetSet { facet_set: String },
 }
 
 /// The footprint's share of a phantom breast's base radius when no implant width says.
@@ -383,6 +387,14 @@ impl ImplantSpec {
                     }
                 }
                 FootprintSpec::Breast { fraction: None, .. } => {}
+                FootprintSpec::FacetSet { facet_set } => {
+                    if facet_set.trim().is_empty() {
+                        return Err(SpecError::new(
+                            at("footprint/facet_set"),
+                            "name a facet set of the subject's mesh",
+                        ));
+                    }
+                }
                 FootprintSpec::Ellipse {
                     centre_mm,
                     normal,

@@ -67,6 +67,32 @@ impl Footprint {
         a * a + b * b <= 1.0 && d.dot(&n).abs() <= self.depth_mm
     }
 
+    /// The footprint of a cut pocket: the area-weighted centre and normal (towards the upper
+    /// region) of its lower wall, the radius of a disc of its area, its depth the radius.
+    pub fn of_cut(mesh: &Mesh, pocket: &Pocket) -> Option<Self> {
+        let half = pocket.wall.len() / 2;
+        let (mut area, mut centre, mut normal) = (0.0, Vector3::zeros(), Vector3::zeros());
+        for t in &pocket.wall[..half] {
+            let [a, b, c] = t.map(|n| Vector3::from(mesh.nodes[n]));
+            // the lower wall points into the lower region: its reverse into the upper
+            let n = (c - a).cross(&(b - a)) * 0.5;
+            let w = n.norm();
+            area += w;
+            centre += (a + b + c) * (w / 3.0);
+            normal += n;
+        }
+        if area <= 0.0 {
+            return None;
+        }
+        let r = (area / std::f64::consts::PI).sqrt();
+        Some(Self {
+            centre_mm: (centre / area).into(),
+            normal: normal.try_normalize(1e-12)?.into(),
+            radii_mm: [r, r],
+            depth_mm: r,
+        })
+    }
+
     /// Under a breast of the torso phantom (`left`: at `+s_c`): the centre of its base on
     /// the chest, the chest's normal there, `fraction` of the base radius.
     pub fn under_phantom_breast(g: &TorsoGeometry, left: bool, fraction: f64) -> Self {
@@ -97,6 +123,9 @@ pub struct PocketPlan {
     /// The implant's own shape (a catalogue entry), which a solid implant settles towards;
     /// `None`: it rests in the shape of the inflated pocket.
     pub shape: Option<ImplantShape>,
+    /// The faces to cut, as a facet set of the mesh names them, instead of the footprint's
+    /// ellipse; the footprint is then measured on the cut ([`Footprint::of_cut`]).
+    pub faces: Option<Vec<[usize; 3]>>,
 }
 
 /// Sub-glandular pockets under both breasts of a torso phantom (`left` and `right`, the
@@ -111,6 +140,7 @@ pub fn phantom_pockets(g: &TorsoGeometry, volume_ml: f64) -> Vec<PocketPlan> {
             footprint: Footprint::under_phantom_breast(g, left, 0.8),
             volume_ml,
             shape: None,
+            faces: None,
         })
         .collect()
 }
@@ -140,22 +170,37 @@ impl ImplantError {
 }
 
 /// Cuts each planned pocket into `mesh` (before a model is built on it) and returns them, in
-/// plan order.
-pub fn open_pockets(mesh: &mut Mesh, plans: &[PocketPlan]) -> Result<Vec<Pocket>, ImplantError> {
+/// plan order; a pocket cut along named faces gets the footprint of its cut.
+pub fn open_pockets(
+    mesh: &mut Mesh,
+    plans: &mut [PocketPlan],
+) -> Result<Vec<Pocket>, ImplantError> {
     let mut out: Vec<Pocket> = Vec::with_capacity(plans.len());
-    for p in plans {
+    for i in 0..plans.len() {
+        let p = &plans[i];
         if !(p.volume_ml.is_finite() && p.volume_ml > 0.0) {
             return Err(ImplantError::Volume {
                 name: p.name.clone(),
                 volume_ml: p.volume_ml,
             });
         }
-        let pocket = open_pocket(mesh, &p.lower, &p.upper, |c| p.footprint.contains(c)).map_err(
-            |source| ImplantError::Pocket {
-                name: p.name.clone(),
-                source,
-            },
-        )?;
+        let faces: Option<HashSet<[usize; 3]>> = p.faces.as_ref().map(|f| {
+            f.iter()
+                .map(|t| {
+                    let mut k = *t;
+                    k.sort_unstable();
+                    k
+                })
+                .collect()
+        });
+        let pocket = open_pocket(mesh, &p.lower, &p.upper, |key, c| match &faces {
+            Some(set) => set.contains(key),
+            None => p.footprint.contains(c),
+        })
+        .map_err(|source| ImplantError::Pocket {
+            name: p.name.clone(),
+            source,
+        })?;
         // a second cut over the same faces finds them already split and so empty; one over
         // part of them shares rim nodes with the first only
         for (q, other) in plans.iter().zip(&out) {
@@ -165,6 +210,11 @@ pub fn open_pockets(mesh: &mut Mesh, plans: &[PocketPlan]) -> Result<Vec<Pocket>
                 .any(|(n, _)| other.split.iter().any(|(m, _)| m == n))
             {
                 return Err(ImplantError::Overlap(q.name.clone(), p.name.clone()));
+            }
+        }
+        if faces.is_some() {
+            if let Some(f) = Footprint::of_cut(mesh, &pocket) {
+                plans[i].footprint = f;
             }
         }
         out.push(pocket);

@@ -31,15 +31,15 @@ pub enum PocketError {
     NoInterior,
 }
 
-/// Cuts `mesh` along the faces between regions `lower` and `upper` whose centroid satisfies
-/// `under`. A node of the cut is copied when every face it has between the two regions is cut
+/// Cuts `mesh` along the faces between regions `lower` and `upper` that satisfy `under` (given
+/// the face's sorted nodes and its centroid). A node of the cut is copied when every face it has between the two regions is cut
 /// and it touches no other region and no outer surface; the copies go to the upper region's
 /// tets. Node and facet sets keep the original (lower-side) nodes.
 pub fn open_pocket(
     mesh: &mut Mesh,
     lower: &str,
     upper: &str,
-    under: impl Fn([f64; 3]) -> bool,
+    under: impl Fn(&[usize; 3], [f64; 3]) -> bool,
 ) -> Result<Pocket, PocketError> {
     let region = |name: &str| {
         mesh.regions
@@ -79,7 +79,7 @@ pub fn open_pocket(
         let t = mesh.tets[e];
         let f = TET_FACES[lf].map(|a| t[a]);
         let c = std::array::from_fn(|k| f.iter().map(|&n| mesh.nodes[n][k]).sum::<f64>() / 3.0);
-        if under(c) {
+        if under(&key, c) {
             cut.push(f);
         } else {
             interface_nodes_outside.extend(key);
@@ -189,7 +189,7 @@ mod tests {
         // the 2x2 cells around the centre of the mid plane: 8 faces on 9 nodes, the centre
         // one inside the rim
         let inside = |c: [f64; 3]| (c[0] - 2.0).abs() < 1.2 && (c[1] - 2.0).abs() < 1.2;
-        let pocket = open_pocket(&mut m, "chest", "breast", inside).unwrap();
+        let pocket = open_pocket(&mut m, "chest", "breast", |_, c| inside(c)).unwrap();
         assert_eq!(pocket.wall.len(), 16);
         assert_eq!(pocket.rim.len(), 8);
         assert_eq!(pocket.split.len(), 1);
@@ -241,16 +241,16 @@ mod tests {
     fn a_footprint_beside_the_interface_or_too_small_is_refused() {
         let mut m = two_layers();
         assert!(matches!(
-            open_pocket(&mut m, "chest", "breast", |c| c[0] > 10.0),
+            open_pocket(&mut m, "chest", "breast", |_, c| c[0] > 10.0),
             Err(PocketError::Empty { .. })
         ));
         assert!(matches!(
-            open_pocket(&mut m, "chest", "breast", |c| (c[0] - 2.2).abs() < 0.5
+            open_pocket(&mut m, "chest", "breast", |_, c| (c[0] - 2.2).abs() < 0.5
                 && (c[1] - 2.2).abs() < 0.5),
             Err(PocketError::NoInterior)
         ));
         assert!(matches!(
-            open_pocket(&mut m, "chest", "implant", |_| true),
+            open_pocket(&mut m, "chest", "implant", |_, _| true),
             Err(PocketError::UnknownRegion(_))
         ));
     }

@@ -213,7 +213,7 @@ mod tests {
             .map(|t| usize::from(t.iter().map(|&n| m.nodes[n][2]).sum::<f64>() / 4.0 > 2.0))
             .collect();
         let inside = |c: [f64; 3]| (c[0] - 3.0).abs() < 2.0 && (c[1] - 3.0).abs() < 2.0;
-        let pocket = open_pocket(&mut m, "chest", "breast", inside).unwrap();
+        let pocket = open_pocket(&mut m, "chest", "breast", |_, c| inside(c)).unwrap();
         let mut u = vec![[0.0; 3]; m.n_nodes()];
         for &(_, c) in &pocket.split {
             let [x, y, _] = m.nodes[c];
