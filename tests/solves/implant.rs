@@ -464,14 +464,7 @@ fn an_implant_past_its_budget_stops_with_its_partial_state() {
 /// ten times what the breast holds): the job fails and says why, it does not hang.
 #[test]
 fn an_unreachable_volume_fails_with_its_reason() {
-    let mut spec: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/examples/implant.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let mut spec = example_spec();
     for i in 0..2 {
         spec["implants"][i]["volume_ml"] = serde_json::json!(1500);
         spec["implants"][i]["footprint"]["fraction"] = serde_json::json!(0.2);
@@ -566,17 +559,22 @@ fn a_seed_003_sized_implant_is_planned_inside_the_clinical_budget() {
     assert!((2.6..30.0).contains(&minutes), "{minutes}");
 }
 
-/// examples/implant.json with both pockets' `implant` set to `implant` (in place of
-/// `volume_ml`): the report as JSON.
-fn run_with_implant(implant: serde_json::Value) -> serde_json::Value {
-    let mut spec: serde_json::Value = serde_json::from_slice(
+/// examples/implant.json as JSON.
+fn example_spec() -> serde_json::Value {
+    serde_json::from_slice(
         &std::fs::read(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/examples/implant.json"
         ))
         .unwrap(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// examples/implant.json with both pockets' `implant` set to `implant` (in place of
+/// `volume_ml`): the report as JSON.
+fn run_with_implant(implant: serde_json::Value) -> serde_json::Value {
+    let mut spec = example_spec();
     for i in 0..2 {
         let p = &mut spec["implants"][i];
         p.as_object_mut().unwrap().remove("volume_ml");
@@ -596,39 +594,15 @@ fn run_with_implant(implant: serde_json::Value) -> serde_json::Value {
 /// half-ellipsoid) gives the same breast: volume, settled projection and nipple within 2 %.
 #[test]
 fn an_implant_given_by_its_surface_settles_as_the_dome_it_is() {
-    let (r, p, n, m) = (0.5 * 106.1, 33.9, 24, 64);
-    let mut vertices = vec![[0.0, 0.0, p]];
-    for i in 1..=n {
-        let th = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
-        for j in 0..m {
-            let ph = std::f64::consts::TAU * j as f64 / m as f64;
-            vertices.push([
-                r * th.sin() * ph.cos(),
-                r * th.sin() * ph.sin(),
-                p * th.cos(),
-            ]);
-        }
-    }
-    let ring = |i: usize, j: usize| 1 + (i - 1) * m + j % m;
-    let mut triangles: Vec<[usize; 3]> = (0..m).map(|j| [0, ring(1, j), ring(1, j + 1)]).collect();
-    for i in 1..n {
-        for j in 0..m {
-            let (a, b, c, d) = (
-                ring(i, j),
-                ring(i, j + 1),
-                ring(i + 1, j),
-                ring(i + 1, j + 1),
-            );
-            triangles.extend([[a, c, d], [a, d, b]]);
-        }
-    }
-    vertices.push([0.0, 0.0, 0.0]);
-    let centre = vertices.len() - 1;
-    triangles.extend((0..m).map(|j| [centre, ring(n, j + 1), ring(n, j)]));
+    let dome = mammasim::jobs::implant_catalogue::catalogue_entry("round_moderate_200").unwrap();
+    let mammasim::fe::surface::Surface {
+        vertices,
+        triangles,
+    } = dome.dome_surface(24, 64);
     let scan = run_with_implant(
         serde_json::json!({"surface": {"vertices": vertices, "triangles": triangles}}),
     );
-    let dome = run_with_implant(serde_json::json!("round_moderate_200"));
+    let dome = run_with_implant(serde_json::json!(dome.id));
     let get = |r: &serde_json::Value, f: &str| r["implants"][0][f].as_f64().unwrap();
     let forward = |r: &serde_json::Value| {
         r["solve"]["landmarks"]["nipple_left"]["displacement_mm"][2]

@@ -160,6 +160,43 @@ impl ImplantShape {
         }
     }
 
+    /// The dome of Eq. 1 as a closed, outward surface in the implant's frame (an STL of the
+    /// nominal implant): `rings` rings from the apex to the base's rim, `segments` around, a
+    /// flat base.
+    pub fn dome_surface(&self, rings: usize, segments: usize) -> Surface {
+        let (r, (n, m)) = (0.5 * self.width_mm, (rings.max(1), segments.max(3)));
+        let mut vertices = vec![[0.0, 0.0, self.projection_mm]];
+        for i in 1..=n {
+            // rings evenly in the angle of the k = 1/2 half-ellipsoid: fine near the rim
+            let rho = (std::f64::consts::FRAC_PI_2 * i as f64 / n as f64).sin();
+            for j in 0..m {
+                let ph = std::f64::consts::TAU * j as f64 / m as f64;
+                vertices.push([r * rho * ph.cos(), r * rho * ph.sin(), self.height(r * rho)]);
+            }
+        }
+        let ring = |i: usize, j: usize| 1 + (i - 1) * m + j % m;
+        let mut triangles: Vec<[usize; 3]> =
+            (0..m).map(|j| [0, ring(1, j), ring(1, j + 1)]).collect();
+        for i in 1..n {
+            for j in 0..m {
+                let (a, b, c, d) = (
+                    ring(i, j),
+                    ring(i, j + 1),
+                    ring(i + 1, j),
+                    ring(i + 1, j + 1),
+                );
+                triangles.extend([[a, c, d], [a, d, b]]);
+            }
+        }
+        vertices.push([0.0, 0.0, 0.0]);
+        let centre = vertices.len() - 1;
+        triangles.extend((0..m).map(|j| [centre, ring(n, j + 1), ring(n, j)]));
+        Surface {
+            vertices,
+            triangles,
+        }
+    }
+
     /// The dome's height at `r` mm from its axis (Eq. 1), mm.
     pub fn height(&self, r: f64) -> f64 {
         let rr = r / (0.5 * self.width_mm);
@@ -218,55 +255,20 @@ mod tests {
         assert!(flat.check().unwrap_err().contains("does not fit"));
     }
 
-    /// A half-ellipsoid of base radius `r` and height `p` (the k = 1/2 dome) as a closed,
-    /// outward surface: `n` rings, `m` segments, a flat base.
-    pub fn half_ellipsoid(r: f64, p: f64, n: usize, m: usize) -> Surface {
-        let mut vertices = vec![[0.0, 0.0, p]];
-        for i in 1..=n {
-            let th = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
-            for j in 0..m {
-                let ph = std::f64::consts::TAU * j as f64 / m as f64;
-                vertices.push([
-                    r * th.sin() * ph.cos(),
-                    r * th.sin() * ph.sin(),
-                    p * th.cos(),
-                ]);
-            }
-        }
-        let ring = |i: usize, j: usize| 1 + (i - 1) * m + j % m;
-        let mut triangles = Vec::new();
-        for j in 0..m {
-            triangles.push([0, ring(1, j), ring(1, j + 1)]);
-        }
-        for i in 1..n {
-            for j in 0..m {
-                let (a, b, c, d) = (
-                    ring(i, j),
-                    ring(i, j + 1),
-                    ring(i + 1, j),
-                    ring(i + 1, j + 1),
-                );
-                triangles.push([a, c, d]);
-                triangles.push([a, d, b]);
-            }
-        }
-        // the base, a fan from its centre
-        vertices.push([0.0, 0.0, 0.0]);
-        let centre = vertices.len() - 1;
-        for j in 0..m {
-            triangles.push([centre, ring(n, j + 1), ring(n, j)]);
-        }
-        Surface {
-            vertices,
-            triangles,
-        }
-    }
-
     /// A scanned implant's surface gives its dimensions and its height at every base point:
     /// a finely faceted half-ellipsoid is the k = 1/2 dome of the same width and height.
     #[test]
     fn an_implant_surface_is_measured_and_its_height_read_along_its_axis() {
         let (r, p) = (53.0, 34.0);
+        let nominal = ImplantShape {
+            id: "dome".into(),
+            profile: "moderate".into(),
+            volume_ml: 2.0 / 3.0 * std::f64::consts::PI * r * r * p / 1000.0,
+            width_mm: 2.0 * r,
+            projection_mm: p,
+            surface: None,
+        };
+        let half_ellipsoid = |_: f64, _: f64, n: usize, m: usize| nominal.dome_surface(n, m);
         let s = ImplantShape::from_surface("scan", half_ellipsoid(r, p, 40, 96)).unwrap();
         let exact = 2.0 / 3.0 * std::f64::consts::PI * r * r * p / 1000.0;
         assert!(
