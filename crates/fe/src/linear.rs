@@ -59,6 +59,19 @@ pub struct SparseSolver {
     pub ordering: Option<OrderingReport>,
 }
 
+/// The shape of a symmetric factorization's symbolic analysis (what makes it fast or slow).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SymbolicShape {
+    /// faer chose its supernodal (dense blocks) rather than its simplicial (column by column)
+    /// factorization.
+    pub supernodal: bool,
+    pub supernodes: usize,
+    /// Entries of the factor `L`.
+    pub factor_nnz: usize,
+    /// The widest supernode (columns).
+    pub widest_supernode: usize,
+}
+
 /// The fill-reducing ordering chosen for the symmetric factorization.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
@@ -96,6 +109,29 @@ impl SparseSolver {
     /// The factorization used last (after any fallback).
     pub fn used(&self) -> Factorization {
         self.used
+    }
+
+    /// The symmetric factorization's symbolic shape, once it has been analysed.
+    pub fn symbolic_shape(&self) -> Option<SymbolicShape> {
+        use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
+        let sym = self.cholesky.as_ref()?;
+        Some(match sym.raw() {
+            SymbolicCholeskyRaw::Simplicial(_) => SymbolicShape {
+                supernodal: false,
+                supernodes: 0,
+                factor_nnz: sym.len_val(),
+                widest_supernode: 1,
+            },
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let (b, e) = (s.supernode_begin(), s.supernode_end());
+                SymbolicShape {
+                    supernodal: true,
+                    supernodes: s.n_supernodes(),
+                    factor_nnz: sym.len_val(),
+                    widest_supernode: b.iter().zip(e).map(|(b, e)| e - b).max().unwrap_or(0),
+                }
+            }
+        })
     }
 
     /// Numeric factorization of the matrix `(pattern, values)`; the symbolic analysis is

@@ -1,0 +1,137 @@
+//! Benchmark (issue 20, item 3): one factorization of the tangent at the reference state for
+//! tet4 and for MINI on the same mesh, to see why the mixed system costs more than its size
+//! says. Per case: equations, the matrix's nonzeros, the factor's nonzeros with AMD and with
+//! the geometric nested dissection (the smaller is used), whether faer factors it supernodally,
+//! its supernodes, and the numeric factorization's time (median of 3) on 1 and on 2 threads.
+//!
+//! Meshes: the NiftySim breast (95,865 tets; shared/data/niftysim-breast-compression) and the
+//! torso phantom at 8.5 mm (124k tets, a thin shell over the chest). `cargo bench --bench
+//! factorization`; `-- --sizes niftysim` runs one.
+
+use mammasim::fe::linear::{Factorization, SparseSolver};
+use mammasim::fe::system::System;
+use mammasim::fe::{Formulation, Model};
+use mammasim::jobs::builtin::Builtins;
+use mammasim::jobs::compression_spec::CompressionSpec;
+use mammasim::jobs::static_spec::StaticSpec;
+use mammasim::jobs::{Inputs, Resolver};
+use std::time::Instant;
+mod common;
+use common::peak_rss_mb;
+
+const CASES: [&str; 4] = ["niftysim-tet4", "niftysim-mini", "torso-tet4", "torso-mini"];
+
+/// The case's model: the NiftySim example's breast, or the torso phantom's static posture.
+fn model(case: &str) -> Model {
+    let builtins = Builtins::new();
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/examples");
+    let resolver = Resolver::files(&builtins, root);
+    let element = if case.ends_with("tet4") {
+        "tet4"
+    } else {
+        "mini"
+    };
+    let mut breast: StaticSpec = if case.starts_with("niftysim") {
+        let text = std::fs::read_to_string(format!("{root}/niftysim_compression.json"))
+            .expect("the NiftySim example");
+        let mut v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+        v.as_object_mut().map(|o| o.remove("kind"));
+        let spec: CompressionSpec = serde_json::from_value(v).expect("a compression spec");
+        spec.breast
+    } else {
+        let m = |c10: f64| serde_json::json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495, "density_kg_m3": 1000});
+        serde_json::from_value(serde_json::json!({
+            "mesh": {"phantom": {"edge_mm": 8.5}},
+            "materials": {"breast": m(0.54), "chestwall": m(5.0)},
+            "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"]
+        }))
+        .expect("a static spec")
+    };
+    breast.element = serde_json::from_value(serde_json::json!(element)).expect("element");
+    let mesh = resolver
+        .mesh(&breast.mesh, "/breast/mesh")
+        .expect("the mesh");
+    let (model, _) = breast.to_model(mesh).expect("a model");
+    assert_eq!(
+        model.formulation,
+        if element == "tet4" {
+            Formulation::Tet4
+        } else {
+            Formulation::Mini
+        }
+    );
+    model
+}
+
+fn run_one(case: &str) {
+    let model = model(case);
+    let mut sys = System::new(&model).expect("a system");
+    let x = vec![0.0; sys.dofs.n_dofs];
+    let mut state = sys.initial_state();
+    let mut residual = vec![0.0; sys.dofs.n_dofs];
+    let mut values = vec![0.0; sys.assembler.pattern.nnz()];
+    sys.evaluate(&x, &mut state, 1.0, &mut residual, Some(&mut values))
+        .expect("the tangent");
+    let kind = if model.formulation == Formulation::Tet4 {
+        Factorization::Cholesky
+    } else {
+        Factorization::Ldlt
+    };
+    let mut times = Vec::new();
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a pool");
+        let mut t: Vec<f64> = (0..3)
+            .map(|_| {
+                let mut solver = SparseSolver::new(kind).with_positions(sys.equation_positions());
+                // the symbolic analysis once, outside the timing
+                pool.install(|| solver.factorize(&sys.assembler.pattern, &values))
+                    .expect("factorizes");
+                let t0 = Instant::now();
+                pool.install(|| solver.factorize(&sys.assembler.pattern, &values))
+                    .expect("factorizes");
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        times.push(t[1]);
+    }
+    let mut solver = SparseSolver::new(kind).with_positions(sys.equation_positions());
+    solver
+        .factorize(&sys.assembler.pattern, &values)
+        .expect("factorizes");
+    let shape = solver.symbolic_shape().expect("a symmetric factorization");
+    let ordering = solver.ordering.clone().expect("an ordering report");
+    println!(
+        "| {case} | {} | {} | {} | {:.1}M | {} | {:.1}M | {} | {} | {} (widest {}) | {:.2} | {:.2} | {:.0} |",
+        model.mesh.n_tets(),
+        sys.dofs.n_eq,
+        sys.assembler.pattern.nnz(),
+        ordering.amd_factor_nnz as f64 / 1e6,
+        ordering
+            .nested_dissection_factor_nnz
+            .map_or("-".into(), |n| format!("{:.1}M", n as f64 / 1e6)),
+        shape.factor_nnz as f64 / 1e6,
+        ordering.chosen,
+        if shape.supernodal {
+            "supernodal"
+        } else {
+            "simplicial"
+        },
+        shape.supernodes,
+        shape.widest_supernode,
+        times[0],
+        times[1],
+        peak_rss_mb(),
+    );
+}
+
+fn main() {
+    common::run_sizes(
+        &CASES,
+        "| case | tets | equations | matrix nnz | factor nnz, AMD | factor nnz, ND | factor nnz used | ordering | faer | supernodes | 1 thread s | 2 threads s | peak RSS MB |",
+        run_one,
+    );
+}
