@@ -355,6 +355,11 @@ impl SparseSolver {
         rel = rel.min(norm(&r) / bnorm);
         if (rel > LU_FALLBACK_ABOVE || !rel.is_finite()) && self.used != Factorization::Lu {
             self.fallbacks += 1;
+            tracing::debug!(
+                residual = rel,
+                fallbacks = self.fallbacks,
+                "the symmetric solve is not accurate enough: refactorizing by LU"
+            );
             let values = std::mem::take(&mut self.values);
             self.factorize_lu(pattern, &values)?;
             self.values = values;
