@@ -116,6 +116,31 @@ paths:
         "507": {$ref: "#/components/responses/Problem"}
         "401": {$ref: "#/components/responses/Problem"}
         "503": {$ref: "#/components/responses/Problem"}
+  /v1/implants:
+    get:
+      summary: The built-in implant catalogue (generic round implants, not a manufacturer's); an implant job names an entry by its id
+      responses:
+        "200":
+          description: every entry
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [implants]
+                properties:
+                  implants:
+                    type: array
+                    items:
+                      type: object
+                      required: [id, profile, volume_ml, width_mm, projection_mm]
+                      properties:
+                        id: {type: string}
+                        profile: {type: string, enum: [low, moderate, high, extra_high]}
+                        volume_ml: {type: number}
+                        width_mm: {type: number}
+                        projection_mm: {type: number}
+        "401": {$ref: "#/components/responses/Problem"}
+        "503": {$ref: "#/components/responses/Problem"}
   /v1/traces:
     post:
       summary: Upload motion capture (.trc or CSV with time and <marker>_x/_y/_z columns)

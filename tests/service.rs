@@ -1431,6 +1431,15 @@ async fn an_implant_job_inflates_its_pockets_and_names_each_bad_field() {
         assert_eq!(status, 422, "{p}");
         assert_eq!(p["pointer"], pointer, "{p}");
     }
+    // the catalogue a form offers: every entry an implant job takes by its id
+    let catalogue = server.get_json("/v1/implants").await;
+    let entries = catalogue["implants"].as_array().unwrap();
+    assert_eq!(entries.len(), 100);
+    let moderate = entries
+        .iter()
+        .find(|e| e["id"] == "round_moderate_200")
+        .unwrap();
+    assert_eq!(moderate["volume_ml"].as_f64(), Some(200.0));
     let r = server.post("/v1/jobs", &spec).await;
     assert_eq!(r.status, 202, "{}", r.text());
     let location = r.location();

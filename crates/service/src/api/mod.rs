@@ -3,6 +3,7 @@
 
 pub mod auth;
 pub mod config;
+pub mod implants;
 pub mod jobs;
 pub mod meshes;
 pub mod phantoms;
@@ -75,6 +76,7 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/meshes"),
     ("get", "/v1/meshes/{id}"),
     ("post", "/v1/phantoms"),
+    ("get", "/v1/implants"),
     ("post", "/v1/traces"),
     ("get", "/v1/traces"),
     ("get", "/v1/traces/{id}"),
@@ -101,6 +103,7 @@ pub fn router(state: AppState, config: &Config) -> Router {
         )
         .route("/v1/meshes/{id}", get(meshes::get))
         .route("/v1/phantoms", post(phantoms::create))
+        .route("/v1/implants", get(implants::list))
         .route(
             "/v1/traces",
             post(traces::upload)
