@@ -86,17 +86,15 @@ fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
     assert!(lift > 5.0, "{lift}");
 }
 
-/// The pockets' job on `mesh` (cut there) with `fill`: its plans, pockets and run.
-fn inflate(
-    mesh: Mesh,
-    volume_ml: f64,
-    gravity: [f64; 3],
-    fill: Fill,
-) -> (
+/// An implant run's plans, the pockets cut for them, and the run.
+type Inflated = (
     Vec<PocketPlan>,
     Vec<mammasim::fe::mesh::pocket::Pocket>,
     ImplantRun,
-) {
+);
+
+/// The pockets' job on `mesh` (cut there) with `fill`: its plans, pockets and run.
+fn inflate(mesh: Mesh, volume_ml: f64, gravity: [f64; 3], fill: Fill) -> Inflated {
     let g = TorsoPhantom::default().geometry().unwrap();
     inflate_plans(mesh, phantom_pockets(&g, volume_ml), gravity, fill)
 }
@@ -107,11 +105,7 @@ fn inflate_plans(
     mut plans: Vec<PocketPlan>,
     gravity: [f64; 3],
     fill: Fill,
-) -> (
-    Vec<PocketPlan>,
-    Vec<mammasim::fe::mesh::pocket::Pocket>,
-    ImplantRun,
-) {
+) -> Inflated {
     let pockets = open_pockets(&mut mesh, &mut plans).unwrap();
     let materials = mesh
         .regions

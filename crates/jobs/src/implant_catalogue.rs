@@ -12,16 +12,19 @@ struct Catalogue {
     implants: Vec<ImplantShape>,
 }
 
-/// Every entry of the built-in catalogue.
-pub fn catalogue() -> Vec<ImplantShape> {
-    serde_json::from_str::<Catalogue>(include_str!("../data/implant_catalogue.json"))
-        .map(|c| c.implants)
-        .unwrap_or_default()
+/// Every entry of the built-in catalogue, read once.
+pub fn catalogue() -> &'static [ImplantShape] {
+    static ENTRIES: std::sync::OnceLock<Vec<ImplantShape>> = std::sync::OnceLock::new();
+    ENTRIES.get_or_init(|| {
+        serde_json::from_str::<Catalogue>(include_str!("../data/implant_catalogue.json"))
+            .map(|c| c.implants)
+            .unwrap_or_default()
+    })
 }
 
 /// The catalogue entry `id`.
 pub fn catalogue_entry(id: &str) -> Option<ImplantShape> {
-    catalogue().into_iter().find(|e| e.id == id)
+    catalogue().iter().find(|e| e.id == id).cloned()
 }
 
 #[cfg(test)]
@@ -32,7 +35,7 @@ mod tests {
     fn every_catalogue_entry_is_a_dome_of_its_volume() {
         let all = catalogue();
         assert_eq!(all.len(), 100);
-        for e in &all {
+        for e in all {
             e.check().unwrap();
             assert!((e.exponent() - 0.5).abs() < 0.02, "{e:?}");
             let rho = e.projection_mm / e.width_mm;

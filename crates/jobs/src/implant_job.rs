@@ -67,11 +67,7 @@ impl ImplantSpec {
                     None => None,
                     Some(c) => c.resolve(Some(inputs), &at)?,
                 };
-                let volume_ml = match (&p.volume_ml, &shape) {
-                    (Some(v), _) => *v,
-                    (None, Some(s)) => s.volume_ml,
-                    (None, None) => f64::NAN,
-                };
+                let volume_ml = p.volume(shape.as_ref());
                 crate::implant_spec::check_volume(volume_ml, &at)?;
                 let footprint = match &p.footprint {
                     FootprintSpec::Breast { breast, fraction } => match &geometry {

@@ -211,12 +211,10 @@ impl ImplantChoice {
 }
 
 impl ImplantPocketSpec {
-    /// The implant's volume, mL, from `volume_ml` or `implant` (checked by the spec's check).
-    pub fn volume(&self) -> f64 {
-        match (
-            &self.volume_ml,
-            self.implant.as_ref().and_then(|i| i.shape().ok()),
-        ) {
+    /// The implant's volume, mL: `volume_ml`, or that of `shape` (the `implant` resolved);
+    /// NaN with neither.
+    pub fn volume(&self, shape: Option<&mammasim_study::implant_shape::ImplantShape>) -> f64 {
+        match (&self.volume_ml, shape) {
             (Some(v), _) => *v,
             (None, Some(s)) => s.volume_ml,
             (None, None) => f64::NAN,
@@ -334,7 +332,7 @@ impl ImplantSpec {
                     format!("a second implant named '{}'", p.name),
                 ));
             }
-            match (&p.volume_ml, &p.implant) {
+            let shape = match (&p.volume_ml, &p.implant) {
                 (Some(_), Some(_)) => {
                     return Err(SpecError::new(
                         at("volume_ml"),
@@ -348,11 +346,11 @@ impl ImplantSpec {
                          volume_ml, width_mm, projection_mm)",
                     ))
                 }
-                (None, Some(i)) => {
-                    i.resolve(None, &at("implant"))?;
-                }
-                (Some(_), None) => {}
-            }
+                // a surface (`None` here) is read, and its volume checked, when the job is
+                // planned
+                (None, Some(i)) => i.resolve(None, &at("implant"))?,
+                (Some(_), None) => None,
+            };
             // a surface's volume is checked when it is read
             let surface = matches!(p.implant, Some(ImplantChoice::Surface { .. }));
             if !surface {
@@ -361,7 +359,7 @@ impl ImplantSpec {
                 } else {
                     "implant"
                 };
-                check_volume(p.volume(), &at(field))?;
+                check_volume(p.volume(shape.as_ref()), &at(field))?;
             }
             for (field, region) in [
                 ("lower_region", &p.lower_region),

@@ -12,15 +12,16 @@ use super::surface_comparison::{
     align, compare, landmark_table, LandmarkDistance, SurfaceComparison,
 };
 use super::target_surface::TargetSurfaceError;
+use mammasim_fe::assembly::current_position;
 use mammasim_fe::cavity::Cavity;
 use mammasim_fe::dofs::DofMap;
 use mammasim_fe::load_curve::LoadCurve;
 use mammasim_fe::material::Material;
-use mammasim_fe::mesh::boundary_faces;
 use mammasim_fe::mesh::generate::TorsoGeometry;
 use mammasim_fe::mesh::pocket::{open_pocket, Pocket, PocketError};
 use mammasim_fe::mesh::pocket_fill::{fill_pocket, layers_for, FillError, PocketFill};
 use mammasim_fe::mesh::Mesh;
+use mammasim_fe::mesh::{boundary_faces, signed_volume};
 use mammasim_fe::placement::Placement;
 use mammasim_fe::solver::{Observer, Progress, SolveError};
 use mammasim_fe::surface::Surface;
@@ -438,9 +439,7 @@ impl Observer for PocketRecorder<'_> {
     }
     fn increment_converged(&self, t: f64, state: &[f64]) {
         let first = state.len().saturating_sub(self.n_cavities);
-        let at = |n: usize| {
-            Vector3::from_fn(|k, _| self.nodes[n][k] + state.get(3 * n + k).copied().unwrap_or(0.0))
-        };
+        let at = |n: usize| current_position(&self.nodes, state, n);
         if let Ok(mut h) = self.history.lock() {
             for (i, c) in self.cavities.iter().enumerate() {
                 h[i].push(PressureVolume {
@@ -691,6 +690,14 @@ fn rest_shifts(
         let depth = top.get(&m).map_or(0.0, |&t| (at(t) - base).norm());
         (base, shape.height_at(d.dot(&a), d.dot(&b)).max(0.2 * depth))
     };
+    // each column once: a surface's height is a cast through all its triangles
+    let columns: HashMap<usize, (Vector3<f64>, f64)> = pocket
+        .split
+        .iter()
+        .map(|&(m, _)| m)
+        .chain(fill.levels.iter().map(|&(m, _)| m))
+        .map(|m| (m, column(m)))
+        .collect();
     // where every node of the filling rests: a lower node stays, a copy tops its column, a
     // new node sits at its level; the heights scaled so that the rest shape holds the
     // implant's volume on this mesh (the volume is linear in the heights over a flat base:
@@ -698,12 +705,12 @@ fn rest_shifts(
     let place = |scale: f64| -> HashMap<usize, Vector3<f64>> {
         let mut rest: HashMap<usize, Vector3<f64>> = HashMap::new();
         for &(m, t) in &pocket.split {
-            let (base, h) = column(m);
+            let (base, h) = columns[&m];
             rest.insert(m, base);
             rest.insert(t, base + n * (scale * h));
         }
         for (&node, &(m, k)) in fill.nodes.iter().zip(&fill.levels) {
-            let (base, h) = column(m);
+            let (base, h) = columns[&m];
             rest.insert(node, base + n * (scale * h * k as f64 / layers));
         }
         rest
@@ -713,8 +720,8 @@ fn rest_shifts(
             .iter()
             .map(|&e| {
                 let [p, q, r, w] =
-                    mesh.tets[e].map(|m| rest.get(&m).copied().unwrap_or_else(|| at(m)));
-                (q - p).dot(&(r - p).cross(&(w - p))) / 6.0
+                    mesh.tets[e].map(|m| rest.get(&m).copied().unwrap_or_else(|| at(m)).into());
+                signed_volume(p, q, r, w)
             })
             .sum()
     };
@@ -760,8 +767,8 @@ fn implant_results(
         .map(|(((cavity, pocket), fill), plan)| {
             let (mut volume, mut pv) = (0.0, 0.0);
             for &e in &fill.tets {
-                let [a, b, c, d] = mesh.tets[e].map(x);
-                let v = (b - a).dot(&(c - a).cross(&(d - a))) / 6.0;
+                let [a, b, c, d] = mesh.tets[e].map(|n| x(n).into());
+                let v = signed_volume(a, b, c, d);
                 let s = settled.fields.cauchy_kpa[e];
                 volume += v;
                 pv -= v * (s[0] + s[1] + s[2]) / 3.0;

@@ -156,14 +156,9 @@ pub fn fill_pocket(
                 if (0..4).any(|i| (i + 1..4).any(|j| t[i] == t[j])) {
                     continue;
                 }
-                let y = t.map(|n| {
-                    built
-                        .get(n)
-                        .copied()
-                        .unwrap_or(Vector3::from(mesh.nodes[n]))
-                });
+                let [p, q, r, w] = t.map(|n| built.get(n).map_or(mesh.nodes[n], |&y| y.into()));
                 let expected = if even { sign } else { -sign };
-                let v = expected * (y[1] - y[0]).dot(&(y[2] - y[0]).cross(&(y[3] - y[0]))) / 6.0;
+                let v = expected * super::signed_volume(p, q, r, w);
                 if v == 0.0 {
                     return Err(FillError::Empty);
                 }
