@@ -11,6 +11,7 @@ mod calibration;
 mod contact;
 mod cooks_membrane;
 mod dynamics;
+mod element_convergence;
 mod embedded;
 mod examples;
 mod global_tangent;

@@ -265,6 +265,26 @@ pub struct EmbeddedBody {
 }
 
 impl Model {
+    /// The plates as the solver applies them, with the reference positions of the
+    /// displacement nodes their slave ids refer to. For the quadratic element a plate also
+    /// holds the edge nodes of its slave surface (both vertices slaves): without them the
+    /// midside nodes pass through the plate and the vertices carry all of its force.
+    pub fn solver_plates(&self) -> (Vec<RigidPlate>, Vec<[f64; 3]>) {
+        if self.formulation != Formulation::Tet10 || self.plates.is_empty() {
+            return (self.plates.clone(), self.mesh.nodes.clone());
+        }
+        let q = crate::mesh::quadratic::QuadraticTets::new(&self.mesh);
+        let plates = self
+            .plates
+            .iter()
+            .map(|p| RigidPlate {
+                nodes: q.with_edge_nodes(&p.nodes),
+                ..p.clone()
+            })
+            .collect();
+        (plates, q.positions(&self.mesh))
+    }
+
     pub fn new(mesh: Mesh, materials: Vec<Material>, formulation: Formulation) -> Self {
         Self {
             mesh,

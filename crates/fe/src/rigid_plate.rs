@@ -100,6 +100,16 @@ impl RigidPlate {
     }
 }
 
+/// Current positions of displacement nodes: `reference` plus the first `3 n` entries of a
+/// solver state `x` (mm).
+pub fn current_positions(reference: &[[f64; 3]], x: &[f64]) -> Vec<Vector3<f64>> {
+    reference
+        .iter()
+        .enumerate()
+        .map(|(a, p)| Vector3::from_fn(|k, _| p[k] + x.get(3 * a + k).copied().unwrap_or(0.0)))
+        .collect()
+}
+
 /// A penalty stiffness per node (mN/mm) for a body of initial shear modulus `mu_kpa` and
 /// typical edge length `h_mm`: `factor * mu * h` (the stiffness of one element of that size is
 /// about `mu h`). With `factor = 100` a nodal force of `mu h^2` penetrates `h / 100`.

@@ -77,6 +77,8 @@ pub struct System<'m> {
     cavity_v0: Vec<f64>,
     /// The placed tets' shifts ([`crate::placement`]).
     shifts: TetShifts,
+    /// Each rigid plate's slave nodes as displacement nodes ([`Model::solver_plates`]).
+    plate_slaves: Vec<Vec<usize>>,
 }
 
 /// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
@@ -282,6 +284,14 @@ impl<'m> System<'m> {
             })
             .collect();
         let n = mesh.n_tets();
+        let plate_slaves = model
+            .plates
+            .iter()
+            .map(|p| match &dofs.quadratic {
+                Some(q) => q.with_edge_nodes(&p.nodes),
+                None => p.nodes.clone(),
+            })
+            .collect();
         Ok(Self {
             model,
             dofs,
@@ -300,6 +310,7 @@ impl<'m> System<'m> {
             point_load_nodes,
             cavity_v0,
             shifts,
+            plate_slaves,
         })
     }
 
@@ -568,8 +579,8 @@ impl<'m> System<'m> {
         out
     }
 
-    /// Adds the penalty response of every rigid plate at its slave (vertex) nodes; returns
-    /// the penalty energy.
+    /// Adds the penalty response of every rigid plate at its slave nodes (for the quadratic
+    /// element with the edge nodes of its slave surface); returns the penalty energy.
     fn plate_contact(
         &self,
         x: &[f64],
@@ -578,9 +589,9 @@ impl<'m> System<'m> {
         mut values: Option<&mut [f64]>,
     ) -> f64 {
         let mut energy = 0.0;
-        let nodes = &self.model.mesh.nodes;
-        for plate in &self.model.plates {
-            for &n in &plate.nodes {
+        let nodes = &self.positions;
+        for (plate, slaves) in self.model.plates.iter().zip(&self.plate_slaves) {
+            for &n in slaves {
                 let Some(x0) = nodes.get(n) else { continue };
                 let cur =
                     Vector3::new(x0[0] + x[3 * n], x0[1] + x[3 * n + 1], x0[2] + x[3 * n + 2]);

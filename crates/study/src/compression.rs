@@ -5,7 +5,7 @@
 //! solution of the same mesh, the RMS and largest nodal distance.
 
 use mammasim_fe::post::element_fields;
-use mammasim_fe::rigid_plate::RigidPlate;
+use mammasim_fe::rigid_plate::{current_positions, RigidPlate};
 use mammasim_fe::solver::{solve_static, Observer, SolveError, StaticOptions, Timings};
 use mammasim_fe::Model;
 use nalgebra::Vector3;
@@ -109,11 +109,13 @@ pub fn deformed_positions(nodes: &[[f64; 3]], displacement: &[[f64; 3]]) -> Vec<
         .collect()
 }
 
-/// What every plate of `model` does at the end of the load path, for nodal `displacement`.
-pub fn plate_reports(model: &Model, displacement: &[[f64; 3]]) -> Vec<PlateReport> {
-    let positions = deformed_positions(&model.mesh.nodes, displacement);
-    model
-        .plates
+/// What every plate of `model` does at the end of the load path, for the solver's state `x`
+/// (the displacement of every displacement node: for the quadratic element the edge nodes
+/// too, which carry most of a quadratic face's contact force).
+pub fn plate_reports(model: &Model, x: &[f64]) -> Vec<PlateReport> {
+    let (plates, reference) = model.solver_plates();
+    let positions = current_positions(&reference, x);
+    plates
         .iter()
         .map(|p| {
             let (force_mn, nodes_in_contact, max_penetration_mm) = p.reaction(&positions, 1.0);
@@ -137,7 +139,7 @@ pub fn compress(
     observer: &dyn Observer,
 ) -> Result<CompressionReport, SolveError> {
     let sol = solve_static(model, opts, observer)?;
-    let plates = plate_reports(model, &sol.displacement);
+    let plates = plate_reports(model, &sol.state);
     let fields = element_fields(model, &sol.displacement, sol.element_pressure.as_deref());
     let min_jacobian = fields
         .jacobian

@@ -22,11 +22,10 @@ use mammasim_fe::load_curve::LoadCurve;
 use mammasim_fe::material::Material;
 use mammasim_fe::mesh::{Mesh, MeshError};
 use mammasim_fe::model::EmbeddedBody;
-use mammasim_fe::rigid_plate::RigidPlate;
+use mammasim_fe::rigid_plate::{current_positions, RigidPlate};
 use mammasim_fe::solver::{Observer, Progress, SolveError};
 use mammasim_fe::surface::Surface;
 use mammasim_fe::{Formulation, Model};
-use nalgebra::Vector3;
 use serde::Serialize;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -298,14 +297,7 @@ impl Observer for PlateRecorder<'_> {
     }
     fn increment_converged(&self, t: f64, state: &[f64]) {
         if !self.plates.is_empty() {
-            let positions: Vec<Vector3<f64>> = self
-                .reference
-                .iter()
-                .enumerate()
-                .map(|(a, x)| {
-                    Vector3::from_fn(|k, _| x[k] + state.get(3 * a + k).copied().unwrap_or(0.0))
-                })
-                .collect();
+            let positions = current_positions(&self.reference, state);
             if let Ok(mut path) = self.path.lock() {
                 path.extend(plate_samples(&self.plates, &positions, t));
             }
@@ -564,14 +556,11 @@ impl CompressionProblem {
         let span = tracing::info_span!("compression", lesion = lesion_model);
         let _guard = span.enter();
         let stop = BudgetStop::new(observer, start, budget_s);
+        let (plates, node_positions) = model.solver_plates();
         let recorder = PlateRecorder {
             inner: &stop,
-            plates: model.plates.clone(),
-            reference: if model.plates.is_empty() {
-                Vec::new()
-            } else {
-                model.mesh.nodes.clone()
-            },
+            plates,
+            reference: node_positions,
             path: Mutex::new(Vec::new()),
         };
         let n = model.mesh.n_nodes();

@@ -126,7 +126,7 @@ pub fn run_static_from(
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
-    let plates = super::compression::plate_reports(&model, &sol.displacement);
+    let plates = super::compression::plate_reports(&model, &sol.state);
     let mut reactions_mn = BTreeMap::new();
     for (c, r) in model.constraints.iter().zip(&sol.reactions_mn) {
         let e = reactions_mn.entry(c.name.clone()).or_insert([0.0; 3]);

@@ -80,6 +80,25 @@ impl QuadraticTets {
         ])
     }
 
+    /// `nodes` (vertices) and the edge nodes both of whose vertices are among them: the set
+    /// as the quadratic element sees it (a constrained face, a plate's slave surface).
+    pub fn with_edge_nodes(&self, nodes: &[usize]) -> Vec<usize> {
+        let mut in_set = vec![false; self.n_vertices];
+        nodes
+            .iter()
+            .filter(|&&n| n < self.n_vertices)
+            .for_each(|&n| in_set[n] = true);
+        let mut out = nodes.to_vec();
+        if nodes.len() > 1 {
+            for (e, &[a, b]) in self.edges.iter().enumerate() {
+                if in_set[a] && in_set[b] {
+                    out.push(self.n_vertices + e);
+                }
+            }
+        }
+        out
+    }
+
     /// Reference coordinates of all nodes (edge nodes at midpoints).
     pub fn positions(&self, mesh: &Mesh) -> Vec<[f64; 3]> {
         let mut p = mesh.nodes.clone();

@@ -65,25 +65,15 @@ fn reactions(model: &Model, dofs: &DofMap, residual: &[f64]) -> Vec<[f64; 3]> {
         .constraints
         .iter()
         .map(|c| {
+            let nodes = match &dofs.quadratic {
+                Some(q) => q.with_edge_nodes(&c.nodes),
+                None => c.nodes.clone(),
+            };
             let mut r = [0.0; 3];
-            for &n in &c.nodes {
+            for &n in &nodes {
                 for k in 0..3 {
                     if c.components[k] {
                         r[k] += residual[3 * n + k];
-                    }
-                }
-            }
-            if let Some(q) = &dofs.quadratic {
-                let mut in_set = vec![false; dofs.n_nodes];
-                c.nodes.iter().for_each(|&n| in_set[n] = true);
-                for (e, &[a, b]) in q.edges.iter().enumerate() {
-                    if in_set[a] && in_set[b] {
-                        let d = 3 * (dofs.n_nodes + e);
-                        for k in 0..3 {
-                            if c.components[k] {
-                                r[k] += residual[d + k];
-                            }
-                        }
                     }
                 }
             }

@@ -48,6 +48,23 @@ impl Default for LesionPhantom {
 }
 
 impl LesionPhantom {
+    /// The coarse phantom of the elements' convergence study (`benches/convergence.rs`):
+    /// 16 mm cells on the slab, the lesion two cells across, cells doubling away from it;
+    /// its conformal mesh has 4,200 tets.
+    pub fn coarse() -> Self {
+        Self {
+            breast: BreastOnSlab {
+                n: 8,
+                n_slab: 1,
+                n_breast: 4,
+                ..Default::default()
+            },
+            cells: 2,
+            growth: 2.0,
+            ..Default::default()
+        }
+    }
+
     fn w_range(&self) -> (f64, f64) {
         let top = self.breast.dome(self.center[0], self.center[1]);
         let h = 0.5 * self.size;
