@@ -1260,7 +1260,10 @@ components:
         - tet10
         type: string
       - const: default
-        description: 'The locking-free default for tissue: the Herrmann/MINI mixed tet.'
+        description: |-
+          The locking-free default for tissue: the Herrmann/MINI mixed tet; in a compression,
+          the quadratic tet10 where the lesion model and the budget allow it (under compression
+          MINI's lesion travel is 2.5 times as far off on the same mesh).
         type: string
     ExperimentSummary:
       description: The experiment as the calibration sees it (Fig. 7/8 "Exp" curves).

@@ -9,13 +9,21 @@ use mammasim::fe::mesh::generate::{conformal_lesion_phantom, LesionPhantom};
 use mammasim::fe::mesh::refine::refine_uniform;
 use mammasim::fe::rigid_plate::{current_positions, RigidPlate};
 use mammasim::fe::solver::Silent;
+use mammasim::fe::Formulation;
 use mammasim::jobs::builtin::Builtins;
 use mammasim::jobs::compression_spec::CompressionSpec;
 use mammasim::jobs::Resolver;
-use mammasim::study::lesion_compression::CompressionOutcome;
+use mammasim::study::lesion_compression::{CompressionOutcome, CompressionProblem};
 use serde_json::json;
 
 fn squeeze(element: &str, refinements: usize) -> CompressionOutcome {
+    squeeze_spec(element, refinements)
+        .run(&Silent, Some(f64::INFINITY))
+        .expect("the compression converges")
+}
+
+/// The prepared problem; `element` as a spec names it (`default` leaves it to the job).
+fn squeeze_spec(element: &str, refinements: usize) -> CompressionProblem {
     let mut mesh = conformal_lesion_phantom(&LesionPhantom::coarse());
     for _ in 0..refinements {
         mesh = refine_uniform(&mesh);
@@ -38,10 +46,7 @@ fn squeeze(element: &str, refinements: usize) -> CompressionOutcome {
     let builtins = Builtins::new();
     let mut inputs = Resolver::uploads(&builtins);
     inputs.with_mesh("breast", mesh);
-    spec.problem(&inputs)
-        .expect("a valid compression")
-        .run(&Silent, Some(f64::INFINITY))
-        .expect("the compression converges")
+    spec.problem(&inputs).expect("a valid compression")
 }
 
 fn norm(a: [f64; 3]) -> f64 {
@@ -100,4 +105,67 @@ fn tet10_between_plates_balances_the_chest_wall() {
         assert!(p.nodes.len() > vertices.nodes.len());
         assert!(norm(at_vertices) < 0.75 * norm(all));
     }
+}
+
+/// The lesion's travel converges to one answer from both sides: MINI from above, tet10 from
+/// below; plain tet4 locks (refining the mesh hardly moves it, 40 % off). The converged value
+/// here is MINI's Richardson extrapolation from h and h/2 at its order 1 (4.32 mm; the bench's
+/// tet10 on h/2 extrapolated at order 2 gives 4.29). Measured: tet4 6.11 / 6.06 mm, MINI 5.03 /
+/// 4.67, tet10 4.05 (h/2: 4.23).
+#[test]
+fn under_compression_tet10_is_the_closer_and_tet4_locks() {
+    let travel = |element: &str, level: usize| {
+        squeeze(element, level)
+            .report
+            .lesion
+            .displacement_magnitude_mm
+    };
+    let (tet4_h, tet4_h2) = (travel("tet4", 0), travel("tet4", 1));
+    let (mini_h, mini_h2) = (travel("mini", 0), travel("mini", 1));
+    let tet10_h = travel("tet10", 0);
+    let converged = 2.0 * mini_h2 - mini_h;
+    let err = |v: f64| 100.0 * (v - converged) / converged;
+    println!(
+        "lesion travel, mm (error vs {converged:.3}): tet4 {tet4_h:.3} ({:+.1} %), h/2 \
+         {tet4_h2:.3} ({:+.1} %); mini {mini_h:.3} ({:+.1} %), h/2 {mini_h2:.3} ({:+.1} %); \
+         tet10 {tet10_h:.3} ({:+.1} %)",
+        err(tet4_h),
+        err(tet4_h2),
+        err(mini_h),
+        err(mini_h2),
+        err(tet10_h)
+    );
+    // MINI and tet10 close on the answer from opposite sides
+    assert!(mini_h > mini_h2 && mini_h2 > converged);
+    assert!(tet10_h < converged);
+    // tet4 locks: the refinement moves it by 1 %, and it stays 30 % and more off
+    assert!((tet4_h - tet4_h2).abs() < 0.02 * tet4_h);
+    assert!(err(tet4_h2) > 30.0);
+    // the compression default, tet10, against MINI on the same mesh
+    assert!(err(tet10_h).abs() < 8.0, "tet10 {:.1} %", err(tet10_h));
+    // measured: 16.3 % against 6.3 % (against the bench's tet10 reference, 17 % and 5.6 %)
+    assert!(err(mini_h).abs() > 2.5 * err(tet10_h).abs());
+}
+
+/// A compression that leaves the element to the default gets tet10 when its lesion model and
+/// the budget allow it; MINI with a warning that says why otherwise.
+#[test]
+fn the_compression_default_is_tet10_within_the_budget() {
+    let p = squeeze_spec("default", 0);
+    assert_eq!(p.model().formulation, Formulation::Tet10);
+    assert!(p.warnings().is_empty(), "{:?}", p.warnings());
+    assert_eq!(
+        squeeze_spec("mini", 0).model().formulation,
+        Formulation::Mini
+    );
+    // h/2: 148k quadratic equations, estimated at hours, over the 60-minute budget
+    let fine = squeeze_spec("default", 1);
+    assert_eq!(fine.model().formulation, Formulation::Mini);
+    assert!(
+        fine.warnings()
+            .iter()
+            .any(|w| w.contains("over the 60 min budget")),
+        "{:?}",
+        fine.warnings()
+    );
 }

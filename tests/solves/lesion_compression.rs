@@ -8,6 +8,7 @@ use mammasim::fe::solver::Silent;
 use mammasim::io::surface::Surface;
 use mammasim::jobs::builtin::Builtins;
 use mammasim::jobs::compression_spec::CompressionSpec;
+use mammasim::jobs::static_spec::ElementChoice;
 use mammasim::jobs::{JobSpec, Resolver, SpecError};
 use mammasim::study::lesion::LesionGeometry;
 use mammasim::study::lesion_compression::{
@@ -80,6 +81,13 @@ fn spec_scaled(lesion: Value, with_lesion_region: bool, scale: f64) -> Compressi
     .expect("a valid compression spec")
 }
 
+/// `spec` on MINI: Table 1 compares the lesion models on one element, and the embedded one
+/// needs a linear host (the others would get the compression default, tet10).
+fn mini(mut spec: CompressionSpec) -> CompressionSpec {
+    spec.breast.element = ElementChoice::Mini;
+    spec
+}
+
 fn solve(spec: &CompressionSpec) -> CompressionReport {
     let r = run(spec, &[]).report;
     assert!(
@@ -117,20 +125,23 @@ fn table_1_the_four_lesion_models_under_61_mm_of_compression() {
     // the conformal mesh (24 458 equations) would take the lagged tangent; under the plates'
     // changing contact its GMRES mostly fails and refactorizes, so the full tangent reaches
     // the same equilibrium sooner (measured: 340 s against 477 s, the same centroid)
-    let mut conformal_spec = spec(json!({"model": "conformal", "region": "lesion"}), true);
+    let mut conformal_spec = mini(spec(
+        json!({"model": "conformal", "region": "lesion"}),
+        true,
+    ));
     conformal_spec.breast.solver.tangent = mammasim::fe::solver::TangentUpdate::Full;
     let conformal = solve(&conformal_spec);
     let embedded = solve(&embedded_spec);
     // the sphere of the lesion's volume (10 mm cube: r = 6.2 mm)
-    let elements = solve(&spec(
+    let elements = solve(&mini(spec(
         json!({"model": "specific_elements", "center_mm": centre, "radius_mm": 6.2,
                "material": material(4.2)}),
         false,
-    ));
-    let node = solve(&spec(
+    )));
+    let node = solve(&mini(spec(
         json!({"model": "single_node", "center_mm": centre}),
         false,
-    ));
+    )));
     println!("model              | tets   | lesion tets | centroid after (mm)        | travel (mm) | wall (s)");
     for r in [&elements, &node, &conformal, &embedded] {
         let c = r.lesion.centroid_after_mm;
@@ -177,12 +188,14 @@ fn closest_point_loading_reproduces_the_target_surface() {
     // 11 mm cells), solved with plates closing by 30.5 mm; the loaded mesh is the same body
     // at 16 mm
     let p = LesionPhantom::default();
+    // both solves on MINI: what is compared is the loading, on two meshes (tet10's
+    // convergence under compression is `element_convergence`'s)
     let target_run = run(
-        &spec_scaled(
+        &mini(spec_scaled(
             json!({"model": "single_node", "center_mm": p.center}),
             false,
             0.5,
-        ),
+        )),
         &[],
     );
     let o = &target_run.outcome;
@@ -239,6 +252,7 @@ fn closest_point_loading_reproduces_the_target_surface() {
                            "nodes": "breast_surface_nodes"},
     });
     s["breast"]["solver"] = json!({"residual_tol": 1e-6});
+    s["breast"]["element"] = json!("mini");
     let spec: CompressionSpec = serde_json::from_value(s).unwrap();
     let run = run(&spec, &[("coarse", &mesh)]);
     let r = &run.report;
@@ -410,4 +424,28 @@ fn an_observed_lesion_surface_is_scored_through_the_whole_job() {
     )
     .unwrap();
     assert!(stale.dice < 0.9 * o.dice, "{} vs {}", stale.dice, o.dice);
+}
+
+/// The compression default (tet10) cannot hold an embedded lesion, whose nodes are tied to a
+/// linear host: the job keeps MINI and says why.
+#[test]
+fn an_embedded_lesion_keeps_a_linear_host_and_says_so() {
+    let p = LesionPhantom::default();
+    let s = spec(
+        json!({"model": "embedded", "mesh": {"id": "lesion"}, "material": material(4.2)}),
+        false,
+    );
+    let prepared = problem(&s, &[("lesion", &lesion_mesh(&p, 6))]).expect("a valid spec");
+    assert_eq!(
+        prepared.model().formulation,
+        mammasim::fe::Formulation::Mini
+    );
+    assert!(
+        prepared
+            .warnings()
+            .iter()
+            .any(|w| w.contains("the embedded lesion needs a linear host")),
+        "{:?}",
+        prepared.warnings()
+    );
 }

@@ -62,6 +62,7 @@
 //! nearest-neighbour walk of the R-tree (which keeps a heap); it runs on the error path only.
 
 use super::spatial::ItemBox as TetBox;
+use crate::mesh::quadratic::{QuadraticTets, TET10_EDGES};
 use nalgebra::{Matrix3, Vector3};
 use rstar::{RTree, AABB};
 
@@ -139,6 +140,28 @@ impl Embedded {
             for k in 0..3 {
                 out[k] += self.bary[a] * f[k];
             }
+        }
+        out
+    }
+
+    /// The displacement at the embedded point of the 10-node host tets `q` from a solver state
+    /// `x` (nodal displacements first, edge nodes after the vertices): the quadratic shape
+    /// functions `N_a = l_a (2 l_a - 1)` at the vertices and `N_ab = 4 l_a l_b` at the edges,
+    /// `l` the barycentric coordinates.
+    pub fn interpolate_quadratic(&self, q: &QuadraticTets, x: &[f64]) -> [f64; 3] {
+        let t = &q.tets[self.tet];
+        let l = self.bary;
+        let mut out = [0.0; 3];
+        let mut add = |node: usize, w: f64| {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o += w * x.get(3 * node + k).copied().unwrap_or(0.0);
+            }
+        };
+        for a in 0..4 {
+            add(t[a], l[a] * (2.0 * l[a] - 1.0));
+        }
+        for (i, &[a, b]) in TET10_EDGES.iter().enumerate() {
+            add(t[4 + i], 4.0 * l[a] * l[b]);
         }
         out
     }
@@ -485,6 +508,38 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
+    }
+
+    /// A quadratic field given at the 10-node tets' nodes is reproduced exactly at any point
+    /// (a linear interpolation of the vertices alone would miss its curvature).
+    #[test]
+    fn quadratic_interpolation_reproduces_a_quadratic_field() {
+        let mesh = host_mesh();
+        let q = QuadraticTets::new(&mesh);
+        let field = |p: [f64; 3]| {
+            [
+                0.01 * p[0] * p[1] - 0.002 * p[2] * p[2] + 0.3,
+                0.004 * p[0] * p[0] + 0.02 * p[1],
+                -0.003 * p[1] * p[2] + 0.001 * p[0] * p[2],
+            ]
+        };
+        let x: Vec<f64> = q.positions(&mesh).into_iter().flat_map(field).collect();
+        let index = HostIndex::from_mesh(&mesh).unwrap();
+        let mut rng = Lcg(7);
+        let mut worst_linear = 0.0f64;
+        for _ in 0..50 {
+            let p = shear(rng.next(), rng.next(), rng.next());
+            let at = embed_points(&index, &[p], DEFAULT_TOL).unwrap()[0];
+            let got = at.interpolate_quadratic(&q, &x);
+            let want = field(p);
+            let vertices: Vec<[f64; 3]> = mesh.nodes.iter().map(|&v| field(v)).collect();
+            let linear = at.interpolate(&mesh.tets, &vertices);
+            for k in 0..3 {
+                assert!((got[k] - want[k]).abs() < 1e-10, "{got:?} vs {want:?}");
+                worst_linear = worst_linear.max((linear[k] - want[k]).abs());
+            }
+        }
+        assert!(worst_linear > 1e-3, "the field is curved: {worst_linear}");
     }
 
     /// The affine map of the unit cube onto the host parallelepiped, mm.

@@ -20,6 +20,17 @@ pub enum Formulation {
     Tet10,
 }
 
+impl Formulation {
+    /// The name in job specs and reports: `tet4`, `mini`, `tet10`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Tet4 => "tet4",
+            Formulation::Mini => "mini",
+            Formulation::Tet10 => "tet10",
+        }
+    }
+}
+
 /// Prescribed displacement of a node set: the components marked in `components` follow
 /// `displacement_mm * curve(t)`; a fixed set has zero displacement.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,10 +7,11 @@ use crate::compression_spec::{CompressionSpec, LesionSpec};
 use crate::inputs::Inputs;
 use crate::outcome::{facts, solve_error, JobOutput, PlanFacts, Report, RunError};
 use crate::spec_error::SpecError;
+use crate::static_spec::ElementChoice;
 use mammasim_fe::solver::Observer;
 use mammasim_study::lesion_compression::{
-    CompressionError, CompressionInput, CompressionProblem, CompressionSetup, LesionModel,
-    ObservedGeometry, TargetLoading,
+    CompressionError, CompressionInput, CompressionProblem, CompressionSetup, ElementPolicy,
+    LesionModel, ObservedGeometry, TargetLoading,
 };
 
 pub(crate) struct CompressionPlan {
@@ -110,6 +111,11 @@ impl CompressionSpec {
             reference,
             budget_minutes: self.budget_minutes,
             posture: self.breast.posture_settings(),
+            element: if self.breast.element == ElementChoice::Default {
+                ElementPolicy::MostAccurateInBudget
+            } else {
+                ElementPolicy::AsGiven
+            },
         };
         CompressionProblem::prepare(model, warnings, setup).map_err(invalid)
     }

@@ -64,7 +64,9 @@ fn default_steps() -> usize {
 )]
 #[serde(rename_all = "snake_case")]
 pub enum ElementChoice {
-    /// The locking-free default for tissue: the Herrmann/MINI mixed tet.
+    /// The locking-free default for tissue: the Herrmann/MINI mixed tet; in a compression,
+    /// the quadratic tet10 where the lesion model and the budget allow it (under compression
+    /// MINI's lesion travel is 2.5 times as far off on the same mesh).
     #[default]
     Default,
     Mini,

@@ -87,6 +87,21 @@ pub struct CompressionSetup {
     /// Wall-clock budget of the solve, minutes.
     pub budget_minutes: f64,
     pub posture: PostureSettings,
+    pub element: ElementPolicy,
+}
+
+/// How the breast's element is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ElementPolicy {
+    /// The model's own: the spec named it.
+    #[default]
+    AsGiven,
+    /// The spec left it to the default: the quadratic tet10 (P2–P1), which under compression
+    /// is within 2 % of the converged lesion travel where MINI is 15–25 % off on the same
+    /// mesh (benches/README.md, "Convergence under compression"), when the lesion model
+    /// allows it (an embedded lesion needs a linear host) and its estimate fits the budget;
+    /// otherwise the model's own, with a warning that says why.
+    MostAccurateInBudget,
 }
 
 /// The input a [`CompressionError`] concerns, for the caller to name by its own path.
@@ -329,6 +344,33 @@ pub struct CompressionProblem {
     posture: PostureSettings,
 }
 
+/// The cost estimate of solving `model` with `posture`'s load steps.
+fn solve_estimate(model: &Model, posture: &PostureSettings) -> CostEstimate {
+    let equations = mammasim_fe::dofs::DofMap::new(model).n_eq;
+    let tets = model.mesh.n_tets() + model.embedded.iter().map(|b| b.tets.len()).sum::<usize>();
+    estimate(
+        equations,
+        tets,
+        super::budget::load_steps(posture.solver.steps, posture.solver.max_increment),
+        model.formulation != Formulation::Tet4,
+    )
+}
+
+/// What in `model` ties to the mesh's vertices and so needs a linear element, if anything.
+fn linear_host_needed(model: &Model) -> Option<&'static str> {
+    if !model.embedded.is_empty() {
+        Some("the embedded lesion")
+    } else if !model.membranes.is_empty() {
+        Some("the skin membrane")
+    } else if !model.beams.is_empty() || !model.contacts.is_empty() {
+        Some("a part in contact")
+    } else if !model.placements.is_empty() || !model.cavities.is_empty() {
+        Some("an implant")
+    } else {
+        None
+    }
+}
+
 impl CompressionProblem {
     /// Adds the lesion and the closest-point loading to the breast `model` (built with its
     /// plates and supports) and checks the cost estimate against the budget, without solving.
@@ -345,7 +387,9 @@ impl CompressionProblem {
             reference,
             budget_minutes,
             posture,
+            element,
         } = setup;
+        let mut warnings = warnings;
         let lesion_model = lesion.name();
         if let Some(r) = &reference {
             if r.n_nodes() != model.mesh.n_nodes() {
@@ -486,14 +530,33 @@ impl CompressionProblem {
                 .extend(to_constraints(&moves, LoadCurve::ramp()));
             target_loading = Some((target, target_nodes));
         }
-        let equations = mammasim_fe::dofs::DofMap::new(&model).n_eq;
-        let tets = model.mesh.n_tets() + model.embedded.iter().map(|b| b.tets.len()).sum::<usize>();
-        let cost = estimate(
-            equations,
-            tets,
-            super::budget::load_steps(posture.solver.steps, posture.solver.max_increment),
-            model.formulation != Formulation::Tet4,
-        );
+        let mut cost = solve_estimate(&model, &posture);
+        if element == ElementPolicy::MostAccurateInBudget && model.formulation != Formulation::Tet10
+        {
+            let given = model.formulation;
+            if let Some(why) = linear_host_needed(&model) {
+                warnings.push(format!(
+                    "{why} needs a linear host: {} is used, whose lesion travel under \
+                     compression can be 15-25 % off on a coarse mesh (tet10 would not be)",
+                    given.name()
+                ));
+            } else {
+                model.formulation = Formulation::Tet10;
+                let quadratic = solve_estimate(&model, &posture);
+                if quadratic.minutes <= budget_minutes {
+                    cost = quadratic;
+                } else {
+                    model.formulation = given;
+                    warnings.push(format!(
+                        "tet10, the accurate element under compression, is estimated at \
+                         {:.0} min, over the {budget_minutes} min budget: {} is used, whose \
+                         lesion travel can be 15-25 % off on a coarse mesh",
+                        quadratic.minutes,
+                        given.name()
+                    ));
+                }
+            }
+        }
         if cost.minutes > budget_minutes {
             return Err(CompressionError::EstimateOverBudget {
                 estimate: cost,
@@ -616,7 +679,13 @@ impl CompressionProblem {
                 (lesion_report(&before, &after), Some(before), Some(after), n)
             }
             Tracked::Point(p, at) => {
-                let d = at.interpolate(&model.mesh.tets, u);
+                let d = match model.formulation {
+                    Formulation::Tet10 => {
+                        let q = mammasim_fe::mesh::quadratic::QuadraticTets::new(&model.mesh);
+                        at.interpolate_quadratic(&q, &outcome.solution.state)
+                    }
+                    _ => at.interpolate(&model.mesh.tets, u),
+                };
                 let after = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
                 let report = LesionReport {
                     centroid_before_mm: p,

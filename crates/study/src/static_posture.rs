@@ -6,7 +6,7 @@ use mammasim_fe::post::{element_fields, ElementFields};
 use mammasim_fe::solver::{
     solve_static_from, Observer, SolveError, StaticOptions, StaticSolution, Timings,
 };
-use mammasim_fe::{Formulation, Model};
+use mammasim_fe::Model;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -136,11 +136,7 @@ pub fn run_static_from(
     }
     let report = StaticReport {
         status: "converged",
-        element: match model.formulation {
-            Formulation::Tet4 => "tet4",
-            Formulation::Mini => "mini",
-            Formulation::Tet10 => "tet10",
-        },
+        element: model.formulation.name(),
         landmarks,
         max_displacement_mm,
         max_von_mises_kpa,
