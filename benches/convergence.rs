@@ -1,9 +1,11 @@
 //! Convergence study of the elements under compression (issue 20, item 1): the lesion
 //! phantom with a conformal 10 mm lesion, squeezed between seed 002's plates, solved with
 //! tet4, MINI and tet10 on one mesh and on its uniform refinements (each tet split in eight,
-//! the faceted geometry kept exactly). Reported: the lesion centroid's travel and the apex
-//! (nipple) node's displacement, their converged values by Richardson extrapolation, and each
-//! solution's error against them. Each run is a child process of its own (peak memory).
+//! the faceted geometry kept exactly). The spec is `data/convergence_compression.json`, which
+//! `tests/solves/element_convergence.rs` solves too. Reported: the lesion centroid's travel
+//! and the apex (nipple) node's displacement, their converged values by Richardson
+//! extrapolation, and each solution's error against them. Each run is a child process of its
+//! own (peak memory).
 //!
 //! `cargo bench --bench convergence` prints the tables; `-- --runs tet4-0,mini-1` runs some;
 //! `-- --travel 0.5` scales the plates' travel; `-- --base coarse|medium` picks the base mesh.
@@ -59,21 +61,14 @@ fn run_one(label: &str) {
     for _ in 0..level {
         mesh = refine_uniform(&mesh);
     }
-    let m = |c10: f64| json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495});
-    let spec: CompressionSpec = serde_json::from_value(json!({
-        "breast": {"mesh": {"id": "breast"}, "element": element,
-            "materials": {"breast": m(1.1), "chestwall": m(5.0), "lesion": m(4.2)},
-            "fixed": ["posterior"],
-            "plates": [
-                {"name": "compression", "nodes": "breast_surface_nodes", "point_mm": [60, 0, 0],
-                 "normal": [-1, 0, 0], "travel_mm": [-46.0 * travel, 0, 0]},
-                {"name": "immobilization", "nodes": "breast_surface_nodes",
-                 "point_mm": [-60, 0, 0], "normal": [1, 0, 0], "travel_mm": [15.0 * travel, 0, 0]}],
-            "steps": 10, "solver": {"residual_tol": 1e-6}},
-        "lesion": {"model": "conformal", "region": "lesion"},
-        "budget_minutes": 600
-    }))
-    .expect("study spec");
+    let mut spec: serde_json::Value =
+        serde_json::from_str(include_str!("data/convergence_compression.json")).expect("JSON");
+    spec["breast"]["element"] = json!(element);
+    spec["budget_minutes"] = json!(600);
+    for p in spec["breast"]["plates"].as_array_mut().expect("plates") {
+        p["travel_mm"][0] = json!(p["travel_mm"][0].as_f64().expect("travel") * travel);
+    }
+    let spec: CompressionSpec = serde_json::from_value(spec).expect("study spec");
     let builtins = Builtins::new();
     let mut inputs = Resolver::uploads(&builtins);
     inputs.with_mesh("breast", mesh);

@@ -28,21 +28,16 @@ fn squeeze_spec(element: &str, refinements: usize) -> CompressionProblem {
     for _ in 0..refinements {
         mesh = refine_uniform(&mesh);
     }
-    let m = |c10: f64| json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495});
-    let spec: CompressionSpec = serde_json::from_value(json!({
-        "breast": {"mesh": {"id": "breast"}, "element": element,
-            "materials": {"breast": m(1.1), "chestwall": m(5.0), "lesion": m(4.2)},
-            "fixed": ["posterior"],
-            "plates": [
-                {"name": "compression", "nodes": "breast_surface_nodes", "point_mm": [60, 0, 0],
-                 "normal": [-1, 0, 0], "travel_mm": [-23, 0, 0]},
-                {"name": "immobilization", "nodes": "breast_surface_nodes",
-                 "point_mm": [-60, 0, 0], "normal": [1, 0, 0], "travel_mm": [7.5, 0, 0]}],
-            "steps": 10, "solver": {"residual_tol": 1e-6}},
-        "lesion": {"model": "conformal", "region": "lesion"},
-        "budget_minutes": 60
-    }))
-    .expect("a valid compression spec");
+    // the bench's spec, at half of seed 002's travel
+    let mut spec: serde_json::Value = serde_json::from_str(include_str!(
+        "../../benches/data/convergence_compression.json"
+    ))
+    .expect("JSON");
+    spec["breast"]["element"] = json!(element);
+    for p in spec["breast"]["plates"].as_array_mut().expect("plates") {
+        p["travel_mm"][0] = json!(0.5 * p["travel_mm"][0].as_f64().expect("travel"));
+    }
+    let spec: CompressionSpec = serde_json::from_value(spec).expect("a valid compression spec");
     let builtins = Builtins::new();
     let mut inputs = Resolver::uploads(&builtins);
     inputs.with_mesh("breast", mesh);
@@ -56,10 +51,8 @@ fn norm(a: [f64; 3]) -> f64 {
 /// The quadratic element between plates: its midside nodes on the skin are slaves of the
 /// plates too (without them they passed through the plate and the solve stalled at
 /// t = 0.71), and the plates' reported forces, summed over vertices and edge nodes, balance
-/// the chest wall's reaction (no gravity here).
-#[test]
-fn tet10_between_plates_balances_the_chest_wall() {
-    let o = squeeze("tet10", 0);
+/// the chest wall's reaction (no gravity here). Checked on the tet10 solve of the test below.
+fn assert_tet10_plates_balance_the_chest_wall(o: &CompressionOutcome) {
     let r = &o.report.solve;
     let mut total = r.reactions_mn["posterior"];
     let mut pushing = 0.0f64;
@@ -122,7 +115,9 @@ fn under_compression_tet10_is_the_closer_and_tet4_locks() {
     };
     let (tet4_h, tet4_h2) = (travel("tet4", 0), travel("tet4", 1));
     let (mini_h, mini_h2) = (travel("mini", 0), travel("mini", 1));
-    let tet10_h = travel("tet10", 0);
+    let tet10 = squeeze("tet10", 0);
+    assert_tet10_plates_balance_the_chest_wall(&tet10);
+    let tet10_h = tet10.report.lesion.displacement_magnitude_mm;
     let converged = 2.0 * mini_h2 - mini_h;
     let err = |v: f64| 100.0 * (v - converged) / converged;
     println!(

@@ -96,11 +96,11 @@ pub enum ElementPolicy {
     /// The model's own: the spec named it.
     #[default]
     AsGiven,
-    /// The spec left it to the default: the quadratic tet10 (P2–P1), which under compression
-    /// is within 2 % of the converged lesion travel where MINI is 15–25 % off on the same
-    /// mesh (benches/README.md, "Convergence under compression"), when the lesion model
-    /// allows it (an embedded lesion needs a linear host) and its estimate fits the budget;
-    /// otherwise the model's own, with a warning that says why.
+    /// The spec left it to the default: the quadratic tet10 (P2–P1), whose lesion travel
+    /// under compression errs a third as much as MINI's on the same mesh (5.6 % against 17 %
+    /// on the coarse lesion phantom: benches/README.md, "Convergence under compression"),
+    /// when the lesion model allows it (an embedded lesion needs a linear host) and its
+    /// estimate fits the budget; otherwise the model's own, with a warning that says why.
     MostAccurateInBudget,
 }
 
@@ -537,7 +537,7 @@ impl CompressionProblem {
             if let Some(why) = linear_host_needed(&model) {
                 warnings.push(format!(
                     "{why} needs a linear host: {} is used, whose lesion travel under \
-                     compression can be 15-25 % off on a coarse mesh (tet10 would not be)",
+                     compression was 17 % off on a coarse mesh where tet10's was 5.6 %",
                     given.name()
                 ));
             } else {
@@ -550,7 +550,7 @@ impl CompressionProblem {
                     warnings.push(format!(
                         "tet10, the accurate element under compression, is estimated at \
                          {:.0} min, over the {budget_minutes} min budget: {} is used, whose \
-                         lesion travel can be 15-25 % off on a coarse mesh",
+                         lesion travel was 17 % off on a coarse mesh where tet10's was 5.6 %",
                         quadratic.minutes,
                         given.name()
                     ));
