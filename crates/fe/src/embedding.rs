@@ -526,13 +526,13 @@ mod tests {
         let x: Vec<f64> = q.positions(&mesh).into_iter().flat_map(field).collect();
         let index = HostIndex::from_mesh(&mesh).unwrap();
         let mut rng = Lcg(7);
+        let vertices: Vec<[f64; 3]> = mesh.nodes.iter().map(|&v| field(v)).collect();
         let mut worst_linear = 0.0f64;
         for _ in 0..50 {
             let p = shear(rng.next(), rng.next(), rng.next());
             let at = embed_points(&index, &[p], DEFAULT_TOL).unwrap()[0];
             let got = at.interpolate_quadratic(&q, &x);
             let want = field(p);
-            let vertices: Vec<[f64; 3]> = mesh.nodes.iter().map(|&v| field(v)).collect();
             let linear = at.interpolate(&mesh.tets, &vertices);
             for k in 0..3 {
                 assert!((got[k] - want[k]).abs() < 1e-10, "{got:?} vs {want:?}");

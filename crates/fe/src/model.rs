@@ -276,12 +276,14 @@ pub struct EmbeddedBody {
 }
 
 impl Model {
-    /// The plates as the solver applies them, with the reference positions of the
-    /// displacement nodes their slave ids refer to. For the quadratic element a plate also
-    /// holds the edge nodes of its slave surface (both vertices slaves): without them the
-    /// midside nodes pass through the plate and the vertices carry all of its force.
+    /// The plates as the solver applies them ([`RigidPlate::solver_slaves`]), with the
+    /// reference positions of the displacement nodes their slave ids refer to (none without
+    /// plates).
     pub fn solver_plates(&self) -> (Vec<RigidPlate>, Vec<[f64; 3]>) {
-        if self.formulation != Formulation::Tet10 || self.plates.is_empty() {
+        if self.plates.is_empty() {
+            return (Vec::new(), Vec::new());
+        }
+        if self.formulation != Formulation::Tet10 {
             return (self.plates.clone(), self.mesh.nodes.clone());
         }
         let q = crate::mesh::quadratic::QuadraticTets::new(&self.mesh);
@@ -289,7 +291,7 @@ impl Model {
             .plates
             .iter()
             .map(|p| RigidPlate {
-                nodes: q.with_edge_nodes(&p.nodes),
+                nodes: p.solver_slaves(Some(&q)),
                 ..p.clone()
             })
             .collect();

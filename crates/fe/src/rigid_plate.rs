@@ -17,6 +17,7 @@
 //! fixed.
 
 use crate::load_curve::LoadCurve;
+use crate::mesh::quadratic::QuadraticTets;
 use nalgebra::{Matrix3, Vector3};
 
 /// A rigid, frictionless plane moving by `travel_mm * curve(t)`.
@@ -80,6 +81,16 @@ impl RigidPlate {
             residual: n * (k * g),
             tangent: n * n.transpose() * k,
         })
+    }
+
+    /// The slave nodes as the solver sees them: for the quadratic element `q` also the edge
+    /// nodes of the slave surface (both vertices slaves), which would otherwise pass through
+    /// the plate while the vertices carry all of its force.
+    pub fn solver_slaves(&self, q: Option<&QuadraticTets>) -> Vec<usize> {
+        match q {
+            Some(q) => q.with_edge_nodes(&self.nodes),
+            None => self.nodes.clone(),
+        }
     }
 
     /// The force the plate exerts on the body (mN, sum over the nodes in contact), the number

@@ -77,7 +77,7 @@ pub struct System<'m> {
     cavity_v0: Vec<f64>,
     /// The placed tets' shifts ([`crate::placement`]).
     shifts: TetShifts,
-    /// Each rigid plate's slave nodes as displacement nodes ([`Model::solver_plates`]).
+    /// Each rigid plate's slave nodes as displacement nodes ([`crate::rigid_plate::RigidPlate::solver_slaves`]).
     plate_slaves: Vec<Vec<usize>>,
 }
 
@@ -287,10 +287,7 @@ impl<'m> System<'m> {
         let plate_slaves = model
             .plates
             .iter()
-            .map(|p| match &dofs.quadratic {
-                Some(q) => q.with_edge_nodes(&p.nodes),
-                None => p.nodes.clone(),
-            })
+            .map(|p| p.solver_slaves(dofs.quadratic.as_ref()))
             .collect();
         Ok(Self {
             model,
