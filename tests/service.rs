@@ -2,9 +2,20 @@
 
 mod common;
 
-use common::{Server, TempDir};
+use common::{Engine, Server, TempDir};
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
+
+// The job lifecycle on each store engine (one body each, run on SQLite and on PostgreSQL).
+on_each_engine!(
+    submit_follow_events_and_read_the_result,
+    idempotency_pagination_and_problems,
+    a_running_job_is_cancelled_within_two_seconds,
+    upload_meshes_and_run_a_job_on_one,
+    shutdown_puts_a_running_job_back_in_the_queue,
+    api_keys_isolate_tenants,
+    upload_a_trace_with_a_gap,
+);
 
 fn phantom_job(steps: usize) -> Value {
     json!({"kind": "static", "mesh": "breast_on_slab",
@@ -33,9 +44,8 @@ fn block_job(c10: f64, cells: usize) -> Value {
         "gravity_m_s2": [0, 0, -9.81], "fixed": ["bottom"], "steps": 1})
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn submit_follow_events_and_read_the_result() {
-    let server = Server::start().await;
+async fn submit_follow_events_and_read_the_result(engine: Engine) {
+    let server = Server::start_on(engine).await;
     // the built-in torso phantom (generated once at start)
     let mut spec = phantom_job(2);
     spec["mesh"] = json!("phantom");
@@ -179,9 +189,8 @@ async fn a_phantom_is_generated_to_measurements_and_stored_as_a_mesh() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn idempotency_pagination_and_problems() {
-    let server = Server::start_with(|c| c.job_body_limit = 1 << 20).await;
+async fn idempotency_pagination_and_problems(engine: Engine) {
+    let server = Server::start_on_with(engine, |c| c.job_body_limit = 1 << 20).await;
     let k1 = [("Idempotency-Key", "k1")];
     let first = server
         .post_with_headers("/v1/jobs", &tiny_job(1.0), &k1)
@@ -307,9 +316,8 @@ async fn bad_values_are_named_at_their_field_and_not_echoed_whole() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_running_job_is_cancelled_within_two_seconds() {
-    let server = Server::start().await;
+async fn a_running_job_is_cancelled_within_two_seconds(engine: Engine) {
+    let server = Server::start_on(engine).await;
     let job = server.post("/v1/jobs", &phantom_job(400)).await.location();
     server
         .wait_status(&job, "running", Duration::from_secs(20))
@@ -455,9 +463,8 @@ async fn every_openapi_request_example_is_accepted() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn upload_meshes_and_run_a_job_on_one() {
-    let server = Server::start_with(|c| c.upload_body_limit = 4 << 20).await;
+async fn upload_meshes_and_run_a_job_on_one(engine: Engine) {
+    let server = Server::start_on_with(engine, |c| c.upload_body_limit = 4 << 20).await;
     let msh = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/box.msh41.msh"
@@ -539,11 +546,11 @@ async fn upload_meshes_and_run_a_job_on_one() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn shutdown_puts_a_running_job_back_in_the_queue() {
+async fn shutdown_puts_a_running_job_back_in_the_queue(engine: Engine) {
     let dir = TempDir::new("svc");
     let mut config = common::config(&dir.0);
     config.workers = 1;
+    config.database_url = engine.fresh_database_url().await;
     let server = Server::with_config(config.clone(), dir).await;
     let job = server.post("/v1/jobs", &phantom_job(400)).await.location();
     server
@@ -569,10 +576,9 @@ async fn shutdown_puts_a_running_job_back_in_the_queue() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn api_keys_isolate_tenants() {
+async fn api_keys_isolate_tenants(engine: Engine) {
     use mammasim::api::config::ApiKey;
-    let server = Server::start_with(|c| {
+    let server = Server::start_on_with(engine, |c| {
         c.workers = 1;
         c.api_keys = vec![
             ApiKey {
@@ -622,9 +628,8 @@ async fn api_keys_isolate_tenants() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn upload_a_trace_with_a_gap() {
-    let server = Server::start().await;
+async fn upload_a_trace_with_a_gap(engine: Engine) {
+    let server = Server::start_on(engine).await;
     let csv = "time,nipple_x,nipple_y,nipple_z\n0.0,1,2,3\n0.01,1,2,\n0.02,1,2,3\n";
     let r = server
         .upload("/v1/traces?format=csv&name=lean", csv, &[])

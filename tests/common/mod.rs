@@ -38,11 +38,90 @@ impl Drop for TempDir {
     }
 }
 
+/// The engines a store can run on; the store's and the service's lifecycle tests run on each
+/// ([`on_each_engine!`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Engine {
+    /// The embedded SQLite file in the server's data folder.
+    Sqlite,
+    /// The PostgreSQL server of `MAMMASIM_TEST_POSTGRES` (default [`POSTGRES`]), one fresh
+    /// schema per test.
+    Postgres,
+}
+
+/// The PostgreSQL database the tests use unless `MAMMASIM_TEST_POSTGRES` names another.
+pub const POSTGRES: &str = "postgres://postgres@127.0.0.1:5432/test";
+
+impl Engine {
+    /// A fresh, empty store for one test: None for SQLite (the server makes its file in its
+    /// data folder); on PostgreSQL the URL of a new schema, so that tests running at once
+    /// never see each other's rows. Schemas that earlier runs left behind over an hour ago
+    /// are dropped here. Panics when PostgreSQL does not answer: these tests must run.
+    pub async fn fresh_database_url(self) -> Option<String> {
+        match self {
+            Engine::Sqlite => None,
+            Engine::Postgres => Some(fresh_postgres_schema().await),
+        }
+    }
+}
+
+async fn fresh_postgres_schema() -> String {
+    use sqlx::Connection;
+    let base = std::env::var("MAMMASIM_TEST_POSTGRES").unwrap_or_else(|_| POSTGRES.to_string());
+    let mut conn = match sqlx::PgConnection::connect(&base).await {
+        Ok(c) => c,
+        Err(e) => panic!("PostgreSQL at {base} does not answer ({e}); the store's tests need it"),
+    };
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let old: Vec<String> = sqlx::query_scalar(
+        "SELECT nspname::text FROM pg_namespace WHERE nspname LIKE 'mammasim\\_test\\_%'",
+    )
+    .fetch_all(&mut conn)
+    .await
+    .unwrap_or_default();
+    for name in old {
+        let made: Option<u64> = name.split('_').nth(2).and_then(|t| t.parse().ok());
+        if made.is_some_and(|t| t + 3600 < now) {
+            let _ = sqlx::query(&format!("DROP SCHEMA IF EXISTS \"{name}\" CASCADE"))
+                .execute(&mut conn)
+                .await;
+        }
+    }
+    let schema = format!("mammasim_test_{now}_{}", uuid::Uuid::new_v4().simple());
+    sqlx::query(&format!("CREATE SCHEMA \"{schema}\""))
+        .execute(&mut conn)
+        .await
+        .expect("a test schema");
+    let join = if base.contains('?') { '&' } else { '?' };
+    format!("{base}{join}options=-c%20search_path%3D{schema}")
+}
+
+/// `on_each_engine!(name)`: the test `async fn name(engine: Engine)` run on SQLite
+/// (`name::sqlite`) and on PostgreSQL (`name::postgres`), one body for both.
+#[macro_export]
+macro_rules! on_each_engine {
+    ($($name:ident),* $(,)?) => {$(
+        mod $name {
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn sqlite() {
+                super::$name($crate::common::Engine::Sqlite).await
+            }
+            #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+            async fn postgres() {
+                super::$name($crate::common::Engine::Postgres).await
+            }
+        }
+    )*};
+}
+
 /// The configuration of a test server: loopback, a free port, two workers, no keys.
 pub fn config(data_dir: &std::path::Path) -> Config {
     Config {
         bind: "127.0.0.1:0".parse().expect("address"),
         data_dir: data_dir.to_path_buf(),
+        database_url: None,
         workers: 2,
         job_body_limit: 64 << 20,
         upload_body_limit: 64 << 20,
@@ -393,8 +472,19 @@ impl Server {
 
     /// A server on a fresh data folder, its [`config`] changed by `change` first.
     pub async fn start_with(change: impl FnOnce(&mut Config)) -> Self {
+        Self::start_on_with(Engine::Sqlite, change).await
+    }
+
+    /// A server on a fresh store of `engine`.
+    pub async fn start_on(engine: Engine) -> Self {
+        Self::start_on_with(engine, |_| {}).await
+    }
+
+    /// A server on a fresh store of `engine`, its [`config`] changed by `change` first.
+    pub async fn start_on_with(engine: Engine, change: impl FnOnce(&mut Config)) -> Self {
         let dir = TempDir::new("svc");
         let mut config = config(&dir.0);
+        config.database_url = engine.fresh_database_url().await;
         change(&mut config);
         Self::with_config(config, dir).await
     }

@@ -1,4 +1,10 @@
-//! Persistence with sqlx on SQLite (WAL mode, migrations in `migrations/`). The jobs table is
+//! Persistence with sqlx on one of two engines behind the one [`Store`]: an embedded SQLite
+//! file (WAL mode; the default, for one process) or a PostgreSQL server (many processes on
+//! many hosts: `mammasim serve --no-workers` and any number of `mammasim worker`). The
+//! statements are shared (sqlx's `Any` driver, `$n` parameters, upserts by `ON CONFLICT`);
+//! the engines differ only in how a write transaction starts ([`Store::begin_write`]), in the
+//! claim (`FOR UPDATE SKIP LOCKED` on PostgreSQL) and in their migrations
+//! (`migrations/sqlite/`, `migrations/postgres/`: the same tables and columns). The jobs table is
 //! the queue: a job is claimed by one atomic `UPDATE ... RETURNING`, and every heartbeat and
 //! completion is fenced on (id, lease owner, attempt) so a worker that lost its lease cannot
 //! overwrite the work of the one that took over. Results are written in the same statement
@@ -8,14 +14,16 @@
 //! commit is awaited: SQLite makes a `RETURNING` statement's changes on its first step but
 //! commits an autocommit statement only when it is stepped to its end, so a row read back
 //! from an uncommitted statement can be lost (a full disk) while the caller sees success.
-//! Writes that would eat into the free-space reserve are refused up front
-//! ([`StoreError::NoSpace`]) so that running jobs can still store their results.
+//! On SQLite, writes that would eat into the free-space reserve are refused up front
+//! ([`StoreError::NoSpace`]) so that running jobs can still store their results (a
+//! PostgreSQL server watches its own disk).
 
 use serde::Serialize;
+use sqlx::any::{AnyConnectOptions, AnyPoolOptions, AnyRow};
+use sqlx::migrate::Migrator;
 use sqlx::pool::PoolConnection;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions};
-use sqlx::{Row, Sqlite};
-use std::path::Path;
+use sqlx::{Any, AnyPool, Executor, Row};
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -25,6 +33,8 @@ pub enum StoreError {
     Db(#[from] sqlx::Error),
     #[error("migration: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
+    #[error("database_url {0:?}: neither sqlite: nor postgres:")]
+    Url(String),
     #[error("the Idempotency-Key was used before with a different request")]
     IdempotencyConflict,
     #[error("{available} bytes free where the store keeps {reserve} in reserve")]
@@ -33,8 +43,14 @@ pub enum StoreError {
 
 /// SQLite's result code for a full database or disk (`SQLITE_FULL`).
 const SQLITE_FULL: i32 = 13;
+/// PostgreSQL's SQLSTATE for a full disk (`disk_full`).
+const PG_DISK_FULL: &str = "53100";
 /// `ENOSPC`: no space left on the device.
 const ENOSPC: i32 = 28;
+
+/// The migrations of each engine, embedded at build time.
+static SQLITE_MIGRATIONS: Migrator = sqlx::migrate!("../../migrations/sqlite");
+static POSTGRES_MIGRATIONS: Migrator = sqlx::migrate!("../../migrations/postgres");
 
 impl StoreError {
     /// Whether the store failed for want of space (the disk, or its reserve), so that the
@@ -42,11 +58,11 @@ impl StoreError {
     pub fn is_no_space(&self) -> bool {
         match self {
             StoreError::NoSpace { .. } => true,
-            // extended result codes keep the primary code in their low byte
-            StoreError::Db(sqlx::Error::Database(e)) => e
-                .code()
-                .and_then(|c| c.parse::<i32>().ok())
-                .is_some_and(|c| c & 0xff == SQLITE_FULL),
+            // SQLite's extended result codes keep the primary code in their low byte; a
+            // PostgreSQL code is five characters, never a small number
+            StoreError::Db(sqlx::Error::Database(e)) => e.code().is_some_and(|c| {
+                c == PG_DISK_FULL || c.parse::<i32>().is_ok_and(|c| c & 0xff == SQLITE_FULL)
+            }),
             StoreError::Db(sqlx::Error::Io(e)) => e.raw_os_error() == Some(ENOSPC),
             _ => false,
         }
@@ -95,6 +111,32 @@ pub fn encode_mesh(mesh: &mammasim_fe::mesh::Mesh) -> std::io::Result<Vec<u8>> {
     deflate(mammasim_io::json_mesh::write_json_mesh(mesh).as_bytes())
 }
 
+/// The engine a database URL names.
+#[derive(Clone, Copy)]
+enum EngineKind {
+    Sqlite,
+    Postgres,
+}
+
+fn engine_of(database_url: &str) -> Result<EngineKind, StoreError> {
+    if database_url.starts_with("sqlite:") {
+        Ok(EngineKind::Sqlite)
+    } else if database_url.starts_with("postgres://") || database_url.starts_with("postgresql://") {
+        Ok(EngineKind::Postgres)
+    } else {
+        Err(StoreError::Url(database_url.to_string()))
+    }
+}
+
+/// How many migrations the database records as applied (0 before the first).
+async fn applied_migrations(conn: &mut sqlx::AnyConnection) -> usize {
+    sqlx::query("SELECT COUNT(*) AS n FROM _sqlx_migrations WHERE success")
+        .fetch_one(conn)
+        .await
+        .and_then(|r| r.try_get::<i64, _>("n"))
+        .map_or(0, |n| n as usize)
+}
+
 fn io_err(e: std::io::Error) -> StoreError {
     StoreError::Db(sqlx::Error::Io(e))
 }
@@ -136,7 +178,7 @@ pub struct JobRow {
 const COLUMNS: &str = "rowid, id, tenant, kind, status, priority, attempts, max_attempts, \
     cancel_requested, progress, spec, result, error, plan, created_at, started_at, finished_at";
 
-fn row_to_job(r: &sqlx::sqlite::SqliteRow) -> Result<JobRow, sqlx::Error> {
+fn row_to_job(r: &AnyRow) -> Result<JobRow, sqlx::Error> {
     let json = |s: Option<String>| s.and_then(|s| serde_json::from_str(&s).ok());
     Ok(JobRow {
         rowid: r.try_get("rowid")?,
@@ -179,37 +221,114 @@ pub enum Lease {
     Lost,
 }
 
+/// The engine holding a [`Store`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Engine {
+    /// An embedded SQLite file, owned by one process; `dir` is its folder, whose
+    /// filesystem's free space is checked.
+    Sqlite { dir: PathBuf },
+    /// A PostgreSQL server shared by any number of processes.
+    Postgres,
+}
+
 #[derive(Clone)]
 pub struct Store {
-    pool: SqlitePool,
-    /// The folder holding the database file, whose filesystem's free space is checked.
-    dir: std::path::PathBuf,
+    pool: AnyPool,
+    engine: Engine,
     /// See [`STORE_RESERVE_BYTES`].
     reserve: u64,
 }
 
+/// The `sqlite:` URL of a database file (created when missing).
+pub fn sqlite_url(path: &Path) -> String {
+    // the file name is percent-decoded by the driver: escape what a URL would read
+    let mut name = String::new();
+    for c in path.display().to_string().chars() {
+        match c {
+            '%' | '?' | '#' => name.push_str(&format!("%{:02X}", c as u32)),
+            c => name.push(c),
+        }
+    }
+    format!("sqlite://{name}?mode=rwc")
+}
+
 impl Store {
-    /// Opens (creating if needed) the database file and applies the migrations.
+    /// Opens (creating if needed) an embedded SQLite database file and applies its
+    /// migrations.
     pub async fn open(path: &Path) -> Result<Self, StoreError> {
-        let opts = SqliteConnectOptions::from_str(&format!("sqlite://{}", path.display()))?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .busy_timeout(std::time::Duration::from_secs(10))
-            .foreign_keys(true);
-        let pool = SqlitePoolOptions::new()
-            .max_connections(8)
-            .connect_with(opts)
-            .await?;
-        sqlx::migrate!("../../migrations").run(&pool).await?;
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => std::path::PathBuf::from("."),
-        };
+        Self::connect(&sqlite_url(path)).await
+    }
+
+    /// Connects to the store at `database_url` (`sqlite://FILE` or `postgres://...`) and
+    /// applies its engine's migrations (on PostgreSQL under the migrator's advisory lock, so
+    /// that processes starting together apply them once).
+    pub async fn connect(database_url: &str) -> Result<Self, StoreError> {
+        let pool = Self::pool(database_url).await?;
+        Self::migrations(database_url)?.run(&pool.0).await?;
         Ok(Self {
-            pool,
-            dir,
+            pool: pool.0,
+            engine: pool.1,
             reserve: STORE_RESERVE_BYTES,
         })
+    }
+
+    /// Applies the migrations of the store at `database_url` and returns how many were
+    /// new (`mammasim migrate`).
+    pub async fn migrate(database_url: &str) -> Result<usize, StoreError> {
+        let (pool, _) = Self::pool(database_url).await?;
+        let migrator = Self::migrations(database_url)?;
+        let mut conn = pool.acquire().await?;
+        let before = applied_migrations(&mut conn).await;
+        migrator.run(&mut *conn).await?;
+        let after = applied_migrations(&mut conn).await;
+        Ok(after.saturating_sub(before))
+    }
+
+    fn migrations(database_url: &str) -> Result<&'static Migrator, StoreError> {
+        match engine_of(database_url)? {
+            EngineKind::Sqlite => Ok(&SQLITE_MIGRATIONS),
+            EngineKind::Postgres => Ok(&POSTGRES_MIGRATIONS),
+        }
+    }
+
+    async fn pool(database_url: &str) -> Result<(AnyPool, Engine), StoreError> {
+        sqlx::any::install_default_drivers();
+        let opts = AnyConnectOptions::from_str(database_url)?;
+        match engine_of(database_url)? {
+            EngineKind::Sqlite => {
+                let sqlite = sqlx::sqlite::SqliteConnectOptions::from_str(database_url)?;
+                let dir = match sqlite.get_filename().parent() {
+                    Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                    _ => PathBuf::from("."),
+                };
+                let pool = AnyPoolOptions::new()
+                    .max_connections(8)
+                    .after_connect(|conn, _| {
+                        Box::pin(async move {
+                            // per connection: a writer waits for the lock rather than fail
+                            conn.execute("PRAGMA busy_timeout = 10000").await?;
+                            conn.execute("PRAGMA foreign_keys = ON").await?;
+                            conn.execute("PRAGMA journal_mode = WAL").await?;
+                            Ok(())
+                        })
+                    })
+                    .connect_with(opts)
+                    .await?;
+                Ok((pool, Engine::Sqlite { dir }))
+            }
+            EngineKind::Postgres => {
+                let pool = AnyPoolOptions::new()
+                    .max_connections(8)
+                    .connect_with(opts)
+                    .await?;
+                Ok((pool, Engine::Postgres))
+            }
+        }
+    }
+
+    /// The engine holding this store.
+    pub fn engine(&self) -> &Engine {
+        &self.engine
     }
 
     /// The same store with another free-space reserve (bytes; see [`STORE_RESERVE_BYTES`]).
@@ -218,13 +337,18 @@ impl Store {
         self
     }
 
-    /// A connection of its own with an `IMMEDIATE` transaction open on it: the write lock is
-    /// taken (waiting up to the busy timeout) before the first read, so a write after a read
-    /// cannot fail to upgrade a snapshot that another writer made stale. End it with
-    /// [`Store::end`].
-    async fn begin_immediate(&self) -> Result<PoolConnection<Sqlite>, StoreError> {
+    /// A connection of its own with a write transaction open on it. On SQLite an
+    /// `IMMEDIATE` one: the write lock is taken (waiting up to the busy timeout) before the
+    /// first read, so a write after a read cannot fail to upgrade a snapshot that another
+    /// writer made stale. On PostgreSQL rows are locked as they are written (and the claim
+    /// skips locked ones). End it with [`Store::end`].
+    async fn begin_write(&self) -> Result<PoolConnection<Any>, StoreError> {
         let mut conn = self.pool.acquire().await?;
-        sqlx::query("BEGIN IMMEDIATE").execute(&mut *conn).await?;
+        let begin = match self.engine {
+            Engine::Sqlite { .. } => "BEGIN IMMEDIATE",
+            Engine::Postgres => "BEGIN",
+        };
+        sqlx::query(begin).execute(&mut *conn).await?;
         Ok(conn)
     }
 
@@ -234,7 +358,7 @@ impl Store {
     /// inside a transaction that will never commit.
     async fn end<T>(
         &self,
-        mut conn: PoolConnection<Sqlite>,
+        mut conn: PoolConnection<Any>,
         work: Result<T, StoreError>,
     ) -> Result<T, StoreError> {
         let outcome = match work {
@@ -252,16 +376,22 @@ impl Store {
         outcome
     }
 
-    /// Bytes an unprivileged writer may still use on the store's filesystem.
-    pub fn available_bytes(&self) -> Result<u64, StoreError> {
-        let s = rustix::fs::statvfs(&self.dir).map_err(|e| io_err(e.into()))?;
-        Ok(s.f_bavail.saturating_mul(s.f_frsize))
+    /// Bytes an unprivileged writer may still use on an embedded store's filesystem (None
+    /// on a server, which keeps its own disk).
+    pub fn available_bytes(&self) -> Result<Option<u64>, StoreError> {
+        let Engine::Sqlite { dir } = &self.engine else {
+            return Ok(None);
+        };
+        let s = rustix::fs::statvfs(dir).map_err(|e| io_err(e.into()))?;
+        Ok(Some(s.f_bavail.saturating_mul(s.f_frsize)))
     }
 
-    /// Refuses a new write (a job, an upload) when the free space is below the reserve, or
-    /// gone; the results of running jobs may still use the reserve.
+    /// Refuses a new write (a job, an upload) when an embedded store's free space is below
+    /// the reserve, or gone; the results of running jobs may still use the reserve.
     pub fn check_space(&self) -> Result<(), StoreError> {
-        let available = self.available_bytes()?;
+        let Some(available) = self.available_bytes()? else {
+            return Ok(());
+        };
         if available < self.reserve.max(1) {
             return Err(StoreError::NoSpace {
                 available,
@@ -274,13 +404,16 @@ impl Store {
     /// Readiness: the store reads, commits a write, and has its free-space reserve.
     pub async fn ping(&self) -> Result<(), StoreError> {
         sqlx::query("SELECT 1").execute(&self.pool).await?;
-        let mut conn = self.begin_immediate().await?;
-        let probe = sqlx::query("INSERT OR REPLACE INTO readiness (id, at) VALUES (1, ?)")
-            .bind(now_ms())
-            .execute(&mut *conn)
-            .await
-            .map(|_| ())
-            .map_err(StoreError::from);
+        let mut conn = self.begin_write().await?;
+        let probe = sqlx::query(
+            "INSERT INTO readiness (id, at) VALUES (1, $1) \
+             ON CONFLICT (id) DO UPDATE SET at = excluded.at",
+        )
+        .bind(now_ms())
+        .execute(&mut *conn)
+        .await
+        .map(|_| ())
+        .map_err(StoreError::from);
         self.end(conn, probe).await?;
         self.check_space()
     }
@@ -290,11 +423,20 @@ impl Store {
     /// whether the job is new.
     pub async fn insert_job(&self, job: NewJob<'_>) -> Result<(JobRow, bool), StoreError> {
         self.check_space()?;
-        let mut conn = self.begin_immediate().await?;
+        let mut conn = self.begin_write().await?;
         let work = async {
             if let Some(key) = job.idempotency_key {
+                if self.engine == Engine::Postgres {
+                    // SQLite's write lock is the whole database's; here one key's inserts
+                    // queue behind each other until the transaction ends
+                    sqlx::query("SELECT CAST(pg_advisory_xact_lock(hashtextextended($1, 0)) AS TEXT)")
+                        // (two keys that share a hash only wait for each other)
+                        .bind(format!("{}/{key}", job.tenant))
+                        .execute(&mut *conn)
+                        .await?;
+                }
                 let q = format!(
-                    "SELECT {COLUMNS}, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+                    "SELECT {COLUMNS}, request_hash FROM jobs WHERE tenant = $1 AND idempotency_key = $2"
                 );
                 if let Some(r) = sqlx::query(&q)
                     .bind(job.tenant)
@@ -310,13 +452,13 @@ impl Store {
                     };
                 }
             }
-            // the write lock is held since the read above: no other insert of this key
-            // can come between
+            // the write lock (SQLite) or the key's lock (PostgreSQL) is held since the read
+            // above: no other insert of this key can come between
             let id = uuid::Uuid::new_v4().to_string();
             sqlx::query(
                 "INSERT INTO jobs (id, tenant, kind, status, priority, spec, plan, \
                  idempotency_key, request_hash, created_at) \
-                 VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?)",
+                 VALUES ($1, $2, $3, 'queued', $4, $5, $6, $7, $8, $9)",
             )
             .bind(&id)
             .bind(job.tenant)
@@ -329,7 +471,7 @@ impl Store {
             .bind(now_ms())
             .execute(&mut *conn)
             .await?;
-            let q = format!("SELECT {COLUMNS} FROM jobs WHERE id = ?");
+            let q = format!("SELECT {COLUMNS} FROM jobs WHERE id = $1");
             let row = row_to_job(&sqlx::query(&q).bind(&id).fetch_one(&mut *conn).await?)?;
             Ok((row, true))
         }
@@ -339,7 +481,7 @@ impl Store {
     }
 
     pub async fn get_job(&self, tenant: &str, id: &str) -> Result<Option<JobRow>, StoreError> {
-        let q = format!("SELECT {COLUMNS} FROM jobs WHERE tenant = ? AND id = ?");
+        let q = format!("SELECT {COLUMNS} FROM jobs WHERE tenant = $1 AND id = $2");
         let r = sqlx::query(&q)
             .bind(tenant)
             .bind(id)
@@ -358,14 +500,12 @@ impl Store {
         after: Option<i64>,
     ) -> Result<Vec<JobRow>, StoreError> {
         let q = format!(
-            "SELECT {COLUMNS} FROM jobs WHERE tenant = ? AND (? IS NULL OR status = ?) \
-             AND (? IS NULL OR rowid < ?) ORDER BY rowid DESC LIMIT ?"
+            "SELECT {COLUMNS} FROM jobs WHERE tenant = $1 AND ($2 IS NULL OR status = $2) \
+             AND ($3 IS NULL OR rowid < $3) ORDER BY rowid DESC LIMIT $4"
         );
         let rows = sqlx::query(&q)
             .bind(tenant)
             .bind(status)
-            .bind(status)
-            .bind(after)
             .bind(after)
             .bind(page_size)
             .fetch_all(&self.pool)
@@ -383,8 +523,8 @@ impl Store {
     ) -> Result<Option<JobRow>, StoreError> {
         let now = now_ms();
         sqlx::query(
-            "UPDATE jobs SET status = 'cancelled', finished_at = ?, lease_owner = NULL \
-             WHERE tenant = ? AND id = ? AND status = 'queued'",
+            "UPDATE jobs SET status = 'cancelled', finished_at = $1, lease_owner = NULL \
+             WHERE tenant = $2 AND id = $3 AND status = 'queued'",
         )
         .bind(now)
         .bind(tenant)
@@ -392,7 +532,7 @@ impl Store {
         .execute(&self.pool)
         .await?;
         sqlx::query(
-            "UPDATE jobs SET cancel_requested = 1 WHERE tenant = ? AND id = ? AND status = 'running'",
+            "UPDATE jobs SET cancel_requested = 1 WHERE tenant = $1 AND id = $2 AND status = 'running'",
         )
         .bind(tenant)
         .bind(id)
@@ -404,14 +544,20 @@ impl Store {
     /// Claims the next queued job for `owner` with a lease of `lease_ms`.
     pub async fn claim(&self, owner: &str, lease_ms: i64) -> Result<Option<JobRow>, StoreError> {
         let now = now_ms();
+        // PostgreSQL: concurrent claimers skip the row another one has locked rather than
+        // wait for it (and then find it taken)
+        let skip_locked = match self.engine {
+            Engine::Sqlite { .. } => "",
+            Engine::Postgres => " FOR UPDATE SKIP LOCKED",
+        };
         let q = format!(
-            "UPDATE jobs SET status = 'running', lease_owner = ?, lease_expires_at = ?, \
-             attempts = attempts + 1, started_at = COALESCE(started_at, ?) \
+            "UPDATE jobs SET status = 'running', lease_owner = $1, lease_expires_at = $2, \
+             attempts = attempts + 1, started_at = COALESCE(started_at, $3) \
              WHERE id = (SELECT id FROM jobs WHERE status = 'queued' \
-                         ORDER BY priority DESC, created_at, rowid LIMIT 1) \
+                         ORDER BY priority DESC, created_at, rowid LIMIT 1{skip_locked}) \
              AND status = 'queued' RETURNING {COLUMNS}"
         );
-        let mut conn = self.begin_immediate().await?;
+        let mut conn = self.begin_write().await?;
         let work = async {
             let r = sqlx::query(&q)
                 .bind(owner)
@@ -434,11 +580,11 @@ impl Store {
         lease_ms: i64,
         progress: Option<&str>,
     ) -> Result<Lease, StoreError> {
-        let mut conn = self.begin_immediate().await?;
+        let mut conn = self.begin_write().await?;
         let work = async {
             let r = sqlx::query(
-                "UPDATE jobs SET lease_expires_at = ?, progress = COALESCE(?, progress) \
-                 WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running' \
+                "UPDATE jobs SET lease_expires_at = $1, progress = COALESCE($2, progress) \
+                 WHERE id = $3 AND lease_owner = $4 AND attempts = $5 AND status = 'running' \
                  RETURNING cancel_requested",
             )
             .bind(now_ms() + lease_ms)
@@ -478,19 +624,18 @@ impl Store {
             .iter()
             .map(|a| Ok((a.name, a.media_type, deflate(&a.bytes).map_err(io_err)?)))
             .collect::<Result<Vec<_>, StoreError>>()?;
-        let mut conn = self.begin_immediate().await?;
+        let mut conn = self.begin_write().await?;
         let work = async {
             let done = sqlx::query(
-                "UPDATE jobs SET status = ?, result = ?, error = ?, finished_at = ?, \
+                "UPDATE jobs SET status = $1, result = $2, error = $3, finished_at = $4, \
                  lease_owner = NULL, lease_expires_at = NULL, \
-                 progress = CASE WHEN ? = 'succeeded' THEN '{\"percent\": 100.0}' ELSE progress END \
-                 WHERE id = ? AND lease_owner = ? AND attempts = ? AND status = 'running'",
+                 progress = CASE WHEN $1 = 'succeeded' THEN '{\"percent\": 100.0}' ELSE progress END \
+                 WHERE id = $5 AND lease_owner = $6 AND attempts = $7 AND status = 'running'",
             )
             .bind(status)
             .bind(result)
             .bind(error)
             .bind(now_ms())
-            .bind(status)
             .bind(id)
             .bind(owner)
             .bind(attempt)
@@ -502,8 +647,9 @@ impl Store {
             }
             for (name, content_type, data) in blobs {
                 sqlx::query(
-                    "INSERT OR REPLACE INTO job_blobs (job_id, name, content_type, data) \
-                     VALUES (?, ?, ?, ?)",
+                    "INSERT INTO job_blobs (job_id, name, content_type, data) \
+                     VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE \
+                     SET content_type = excluded.content_type, data = excluded.data",
                 )
                 .bind(id)
                 .bind(name)
@@ -527,7 +673,7 @@ impl Store {
     ) -> Result<Option<(String, Vec<u8>)>, StoreError> {
         let r = sqlx::query(
             "SELECT b.content_type, b.data FROM job_blobs b JOIN jobs j ON j.id = b.job_id \
-             WHERE j.tenant = ? AND b.job_id = ? AND b.name = ?",
+             WHERE j.tenant = $1 AND b.job_id = $2 AND b.name = $3",
         )
         .bind(tenant)
         .bind(id)
@@ -547,18 +693,17 @@ impl Store {
     pub async fn recover_expired(&self) -> Result<(u64, u64), StoreError> {
         let now = now_ms();
         let failed = sqlx::query(
-            "UPDATE jobs SET status = 'failed', finished_at = ?, lease_owner = NULL, \
+            "UPDATE jobs SET status = 'failed', finished_at = $1, lease_owner = NULL, \
              error = '{\"title\": \"worker lost\", \"detail\": \"the job lost its worker too often\"}' \
-             WHERE status = 'running' AND lease_expires_at < ? AND attempts >= max_attempts",
+             WHERE status = 'running' AND lease_expires_at < $1 AND attempts >= max_attempts",
         )
-        .bind(now)
         .bind(now)
         .execute(&self.pool)
         .await?
         .rows_affected();
         let requeued = sqlx::query(
             "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL \
-             WHERE status = 'running' AND lease_expires_at < ?",
+             WHERE status = 'running' AND lease_expires_at < $1",
         )
         .bind(now)
         .execute(&self.pool)
@@ -581,7 +726,7 @@ impl Store {
     pub async fn release(&self, id: &str, owner: &str, attempt: i64) -> Result<bool, StoreError> {
         let r = sqlx::query(
             "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires_at = NULL, \
-             attempts = attempts - 1 WHERE id = ? AND lease_owner = ? AND attempts = ? \
+             attempts = attempts - 1 WHERE id = $1 AND lease_owner = $2 AND attempts = $3 \
              AND status = 'running'",
         )
         .bind(id)
@@ -607,7 +752,7 @@ impl Store {
         let id = uuid::Uuid::new_v4().to_string();
         sqlx::query(
             "INSERT INTO meshes (id, tenant, name, source_format, nodes, tets, info, data, created_at) \
-             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9)",
         )
         .bind(&id)
         .bind(tenant)
@@ -630,7 +775,7 @@ impl Store {
         id: &str,
         info: &serde_json::Value,
     ) -> Result<(), StoreError> {
-        sqlx::query("UPDATE meshes SET info = ? WHERE tenant = ? AND id = ?")
+        sqlx::query("UPDATE meshes SET info = $1 WHERE tenant = $2 AND id = $3")
             .bind(info.to_string())
             .bind(tenant)
             .bind(id)
@@ -645,7 +790,7 @@ impl Store {
         tenant: &str,
         id: &str,
     ) -> Result<Option<serde_json::Value>, StoreError> {
-        let r = sqlx::query("SELECT info FROM meshes WHERE tenant = ? AND id = ?")
+        let r = sqlx::query("SELECT info FROM meshes WHERE tenant = $1 AND id = $2")
             .bind(tenant)
             .bind(id)
             .fetch_optional(&self.pool)
@@ -663,7 +808,7 @@ impl Store {
         limit: i64,
     ) -> Result<Vec<serde_json::Value>, StoreError> {
         let rows = sqlx::query(
-            "SELECT info FROM meshes WHERE tenant = ? ORDER BY created_at DESC, rowid DESC LIMIT ?",
+            "SELECT info FROM meshes WHERE tenant = $1 ORDER BY created_at DESC, rowid DESC LIMIT $2",
         )
         .bind(tenant)
         .bind(limit)
@@ -683,7 +828,7 @@ impl Store {
         id: &str,
     ) -> Result<Option<Vec<u8>>, StoreError> {
         self.data_of(
-            "SELECT data FROM meshes WHERE tenant = ? AND id = ?",
+            "SELECT data FROM meshes WHERE tenant = $1 AND id = $2",
             tenant,
             id,
         )
@@ -719,7 +864,7 @@ impl Store {
     ) -> Result<(), StoreError> {
         self.check_space()?;
         sqlx::query(
-            "INSERT INTO traces (id, tenant, info, data, created_at) VALUES (?, ?, ?, ?, ?)",
+            "INSERT INTO traces (id, tenant, info, data, created_at) VALUES ($1, $2, $3, $4, $5)",
         )
         .bind(id)
         .bind(tenant)
@@ -738,7 +883,7 @@ impl Store {
         id: &str,
     ) -> Result<Option<Vec<u8>>, StoreError> {
         self.data_of(
-            "SELECT data FROM traces WHERE tenant = ? AND id = ?",
+            "SELECT data FROM traces WHERE tenant = $1 AND id = $2",
             tenant,
             id,
         )
@@ -752,11 +897,10 @@ impl Store {
         id: Option<&str>,
     ) -> Result<Vec<serde_json::Value>, StoreError> {
         let rows = sqlx::query(
-            "SELECT info FROM traces WHERE tenant = ? AND (? IS NULL OR id = ?) \
+            "SELECT info FROM traces WHERE tenant = $1 AND ($2 IS NULL OR id = $2) \
              ORDER BY created_at DESC, rowid DESC LIMIT 500",
         )
         .bind(tenant)
-        .bind(id)
         .bind(id)
         .fetch_all(&self.pool)
         .await?;
@@ -770,7 +914,8 @@ impl Store {
     /// Seconds spent in finished solves, and how many.
     pub async fn solve_seconds(&self) -> Result<(f64, i64), StoreError> {
         let r = sqlx::query(
-            "SELECT COALESCE(SUM(finished_at - started_at), 0) AS ms, COUNT(*) AS n FROM jobs \
+            "SELECT CAST(COALESCE(SUM(finished_at - started_at), 0) AS BIGINT) AS ms, \
+             COUNT(*) AS n FROM jobs \
              WHERE status IN ('succeeded', 'failed', 'cancelled') AND started_at IS NOT NULL",
         )
         .fetch_one(&self.pool)

@@ -17,6 +17,10 @@ pub struct ApiKey {
 pub struct Settings {
     pub bind: SocketAddr,
     pub data_dir: PathBuf,
+    /// The store: `postgres://...` for a shared PostgreSQL server, `sqlite://FILE`, or none
+    /// for the embedded SQLite file in `data_dir`.
+    #[serde(default)]
+    pub database_url: Option<String>,
     /// 0: the number of cores.
     pub workers: usize,
     pub job_body_limit_mib: usize,
@@ -35,6 +39,7 @@ impl Default for Settings {
         Self {
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
             data_dir: PathBuf::from("data"),
+            database_url: None,
             workers: 0,
             job_body_limit_mib: 64,
             upload_body_limit_mib: 256,
@@ -85,6 +90,17 @@ impl Settings {
                 ),
             });
         }
+        if let Some(url) = &self.database_url {
+            if !["sqlite:", "postgres://", "postgresql://"]
+                .iter()
+                .any(|p| url.starts_with(p))
+            {
+                return Err(ConfigError::Invalid {
+                    field: "database_url",
+                    message: "must start with postgres://, postgresql:// or sqlite:".into(),
+                });
+            }
+        }
         if self.api_keys.iter().any(|k| k.key.len() < 8) {
             return Err(ConfigError::Invalid {
                 field: "api_keys",
@@ -99,6 +115,7 @@ impl Settings {
         super::Config {
             bind: self.bind,
             data_dir: self.data_dir.clone(),
+            database_url: self.database_url.clone(),
             workers: if self.workers == 0 {
                 std::thread::available_parallelism().map_or(2, |n| n.get())
             } else {

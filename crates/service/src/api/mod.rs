@@ -40,6 +40,8 @@ pub struct AppState {
 pub struct Config {
     pub bind: SocketAddr,
     pub data_dir: PathBuf,
+    /// The store's URL (`postgres://...`, `sqlite://FILE`); None: `data_dir/mammasim.db`.
+    pub database_url: Option<String>,
     /// Worker threads; 0 serves the API only (jobs wait in the queue for a worker).
     pub workers: usize,
     /// Largest accepted job body (inline meshes), bytes.
@@ -57,6 +59,7 @@ impl Default for Config {
         Self {
             bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
             data_dir: PathBuf::from("data"),
+            database_url: None,
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
             job_body_limit: 64 << 20,
             upload_body_limit: 256 << 20,
@@ -271,14 +274,19 @@ pub enum ServeError {
 pub async fn start(config: Config) -> Result<Running, ServeError> {
     std::fs::create_dir_all(&config.data_dir)
         .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
-    let store = Store::open(&config.data_dir.join("mammasim.db"))
-        .await?
-        .with_reserve(config.store_reserve_bytes);
+    let store = match &config.database_url {
+        Some(url) => Store::connect(url).await?,
+        None => Store::open(&config.data_dir.join("mammasim.db")).await?,
+    }
+    .with_reserve(config.store_reserve_bytes);
     // The embedded SQLite database belongs to this process alone: whatever was running
-    // belonged to a previous process that stopped.
-    let (requeued, failed) = store.recover_orphans().await?;
-    if requeued + failed > 0 {
-        tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
+    // belonged to a previous process that stopped. A shared server's running jobs may be
+    // other processes' work: only their expired leases are taken back (by the reaper).
+    if matches!(store.engine(), crate::store::Engine::Sqlite { .. }) {
+        let (requeued, failed) = store.recover_orphans().await?;
+        if requeued + failed > 0 {
+            tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
+        }
     }
     let builtins = Arc::new(mammasim_jobs::builtin::Builtins::generate());
     let events = Arc::new(EventHub::default());
