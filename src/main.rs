@@ -25,7 +25,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Start the HTTP service (SQLite in the data directory, workers in-process).
+    /// Start the HTTP service (SQLite in the data directory, workers in-process; or the API
+    /// alone on a shared PostgreSQL store, its workers in `mammasim worker` processes).
     Serve {
         /// Configuration file (then MAMMASIM_* environment variables, then these flags).
         #[arg(long, default_value = "config/default.toml")]
@@ -34,9 +35,41 @@ enum Command {
         bind: Option<std::net::SocketAddr>,
         #[arg(long)]
         data_dir: Option<PathBuf>,
+        /// The store (`postgres://...`, `sqlite://FILE`; default: SQLite in the data directory).
+        #[arg(long)]
+        database_url: Option<String>,
+        /// Worker threads (default: the number of cores).
+        #[arg(long, conflicts_with = "no_workers")]
+        workers: Option<usize>,
+        /// Serve the API only: jobs wait in the store for `mammasim worker` processes.
+        #[arg(long)]
+        no_workers: bool,
+    },
+    /// Run workers only: claim jobs from a shared store (PostgreSQL), run them, report
+    /// progress and results there. Any number of these, on any number of hosts.
+    Worker {
+        /// Configuration file (then MAMMASIM_* environment variables, then these flags).
+        #[arg(long, default_value = "config/default.toml")]
+        config: PathBuf,
+        /// The store (`postgres://...`); default: the configuration's `database_url`.
+        #[arg(long)]
+        database_url: Option<String>,
         /// Worker threads (default: the number of cores).
         #[arg(long)]
         workers: Option<usize>,
+        /// Serve /healthz, /readyz and /metrics here (default: no port).
+        #[arg(long)]
+        health_bind: Option<std::net::SocketAddr>,
+    },
+    /// Apply the store's migrations and exit (`serve` and `worker` also apply them at start).
+    Migrate {
+        /// Configuration file (then MAMMASIM_* environment variables, then this flag).
+        #[arg(long, default_value = "config/default.toml")]
+        config: PathBuf,
+        /// The store (`postgres://...`, `sqlite://FILE`; default: the configuration's, or
+        /// SQLite in its data directory).
+        #[arg(long)]
+        database_url: Option<String>,
     },
     /// Run an experiment definition and write DIR/result.json and the job's artifacts (the
     /// files the service stores: deformed.vtu, residual.csv, ...).
@@ -444,21 +477,55 @@ fn summarize(report: &Report) {
     }
 }
 
-fn serve(settings: mammasim::api::config::Settings) -> Result<()> {
+fn serve(settings: mammasim::api::config::Settings, no_workers: bool) -> Result<()> {
     if settings.api_keys.is_empty() {
         tracing::warn!(
             "no api_keys configured: serving loopback only, every client is the anonymous tenant"
         );
     }
-    let config = settings.server_config();
-    let grace = std::time::Duration::from_secs(settings.shutdown_grace_s);
+    let mut config = settings.server_config();
+    if no_workers {
+        config.workers = 0;
+    }
+    run_process(config, settings.shutdown_grace_s)
+}
+
+/// `mammasim worker`: the workers of `serve` without its API, on a store other processes
+/// share.
+fn worker(
+    settings: mammasim::api::config::Settings,
+    health_bind: Option<std::net::SocketAddr>,
+) -> Result<()> {
+    let mut config = settings.server_config();
+    match health_bind {
+        Some(addr) => {
+            config.bind = addr;
+            config.serves = mammasim::api::Serves::Health;
+        }
+        None => config.serves = mammasim::api::Serves::Nothing,
+    }
+    if config.database_url.is_none() {
+        tracing::warn!(
+            "no database_url: this worker serves the SQLite file in {}",
+            config.data_dir.display()
+        );
+    }
+    run_process(config, settings.shutdown_grace_s)
+}
+
+/// Runs a service process until SIGINT or SIGTERM, then stops it with the grace period.
+fn run_process(config: mammasim::api::Config, grace_s: u64) -> Result<()> {
+    let grace = std::time::Duration::from_secs(grace_s);
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()?;
     rt.block_on(async move {
         let running = mammasim::api::start(config).await?;
-        println!("mammasim listening on http://{}", running.addr);
+        match running.addr {
+            Some(addr) => println!("mammasim listening on http://{addr}"),
+            None => println!("mammasim worker running"),
+        }
         shutdown_signal().await;
         tracing::info!(
             grace_s = grace.as_secs(),
@@ -536,7 +603,9 @@ fn main() -> Result<()> {
             config,
             bind,
             data_dir,
+            database_url,
             workers,
+            no_workers,
         } => {
             let mut settings = mammasim::api::config::Settings::load(&config)?;
             if let Some(b) = bind {
@@ -545,12 +614,55 @@ fn main() -> Result<()> {
             if let Some(d) = data_dir {
                 settings.data_dir = d;
             }
+            if database_url.is_some() {
+                settings.database_url = database_url;
+            }
             if let Some(w) = workers {
                 settings.workers = w;
             }
             settings.check()?;
             init_logging(settings.log_format == "json");
-            serve(settings)
+            serve(settings, no_workers)
+        }
+        Command::Worker {
+            config,
+            database_url,
+            workers,
+            health_bind,
+        } => {
+            let mut settings = mammasim::api::config::Settings::load(&config)?;
+            if database_url.is_some() {
+                settings.database_url = database_url;
+            }
+            if let Some(w) = workers {
+                settings.workers = w;
+            }
+            settings.check()?;
+            init_logging(settings.log_format == "json");
+            worker(settings, health_bind)
+        }
+        Command::Migrate {
+            config,
+            database_url,
+        } => {
+            let mut settings = mammasim::api::config::Settings::load(&config)?;
+            if database_url.is_some() {
+                settings.database_url = database_url;
+            }
+            settings.check()?;
+            init_logging(settings.log_format == "json");
+            let url = settings.database_url.clone().unwrap_or_else(|| {
+                mammasim::store::sqlite_url(&settings.data_dir.join("mammasim.db"))
+            });
+            if url.starts_with("sqlite:") {
+                std::fs::create_dir_all(&settings.data_dir)?;
+            }
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            let applied = rt.block_on(mammasim::store::Store::migrate(&url))?;
+            println!("{applied} migrations applied");
+            Ok(())
         }
         Command::Run { spec, out, threads } => {
             init_logging(false);

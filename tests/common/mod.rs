@@ -127,6 +127,8 @@ pub fn config(data_dir: &std::path::Path) -> Config {
         upload_body_limit: 64 << 20,
         api_keys: vec![],
         store_reserve_bytes: 1 << 20,
+        lease_ms: Config::default().lease_ms,
+        serves: mammasim::api::Serves::Api,
     }
 }
 
@@ -491,7 +493,8 @@ impl Server {
 
     pub async fn with_config(config: Config, dir: TempDir) -> Self {
         let running = start(config).await.expect("server starts");
-        let api = Api::new(&format!("http://{}", running.addr));
+        let addr = running.addr.expect("the test server listens");
+        let api = Api::new(&format!("http://{addr}"));
         Self {
             running: Some(running),
             api,

@@ -13,8 +13,11 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
 
-/// Lease length; heartbeats come at least every `LEASE_MS / 10`.
+/// The default lease: a job whose worker has not renewed it for this long is claimed again
+/// (by any process's reaper). Heartbeats come every [`HEARTBEAT`], far more often.
 pub const LEASE_MS: i64 = 30_000;
+/// The shortest lease a configuration may ask for: four heartbeats.
+pub const MIN_LEASE_MS: i64 = 4 * HEARTBEAT.as_millis() as i64;
 const HEARTBEAT: Duration = Duration::from_millis(500);
 
 pub struct WorkerPool {
@@ -27,6 +30,7 @@ pub struct WorkerPool {
 
 struct JobObserver<'a> {
     store: &'a Store,
+    lease_ms: i64,
     handle: &'a Handle,
     events: &'a EventHub,
     id: &'a str,
@@ -45,7 +49,7 @@ impl JobObserver<'_> {
             self.id,
             self.owner,
             self.attempt,
-            LEASE_MS,
+            self.lease_ms,
             progress.as_deref(),
         ));
         match lease {
@@ -104,9 +108,11 @@ impl Drop for WorkerPool {
 }
 
 impl WorkerPool {
-    /// Starts `n` worker threads (none for an API-only server).
+    /// Starts `n` worker threads (none for an API-only server) holding their jobs with
+    /// leases of `lease_ms`.
     pub fn start(
         n: usize,
+        lease_ms: i64,
         store: Store,
         events: Arc<EventHub>,
         builtins: Arc<Builtins>,
@@ -128,7 +134,15 @@ impl WorkerPool {
                 std::thread::Builder::new()
                     .name(format!("mammasim-worker-{k}"))
                     .spawn(move || {
-                        worker_loop(&owner, &store, &events, &builtins, &handle, &stop, &abandon)
+                        let worker = Worker {
+                            owner: &owner,
+                            lease_ms,
+                            store: &store,
+                            events: &events,
+                            builtins: &builtins,
+                            handle: &handle,
+                        };
+                        worker.run(&stop, &abandon)
                     })
                     .expect("spawn worker thread")
             })
@@ -158,80 +172,97 @@ impl WorkerPool {
     }
 }
 
-fn worker_loop(
-    owner: &str,
-    store: &Store,
-    events: &EventHub,
-    builtins: &Builtins,
-    handle: &Handle,
-    stop: &AtomicBool,
-    abandon: &AtomicBool,
-) {
-    while !stop.load(Ordering::SeqCst) {
-        let job = match handle.block_on(store.claim(owner, LEASE_MS)) {
-            Ok(Some(job)) => job,
-            Ok(None) => {
-                std::thread::sleep(Duration::from_millis(100));
-                continue;
-            }
-            Err(e) => {
-                tracing::warn!(error = %e, "claim failed");
-                std::thread::sleep(Duration::from_millis(500));
-                continue;
-            }
-        };
-        let span = tracing::info_span!("job", id = %job.id, attempt = job.attempts);
-        let _guard = span.enter();
-        tracing::info!("started");
-        let obs = JobObserver {
+/// One worker thread's identity and what it works with.
+struct Worker<'a> {
+    /// The lease owner it claims as (process id and a uuid: unique across hosts).
+    owner: &'a str,
+    lease_ms: i64,
+    store: &'a Store,
+    events: &'a EventHub,
+    builtins: &'a Builtins,
+    handle: &'a Handle,
+}
+
+impl Worker<'_> {
+    /// Claims and runs jobs until `stop`; `abandon` stops a running one for the queue.
+    fn run(&self, stop: &AtomicBool, abandon: &AtomicBool) {
+        let Worker {
+            owner,
+            lease_ms,
             store,
-            handle,
             events,
-            id: &job.id,
-            owner,
-            attempt: job.attempts,
-            cancel: AtomicBool::new(job.cancel_requested),
-            abandon,
-            lost: AtomicBool::new(false),
-            last_beat: Mutex::new(Instant::now()),
-            started: Instant::now(),
-        };
-        let outcome = run_job(&job, builtins, &obs);
-        if obs.lost.load(Ordering::SeqCst) {
-            tracing::warn!("lease lost; another worker owns the job now");
-            continue;
-        }
-        if abandon.load(Ordering::SeqCst) && matches!(outcome, Err(JobFailure::Cancelled)) {
-            match handle.block_on(store.release(&job.id, owner, job.attempts)) {
-                Ok(_) => tracing::info!("stopped by shutdown; back in the queue"),
-                Err(e) => tracing::error!(error = %e, "could not re-queue"),
+            builtins,
+            handle,
+        } = *self;
+        while !stop.load(Ordering::SeqCst) {
+            let job = match handle.block_on(store.claim(owner, lease_ms)) {
+                Ok(Some(job)) => job,
+                Ok(None) => {
+                    std::thread::sleep(Duration::from_millis(100));
+                    continue;
+                }
+                Err(e) => {
+                    tracing::warn!(error = %e, "claim failed");
+                    std::thread::sleep(Duration::from_millis(500));
+                    continue;
+                }
+            };
+            let span = tracing::info_span!("job", id = %job.id, attempt = job.attempts);
+            let _guard = span.enter();
+            tracing::info!("started");
+            let obs = JobObserver {
+                store,
+                lease_ms,
+                handle,
+                events,
+                id: &job.id,
+                owner,
+                attempt: job.attempts,
+                cancel: AtomicBool::new(job.cancel_requested),
+                abandon,
+                lost: AtomicBool::new(false),
+                last_beat: Mutex::new(Instant::now()),
+                started: Instant::now(),
+            };
+            let outcome = run_job(&job, builtins, &obs);
+            if obs.lost.load(Ordering::SeqCst) {
+                tracing::warn!("lease lost; another worker owns the job now");
+                continue;
             }
-            continue;
+            if abandon.load(Ordering::SeqCst) && matches!(outcome, Err(JobFailure::Cancelled)) {
+                match handle.block_on(store.release(&job.id, owner, job.attempts)) {
+                    Ok(_) => tracing::info!("stopped by shutdown; back in the queue"),
+                    Err(e) => tracing::error!(error = %e, "could not re-queue"),
+                }
+                continue;
+            }
+            let (status, result, error, artifacts) = match outcome {
+                Ok((result, artifacts)) => ("succeeded", Some(result), None, artifacts),
+                Err(JobFailure::Cancelled) => ("cancelled", None, None, vec![]),
+                Err(JobFailure::Failed(problem, partial)) => {
+                    ("failed", None, Some(problem), partial)
+                }
+            };
+            match handle.block_on(store.finish(
+                &job.id,
+                owner,
+                job.attempts,
+                status,
+                result.as_deref(),
+                error.as_deref(),
+                &artifacts,
+            )) {
+                Ok(true) => tracing::info!(status, "finished"),
+                Ok(false) => tracing::warn!("lease lost before the result was written"),
+                Err(e) => tracing::error!(error = %e, "could not store the result"),
+            }
+            events.publish(
+                &job.id,
+                JobEvent::Finished {
+                    status: status.to_string(),
+                },
+            );
         }
-        let (status, result, error, artifacts) = match outcome {
-            Ok((result, artifacts)) => ("succeeded", Some(result), None, artifacts),
-            Err(JobFailure::Cancelled) => ("cancelled", None, None, vec![]),
-            Err(JobFailure::Failed(problem, partial)) => ("failed", None, Some(problem), partial),
-        };
-        match handle.block_on(store.finish(
-            &job.id,
-            owner,
-            job.attempts,
-            status,
-            result.as_deref(),
-            error.as_deref(),
-            &artifacts,
-        )) {
-            Ok(true) => tracing::info!(status, "finished"),
-            Ok(false) => tracing::warn!("lease lost before the result was written"),
-            Err(e) => tracing::error!(error = %e, "could not store the result"),
-        }
-        events.publish(
-            &job.id,
-            JobEvent::Finished {
-                status: status.to_string(),
-            },
-        );
     }
 }
 

@@ -26,12 +26,20 @@ pub struct Settings {
     pub job_body_limit_mib: usize,
     pub upload_body_limit_mib: usize,
     pub shutdown_grace_s: u64,
+    /// Seconds a worker's claim on a job lasts without a heartbeat: a worker that died
+    /// (SIGKILL, a lost host) has its job taken over this long after its last heartbeat.
+    #[serde(default = "default_lease_s")]
+    pub lease_s: f64,
     /// Free space on the data folder's filesystem kept for running jobs' results, MiB.
     pub store_reserve_mib: u64,
     /// "text" or "json".
     pub log_format: String,
     #[serde(default)]
     pub api_keys: Vec<ApiKey>,
+}
+
+fn default_lease_s() -> f64 {
+    crate::worker::LEASE_MS as f64 / 1000.0
 }
 
 impl Default for Settings {
@@ -44,6 +52,7 @@ impl Default for Settings {
             job_body_limit_mib: 64,
             upload_body_limit_mib: 256,
             shutdown_grace_s: 30,
+            lease_s: default_lease_s(),
             store_reserve_mib: crate::store::STORE_RESERVE_BYTES >> 20,
             log_format: "text".into(),
             api_keys: Vec::new(),
@@ -90,6 +99,13 @@ impl Settings {
                 ),
             });
         }
+        let min_lease_s = crate::worker::MIN_LEASE_MS as f64 / 1000.0;
+        if !(self.lease_s >= min_lease_s && self.lease_s <= 3600.0) {
+            return Err(ConfigError::Invalid {
+                field: "lease_s",
+                message: format!("must be between {min_lease_s} and 3600 seconds"),
+            });
+        }
         if let Some(url) = &self.database_url {
             if !["sqlite:", "postgres://", "postgresql://"]
                 .iter()
@@ -125,6 +141,8 @@ impl Settings {
             upload_body_limit: self.upload_body_limit_mib << 20,
             api_keys: self.api_keys.clone(),
             store_reserve_bytes: self.store_reserve_mib << 20,
+            lease_ms: (self.lease_s * 1000.0).round() as i64,
+            serves: super::Serves::Api,
         }
     }
 }

@@ -5,7 +5,7 @@ use super::auth::Tenant;
 use super::problem::Problem;
 use super::AppState;
 use crate::compile::{compile, fetch_uploads, Stage};
-use crate::events::JobEvent;
+use crate::events::{stored_events, JobEvent, TERMINAL};
 use crate::store::{JobRow, NewJob};
 use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
@@ -21,8 +21,6 @@ use std::convert::Infallible;
 use std::hash::{Hash, Hasher};
 use tokio_stream::wrappers::BroadcastStream;
 use tokio_stream::{Stream, StreamExt};
-
-const TERMINAL: [&str; 3] = ["succeeded", "failed", "cancelled"];
 
 /// The tenant the authentication layer attached to the request.
 pub(crate) fn tenant(headers: &Extension<Tenant>) -> String {
@@ -234,7 +232,9 @@ pub async fn result(
     }
 }
 
-/// Progress events, then one `finished` event; a finished job sends only the latter.
+/// Progress events, then one `finished` event; a finished job sends only the latter. The
+/// events come from this process's workers and, for a job another process runs, from its row
+/// in the store (read every second).
 pub async fn events(
     State(state): State<AppState>,
     who: Extension<Tenant>,
@@ -254,16 +254,36 @@ pub async fn events(
         state.events.forget(&id);
     }
     let head = tokio_stream::iter(first.map(Ok::<_, Infallible>));
+    let heard = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let polled = if done {
+        // a stream that has already ended
+        tokio_stream::wrappers::ReceiverStream::new(tokio::sync::mpsc::channel(1).1)
+    } else {
+        stored_events(
+            state.store.clone(),
+            row.tenant.clone(),
+            row.id.clone(),
+            heard.clone(),
+        )
+    };
     let live = BroadcastStream::new(rx)
         .filter_map(|e| e.ok())
+        .map(move |e| {
+            heard.store(true, std::sync::atomic::Ordering::SeqCst);
+            e
+        })
+        .merge(polled)
         .take_while(move |_| !done)
         .map(Ok::<_, Infallible>);
     // end the live stream after its finished event
     let mut ended = false;
+    let (hub, job_id) = (state.events.clone(), id.clone());
     let stream = head.chain(live).take_while(move |e| {
         let keep = !ended;
         if let Ok(JobEvent::Finished { .. }) = e {
             ended = true;
+            // a job another process finished leaves its channel here: drop it
+            hub.forget(&job_id);
         }
         keep
     });

@@ -52,6 +52,22 @@ pub struct Config {
     pub api_keys: Vec<config::ApiKey>,
     /// Free space kept for running jobs' results, bytes (see `store::STORE_RESERVE_BYTES`).
     pub store_reserve_bytes: u64,
+    /// How long a worker's claim on a job lasts without a heartbeat, ms.
+    pub lease_ms: i64,
+    /// What the process serves on `bind`: the whole API (`serve`), health and metrics only
+    /// (`worker --health-bind`), or nothing (`worker`).
+    pub serves: Serves,
+}
+
+/// What a process serves over HTTP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Serves {
+    /// The API, the browser app, health and metrics.
+    Api,
+    /// `/healthz`, `/readyz` and `/metrics` only: a worker process's probe port.
+    Health,
+    /// No listener: a worker process without a probe port.
+    Nothing,
 }
 
 impl Default for Config {
@@ -65,6 +81,8 @@ impl Default for Config {
             upload_body_limit: 256 << 20,
             api_keys: Vec::new(),
             store_reserve_bytes: crate::store::STORE_RESERVE_BYTES,
+            lease_ms: crate::worker::LEASE_MS,
+            serves: Serves::Api,
         }
     }
 }
@@ -92,6 +110,17 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/v1/jobs/{id}/mesh"),
     ("get", "/v1/jobs/{id}/curves/{name}"),
 ];
+
+/// The probes alone, for a worker process: liveness, readiness (its store) and metrics.
+fn health_router(state: AppState) -> Router {
+    Router::new()
+        .route("/healthz", get(|| async { "ok" }))
+        .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics))
+        .fallback(|| async { problem::Problem::not_found("route") })
+        .layer(axum::middleware::from_fn(request_span))
+        .with_state(state)
+}
 
 pub fn router(state: AppState, config: &Config) -> Router {
     Router::new()
@@ -227,9 +256,9 @@ const CONNECTION_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// A running service: its address, and how to stop it.
 pub struct Running {
-    pub addr: SocketAddr,
-    shutdown: tokio::sync::oneshot::Sender<()>,
-    server: tokio::task::JoinHandle<()>,
+    /// Where it listens (None: a worker process without a probe port).
+    pub addr: Option<SocketAddr>,
+    listener: Option<Listener>,
     pool: WorkerPool,
     draining: Arc<AtomicBool>,
 }
@@ -243,8 +272,10 @@ impl Running {
         self.draining.store(true, Ordering::SeqCst);
         let pool = self.pool;
         let _ = tokio::task::spawn_blocking(move || pool.shutdown(grace)).await;
-        let _ = self.shutdown.send(());
-        let mut server = self.server;
+        let Some((shutdown, mut server)) = self.listener else {
+            return;
+        };
+        let _ = shutdown.send(());
         if tokio::time::timeout(CONNECTION_GRACE, &mut server)
             .await
             .is_err()
@@ -269,20 +300,26 @@ pub enum ServeError {
     DataDir(PathBuf, std::io::Error),
 }
 
-/// Opens the store in `data_dir`, re-queues jobs whose lease expired, starts the worker
-/// threads and the HTTP server. Call from inside a tokio runtime.
+/// Opens the store (`database_url`, or the SQLite file in `data_dir`), re-queues jobs whose
+/// lease expired, starts the worker threads and the HTTP server (what `config.serves` says).
+/// Call from inside a tokio runtime. The same function starts `mammasim serve` (the API,
+/// with or without workers) and `mammasim worker` (workers, and probes at most).
 pub async fn start(config: Config) -> Result<Running, ServeError> {
-    std::fs::create_dir_all(&config.data_dir)
-        .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
     let store = match &config.database_url {
         Some(url) => Store::connect(url).await?,
-        None => Store::open(&config.data_dir.join("mammasim.db")).await?,
+        None => {
+            std::fs::create_dir_all(&config.data_dir)
+                .map_err(|e| ServeError::DataDir(config.data_dir.clone(), e))?;
+            Store::open(&config.data_dir.join("mammasim.db")).await?
+        }
     }
     .with_reserve(config.store_reserve_bytes);
-    // The embedded SQLite database belongs to this process alone: whatever was running
-    // belonged to a previous process that stopped. A shared server's running jobs may be
-    // other processes' work: only their expired leases are taken back (by the reaper).
-    if matches!(store.engine(), crate::store::Engine::Sqlite { .. }) {
+    // The embedded SQLite database belongs to this process alone (unless it is named by
+    // URL, when worker processes may share it): whatever was running belonged to a previous
+    // process that stopped. A shared store's running jobs may be other processes' work: only
+    // their expired leases are taken back (by the reaper).
+    let owns_store = config.database_url.is_none() && config.serves == Serves::Api;
+    if owns_store {
         let (requeued, failed) = store.recover_orphans().await?;
         if requeued + failed > 0 {
             tracing::info!(requeued, failed, "recovered jobs whose worker stopped");
@@ -298,10 +335,10 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
         events: events.clone(),
         builtins: builtins.clone(),
     };
-    // Leases of workers elsewhere (or stuck here) are reaped periodically as well.
+    // Leases of workers elsewhere (or stuck here) are reaped periodically, by every process.
     let reaper_store = store.clone();
     tokio::spawn(async move {
-        let mut tick = tokio::time::interval(std::time::Duration::from_secs(5));
+        let mut tick = tokio::time::interval(REAPER_PERIOD);
         loop {
             tick.tick().await;
             if let Err(e) = reaper_store.recover_expired().await {
@@ -311,18 +348,49 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
     });
     let pool = WorkerPool::start(
         config.workers,
+        config.lease_ms,
         store,
         events,
         builtins,
         tokio::runtime::Handle::current(),
     );
-    let listener = tokio::net::TcpListener::bind(config.bind)
+    let app = match config.serves {
+        Serves::Api => Some(router(state, &config)),
+        Serves::Health => Some(health_router(state)),
+        Serves::Nothing => None,
+    };
+    let (addr, listener) = match app {
+        Some(app) => {
+            let (addr, listener) = listen(config.bind, app).await?;
+            (Some(addr), Some(listener))
+        }
+        None => (None, None),
+    };
+    tracing::info!(?addr, workers = config.workers, serves = ?config.serves, "mammasim started");
+    Ok(Running {
+        addr,
+        listener,
+        pool,
+        draining,
+    })
+}
+
+/// How often every process re-queues the jobs whose lease expired.
+const REAPER_PERIOD: std::time::Duration = std::time::Duration::from_secs(5);
+
+type Listener = (
+    tokio::sync::oneshot::Sender<()>,
+    tokio::task::JoinHandle<()>,
+);
+
+/// Serves `app` on `bind` until told to stop.
+async fn listen(bind: SocketAddr, app: Router) -> Result<(SocketAddr, Listener), ServeError> {
+    let listener = tokio::net::TcpListener::bind(bind)
         .await
-        .map_err(|e| ServeError::Bind(config.bind, e))?;
+        .map_err(|e| ServeError::Bind(bind, e))?;
     let addr = listener
         .local_addr()
-        .map_err(|e| ServeError::Bind(config.bind, e))?;
-    let app = router(state, &config);
+        .map_err(|e| ServeError::Bind(bind, e))?;
     let (tx, rx) = tokio::sync::oneshot::channel::<()>();
     let server = tokio::spawn(async move {
         let _ = axum::serve(listener, app)
@@ -331,12 +399,5 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
             })
             .await;
     });
-    tracing::info!(%addr, workers = config.workers, "mammasim listening");
-    Ok(Running {
-        addr,
-        shutdown: tx,
-        server,
-        pool,
-        draining,
-    })
+    Ok((addr, (tx, server)))
 }
