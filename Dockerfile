@@ -5,6 +5,9 @@
 #           -e MAMMASIM_BIND=0.0.0.0:8080 \
 #           -e MAMMASIM_API_KEYS='[{key="change-me-please", tenant="lab"}]' mammasim
 # (Without API keys the server serves loopback only, which is useless in a container.)
+# A worker process of a PostgreSQL deployment runs the same image with another command:
+#   podman run mammasim worker --database-url postgres://... --health-bind 0.0.0.0:8080
+# (deploy/docker-compose.yml: PostgreSQL, one API, N workers).
 #
 # Without a container registry (an offline builder): make the base from Debian's packages
 # and put in a binary built outside, as `.ci/image.sh` does:
@@ -48,4 +51,5 @@ EXPOSE 8080
 ENV MAMMASIM_DATA_DIR=/data
 HEALTHCHECK --interval=30s --timeout=3s --start-period=20s \
     CMD curl -fsS http://127.0.0.1:8080/readyz || exit 1
-ENTRYPOINT ["mammasim", "serve", "--config", "/etc/mammasim/default.toml"]
+ENTRYPOINT ["mammasim"]
+CMD ["serve", "--config", "/etc/mammasim/default.toml"]
