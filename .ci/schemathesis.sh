@@ -7,8 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${MAMMASIM_BIN:-${CARGO_TARGET_DIR:-target}/debug/mammasim}
 venv=${TMPDIR:-/tmp}/mammasim-schemathesis-venv
-[ -x "$venv/bin/schemathesis" ] || python3 -m venv "$venv"
-"$venv/bin/pip" install -q --disable-pip-version-check -r .ci/schemathesis-requirements.txt
+./.ci/install.sh
 data=$(mktemp -d)
 port=${SCHEMATHESIS_PORT:-18181}
 "$bin" serve --bind "127.0.0.1:$port" --data-dir "$data" --workers 1 > "$data/serve.log" 2>&1 &

@@ -4,11 +4,8 @@
 # against the `mammasim` binary that `cargo test` built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if ! command -v chromium > /dev/null; then
-    apt-get install -y -qq chromium > /dev/null || { apt-get update -qq && apt-get install -y -qq chromium > /dev/null; }
-fi
+./.ci/install.sh
 chromium --version 2> /dev/null || true
-(cd web && npm ci --no-audit --no-fund --loglevel=error)
 bin=${MAMMASIM_BIN:-${CARGO_TARGET_DIR:-target}/debug/mammasim}
 export MAMMASIM_BIN=$(realpath "$bin")
 (cd web && npm run --silent e2e)

@@ -20,8 +20,8 @@ fn free_port() -> u16 {
 }
 
 /// The lease the processes are started with: short, so that a killed worker's job is
-/// taken over within seconds (the default is 30 s).
-const LEASE_S: &str = "2";
+/// taken over within seconds (the default is 30 s), yet several heartbeats long.
+const LEASE_S: &str = "3";
 
 /// Kills a child process when dropped (a failing test leaves none behind).
 struct Process(Child);
@@ -42,6 +42,188 @@ fn spawn(args: &[&str]) -> Process {
         .spawn()
         .expect("the process starts");
     Process(child)
+}
+
+/// The API (no workers) and `n` worker processes (one thread each, a probe port each) on
+/// the store at `url`, all ready.
+async fn cluster(url: &str, n: usize) -> (Process, Api, Vec<Option<Process>>) {
+    let port = free_port();
+    let api_process = spawn(&[
+        "serve",
+        "--no-workers",
+        "--database-url",
+        url,
+        "--bind",
+        &format!("127.0.0.1:{port}"),
+    ]);
+    let api = Api::new(&format!("http://127.0.0.1:{port}"));
+    api.wait_ready(Duration::from_secs(30)).await;
+    let mut workers = Vec::new();
+    for _ in 0..n {
+        let p = free_port();
+        workers.push(Some(spawn(&[
+            "worker",
+            "--database-url",
+            url,
+            "--workers",
+            "1",
+            "--health-bind",
+            &format!("127.0.0.1:{p}"),
+        ])));
+        Api::new(&format!("http://127.0.0.1:{p}"))
+            .wait_ready(Duration::from_secs(30))
+            .await;
+    }
+    (api_process, api, workers)
+}
+
+/// The process id in a lease owner (`pid-uuid-thread`).
+fn owner_pid(owner: &str) -> u32 {
+    owner.split('-').next().unwrap().parse().unwrap()
+}
+
+/// A calibration whose dynamic stage has 9 evaluations (alpha 6.25 to 8.25 by 0.25), on
+/// the coarse phantom and a synthetic trace (the static stage is skipped).
+fn calibration(seed: u64) -> serde_json::Value {
+    json!({"kind": "calibrate",
+        "subject": {"mesh": "phantom_coarse", "materials": {
+            "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
+                       "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
+            "chestwall": {"model": "mooney_rivlin", "c10_kpa": 5.0, "c01_kpa": 5.0, "nu": 0.495}}},
+        "trace": {"synthetic": {"alpha": 7.25, "noise_mm": 0.5, "seed": seed}},
+        "settings": {"refinement_interval": [6.25, 8.25], "refinement_step": 0.25,
+                     "objective": "trajectories",
+                     "unload": {"method": "inverse_gravity"},
+                     "dynamics": {"dt_s": 0.05, "drive_knot_s": 0.25},
+                     "uncertainty": {"draws": 40, "drive_draws": 1}}})
+}
+
+/// (task key, status, attempts, lease owner) of every child of `parent`.
+async fn children(
+    db: &mut sqlx::PgConnection,
+    parent: &str,
+) -> Vec<(String, String, i64, Option<String>)> {
+    sqlx::query_as(
+        "SELECT task_key, status, attempts, lease_owner FROM jobs WHERE parent_id = $1 \
+         ORDER BY task_key",
+    )
+    .bind(parent)
+    .fetch_all(db)
+    .await
+    .unwrap()
+}
+
+/// Issue 21's fan-out: a calibration's 9 dynamic evaluations become child tasks that three
+/// worker processes claim; one worker is killed in the middle of an evaluation, which
+/// another takes over once its lease expires; the result has all 9, each evaluated once
+/// (twice only the killed one, counted in the database); then a second calibration is
+/// cancelled while its children run, and every child stops within 2 s of its next
+/// heartbeat.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_calibration_fans_out_to_three_workers_survives_a_killed_one_and_is_cancelled_with_its_children(
+) {
+    let url = Engine::Postgres.fresh_database_url().await.unwrap();
+    let (_api_process, api, mut workers) = cluster(&url, 3).await;
+    let mut db = sqlx::PgConnection::connect(&url).await.unwrap();
+    let r = api.post("/v1/jobs", &calibration(3)).await;
+    assert_eq!(r.status, 202);
+    let (job, id) = (r.location(), r.json()["id"].as_str().unwrap().to_string());
+
+    // a child running on a worker that is not the parent's: kill that worker
+    let t0 = Instant::now();
+    let (victim, key) = loop {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no child ran elsewhere"
+        );
+        let parent_owner: Option<String> =
+            sqlx::query_scalar("SELECT lease_owner FROM jobs WHERE id = $1")
+                .bind(&id)
+                .fetch_one(&mut db)
+                .await
+                .unwrap();
+        let running = children(&mut db, &id).await;
+        let found = parent_owner.and_then(|p| {
+            running.iter().find_map(|(key, status, _, owner)| {
+                let pid = owner_pid(owner.as_deref()?);
+                (status == "running" && pid != owner_pid(&p)).then(|| (pid, key.clone()))
+            })
+        });
+        if let Some(found) = found {
+            break found;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    tokio::time::sleep(Duration::from_millis(1000)).await;
+    let holder = workers
+        .iter()
+        .position(|w| w.as_ref().is_some_and(|w| w.0.id() == victim))
+        .expect("a worker of this test holds the child");
+    drop(workers[holder].take()); // SIGKILL
+    println!("killed the worker running {key}");
+
+    let finished = api.wait_finished(&id, Duration::from_secs(600)).await;
+    assert_eq!(finished["status"], "succeeded", "{finished}");
+    let result = api.get_json(&format!("{job}/result")).await;
+    let alphas: Vec<f64> = result["refinement"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["alpha"].as_f64().unwrap())
+        .collect();
+    let expected: Vec<f64> = (0..9).map(|k| 6.25 + 0.25 * k as f64).collect();
+    assert_eq!(alphas, expected, "each alpha once, in order");
+    // counted in the database: nine children, each claimed once, the killed one twice
+    let rows = children(&mut db, &id).await;
+    assert_eq!(rows.len(), 9);
+    for (k, status, attempts, _) in &rows {
+        assert_eq!(status, "succeeded");
+        let want = if *k == key { 2 } else { 1 };
+        assert_eq!(*attempts, want, "{k}: {rows:?}");
+    }
+
+    // a second calibration, cancelled while its children run
+    let r = api.post("/v1/jobs", &calibration(4)).await;
+    let (job, id) = (r.location(), r.json()["id"].as_str().unwrap().to_string());
+    let t0 = Instant::now();
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no children ran");
+        let running = children(&mut db, &id)
+            .await
+            .into_iter()
+            .filter(|c| c.1 == "running")
+            .count();
+        if running >= 2 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let cancelled_at = Instant::now();
+    assert_eq!(api.cancel(&job).await, 202);
+    loop {
+        let rows = children(&mut db, &id).await;
+        if rows.iter().all(|c| c.1 != "running" && c.1 != "queued") {
+            assert!(
+                rows.iter()
+                    .all(|c| c.1 == "cancelled" || c.1 == "succeeded"),
+                "{rows:?}"
+            );
+            break;
+        }
+        // 2 s after the next heartbeat (every 0.5 s)
+        assert!(
+            cancelled_at.elapsed() < Duration::from_millis(2500),
+            "children still running: {rows:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    println!(
+        "every child stopped {:?} after the cancel",
+        cancelled_at.elapsed()
+    );
+    let parent = api.wait_finished(&id, Duration::from_secs(10)).await;
+    assert_eq!(parent["status"], "cancelled", "{parent}");
 }
 
 /// A static solve of `steps` increments on the built-in breast-on-slab mesh.

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{Engine, TempDir};
-use mammasim::store::{Lease, NewJob, Store, StoreError};
+use mammasim::store::{Lease, NewChild, NewJob, Store, StoreError};
 
 on_each_engine!(
     claims_follow_priority_then_age_and_each_job_goes_to_one_claimer,
@@ -15,6 +15,7 @@ on_each_engine!(
     cancellation_of_queued_and_running_jobs,
     artifacts_meshes_and_traces_round_trip,
     pages_are_newest_first_and_filtered,
+    child_tasks_are_inserted_once_claimed_first_and_cancelled_with_their_parent,
 );
 
 /// A fresh store of `engine` (the folder holds SQLite's file; keep it alive with the store).
@@ -316,4 +317,99 @@ async fn pages_are_newest_first_and_filtered(engine: Engine) {
         .await
         .unwrap()
         .is_empty());
+}
+
+async fn child_tasks_are_inserted_once_claimed_first_and_cancelled_with_their_parent(
+    engine: Engine,
+) {
+    let (store, _dir) = store(engine).await;
+    let parent = store.insert_job(job("t", 0, None, "h")).await.unwrap().0;
+    let other = store.insert_job(job("t", 0, None, "h")).await.unwrap().0;
+    let p = store.claim("w", 60_000).await.unwrap().unwrap();
+    assert_eq!(p.id, parent.id);
+    let kids = [
+        NewChild {
+            key: "dynamic/7",
+            spec: "{\"alpha\": 7}",
+        },
+        NewChild {
+            key: "dynamic/8",
+            spec: "{\"alpha\": 8}",
+        },
+    ];
+    assert!(store
+        .insert_children(&p, "w", p.attempts, &kids)
+        .await
+        .unwrap());
+    // a parent run again inserts nothing twice; a worker that lost the lease inserts nothing
+    assert!(store
+        .insert_children(&p, "w", p.attempts, &kids)
+        .await
+        .unwrap());
+    assert!(!store
+        .insert_children(&p, "x", p.attempts, &kids)
+        .await
+        .unwrap());
+    let children = store.children(&parent.id).await.unwrap();
+    assert_eq!(children.len(), 2);
+    assert_eq!(children[0].key, "dynamic/7");
+    // children are not in the tenant's list, and go before the older queued job
+    assert_eq!(store.list_jobs("t", None, 10, None).await.unwrap().len(), 2);
+    let c = store.claim("v", 60_000).await.unwrap().unwrap();
+    assert_eq!(c.parent_id.as_deref(), Some(parent.id.as_str()));
+    assert_eq!(c.kind, "evaluation");
+    // the parent's worker claims its own remaining child
+    let d = store
+        .claim_child(&parent.id, "w", 60_000)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_ne!(c.id, d.id);
+    assert!(store
+        .claim_child(&parent.id, "w", 60_000)
+        .await
+        .unwrap()
+        .is_none());
+    assert!(store
+        .finish(&d.id, "w", d.attempts, "succeeded", Some("{}"), None, &[])
+        .await
+        .unwrap());
+    // a blob stored before the parent finishes, fenced on its lease
+    let blob = mammasim::jobs::Artifact::new("lean.json", "application/json", b"{}".to_vec());
+    assert!(store
+        .put_blob(&parent.id, "w", p.attempts, &blob)
+        .await
+        .unwrap());
+    assert!(!store
+        .put_blob(&parent.id, "x", p.attempts, &blob)
+        .await
+        .unwrap());
+    assert!(store
+        .job_blob("t", &parent.id, "lean.json")
+        .await
+        .unwrap()
+        .is_some());
+    // cancelling the parent flags its running child
+    store.request_cancel("t", &parent.id).await.unwrap();
+    let beat = store
+        .heartbeat(&c.id, "v", c.attempts, 60_000, None)
+        .await
+        .unwrap();
+    assert_eq!(
+        beat,
+        Lease::Held {
+            cancel_requested: true
+        }
+    );
+    let rows = store.children(&parent.id).await.unwrap();
+    let status = |k: &str| rows.iter().find(|r| r.key == k).unwrap().status.clone();
+    assert_eq!(
+        (status("dynamic/7"), status("dynamic/8")),
+        ("running".into(), "succeeded".into())
+    );
+    // the unrelated job is still queued
+    assert_eq!(
+        store.get_job("t", &other.id).await.unwrap().unwrap().status,
+        "queued"
+    );
 }

@@ -16,7 +16,10 @@ use mammasim_fe::dynamics::DynamicError;
 use mammasim_fe::mesh::Mesh;
 use mammasim_fe::solver::{Observer, SolveError, StaticOptions};
 use mammasim_io::curves::write_curves_csv;
-use mammasim_study::calibrate::{calibrate, CalibrationError, CalibrationReport};
+use mammasim_study::calibrate::{
+    calibrate, calibrate_with, evaluate, CalibrationError, CalibrationReport, Dispatch,
+    EvaluationTask, LeanWire, OutcomeWire,
+};
 use mammasim_study::lean::{DynamicsSettings, LeanError, Prepared, Subject};
 use mammasim_study::trace_processing::{
     nipple_distance_change_pct, process_lean, LeanMarkers, ProcessedLean,
@@ -49,6 +52,7 @@ fn calibration_error(e: CalibrationError) -> RunError {
     match e {
         CalibrationError::Lean(l) => lean_error(l),
         CalibrationError::Trace(t) => RunError::Invalid(SpecError::new("/trace", t.to_string())),
+        CalibrationError::Cancelled => RunError::Cancelled,
         e => RunError::Failed(e.to_string()),
     }
 }
@@ -448,7 +452,12 @@ impl CalibrateSpec {
 }
 
 impl CalibratePlan {
-    pub(crate) fn run(self, observer: &dyn Observer) -> Result<JobOutput, RunError> {
+    /// Runs the calibration, its evaluations here (`fan_out` None) or handed to `fan_out`.
+    pub(crate) fn run(
+        self,
+        observer: &dyn Observer,
+        fan_out: Option<&dyn FanOut>,
+    ) -> Result<JobOutput, RunError> {
         let CalibratePlan {
             subject,
             warnings,
@@ -465,8 +474,14 @@ impl CalibratePlan {
             &s.dynamics,
             observer,
         )?;
-        let mut report =
-            calibrate(&subject, &lean, s, &solver(), observer).map_err(calibration_error)?;
+        let mut report = match fan_out {
+            None => calibrate(&subject, &lean, s, &solver(), observer),
+            Some(f) => {
+                let dispatch = f.dispatcher(&LeanWire::of(&lean))?;
+                calibrate_with(&subject, &lean, s, &solver(), observer, dispatch.as_ref())
+            }
+        }
+        .map_err(calibration_error)?;
         report.warnings.extend(warnings);
         let artifacts = calibration_curves(&report);
         let walking = match walking {
@@ -579,4 +594,40 @@ fn calibration_curves(report: &CalibrationReport) -> Vec<Artifact> {
         out.push(Artifact::csv("trajectories.csv", write_curves_csv(&refs)));
     }
     out
+}
+
+/// Where a job's independent evaluations run when they may leave this process: a job queue
+/// whose workers claim them as child tasks (the service).
+pub trait FanOut {
+    /// The dispatcher of a calibration whose evaluations receive the trace as `lean`.
+    fn dispatcher<'a>(&'a self, lean: &LeanWire) -> Result<Box<dyn Dispatch + 'a>, RunError>;
+}
+
+impl CalibratePlan {
+    /// One evaluation of this calibration, as a child task runs it: `task` (the JSON of an
+    /// [`EvaluationTask`]) on the trace `lean` (the JSON of a [`LeanWire`]) that its parent
+    /// stored; the outcome as the JSON of an [`OutcomeWire`].
+    pub(crate) fn evaluate(
+        &self,
+        lean: &str,
+        task: &str,
+        observer: &dyn Observer,
+    ) -> Result<String, RunError> {
+        let bad = |what: &str, e: serde_json::Error| RunError::Failed(format!("{what}: {e}"));
+        let lean: LeanWire = serde_json::from_str(lean).map_err(|e| bad("the stored trace", e))?;
+        let task: EvaluationTask =
+            serde_json::from_str(task).map_err(|e| bad("the evaluation task", e))?;
+        let lean = lean.processed().map_err(calibration_error)?;
+        let outcome = evaluate(
+            &self.subject,
+            &lean,
+            &self.spec.settings,
+            &solver(),
+            task,
+            observer,
+        )
+        .map_err(calibration_error)?;
+        serde_json::to_string(&OutcomeWire::from(&outcome))
+            .map_err(|e| bad("the evaluation's outcome", e))
+    }
 }

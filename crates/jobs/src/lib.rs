@@ -33,6 +33,7 @@ pub mod static_spec;
 
 pub use artifacts::Artifact;
 pub use inputs::{Inputs, Resolver, Upload};
+pub use lean_jobs::FanOut;
 pub use outcome::{JobOutput, PlanFacts, Report, RunError};
 pub use plan::Plan;
 pub use source::{GroupedSurfaceSource, MeshSource, SurfaceSource, TraceSource};

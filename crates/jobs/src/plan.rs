@@ -4,7 +4,7 @@
 use crate::bra_fit_job::BraFitPlan;
 use crate::compression_job::CompressionPlan;
 use crate::implant_job::ImplantPlan;
-use crate::lean_jobs::{CalibratePlan, DynamicPlan};
+use crate::lean_jobs::{CalibratePlan, DynamicPlan, FanOut};
 use crate::outcome::{JobOutput, PlanFacts, RunError};
 use crate::static_job::StaticPlan;
 use mammasim_fe::solver::Observer;
@@ -37,9 +37,48 @@ impl Plan {
             Work::Static(p) => p.run(observer),
             Work::Compression(p) => p.run(observer, None),
             Work::Dynamic(p) => p.run(observer),
-            Work::Calibrate(p) => p.run(observer),
+            Work::Calibrate(p) => p.run(observer, None),
             Work::BraFit(p) => p.run(observer),
             Work::Implant(p) => p.run(observer, None),
+        }
+    }
+
+    /// Runs the job with its independent evaluations (a calibration's stages) handed to
+    /// `fan_out`, which may send them to other processes; other kinds run as [`Plan::run`].
+    pub fn run_fanned_out(
+        self,
+        observer: &dyn Observer,
+        fan_out: &dyn FanOut,
+    ) -> Result<JobOutput, RunError> {
+        match self.work {
+            Work::Calibrate(p) => {
+                let span = tracing::info_span!("plan", kind = "calibrate", fanned_out = true);
+                let _guard = span.enter();
+                p.run(observer, Some(fan_out))
+            }
+            _ => self.run(observer),
+        }
+    }
+
+    /// Whether the job has independent evaluations to fan out (a calibration).
+    pub fn fans_out(&self) -> bool {
+        matches!(self.work, Work::Calibrate(_))
+    }
+
+    /// One evaluation of a calibration job, as its child task runs it (see
+    /// [`FanOut`]): `task` on the trace `lean` its parent stored, the outcome as JSON.
+    pub fn evaluate(
+        &self,
+        lean: &str,
+        task: &str,
+        observer: &dyn Observer,
+    ) -> Result<String, RunError> {
+        match &self.work {
+            Work::Calibrate(p) => p.evaluate(lean, task, observer),
+            _ => Err(RunError::Failed(format!(
+                "a {} job has no evaluations to run apart",
+                self.facts.kind
+            ))),
         }
     }
 

@@ -4,5 +4,7 @@
 pub mod api;
 pub mod compile;
 pub mod events;
+pub mod fan_out;
+pub mod job_observer;
 pub mod store;
 pub mod worker;

@@ -173,10 +173,17 @@ pub struct JobRow {
     pub finished_at_ms: Option<i64>,
     #[serde(skip)]
     pub rowid: i64,
+    /// The job whose evaluation this child task is (kind `evaluation`).
+    #[serde(skip)]
+    pub parent_id: Option<String>,
+    /// The evaluation's name within its parent.
+    #[serde(skip)]
+    pub task_key: Option<String>,
 }
 
 const COLUMNS: &str = "rowid, id, tenant, kind, status, priority, attempts, max_attempts, \
-    cancel_requested, progress, spec, result, error, plan, created_at, started_at, finished_at";
+    cancel_requested, progress, spec, result, error, plan, created_at, started_at, finished_at, \
+    parent_id, task_key";
 
 fn row_to_job(r: &AnyRow) -> Result<JobRow, sqlx::Error> {
     let json = |s: Option<String>| s.and_then(|s| serde_json::from_str(&s).ok());
@@ -198,6 +205,8 @@ fn row_to_job(r: &AnyRow) -> Result<JobRow, sqlx::Error> {
         created_at_ms: r.try_get("created_at")?,
         started_at_ms: r.try_get("started_at")?,
         finished_at_ms: r.try_get("finished_at")?,
+        parent_id: r.try_get("parent_id")?,
+        task_key: r.try_get("task_key")?,
     })
 }
 
@@ -212,6 +221,25 @@ pub struct NewJob<'a> {
     pub idempotency_key: Option<&'a str>,
     /// Hash of the request body, compared when the idempotency key repeats.
     pub request_hash: &'a str,
+}
+
+/// A child task of a running job: one of its independent evaluations.
+pub struct NewChild<'a> {
+    /// Its name within the parent (unique there: inserting it again is a no-op).
+    pub key: &'a str,
+    /// What to evaluate (JSON).
+    pub spec: &'a str,
+}
+
+/// A child task as its parent sees it.
+#[derive(Debug, Clone)]
+pub struct ChildRow {
+    pub id: String,
+    pub key: String,
+    pub status: String,
+    pub attempts: i64,
+    pub result: Option<String>,
+    pub error: Option<serde_json::Value>,
 }
 
 /// The outcome of a fenced heartbeat.
@@ -500,7 +528,8 @@ impl Store {
         after: Option<i64>,
     ) -> Result<Vec<JobRow>, StoreError> {
         let q = format!(
-            "SELECT {COLUMNS} FROM jobs WHERE tenant = $1 AND ($2 IS NULL OR status = $2) \
+            "SELECT {COLUMNS} FROM jobs WHERE tenant = $1 AND parent_id IS NULL \
+             AND ($2 IS NULL OR status = $2) \
              AND ($3 IS NULL OR rowid < $3) ORDER BY rowid DESC LIMIT $4"
         );
         let rows = sqlx::query(&q)
@@ -515,7 +544,8 @@ impl Store {
             .collect()
     }
 
-    /// Cancels a queued job at once, or flags a running one for its worker.
+    /// Cancels a queued job at once, or flags a running one for its worker; its child tasks
+    /// likewise.
     pub async fn request_cancel(
         &self,
         tenant: &str,
@@ -524,7 +554,7 @@ impl Store {
         let now = now_ms();
         sqlx::query(
             "UPDATE jobs SET status = 'cancelled', finished_at = $1, lease_owner = NULL \
-             WHERE tenant = $2 AND id = $3 AND status = 'queued'",
+             WHERE tenant = $2 AND (id = $3 OR parent_id = $3) AND status = 'queued'",
         )
         .bind(now)
         .bind(tenant)
@@ -532,7 +562,8 @@ impl Store {
         .execute(&self.pool)
         .await?;
         sqlx::query(
-            "UPDATE jobs SET cancel_requested = 1 WHERE tenant = $1 AND id = $2 AND status = 'running'",
+            "UPDATE jobs SET cancel_requested = 1 \
+             WHERE tenant = $1 AND (id = $2 OR parent_id = $2) AND status = 'running'",
         )
         .bind(tenant)
         .bind(id)
@@ -541,8 +572,29 @@ impl Store {
         self.get_job(tenant, id).await
     }
 
-    /// Claims the next queued job for `owner` with a lease of `lease_ms`.
+    /// Claims the next queued job for `owner` with a lease of `lease_ms`: the highest
+    /// priority first, a running job's child tasks before other jobs, then the oldest.
     pub async fn claim(&self, owner: &str, lease_ms: i64) -> Result<Option<JobRow>, StoreError> {
+        self.claim_of(owner, lease_ms, None).await
+    }
+
+    /// Claims the next queued child task of `parent` (its parent's worker runs its own
+    /// children while it waits for them).
+    pub async fn claim_child(
+        &self,
+        parent: &str,
+        owner: &str,
+        lease_ms: i64,
+    ) -> Result<Option<JobRow>, StoreError> {
+        self.claim_of(owner, lease_ms, Some(parent)).await
+    }
+
+    async fn claim_of(
+        &self,
+        owner: &str,
+        lease_ms: i64,
+        parent: Option<&str>,
+    ) -> Result<Option<JobRow>, StoreError> {
         let now = now_ms();
         // PostgreSQL: concurrent claimers skip the row another one has locked rather than
         // wait for it (and then find it taken)
@@ -550,21 +602,28 @@ impl Store {
             Engine::Sqlite { .. } => "",
             Engine::Postgres => " FOR UPDATE SKIP LOCKED",
         };
+        // the next queued job in the order of the partial index `jobs_queue`, or a parent's
+        // next child (through `jobs_children`)
+        let of_parent = if parent.is_some() {
+            "AND parent_id = $4"
+        } else {
+            ""
+        };
         let q = format!(
             "UPDATE jobs SET status = 'running', lease_owner = $1, lease_expires_at = $2, \
              attempts = attempts + 1, started_at = COALESCE(started_at, $3) \
-             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' \
-                         ORDER BY priority DESC, created_at, rowid LIMIT 1{skip_locked}) \
+             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' {of_parent} \
+                         ORDER BY priority DESC, (parent_id IS NULL), created_at, rowid \
+                         LIMIT 1{skip_locked}) \
              AND status = 'queued' RETURNING {COLUMNS}"
         );
         let mut conn = self.begin_write().await?;
         let work = async {
-            let r = sqlx::query(&q)
-                .bind(owner)
-                .bind(now + lease_ms)
-                .bind(now)
-                .fetch_optional(&mut *conn)
-                .await?;
+            let mut claim = sqlx::query(&q).bind(owner).bind(now + lease_ms).bind(now);
+            if let Some(p) = parent {
+                claim = claim.bind(p);
+            }
+            let r = claim.fetch_optional(&mut *conn).await?;
             Ok(r.map(|r| row_to_job(&r)).transpose()?)
         }
         .await;
@@ -646,15 +705,67 @@ impl Store {
                 return Ok(false);
             }
             for (name, content_type, data) in blobs {
+                Self::write_blob(&mut conn, id, name, content_type, data).await?;
+            }
+            Ok(true)
+        }
+        .await;
+        self.end(conn, work).await
+    }
+
+    /// Whether `owner` still holds `id`'s lease of `attempt`; on PostgreSQL the row stays
+    /// locked until the transaction ends, so that the lease cannot pass to another worker
+    /// before the fenced write commits.
+    async fn holds(
+        conn: &mut sqlx::AnyConnection,
+        id: &str,
+        owner: &str,
+        attempt: i64,
+    ) -> Result<bool, StoreError> {
+        let r = sqlx::query(
+            "UPDATE jobs SET lease_expires_at = lease_expires_at \
+             WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
+        )
+        .bind(id)
+        .bind(owner)
+        .bind(attempt)
+        .execute(conn)
+        .await?;
+        Ok(r.rows_affected() == 1)
+    }
+
+    /// Inserts the child tasks of the running job `parent` that are not there yet (a parent
+    /// run again after its worker died finds the children of its first run, finished or
+    /// not), fenced on the parent's lease; false when the lease was lost. Each child is a
+    /// job of kind `evaluation` of the parent's tenant and priority.
+    pub async fn insert_children(
+        &self,
+        parent: &JobRow,
+        owner: &str,
+        attempt: i64,
+        children: &[NewChild<'_>],
+    ) -> Result<bool, StoreError> {
+        self.check_space()?;
+        let mut conn = self.begin_write().await?;
+        let work = async {
+            if !Self::holds(&mut conn, &parent.id, owner, attempt).await? {
+                return Ok(false);
+            }
+            let now = now_ms();
+            for child in children {
                 sqlx::query(
-                    "INSERT INTO job_blobs (job_id, name, content_type, data) \
-                     VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE \
-                     SET content_type = excluded.content_type, data = excluded.data",
+                    "INSERT INTO jobs (id, tenant, kind, status, priority, spec, parent_id, \
+                     task_key, created_at) VALUES ($1, $2, 'evaluation', 'queued', $3, $4, $5, \
+                     $6, $7) ON CONFLICT (parent_id, task_key) WHERE parent_id IS NOT NULL \
+                     DO NOTHING",
                 )
-                .bind(id)
-                .bind(name)
-                .bind(content_type)
-                .bind(data)
+                .bind(uuid::Uuid::new_v4().to_string())
+                .bind(&parent.tenant)
+                .bind(parent.priority)
+                .bind(child.spec)
+                .bind(&parent.id)
+                .bind(child.key)
+                .bind(now)
                 .execute(&mut *conn)
                 .await?;
             }
@@ -662,6 +773,95 @@ impl Store {
         }
         .await;
         self.end(conn, work).await
+    }
+
+    /// The child tasks of `parent`, oldest first.
+    pub async fn children(&self, parent: &str) -> Result<Vec<ChildRow>, StoreError> {
+        let rows = sqlx::query(
+            "SELECT id, task_key, status, attempts, result, error FROM jobs \
+             WHERE parent_id = $1 ORDER BY rowid",
+        )
+        .bind(parent)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.iter()
+            .map(|r| {
+                let error: Option<String> = r.try_get("error")?;
+                Ok(ChildRow {
+                    id: r.try_get("id")?,
+                    key: r
+                        .try_get::<Option<String>, _>("task_key")?
+                        .unwrap_or_default(),
+                    status: r.try_get("status")?,
+                    attempts: r.try_get("attempts")?,
+                    result: r.try_get("result")?,
+                    error: error.and_then(|e| serde_json::from_str(&e).ok()),
+                })
+            })
+            .collect()
+    }
+
+    /// Cancels the child tasks of `parent` that have not finished (a failed sibling ends
+    /// them): queued ones at once, running ones at their worker's next heartbeat.
+    pub async fn cancel_children(&self, parent: &str) -> Result<(), StoreError> {
+        sqlx::query(
+            "UPDATE jobs SET status = 'cancelled', finished_at = $1, lease_owner = NULL \
+             WHERE parent_id = $2 AND status = 'queued'",
+        )
+        .bind(now_ms())
+        .bind(parent)
+        .execute(&self.pool)
+        .await?;
+        sqlx::query(
+            "UPDATE jobs SET cancel_requested = 1 WHERE parent_id = $1 AND status = 'running'",
+        )
+        .bind(parent)
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    /// Stores an output of a running job before it finishes (what its child tasks read),
+    /// fenced on its lease; false when the lease was lost.
+    pub async fn put_blob(
+        &self,
+        id: &str,
+        owner: &str,
+        attempt: i64,
+        artifact: &mammasim_jobs::Artifact,
+    ) -> Result<bool, StoreError> {
+        let data = deflate(&artifact.bytes).map_err(io_err)?;
+        let mut conn = self.begin_write().await?;
+        let work = async {
+            if !Self::holds(&mut conn, id, owner, attempt).await? {
+                return Ok(false);
+            }
+            Self::write_blob(&mut conn, id, artifact.name, artifact.media_type, data).await?;
+            Ok(true)
+        }
+        .await;
+        self.end(conn, work).await
+    }
+
+    async fn write_blob(
+        conn: &mut sqlx::AnyConnection,
+        id: &str,
+        name: &str,
+        content_type: &str,
+        data: Vec<u8>,
+    ) -> Result<(), StoreError> {
+        sqlx::query(
+            "INSERT INTO job_blobs (job_id, name, content_type, data) \
+             VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE \
+             SET content_type = excluded.content_type, data = excluded.data",
+        )
+        .bind(id)
+        .bind(name)
+        .bind(content_type)
+        .bind(data)
+        .execute(conn)
+        .await?;
+        Ok(())
     }
 
     /// A stored job output (content type, decompressed bytes).

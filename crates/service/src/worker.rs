@@ -4,8 +4,9 @@
 
 use crate::compile::{compile, fetch_uploads, Stage};
 use crate::events::{EventHub, JobEvent};
-use crate::store::{JobRow, Lease, Store};
-use mammasim_fe::solver::{Observer, Progress};
+use crate::fan_out::{StoreFanOut, LEAN_BLOB};
+use crate::job_observer::JobObserver;
+use crate::store::{JobRow, Store};
 use mammasim_jobs::builtin::Builtins;
 use mammasim_jobs::{Artifact, JobSpec, RunError};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,92 +14,12 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use tokio::runtime::Handle;
 
-/// The default lease: a job whose worker has not renewed it for this long is claimed again
-/// (by any process's reaper). Heartbeats come every [`HEARTBEAT`], far more often.
-pub const LEASE_MS: i64 = 30_000;
-/// The shortest lease a configuration may ask for: four heartbeats.
-pub const MIN_LEASE_MS: i64 = 4 * HEARTBEAT.as_millis() as i64;
-const HEARTBEAT: Duration = Duration::from_millis(500);
-
 pub struct WorkerPool {
     stop: Arc<AtomicBool>,
     /// Set when the shutdown grace period is over: running solves stop at their next Newton
     /// iteration and go back to the queue.
     abandon: Arc<AtomicBool>,
     threads: Vec<std::thread::JoinHandle<()>>,
-}
-
-struct JobObserver<'a> {
-    store: &'a Store,
-    lease_ms: i64,
-    handle: &'a Handle,
-    events: &'a EventHub,
-    id: &'a str,
-    owner: &'a str,
-    attempt: i64,
-    cancel: AtomicBool,
-    abandon: &'a AtomicBool,
-    lost: AtomicBool,
-    last_beat: Mutex<Instant>,
-    started: Instant,
-}
-
-impl JobObserver<'_> {
-    fn beat(&self, progress: Option<String>) {
-        let lease = self.handle.block_on(self.store.heartbeat(
-            self.id,
-            self.owner,
-            self.attempt,
-            self.lease_ms,
-            progress.as_deref(),
-        ));
-        match lease {
-            Ok(Lease::Held { cancel_requested }) => {
-                if cancel_requested {
-                    self.cancel.store(true, Ordering::SeqCst);
-                }
-            }
-            Ok(Lease::Lost) => {
-                self.lost.store(true, Ordering::SeqCst);
-                self.cancel.store(true, Ordering::SeqCst);
-            }
-            Err(e) => tracing::warn!(error = %e, "heartbeat failed"),
-        }
-    }
-}
-
-impl Observer for JobObserver<'_> {
-    fn progress(&self, p: &Progress) {
-        let elapsed = self.started.elapsed().as_secs_f64();
-        let eta_s = (p.fraction > 0.01).then(|| elapsed * (1.0 - p.fraction) / p.fraction);
-        let event = JobEvent::Progress {
-            step: p.step,
-            iteration: p.iteration,
-            t: p.t,
-            residual: p.residual,
-            percent: 100.0 * p.fraction,
-            eta_s,
-        };
-        let due = {
-            let mut last = match self.last_beat.lock() {
-                Ok(l) => l,
-                Err(e) => e.into_inner(),
-            };
-            if last.elapsed() >= HEARTBEAT {
-                *last = Instant::now();
-                true
-            } else {
-                false
-            }
-        };
-        if due {
-            self.beat(serde_json::to_string(&event).ok());
-        }
-        self.events.publish(self.id, event);
-    }
-    fn cancelled(&self) -> bool {
-        self.cancel.load(Ordering::SeqCst) || self.abandon.load(Ordering::SeqCst)
-    }
 }
 
 impl Drop for WorkerPool {
@@ -287,15 +208,17 @@ fn run_job(
     builtins: &Builtins,
     obs: &JobObserver,
 ) -> Result<(String, Vec<Artifact>), JobFailure> {
-    let spec: JobSpec = serde_json::from_str(&job.spec)
-        .map_err(|e| failed("invalid stored spec", &e.to_string(), None))?;
-    let fetched = obs
-        .handle
-        .block_on(fetch_uploads(obs.store, &job.tenant, &spec))
-        .map_err(|e| failed("store", &e.to_string(), None))?;
-    let plan = compile(&spec, builtins, fetched, Stage::Run)
-        .map_err(|e| failed("invalid job", &e.message, Some(&e.pointer)))?;
-    match plan.run(obs) {
+    if let Some(parent) = &job.parent_id {
+        return run_evaluation(job, parent, builtins, obs);
+    }
+    let plan = compile_stored(&job.spec, &job.tenant, builtins, obs)?;
+    // a job with independent evaluations hands them to the store's workers
+    let run = if plan.fans_out() {
+        plan.run_fanned_out(obs, &StoreFanOut { parent: job, obs })
+    } else {
+        plan.run(obs)
+    };
+    match run {
         Ok(output) => {
             let result = output
                 .result_json()
@@ -309,5 +232,50 @@ fn run_job(
             partial,
         )),
         Err(RunError::Failed(detail)) => Err(failed("solve failed", &detail, None)),
+    }
+}
+
+/// A stored spec compiled as it runs, its uploads fetched from the store.
+fn compile_stored(
+    spec: &str,
+    tenant: &str,
+    builtins: &Builtins,
+    obs: &JobObserver,
+) -> Result<mammasim_jobs::Plan, JobFailure> {
+    let spec: JobSpec = serde_json::from_str(spec)
+        .map_err(|e| failed("invalid stored spec", &e.to_string(), None))?;
+    let fetched = obs
+        .handle
+        .block_on(fetch_uploads(obs.store, tenant, &spec))
+        .map_err(|e| failed("store", &e.to_string(), None))?;
+    compile(&spec, builtins, fetched, Stage::Run)
+        .map_err(|e| failed("invalid job", &e.message, Some(&e.pointer)))
+}
+
+/// A child task: one evaluation of its parent's calibration, on the trace the parent stored
+/// ([`crate::fan_out`]); its result is the evaluation's outcome.
+fn run_evaluation(
+    job: &JobRow,
+    parent_id: &str,
+    builtins: &Builtins,
+    obs: &JobObserver,
+) -> Result<(String, Vec<Artifact>), JobFailure> {
+    let store_failure = |e: crate::store::StoreError| failed("store", &e.to_string(), None);
+    let parent = obs
+        .handle
+        .block_on(obs.store.get_job(&job.tenant, parent_id))
+        .map_err(store_failure)?
+        .ok_or_else(|| failed("parent gone", "the evaluation's job was deleted", None))?;
+    let (_, lean) = obs
+        .handle
+        .block_on(obs.store.job_blob(&job.tenant, parent_id, LEAN_BLOB))
+        .map_err(store_failure)?
+        .ok_or_else(|| failed("no trace", "the parent stored no trace", None))?;
+    let lean = String::from_utf8(lean).map_err(|e| failed("stored trace", &e.to_string(), None))?;
+    let plan = compile_stored(&parent.spec, &job.tenant, builtins, obs)?;
+    match plan.evaluate(&lean, &job.spec, obs) {
+        Ok(outcome) => Ok((outcome, Vec::new())),
+        Err(RunError::Cancelled) => Err(JobFailure::Cancelled),
+        Err(e) => Err(failed("evaluation failed", &e.to_string(), None)),
     }
 }

@@ -25,29 +25,32 @@
 //! queue can fan the same points out to workers.
 
 use super::body_frame::measured_nipple_displacements;
+pub use super::calibration_error::CalibrationError;
 use super::drive_sensitivity::DriveSensitivity;
+pub use super::evaluations::{
+    Dispatch, DynamicEvaluation, EvaluationOutcome, EvaluationTask, Here, LeanWire, OutcomeWire,
+    StaticEvaluation,
+};
 use super::field_error::FieldError;
 use super::lean::simulated_nipple_displacements;
-use super::lean::{DynamicsSettings, LeanError, Prepared, Subject};
+use super::lean::{DynamicsSettings, Prepared, Subject};
 use super::search::{
-    fixed_step_points, outward_bracket, Brent, Evaluation, GoldenSection, GssStep, SearchError,
-    PAPER_RATIO,
+    fixed_step_points, outward_bracket, Brent, Evaluation, GoldenSection, GssStep, PAPER_RATIO,
 };
 use super::share::Share;
 use super::trace_processing::process_lean;
 use super::trace_processing::{
     nipple_distance_change_pct, relative_rmse, resample_on_angle_within, AngleGrid, ProcessedLean,
-    RelativeRmse, TraceProcessingError, ANGLE_TOLERANCE_DEG,
+    TraceProcessingError, ANGLE_TOLERANCE_DEG,
 };
 use super::uncertainty::{
     assess, estimate_noise, objective_value, Curves, Forward, NoiseEstimate, Objective,
     Uncertainty, UncertaintySettings,
 };
-use super::unloaded::{UnloadOptions, UnloadReport};
+use super::unloaded::UnloadOptions;
 use mammasim_fe::material::Law;
 use mammasim_fe::solver::{Observer, StaticOptions};
 use serde::{Deserialize, Serialize};
-use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(
@@ -192,18 +195,6 @@ impl CalibrationSettings {
     }
 }
 
-#[derive(Debug, thiserror::Error)]
-pub enum CalibrationError {
-    #[error(transparent)]
-    Lean(#[from] LeanError),
-    #[error(transparent)]
-    Search(#[from] SearchError),
-    #[error("experiment: {0}")]
-    Trace(#[from] TraceProcessingError),
-    #[error("{0}")]
-    Invalid(String),
-}
-
 /// The experiment as the calibration sees it (Fig. 7/8 "Exp" curves).
 #[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ExperimentSummary {
@@ -223,43 +214,6 @@ pub struct ExperimentSummary {
     /// (left x, y, z, right x, y, z; mm) at them.
     pub lean_times_s: Vec<f64>,
     pub nipple_body_mm: Vec<[f64; 6]>,
-}
-
-/// One static evaluation (a row behind Table 2).
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
-pub struct StaticEvaluation {
-    pub alpha: f64,
-    /// Eq. 6 (signed); the search minimises its magnitude.
-    pub objective: f64,
-    pub dl_fem_pct: f64,
-    pub l0_mm: f64,
-    pub le_mm: f64,
-    pub unload: UnloadReport,
-    pub wall_s: f64,
-}
-
-/// One dynamic evaluation (a column of Table 3, a curve of Fig. 7/8).
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
-pub struct DynamicEvaluation {
-    pub alpha: f64,
-    pub rmse: RelativeRmse,
-    /// RMS over the frames of the lean of both nipples' 3D body-frame displacement error, mm.
-    pub trajectory_rms_mm: f64,
-    /// Body-frame displacement of both nipples per frame of the lean, mm.
-    #[serde(skip)]
-    pub body_mm: Vec<[f64; 6]>,
-    /// The unloaded subject at this alpha (reused by the drive-noise simulations).
-    #[serde(skip)]
-    pub prepared: Option<Prepared>,
-    /// How this run's curves move with its drive (the linearized drive effect).
-    #[serde(skip)]
-    pub drive: DriveSensitivity,
-    /// dL_fem on the angle grid, percent.
-    pub dl_fem_pct: Vec<f64>,
-    pub steps: usize,
-    pub newton_iterations: usize,
-    pub unload: UnloadReport,
-    pub wall_s: f64,
 }
 
 /// Mooney–Rivlin (or neo-Hookean) coefficients of a calibrated region, kPa.
@@ -509,34 +463,61 @@ fn experiment<'a>(
     })
 }
 
-/// Runs `f` on every point, at most `parallel` at a time, keeping the order.
-fn evaluate_all<T: Send>(
-    points: &[f64],
-    parallel: usize,
-    f: &(dyn Fn(f64) -> Result<T, CalibrationError> + Sync),
-) -> Result<Vec<T>, CalibrationError> {
-    let mut out = Vec::with_capacity(points.len());
-    for chunk in points.chunks(parallel.max(1)) {
-        if chunk.len() == 1 {
-            out.push(f(chunk[0])?);
-            continue;
-        }
-        let results: Vec<Result<T, CalibrationError>> = std::thread::scope(|s| {
-            let handles: Vec<_> = chunk.iter().map(|&a| s.spawn(move || f(a))).collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join().unwrap_or_else(|_| {
-                        Err(CalibrationError::Invalid("an evaluation panicked".into()))
-                    })
-                })
-                .collect()
-        });
-        for r in results {
-            out.push(r?);
-        }
-    }
-    Ok(out)
+/// Evaluates one task of a calibration of `subject` on `lean`: the one function that runs an
+/// evaluation, in the calibrating process or in a worker elsewhere.
+pub fn evaluate(
+    subject: &Subject,
+    lean: &ProcessedLean,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    task: EvaluationTask,
+    observer: &dyn Observer,
+) -> Result<EvaluationOutcome, CalibrationError> {
+    let exp = experiment(lean, settings, &mut Vec::new())?;
+    evaluate_in(subject, &exp, settings, solver, task, observer)
+}
+
+fn evaluate_in(
+    subject: &Subject,
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    task: EvaluationTask,
+    observer: &dyn Observer,
+) -> Result<EvaluationOutcome, CalibrationError> {
+    Ok(match task {
+        EvaluationTask::Static { alpha } => EvaluationOutcome::Static(
+            evaluate_static(subject, exp, settings, solver, alpha, observer)?.0,
+        ),
+        EvaluationTask::Dynamic { alpha } => EvaluationOutcome::Dynamic(Box::new(
+            evaluate_dynamic(subject, exp, settings, solver, alpha, observer)?,
+        )),
+    })
+}
+
+/// The static outcomes of `outcomes` (a dispatcher returns what it was given to run).
+fn statics(outcomes: Vec<EvaluationOutcome>) -> Result<Vec<StaticEvaluation>, CalibrationError> {
+    outcomes
+        .into_iter()
+        .map(|o| match o {
+            EvaluationOutcome::Static(e) => Ok(e),
+            EvaluationOutcome::Dynamic(_) => Err(CalibrationError::Invalid(
+                "a static task came back as a dynamic evaluation".into(),
+            )),
+        })
+        .collect()
+}
+
+fn dynamics(outcomes: Vec<EvaluationOutcome>) -> Result<Vec<DynamicEvaluation>, CalibrationError> {
+    outcomes
+        .into_iter()
+        .map(|o| match o {
+            EvaluationOutcome::Dynamic(e) => Ok(*e),
+            EvaluationOutcome::Static(_) => Err(CalibrationError::Invalid(
+                "a dynamic task came back as a static evaluation".into(),
+            )),
+        })
+        .collect()
 }
 
 /// The static objective at `alpha` (Eq. 6).
@@ -628,12 +609,26 @@ fn drive_checks(
     warnings: &mut Vec<String>,
 ) -> Vec<DriveCheck> {
     let count = settings.uncertainty.drive_draws;
-    let Some(prepared) = &reference.prepared else {
-        return Vec::new();
-    };
     if count == 0 || sigma <= 0.0 || reference.drive.is_empty() {
         return Vec::new();
     }
+    // an evaluation that ran in another process comes without its unloaded subject
+    let unloaded;
+    let prepared = match &reference.prepared {
+        Some(p) => p,
+        None => match subject.prepare(reference.alpha, &settings.unload, solver, share) {
+            Ok(p) => {
+                unloaded = p;
+                &unloaded
+            }
+            Err(e) => {
+                warnings.push(format!(
+                    "drive-noise checks left out: unloading failed: {e}"
+                ));
+                return Vec::new();
+            }
+        },
+    };
     let lean = exp.lean;
     let n = exp.phase_end + 1;
     let base = Curves {
@@ -889,13 +884,30 @@ fn uncertainty_of(
     Ok((noise, uncertainty_by_objective))
 }
 
-/// Calibrates `subject` on the processed lean trace.
+/// Calibrates `subject` on the processed lean trace, its evaluations in this process
+/// (`settings.parallel` at a time).
 pub fn calibrate(
     subject: &Subject,
     lean: &ProcessedLean,
     settings: &CalibrationSettings,
     solver: &StaticOptions,
     observer: &dyn Observer,
+) -> Result<CalibrationReport, CalibrationError> {
+    let here = Here {
+        parallel: settings.parallel,
+    };
+    calibrate_with(subject, lean, settings, solver, observer, &here)
+}
+
+/// Calibrates `subject` on the processed lean trace, each stage's independent evaluations
+/// run by `dispatch`.
+pub fn calibrate_with(
+    subject: &Subject,
+    lean: &ProcessedLean,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    observer: &dyn Observer,
+    dispatch: &dyn Dispatch,
 ) -> Result<CalibrationReport, CalibrationError> {
     let start = Instant::now();
     let mut warnings = Vec::new();
@@ -923,16 +935,23 @@ pub fn calibrate(
         observer,
         n_static + n_dynamic + settings.uncertainty.drive_draws,
     );
-    // Static stage.
-    let static_evals: Mutex<Vec<StaticEvaluation>> = Mutex::new(Vec::new());
-    let eval_static = |alpha: f64| -> Result<f64, CalibrationError> {
-        let (e, _) = evaluate_static(subject, &exp, settings, solver, alpha, &share)?;
+    // every evaluation, wherever the dispatcher runs it; counted in the progress here
+    let local = |task: EvaluationTask| -> Result<EvaluationOutcome, CalibrationError> {
+        let r = evaluate_in(subject, &exp, settings, solver, task, &share);
         share.finish_one();
-        let v = e.objective.abs();
-        if let Ok(mut s) = static_evals.lock() {
-            s.push(e);
-        }
-        Ok(v)
+        r
+    };
+    // Static stage.
+    let mut static_evaluations: Vec<StaticEvaluation> = Vec::new();
+    let mut eval_static = |alphas: &[f64]| -> Result<Vec<f64>, CalibrationError> {
+        let tasks: Vec<EvaluationTask> = alphas
+            .iter()
+            .map(|&alpha| EvaluationTask::Static { alpha })
+            .collect();
+        let evaluations = statics(dispatch.run(&tasks, &local)?)?;
+        let values = evaluations.iter().map(|e| e.objective.abs()).collect();
+        static_evaluations.extend(evaluations);
+        Ok(values)
     };
     let (gssm_steps, static_interval, static_best) = match settings.method {
         _ if skip_static => {
@@ -946,7 +965,7 @@ pub fn calibrate(
                 if pending.is_empty() {
                     break;
                 }
-                let values = evaluate_all(&pending, settings.parallel, &eval_static)?;
+                let values = eval_static(&pending)?;
                 for (p, v) in pending.iter().zip(values) {
                     gs.tell(*p, v)?;
                 }
@@ -962,7 +981,7 @@ pub fn calibrate(
                 if pending.is_empty() {
                     break;
                 }
-                let values = evaluate_all(&pending, 1, &eval_static)?;
+                let values = eval_static(&pending)?;
                 for (p, v) in pending.iter().zip(values) {
                     br.tell(*p, v)?;
                 }
@@ -973,7 +992,6 @@ pub fn calibrate(
         }
     };
     let static_stage_s = start.elapsed().as_secs_f64();
-    let static_evaluations = static_evals.into_inner().unwrap_or_default();
 
     // Dynamic stage.
     let mut refinement = Vec::new();
@@ -990,12 +1008,11 @@ pub fn calibrate(
         });
         refinement_interval = Some([ra, rb]);
         let points = fixed_step_points(ra, rb, settings.refinement_step)?;
-        let eval_dynamic = |alpha: f64| -> Result<DynamicEvaluation, CalibrationError> {
-            let r = evaluate_dynamic(subject, &exp, settings, solver, alpha, &share);
-            share.finish_one();
-            r
-        };
-        refinement = evaluate_all(&points, settings.parallel, &eval_dynamic)?;
+        let tasks: Vec<EvaluationTask> = points
+            .iter()
+            .map(|&alpha| EvaluationTask::Dynamic { alpha })
+            .collect();
+        refinement = dynamics(dispatch.run(&tasks, &local)?)?;
     }
     let dynamic_stage_s = t_dyn.elapsed().as_secs_f64();
     // the drive-noise simulations run at the best alpha of the set objective, or of the 3D

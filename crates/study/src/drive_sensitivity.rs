@@ -30,8 +30,9 @@ use super::uncertainty::Curves;
 /// still over it.
 const SLOPE_WINDOW_RAD: f64 = 0.017_453_292_519_943_295;
 
-/// The reference run's outputs and slopes (2) at the trace's frames of the lean.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// The reference run's outputs and slopes (2) at the trace's frames of the lean (serialized
+/// only to carry an evaluation to the process that aggregates it).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DriveSensitivity {
     /// Frame times, s.
     times: Vec<f64>,

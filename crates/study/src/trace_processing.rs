@@ -573,7 +573,7 @@ pub fn process_lean(times: &[f64], markers: &LeanMarkers, m: usize) -> Result<Pr
 }
 
 /// Relative RMSE between experiment and simulation (§3.3, Eq. 19), in percent.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RelativeRmse {
     /// Eq. 19 as written: (1/n) √(Σ e_i²) × 100 — the 1/n is outside the root, so this is
     /// `root_mean_square_pct / √n` (≈ 1/20.8 of it for the paper's n = 432).

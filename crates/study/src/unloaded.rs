@@ -68,7 +68,7 @@ impl UnloadOptions {
 }
 
 /// What the unloading did (reported with every calibration evaluation).
-#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct UnloadReport {
     pub method: UnloadMethod,
     /// Largest nodal distance between the re-loaded inverse-gravity shape and the scan, mm.

@@ -39,7 +39,7 @@ pub struct Settings {
 }
 
 fn default_lease_s() -> f64 {
-    crate::worker::LEASE_MS as f64 / 1000.0
+    crate::job_observer::LEASE_MS as f64 / 1000.0
 }
 
 impl Default for Settings {
@@ -99,7 +99,7 @@ impl Settings {
                 ),
             });
         }
-        let min_lease_s = crate::worker::MIN_LEASE_MS as f64 / 1000.0;
+        let min_lease_s = crate::job_observer::MIN_LEASE_MS as f64 / 1000.0;
         if !(self.lease_s >= min_lease_s && self.lease_s <= 3600.0) {
             return Err(ConfigError::Invalid {
                 field: "lease_s",

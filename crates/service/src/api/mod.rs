@@ -81,7 +81,7 @@ impl Default for Config {
             upload_body_limit: 256 << 20,
             api_keys: Vec::new(),
             store_reserve_bytes: crate::store::STORE_RESERVE_BYTES,
-            lease_ms: crate::worker::LEASE_MS,
+            lease_ms: crate::job_observer::LEASE_MS,
             serves: Serves::Api,
         }
     }

@@ -1,0 +1,275 @@
+//! Benchmark (issue 21): scale-out on PostgreSQL.
+//!
+//! 1. The claim's latency with 10,000 jobs queued, on SQLite and on PostgreSQL: the
+//!    store's own `claim`, timed 200 times (median and 95th percentile), with 10,000
+//!    finished jobs beside the queued ones.
+//! 2. The same calibration (9 dynamic evaluations, the coarse phantom, a synthetic trace)
+//!    run by one API process and 1 or 2 worker processes, each `mammasim` built by this
+//!    bench. The 2 cores are shared out (`RAYON_NUM_THREADS`: 2 for one worker, 1 each for
+//!    two), so the comparison is one process using both cores against two using one each.
+//!
+//! It prints both tables and how far the queue would carry more hosts.
+//! `cargo bench --bench scale_out` (`MAMMASIM_TEST_POSTGRES` names the server, default
+//! `postgres://postgres@127.0.0.1:5432/test`); `-- --claims-only` skips the calibrations.
+
+use mammasim::store::{NewJob, Store};
+use serde_json::json;
+use sqlx::Connection;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const POSTGRES: &str = "postgres://postgres@127.0.0.1:5432/test";
+const QUEUED: usize = 10_000;
+const CLAIMS: usize = 200;
+
+/// A fresh schema of the benchmark's own on the PostgreSQL server (dropped at the end).
+async fn schema(base: &str, name: &str) -> String {
+    let mut conn = sqlx::PgConnection::connect(base)
+        .await
+        .expect("PostgreSQL answers");
+    for q in [
+        format!("DROP SCHEMA IF EXISTS {name} CASCADE"),
+        format!("CREATE SCHEMA {name}"),
+    ] {
+        sqlx::query(&q).execute(&mut conn).await.expect(&q);
+    }
+    let join = if base.contains('?') { '&' } else { '?' };
+    format!("{base}{join}options=-c%20search_path%3D{name}")
+}
+
+async fn drop_schema(base: &str, name: &str) {
+    if let Ok(mut conn) = sqlx::PgConnection::connect(base).await {
+        let _ = sqlx::query(&format!("DROP SCHEMA IF EXISTS {name} CASCADE"))
+            .execute(&mut conn)
+            .await;
+    }
+}
+
+fn job() -> NewJob<'static> {
+    NewJob {
+        tenant: "bench",
+        kind: "static",
+        spec: "{}",
+        plan: None,
+        priority: 0,
+        idempotency_key: None,
+        request_hash: "h",
+    }
+}
+
+/// Median and 95th percentile of the claim, ms, with `QUEUED` jobs waiting and as many
+/// finished.
+async fn claim_latency(store: &Store) -> (f64, f64) {
+    for _ in 0..2 * QUEUED {
+        store.insert_job(job()).await.expect("a job");
+    }
+    // half of them finished, as a store that has run for a while holds them
+    for _ in 0..QUEUED {
+        let j = store.claim("filler", 60_000).await.unwrap().unwrap();
+        store
+            .finish(
+                &j.id,
+                "filler",
+                j.attempts,
+                "succeeded",
+                Some("{}"),
+                None,
+                &[],
+            )
+            .await
+            .unwrap();
+    }
+    let mut ms = Vec::with_capacity(CLAIMS);
+    for _ in 0..CLAIMS {
+        let t = Instant::now();
+        let j = store.claim("bench", 60_000).await.unwrap();
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+        assert!(j.is_some());
+    }
+    ms.sort_by(f64::total_cmp);
+    (ms[CLAIMS / 2], ms[CLAIMS * 95 / 100])
+}
+
+struct Process(Child);
+
+impl Drop for Process {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn mammasim(args: &[&str], threads: &str) -> Process {
+    Process(
+        Command::new(env!("CARGO_BIN_EXE_mammasim"))
+            .args(args)
+            .env("RAYON_NUM_THREADS", threads)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("mammasim starts"),
+    )
+}
+
+async fn wait_ready(client: &reqwest::Client, base: &str) {
+    for _ in 0..300 {
+        if let Ok(r) = client.get(format!("{base}/readyz")).send().await {
+            if r.status().is_success() {
+                return;
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    panic!("{base} did not become ready");
+}
+
+/// The calibration's wall time (submission to finish) with `workers` worker processes,
+/// and the wall time of its slowest evaluation.
+async fn calibration_wall_s(url: &str, workers: usize) -> f64 {
+    let port = free_port();
+    let base = format!("http://127.0.0.1:{port}");
+    let _api = mammasim(
+        &[
+            "serve",
+            "--no-workers",
+            "--database-url",
+            url,
+            "--bind",
+            &format!("127.0.0.1:{port}"),
+        ],
+        "1",
+    );
+    let client = reqwest::Client::new();
+    wait_ready(&client, &base).await;
+    let threads = (2 / workers).max(1).to_string();
+    let mut procs = Vec::new();
+    for _ in 0..workers {
+        let p = free_port();
+        procs.push(mammasim(
+            &[
+                "worker",
+                "--database-url",
+                url,
+                "--workers",
+                "1",
+                "--health-bind",
+                &format!("127.0.0.1:{p}"),
+            ],
+            &threads,
+        ));
+        wait_ready(&client, &format!("http://127.0.0.1:{p}")).await;
+    }
+    let spec = json!({"kind": "calibrate",
+        "subject": {"mesh": "phantom_coarse", "materials": {
+            "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
+                       "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
+            "chestwall": {"model": "mooney_rivlin", "c10_kpa": 5.0, "c01_kpa": 5.0, "nu": 0.495}}},
+        "trace": {"synthetic": {"alpha": 7.25, "noise_mm": 0.5, "seed": 3}},
+        "settings": {"refinement_interval": [6.25, 8.25], "refinement_step": 0.25,
+                     "objective": "trajectories",
+                     "unload": {"method": "inverse_gravity"},
+                     "dynamics": {"dt_s": 0.05, "drive_knot_s": 0.25},
+                     "uncertainty": {"draws": 40, "drive_draws": 1}}});
+    let t = Instant::now();
+    let job: serde_json::Value = client
+        .post(format!("{base}/v1/jobs"))
+        .json(&spec)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let id = job["id"].as_str().unwrap().to_string();
+    loop {
+        let j: serde_json::Value = client
+            .get(format!("{base}/v1/jobs/{id}"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        match j["status"].as_str() {
+            Some("succeeded") => break,
+            Some("failed") | Some("cancelled") => panic!("the calibration ended: {j}"),
+            _ => tokio::time::sleep(Duration::from_millis(200)).await,
+        }
+    }
+    t.elapsed().as_secs_f64()
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    let claims_only = std::env::args().any(|a| a == "--claims-only");
+    let base = std::env::var("MAMMASIM_TEST_POSTGRES").unwrap_or_else(|_| POSTGRES.into());
+
+    println!(
+        "| store | queued | finished | claim median ms | claim p95 ms | claims/s (one at a time) |"
+    );
+    println!("|---|---|---|---|---|---|");
+    let dir = std::env::temp_dir().join(format!("mammasim-scale-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sqlite = Store::open(&dir.join("bench.db"))
+        .await
+        .unwrap()
+        .with_reserve(0);
+    let pg_url = schema(&base, "mammasim_bench_claims").await;
+    let pg = Store::connect(&pg_url).await.unwrap();
+    let mut pg_median = 0.0;
+    for (name, store) in [("SQLite", &sqlite), ("PostgreSQL", &pg)] {
+        let (median, p95) = claim_latency(store).await;
+        if name == "PostgreSQL" {
+            pg_median = median;
+        }
+        println!(
+            "| {name} | {QUEUED} | {QUEUED} | {median:.2} | {p95:.2} | {:.0} |",
+            1e3 / median
+        );
+    }
+    drop(pg);
+    drop_schema(&base, "mammasim_bench_claims").await;
+    let _ = std::fs::remove_dir_all(&dir);
+    if claims_only {
+        return;
+    }
+
+    println!();
+    println!("| worker processes | threads each | calibration wall s | speed-up |");
+    println!("|---|---|---|---|");
+    let mut one = 0.0;
+    let mut per_evaluation_s = 0.0;
+    for workers in [1, 2] {
+        let url = schema(&base, "mammasim_bench_calibration").await;
+        let wall = calibration_wall_s(&url, workers).await;
+        drop_schema(&base, "mammasim_bench_calibration").await;
+        if workers == 1 {
+            one = wall;
+            per_evaluation_s = wall / 9.0;
+        }
+        println!(
+            "| {workers} | {} | {wall:.1} | {:.2} |",
+            (2 / workers).max(1),
+            one / wall
+        );
+    }
+    // a queue that answers one claim in `pg_median` ms serves 1/pg_median claims a second;
+    // workers that each finish an evaluation every `per_evaluation_s` seconds (on two cores)
+    // ask for 1/per_evaluation_s claims a second per host
+    let hosts = per_evaluation_s / (pg_median / 1e3);
+    println!();
+    println!(
+        "Extrapolation: an evaluation takes about {per_evaluation_s:.1} s of a 2-core host here; one \
+         PostgreSQL claim {pg_median:.2} ms; the claims of about {hosts:.0} such hosts would \
+         keep one connection's claims busy (claims on several connections overlap, so this is a \
+         lower bound)."
+    );
+}

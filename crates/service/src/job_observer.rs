@@ -1,0 +1,94 @@
+//! A running job's link to the store and the event hub: its lease and heartbeats, its
+//! progress (to the store for other processes, to the hub for this one's event streams) and
+//! its cancellation. The worker loop and the fan-out both run work under one.
+
+use crate::events::{EventHub, JobEvent};
+use crate::store::{Lease, Store};
+use mammasim_fe::solver::{Observer, Progress};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+use tokio::runtime::Handle;
+
+/// The default lease: a job whose worker has not renewed it for this long is claimed again
+/// (by any process's reaper). Heartbeats come every [`HEARTBEAT`], far more often.
+pub const LEASE_MS: i64 = 30_000;
+/// The shortest lease a configuration may ask for: four heartbeats.
+pub const MIN_LEASE_MS: i64 = 4 * HEARTBEAT.as_millis() as i64;
+const HEARTBEAT: Duration = Duration::from_millis(500);
+
+/// A running job's link to the store and the event hub: its lease, heartbeats, progress and
+/// cancellation.
+pub(crate) struct JobObserver<'a> {
+    pub(crate) store: &'a Store,
+    pub(crate) lease_ms: i64,
+    pub(crate) handle: &'a Handle,
+    pub(crate) events: &'a EventHub,
+    pub(crate) id: &'a str,
+    pub(crate) owner: &'a str,
+    pub(crate) attempt: i64,
+    pub(crate) cancel: AtomicBool,
+    pub(crate) abandon: &'a AtomicBool,
+    pub(crate) lost: AtomicBool,
+    pub(crate) last_beat: Mutex<Instant>,
+    pub(crate) started: Instant,
+}
+
+impl JobObserver<'_> {
+    /// Renews the lease (recording `progress`), and takes in a cancellation or a lost lease.
+    pub(crate) fn beat(&self, progress: Option<String>) {
+        let lease = self.handle.block_on(self.store.heartbeat(
+            self.id,
+            self.owner,
+            self.attempt,
+            self.lease_ms,
+            progress.as_deref(),
+        ));
+        match lease {
+            Ok(Lease::Held { cancel_requested }) => {
+                if cancel_requested {
+                    self.cancel.store(true, Ordering::SeqCst);
+                }
+            }
+            Ok(Lease::Lost) => {
+                self.lost.store(true, Ordering::SeqCst);
+                self.cancel.store(true, Ordering::SeqCst);
+            }
+            Err(e) => tracing::warn!(error = %e, "heartbeat failed"),
+        }
+    }
+}
+
+impl Observer for JobObserver<'_> {
+    fn progress(&self, p: &Progress) {
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let eta_s = (p.fraction > 0.01).then(|| elapsed * (1.0 - p.fraction) / p.fraction);
+        let event = JobEvent::Progress {
+            step: p.step,
+            iteration: p.iteration,
+            t: p.t,
+            residual: p.residual,
+            percent: 100.0 * p.fraction,
+            eta_s,
+        };
+        let due = {
+            let mut last = match self.last_beat.lock() {
+                Ok(l) => l,
+                Err(e) => e.into_inner(),
+            };
+            if last.elapsed() >= HEARTBEAT {
+                *last = Instant::now();
+                true
+            } else {
+                false
+            }
+        };
+        if due {
+            self.beat(serde_json::to_string(&event).ok());
+        }
+        self.events.publish(self.id, event);
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::SeqCst) || self.abandon.load(Ordering::SeqCst)
+    }
+}

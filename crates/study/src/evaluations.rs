@@ -1,0 +1,263 @@
+//! A calibration's independent evaluations as tasks: what one evaluation needs besides the
+//! job's spec ([`EvaluationTask`]), what it returns ([`EvaluationOutcome`], with a wire form
+//! that keeps everything the calibration reads back), and where a stage's tasks run
+//! ([`Dispatch`]): here, a few at a time ([`Here`]), or as child tasks of a job queue that
+//! workers in other processes claim (the service's dispatcher).
+//!
+//! Every evaluation is a pure function of the subject, the processed trace, the settings and
+//! the task, so it does not matter which process runs it: [`super::calibrate::evaluate`] is
+//! the one function that runs a task, wherever it runs.
+
+use super::calibration_error::CalibrationError;
+use super::drive_sensitivity::DriveSensitivity;
+use super::lean::Prepared;
+use super::trace_processing::{process_lean, LeanMarkers, ProcessedLean, RelativeRmse};
+use super::unloaded::UnloadReport;
+use serde::{Deserialize, Serialize};
+
+/// One static evaluation (a row behind Table 2).
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct StaticEvaluation {
+    pub alpha: f64,
+    /// Eq. 6 (signed); the search minimises its magnitude.
+    pub objective: f64,
+    pub dl_fem_pct: f64,
+    pub l0_mm: f64,
+    pub le_mm: f64,
+    pub unload: UnloadReport,
+    pub wall_s: f64,
+}
+
+/// One dynamic evaluation (a column of Table 3, a curve of Fig. 7/8).
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct DynamicEvaluation {
+    pub alpha: f64,
+    pub rmse: RelativeRmse,
+    /// RMS over the frames of the lean of both nipples' 3D body-frame displacement error, mm.
+    pub trajectory_rms_mm: f64,
+    /// Body-frame displacement of both nipples per frame of the lean, mm.
+    #[serde(skip)]
+    pub body_mm: Vec<[f64; 6]>,
+    /// The unloaded subject at this alpha (reused by the drive-noise simulations).
+    #[serde(skip)]
+    pub prepared: Option<Prepared>,
+    /// How this run's curves move with its drive (the linearized drive effect).
+    #[serde(skip)]
+    pub drive: DriveSensitivity,
+    /// dL_fem on the angle grid, percent.
+    pub dl_fem_pct: Vec<f64>,
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub unload: UnloadReport,
+    pub wall_s: f64,
+}
+
+/// One evaluation of a calibration stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "stage", rename_all = "snake_case")]
+pub enum EvaluationTask {
+    /// The static objective (Eq. 6) at `alpha`: the end postures of the unloaded subject.
+    Static { alpha: f64 },
+    /// The dynamic lean at `alpha` (Eq. 19 and the 3D trajectories).
+    Dynamic { alpha: f64 },
+}
+
+impl EvaluationTask {
+    pub fn alpha(&self) -> f64 {
+        match *self {
+            EvaluationTask::Static { alpha } | EvaluationTask::Dynamic { alpha } => alpha,
+        }
+    }
+
+    /// A name unique within one calibration (a child task's key in a job queue).
+    pub fn key(&self) -> String {
+        match self {
+            EvaluationTask::Static { alpha } => format!("static/{alpha}"),
+            EvaluationTask::Dynamic { alpha } => format!("dynamic/{alpha}"),
+        }
+    }
+}
+
+/// What one evaluation found.
+#[derive(Debug, Clone)]
+pub enum EvaluationOutcome {
+    Static(StaticEvaluation),
+    Dynamic(Box<DynamicEvaluation>),
+}
+
+/// The wire form of an outcome (serialize it with any serde format; the service uses JSON):
+/// the report's fields and what the report leaves out but the calibration reads back (the
+/// body-frame trajectories, the drive sensitivity). The unloaded subject stays behind: the
+/// drive checks unload again where they run.
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "stage", rename_all = "snake_case")]
+pub enum OutcomeWire {
+    Static {
+        #[serde(flatten)]
+        evaluation: StaticEvaluation,
+    },
+    Dynamic {
+        #[serde(flatten)]
+        evaluation: Box<DynamicEvaluation>,
+        body_mm: Vec<[f64; 6]>,
+        drive: DriveSensitivity,
+    },
+}
+
+impl From<&EvaluationOutcome> for OutcomeWire {
+    fn from(outcome: &EvaluationOutcome) -> Self {
+        match outcome {
+            EvaluationOutcome::Static(e) => OutcomeWire::Static {
+                evaluation: e.clone(),
+            },
+            EvaluationOutcome::Dynamic(e) => OutcomeWire::Dynamic {
+                evaluation: Box::new(DynamicEvaluation {
+                    prepared: None,
+                    ..(**e).clone()
+                }),
+                body_mm: e.body_mm.clone(),
+                drive: e.drive.clone(),
+            },
+        }
+    }
+}
+
+impl From<OutcomeWire> for EvaluationOutcome {
+    fn from(wire: OutcomeWire) -> Self {
+        match wire {
+            OutcomeWire::Static { evaluation } => EvaluationOutcome::Static(evaluation),
+            OutcomeWire::Dynamic {
+                evaluation,
+                body_mm,
+                drive,
+            } => EvaluationOutcome::Dynamic(Box::new(DynamicEvaluation {
+                body_mm,
+                drive,
+                ..*evaluation
+            })),
+        }
+    }
+}
+
+/// The processed trace as another process receives it: the frames and the gap-filled
+/// markers, processed there again by the same [`process_lean`] (milliseconds, and the same
+/// numbers), so that a synthetic trace is not simulated once per evaluation.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LeanWire {
+    pub times: Vec<f64>,
+    pub markers: LeanMarkers,
+    pub filter_window: usize,
+}
+
+impl LeanWire {
+    pub fn of(lean: &ProcessedLean) -> Self {
+        Self {
+            times: lean.times.clone(),
+            markers: lean.tracks.to_markers(),
+            filter_window: lean.filter_window,
+        }
+    }
+
+    pub fn processed(&self) -> Result<ProcessedLean, CalibrationError> {
+        Ok(process_lean(
+            &self.times,
+            &self.markers,
+            self.filter_window,
+        )?)
+    }
+}
+
+/// Runs a stage's evaluations. `local` evaluates one task in this process (and counts it
+/// in the calibration's progress); an implementation returns the outcomes in the order of
+/// `tasks`, each task evaluated once, or the first failure.
+pub trait Dispatch: Sync {
+    fn run(
+        &self,
+        tasks: &[EvaluationTask],
+        local: &(dyn Fn(EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> + Sync),
+    ) -> Result<Vec<EvaluationOutcome>, CalibrationError>;
+}
+
+/// Evaluates here, at most `parallel` at a time (threads; `settings.parallel`).
+pub struct Here {
+    pub parallel: usize,
+}
+
+impl Dispatch for Here {
+    fn run(
+        &self,
+        tasks: &[EvaluationTask],
+        local: &(dyn Fn(EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> + Sync),
+    ) -> Result<Vec<EvaluationOutcome>, CalibrationError> {
+        let mut out = Vec::with_capacity(tasks.len());
+        for chunk in tasks.chunks(self.parallel.max(1)) {
+            if let [task] = chunk {
+                out.push(local(*task)?);
+                continue;
+            }
+            let results: Vec<Result<EvaluationOutcome, CalibrationError>> =
+                std::thread::scope(|s| {
+                    let handles: Vec<_> =
+                        chunk.iter().map(|&t| s.spawn(move || local(t))).collect();
+                    handles
+                        .into_iter()
+                        .map(|h| {
+                            h.join().unwrap_or_else(|_| {
+                                Err(CalibrationError::Invalid("an evaluation panicked".into()))
+                            })
+                        })
+                        .collect()
+                });
+            for r in results {
+                out.push(r?);
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dynamic outcome read back from its wire form has everything the calibration reads
+    /// afterwards (the report drops the trajectories and the drive sensitivity).
+    fn from_json(json: &str) -> Result<EvaluationOutcome, serde_json::Error> {
+        serde_json::from_str::<OutcomeWire>(json).map(EvaluationOutcome::from)
+    }
+
+    fn to_json(outcome: &EvaluationOutcome) -> String {
+        serde_json::to_string(&OutcomeWire::from(outcome)).unwrap()
+    }
+
+    #[test]
+    fn a_dynamic_outcome_survives_its_wire_form() {
+        let json = r#"{"stage":"dynamic","alpha":7.25,
+            "rmse":{"eq19_pct":0.5,"root_mean_square_pct":10.0,"points_used":4,"points_excluded":0},
+            "trajectory_rms_mm":1.5,"dl_fem_pct":[1.0,2.0],"steps":3,"newton_iterations":9,
+            "unload":{"method":"inverse_gravity","inverse_gravity_mismatch_mm":null,
+                      "exact_mismatch_mm":null,"exact_iterations":0,"history_mm":[],
+                      "difference_mm":null,"max_unloading_mm":2.0,"static_solves":1,"wall_s":0.1},
+            "wall_s":1.0,"body_mm":[[1,2,3,4,5,6]],"drive":null}"#;
+        // a drive of null is not a sensitivity: refused, not defaulted
+        assert!(from_json(json).is_err());
+        let e = match from_json(&json.replace("\"drive\":null", "\"drive\":{\"times\":[0.0],\"theta_deg\":[1.0],\"scan_angle_deg\":0.0,\"phi\":[0.1],\"dl_pct\":[0.2],\"ddl_dphi\":[0.3],\"dbody_dphi\":[[1,1,1,1,1,1]],\"knot_s\":null}")).unwrap() {
+            EvaluationOutcome::Dynamic(e) => e,
+            EvaluationOutcome::Static(_) => panic!("a dynamic outcome"),
+        };
+        assert_eq!(e.body_mm, vec![[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]]);
+        assert!(!e.drive.is_empty());
+        let back = from_json(&to_json(&EvaluationOutcome::Dynamic(e.clone()))).unwrap();
+        let EvaluationOutcome::Dynamic(b) = back else {
+            panic!("a dynamic outcome")
+        };
+        assert_eq!(
+            (b.body_mm, b.drive, b.dl_fem_pct),
+            (e.body_mm, e.drive, e.dl_fem_pct)
+        );
+        assert_eq!(
+            EvaluationTask::Dynamic { alpha: 7.25 }.key(),
+            "dynamic/7.25"
+        );
+    }
+}
