@@ -5,8 +5,8 @@
 //!    finished jobs beside the queued ones.
 //! 2. The same calibration (9 dynamic evaluations, the coarse phantom, a synthetic trace)
 //!    run by one API process and 1 or 2 worker processes, each `mammasim` built by this
-//!    bench. The 2 cores are shared out (`RAYON_NUM_THREADS`: 2 for one worker, 1 each for
-//!    two), so the comparison is one process using both cores against two using one each.
+//!    bench. The 2 cores are shared out (`job_threads`: 2 for one worker, 1 each for two),
+//!    so the comparison is one process using both cores against two using one each.
 //!
 //! It prints both tables and how far the queue would carry more hosts.
 //! `cargo bench --bench scale_out` (`MAMMASIM_TEST_POSTGRES` names the server, default
@@ -111,7 +111,7 @@ fn mammasim(args: &[&str], threads: &str) -> Process {
     Process(
         Command::new(env!("CARGO_BIN_EXE_mammasim"))
             .args(args)
-            .env("RAYON_NUM_THREADS", threads)
+            .env("MAMMASIM_JOB_THREADS", threads)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()

@@ -128,6 +128,7 @@ pub fn config(data_dir: &std::path::Path) -> Config {
         api_keys: vec![],
         store_reserve_bytes: 1 << 20,
         lease_ms: Config::default().lease_ms,
+        job_threads: 0,
         serves: mammasim::api::Serves::Api,
     }
 }

@@ -14,6 +14,7 @@ use serde_json::Value;
 
 #[test]
 fn the_bra_fit_example_holds_the_breasts_up_and_writes_the_pressure_map() {
+    crate::one_solver_thread();
     let out = TempDir::new("bra-fit");
     let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/bra_fit.json");
     succeeds(mammasim().args(["run", spec, "--out", out.0.to_str().unwrap()]));
@@ -122,6 +123,7 @@ fn the_bra_fit_example_holds_the_breasts_up_and_writes_the_pressure_map() {
 /// under the steady drive); `walking.csv` carries the curves the amplitudes come from.
 #[test]
 fn a_bra_holds_the_breast_when_walking() {
+    crate::one_solver_thread();
     let out = TempDir::new("bra-walking");
     let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/bra_walking.json");
     succeeds(mammasim().args(["run", spec, "--out", out.0.to_str().unwrap()]));

@@ -78,6 +78,7 @@ fn solver() -> StaticOptions {
 
 #[test]
 fn exact_unloading_reproduces_the_scan() {
+    crate::one_solver_thread();
     let s = subject();
     for alpha in [1.0, 7.25] {
         let p = s
@@ -135,6 +136,7 @@ fn exact_unloading_reproduces_the_scan() {
 
 #[test]
 fn twin_experiment_recovers_the_true_compensation_factor() {
+    crate::one_solver_thread();
     let s = subject();
     // The paper's settings, with a 40 ms time step to keep the test short; the drive-noise
     // checks are tested by `alpha_interval_covers_the_truth_on_a_slow_asymmetric_twin`, so they
@@ -230,6 +232,7 @@ fn twin_experiment_recovers_the_true_compensation_factor() {
 
 #[test]
 fn walking_twin_per_direction_rmse() {
+    crate::one_solver_thread();
     let s = subject();
     let prep = s
         .prepare(7.25, &UnloadOptions::default(), &solver(), &Silent)
@@ -413,6 +416,7 @@ fn asymmetric_subject() -> Subject {
 /// nipple-distance estimate's mean bias must be below a quarter of its spread.
 #[test]
 fn alpha_interval_covers_the_truth_on_a_slow_asymmetric_twin() {
+    crate::one_solver_thread();
     let s = asymmetric_subject();
     let settings = CalibrationSettings {
         refinement_interval: Some([6.25, 8.25]),
@@ -511,6 +515,7 @@ fn alpha_interval_covers_the_truth_on_a_slow_asymmetric_twin() {
 /// alpha is not identifiable from it.
 #[test]
 fn forward_pointing_phantom_is_not_identifiable_from_nipple_distance() {
+    crate::one_solver_thread();
     // the coarsest slab whose domes still point forward as a smooth body (6 cells across, 3
     // layers): the claim is about the shape, which this mesh keeps
     let s = subject_on(twin_breasts_on_slab(&BreastOnSlab {
@@ -617,6 +622,7 @@ fn turned(s: &Subject, p: [f64; 3], theta_deg: f64) -> Vector3<f64> {
 /// half-sample shifts of plain window means shook the torso by +-0.035 points.
 #[test]
 fn a_slow_lean_is_quasi_static() {
+    crate::one_solver_thread();
     let (s, prepared, profile) = slow_lean();
     let times = profile.times();
     let theta: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();
@@ -643,6 +649,7 @@ fn a_slow_lean_is_quasi_static() {
 /// transient rings) and stay where the static posture at 20 degrees puts them.
 #[test]
 fn a_lean_starts_in_equilibrium_at_its_first_angle() {
+    crate::one_solver_thread();
     let (s, prepared, _) = slow_lean();
     let times: Vec<f64> = (0..=300).map(|i| i as f64 / 100.0).collect();
     let theta = vec![20.0; times.len()];
@@ -686,6 +693,7 @@ fn a_lean_starts_in_equilibrium_at_its_first_angle() {
 /// the outside twin showed; 0.25 s 0.008; 0.5 s 0.003; 1 s 0.003.
 #[test]
 fn a_noisy_drive_does_not_shake_a_slow_lean() {
+    crate::one_solver_thread();
     let (s, prepared, profile) = slow_lean();
     let times = profile.times();
     let exact: Vec<f64> = times.iter().map(|&t| profile.theta_deg(t)).collect();

@@ -53,6 +53,7 @@ fn uniaxial_nominal_stress(lambda: f64, k: f64) -> f64 {
 
 #[test]
 fn plate_compression_of_a_block_matches_uniaxial_stress() {
+    crate::one_solver_thread();
     for formulation in [Formulation::Mini, Formulation::Tet4] {
         let mesh = box_mesh(SIDE, SIDE, SIDE, [3, 3, 3]);
         let k_bulk = bulk_modulus_from_nu(2.0 * C10, 0.45);
@@ -121,6 +122,7 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
 /// each face that moved 1.5 mm in the last increment, about 3 % of it.)
 #[test]
 fn stabilized_squeeze_between_two_plates_settles_on_the_equilibrium() {
+    crate::one_solver_thread();
     use mammasim::fe::mass_centre::{lumped_masses, mass_centre_displacement, pin_node};
     for formulation in [Formulation::Tet4, Formulation::Mini] {
         let mesh = box_mesh(SIDE, SIDE, SIDE, [3, 3, 3]);
@@ -202,6 +204,7 @@ fn stabilized_squeeze_between_two_plates_settles_on_the_equilibrium() {
 /// displacement at the held top's depth `H`, `(1 + nu)(3 - 2 nu) F / (2 pi E H)`.
 #[test]
 fn a_sphere_on_a_flat_follows_hertz() {
+    crate::one_solver_thread();
     use mammasim::fe::mesh::generate::{merge_blocks, structured_block};
     const R: f64 = 50.0; // sphere radius, mm
     const L: f64 = 25.0; // half-width of the column, mm

@@ -52,6 +52,7 @@ fn tip_deflection(n: usize, formulation: Formulation) -> f64 {
 
 #[test]
 fn mixed_element_converges_and_tet4_locks() {
+    crate::one_solver_thread();
     let sizes = [4, 8, 16, 32, 64];
     let mixed: Vec<f64> = sizes
         .iter()
@@ -99,6 +100,7 @@ fn mixed_element_converges_and_tet4_locks() {
 
 #[test]
 fn quadratic_element_converges_fast() {
+    crate::one_solver_thread();
     let q: Vec<f64> = [4, 8, 16]
         .iter()
         .map(|&n| tip_deflection(n, Formulation::Tet10))

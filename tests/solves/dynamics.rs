@@ -42,6 +42,7 @@ impl Observer for Track {
 
 #[test]
 fn undamped_block_keeps_its_energy_over_ten_periods() {
+    crate::one_solver_thread();
     // A 10 x 10 x 40 mm cantilever (fixed at z = 0), tissue-like soft neo-Hookean, set
     // swinging by an initial velocity (z / L)^2 * 5 mm/s along x; no gravity, no damping.
     let mesh = box_mesh(10.0, 10.0, 40.0, [2, 2, 8]);
@@ -126,6 +127,7 @@ fn undamped_block_keeps_its_energy_over_ten_periods() {
 
 #[test]
 fn numerical_dissipation_when_gamma_exceeds_one_half() {
+    crate::one_solver_thread();
     // The same block with gamma = 0.6 (beta = (gamma + 1/2)^2 / 4) loses energy: the
     // conservation above is a property of the scheme, not of the test.
     let mesh = box_mesh(10.0, 10.0, 40.0, [2, 2, 4]);
@@ -267,6 +269,7 @@ fn at(samples: &[(f64, Vector3<f64>)], t: f64) -> Vector3<f64> {
 
 #[test]
 fn slow_lean_matches_the_static_posture_and_a_fast_lean_lags_behind_it() {
+    crate::one_solver_thread();
     let model = lean_model(0.3);
     let theta_end = 30f64.to_radians();
     let (_, u0) = static_at(&model, 0.0);

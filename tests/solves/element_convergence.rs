@@ -107,6 +107,7 @@ fn assert_tet10_plates_balance_the_chest_wall(o: &CompressionOutcome) {
 /// 4.67, tet10 4.05 (h/2: 4.23).
 #[test]
 fn under_compression_tet10_is_the_closer_and_tet4_locks() {
+    crate::one_solver_thread();
     let travel = |element: &str, level: usize| {
         squeeze(element, level)
             .report
@@ -146,6 +147,7 @@ fn under_compression_tet10_is_the_closer_and_tet4_locks() {
 /// the budget allow it; MINI with a warning that says why otherwise.
 #[test]
 fn the_compression_default_is_tet10_within_the_budget() {
+    crate::one_solver_thread();
     let p = squeeze_spec("default", 0);
     assert_eq!(p.model().formulation, Formulation::Tet10);
     assert!(p.warnings().is_empty(), "{:?}", p.warnings());

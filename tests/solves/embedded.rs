@@ -122,11 +122,13 @@ fn patch(formulation: Formulation) {
 
 #[test]
 fn a_tied_lesion_filling_a_block_moves_with_the_affine_field_tet4() {
+    crate::one_solver_thread();
     patch(Formulation::Tet4);
 }
 
 #[test]
 fn a_tied_lesion_filling_a_block_moves_with_the_affine_field_mini() {
+    crate::one_solver_thread();
     patch(Formulation::Mini);
 }
 
@@ -166,6 +168,7 @@ fn compress(model: &mut Model, mesh: &Mesh) {
 
 #[test]
 fn embedded_and_conformal_lesions_are_the_same_problem_when_the_meshes_nest() {
+    crate::one_solver_thread();
     let (mesh, in_lesion) = host_with_lesion_region();
     let lesion_dev = |m: Material| Material::new(m.law, host_material().bulk_modulus, 1000.0);
     for formulation in [Formulation::Tet4, Formulation::Mini] {

@@ -67,6 +67,7 @@ fn collect_files(v: &Value, at: &str, out: &mut Vec<(String, String)>) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn every_example_compiles_to_the_same_plan_through_both_front_ends() {
+    crate::one_solver_thread();
     // an API-only server: submissions compile and are stored, nothing runs
     let dir = TempDir::new("examples");
     let mut config = crate::common::config(&dir.0);
@@ -138,7 +139,10 @@ fn artifact_path(id: &str, name: &str) -> String {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_quick_examples_give_the_same_files_and_results_through_both_front_ends() {
-    let server = Server::start().await;
+    crate::one_solver_thread();
+    // the same solver threads on both sides, so the same numbers to the last bit (a
+    // factorization's sums run in another order on another number of threads)
+    let server = Server::start_with(|c| c.job_threads = 1).await;
     for name in QUICK {
         let path = Path::new(EXAMPLES).join(name);
         let out = TempDir::new("example-out");
@@ -147,6 +151,8 @@ async fn the_quick_examples_give_the_same_files_and_results_through_both_front_e
             path.to_str().unwrap(),
             "--out",
             out.0.to_str().unwrap(),
+            "--threads",
+            "1",
         ]);
         let cli_result: Value = serde_json::from_str(
             &std::fs::read_to_string(out.0.join("result.json")).expect("result.json"),

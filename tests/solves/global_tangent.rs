@@ -54,6 +54,7 @@ fn directional_check(sys: &mut System, x0: &[f64]) -> (f64, Vec<(f64, f64)>) {
 
 #[test]
 fn assembled_tangent_matches_directional_finite_differences() {
+    crate::one_solver_thread();
     for form in [Formulation::Tet4, Formulation::Mini, Formulation::Tet10] {
         let mesh = box_mesh(20.0, 10.0, 10.0, [4, 2, 2]);
         let law = Law::MooneyRivlin(MooneyRivlin {
@@ -98,6 +99,7 @@ fn assembled_tangent_matches_directional_finite_differences() {
 /// volume constraint, on a deformed state with a nonzero cavity pressure.
 #[test]
 fn the_bordered_system_of_a_cavity_is_the_derivative_of_its_residual() {
+    crate::one_solver_thread();
     // a held volume on both linear elements, and a compressible fill (the gel's compliance)
     for (form, compliance) in [
         (Formulation::Tet4, 0.0),

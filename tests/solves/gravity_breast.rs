@@ -51,6 +51,7 @@ fn smooth_breast(n: usize) -> BreastOnSlab {
 
 #[test]
 fn newton_converges_quadratically_near_the_solution() {
+    crate::one_solver_thread();
     let m = model(&smooth_breast(10), Formulation::Mini);
     let opts = StaticOptions {
         steps: 2,
@@ -90,6 +91,7 @@ fn newton_converges_quadratically_near_the_solution() {
 /// element on the coarse mesh; the two references agree with each other too.
 #[test]
 fn default_element_is_within_three_percent_of_converged_references() {
+    crate::one_solver_thread();
     let mesh = breast_on_slab(&smooth_breast(10));
     let opts = StaticOptions {
         steps: 2,
@@ -123,6 +125,7 @@ fn default_element_is_within_three_percent_of_converged_references() {
 
 #[test]
 fn results_are_identical_for_one_and_two_threads() {
+    crate::one_solver_thread();
     let m = model(&smooth_breast(6), Formulation::Mini);
     let opts = StaticOptions {
         steps: 2,

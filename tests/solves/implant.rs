@@ -28,6 +28,7 @@ fn neo_hookean(c10: f64, nu: f64) -> Material {
 /// volume is reached, the pressure rises with it, and the symmetric body gives both the same.
 #[test]
 fn pockets_under_both_breasts_reach_their_volume_with_a_rising_pressure() {
+    crate::one_solver_thread();
     let start = std::time::Instant::now();
     let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
     let (plans, pockets, run) = inflate(mesh, 150.0, [0.0, 0.0, -9.81], Fill::Empty);
@@ -180,6 +181,7 @@ fn skin_of(outcome: &StaticOutcome, pockets: &[mammasim::fe::mesh::pocket::Pocke
 /// prediction lands within 1 mm RMS of it, and the alignment recovers the motion.
 #[test]
 fn the_coarse_prediction_lies_within_a_millimetre_of_the_refined_one() {
+    crate::one_solver_thread();
     let coarse_mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
     let fine_mesh = refine_uniform(&coarse_mesh);
     let supine = [0.0, 0.0, -9.81];
@@ -256,6 +258,7 @@ fn solid() -> Fill {
 /// stiffer than the breast holds the inflated shape, one far softer lets it fall back.
 #[test]
 fn solid_implants_set_into_the_pockets_hold_them_open() {
+    crate::one_solver_thread();
     let mesh = || TorsoPhantom::default().coarse_mesh(6).unwrap();
     let supine = [0.0, 0.0, -9.81];
     let t0 = std::time::Instant::now();
@@ -354,6 +357,7 @@ fn hydrostatic(i: &mammasim::study::implant::ImplantResult, m: &Material) {
 /// almost no shear stiffness, set in and settled, end at the same volume and pressure.
 #[test]
 fn a_gel_fill_and_a_shear_free_solid_implant_agree() {
+    crate::one_solver_thread();
     let mesh = || TorsoPhantom::default().coarse_mesh(6).unwrap();
     let supine = [0.0, 0.0, -9.81];
     let k = 6.0;
@@ -403,6 +407,7 @@ fn a_gel_fill_and_a_shear_free_solid_implant_agree() {
 /// Standing, which seed 003 could not do: the pockets fill the same, the breast hangs.
 #[test]
 fn standing_pockets_reach_their_volume_too() {
+    crate::one_solver_thread();
     let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
     let (_, _, run) = inflate(mesh, 150.0, [0.0, -9.81, 0.0], solid());
     for (p, i) in run.pockets.iter().zip(&run.implants) {
@@ -425,6 +430,7 @@ fn standing_pockets_reach_their_volume_too() {
 /// A run past its clinical budget stops with the state it reached and says where it was.
 #[test]
 fn an_implant_past_its_budget_stops_with_its_partial_state() {
+    crate::one_solver_thread();
     let text = std::fs::read(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/examples/implant.json"
@@ -458,6 +464,7 @@ fn an_implant_past_its_budget_stops_with_its_partial_state() {
 /// ten times what the breast holds): the job fails and says why, it does not hang.
 #[test]
 fn an_unreachable_volume_fails_with_its_reason() {
+    crate::one_solver_thread();
     let mut spec = example_spec();
     for i in 0..2 {
         spec["implants"][i]["volume_ml"] = serde_json::json!(1500);
@@ -488,6 +495,7 @@ fn an_unreachable_volume_fails_with_its_reason() {
 /// implant stands higher and the nipple comes further forward. Both keep their volume.
 #[test]
 fn a_high_profile_implant_projects_further_than_a_moderate_one_of_its_volume() {
+    crate::one_solver_thread();
     let run = |id: &str| run_with_implant(serde_json::json!(id));
     let (moderate, high) = (run("round_moderate_200"), run("round_high_200"));
     let first = |r: &serde_json::Value, f: &str| r["implants"][0][f].as_f64().unwrap();
@@ -531,6 +539,7 @@ fn a_high_profile_implant_projects_further_than_a_moderate_one_of_its_volume() {
 /// estimate over the budget would refuse a case the product handles.
 #[test]
 fn a_seed_003_sized_implant_is_planned_inside_the_clinical_budget() {
+    crate::one_solver_thread();
     let m = |c10: f64| serde_json::json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495, "density_kg_m3": 1000});
     let pocket = |side: &str| serde_json::json!({"name": side, "footprint": {"breast": side}, "volume_ml": 150});
     let spec = serde_json::json!({
@@ -588,6 +597,7 @@ fn run_with_implant(implant: serde_json::Value) -> serde_json::Value {
 /// half-ellipsoid) gives the same breast: volume, settled projection and nipple within 2 %.
 #[test]
 fn an_implant_given_by_its_surface_settles_as_the_dome_it_is() {
+    crate::one_solver_thread();
     let dome = mammasim::jobs::implant_catalogue::catalogue_entry("round_moderate_200").unwrap();
     let mammasim::fe::surface::Surface {
         vertices,
@@ -627,6 +637,7 @@ fn an_implant_given_by_its_surface_settles_as_the_dome_it_is() {
 /// pockets and pressures, and a footprint measured on the cut near the phantom's.
 #[test]
 fn a_pocket_marked_as_a_facet_set_cuts_the_faces_it_names() {
+    crate::one_solver_thread();
     let mesh = TorsoPhantom::default().coarse_mesh(6).unwrap();
     let g = TorsoPhantom::default().geometry().unwrap();
     let plans = phantom_pockets(&g, 150.0);

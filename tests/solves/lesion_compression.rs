@@ -103,6 +103,7 @@ fn solve(spec: &CompressionSpec) -> CompressionReport {
 
 #[test]
 fn table_1_the_four_lesion_models_under_61_mm_of_compression() {
+    crate::one_solver_thread();
     let p = LesionPhantom::default();
     let centre = json!(p.center);
     // the embedded model is `examples/compression_embedded.json` (the same plates, host,
@@ -184,6 +185,7 @@ fn table_1_the_four_lesion_models_under_61_mm_of_compression() {
 
 #[test]
 fn closest_point_loading_reproduces_the_target_surface() {
+    crate::one_solver_thread();
     // the target: a compressed breast surface from another mesh (the lesion phantom's host,
     // 11 mm cells), solved with plates closing by 30.5 mm; the loaded mesh is the same body
     // at 16 mm
@@ -309,6 +311,7 @@ fn closest_point_loading_reproduces_the_target_surface() {
 
 #[test]
 fn a_spec_over_its_budget_is_refused_before_any_solve() {
+    crate::one_solver_thread();
     let mut s = spec(json!({"model": "conformal", "region": "lesion"}), true);
     s.budget_minutes = 0.01;
     match problem(&s, &[]) {
@@ -330,6 +333,7 @@ fn a_spec_over_its_budget_is_refused_before_any_solve() {
 /// and the lesion centroid is where the lesion mesh has it.
 #[test]
 fn a_job_past_its_budget_stops_with_its_partial_state() {
+    crate::one_solver_thread();
     let p = LesionPhantom::default();
     let lesion = lesion_mesh(&p, 6);
     let s = spec(
@@ -356,6 +360,7 @@ fn a_job_past_its_budget_stops_with_its_partial_state() {
 
 #[test]
 fn a_lesion_outside_the_breast_is_refused_with_its_field() {
+    crate::one_solver_thread();
     let p = LesionPhantom::default();
     let s = spec(
         json!({"model": "single_node", "center_mm": [0, 0, 200]}),
@@ -386,6 +391,7 @@ fn a_lesion_outside_the_breast_is_refused_with_its_field() {
 /// from, scores far less.
 #[test]
 fn an_observed_lesion_surface_is_scored_through_the_whole_job() {
+    crate::one_solver_thread();
     let mut spec = spec_scaled(
         json!({"model": "embedded", "mesh": "lesion_phantom_lesion", "material": material(4.2)}),
         false,
@@ -430,6 +436,7 @@ fn an_observed_lesion_surface_is_scored_through_the_whole_job() {
 /// linear host: the job keeps MINI and says why.
 #[test]
 fn an_embedded_lesion_keeps_a_linear_host_and_says_so() {
+    crate::one_solver_thread();
     let p = LesionPhantom::default();
     let s = spec(
         json!({"model": "embedded", "mesh": {"id": "lesion"}, "material": material(4.2)}),

@@ -6,6 +6,17 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+/// Solver parallelism for the tests here: one thread (rayon's global pool of one). libtest
+/// already runs two of them at a time on the 2 cores; a solver pool of two each put four
+/// threads on two cores (measured on two calibration tests side by side: 94 s, against 64 s
+/// with one solver thread). Every test calls it first; the first call sets the pool and the
+/// others find it set. The service's workers size their own pools (`job_threads`).
+pub fn one_solver_thread() {
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build_global();
+}
+
 mod bra_fit;
 mod calibration;
 mod contact;

@@ -19,6 +19,7 @@ const DIR: &str = concat!(
 
 #[test]
 fn the_public_case_lands_within_one_and_a_half_millimetres_of_niftysim() {
+    crate::one_solver_thread();
     let dir = Path::new(DIR);
     let (model_file, reference_file) = (
         dir.join("volmesh3-model.xml"),

@@ -87,22 +87,26 @@ fn run(formulation: Formulation) {
 
 #[test]
 fn patch_test_tet4() {
+    crate::one_solver_thread();
     run(Formulation::Tet4);
 }
 
 #[test]
 fn patch_test_mixed() {
+    crate::one_solver_thread();
     run(Formulation::Mini);
 }
 
 #[test]
 fn patch_test_quadratic() {
+    crate::one_solver_thread();
     run(Formulation::Tet10);
 }
 
 /// Element stresses of the affine patch equal the material's Cauchy stress at F.
 #[test]
 fn element_stress_of_the_patch_is_the_closed_form_stress() {
+    crate::one_solver_thread();
     use mammasim::fe::post::element_fields;
     for formulation in [Formulation::Tet4, Formulation::Mini] {
         let mesh = box_mesh(10.0, 10.0, 10.0, [2, 2, 2]);

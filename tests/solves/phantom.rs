@@ -154,6 +154,7 @@ fn check_mesh(p: &TorsoPhantom) -> (Mesh, f64) {
 
 #[test]
 fn valid_good_quality_and_right_volume_at_30_20_10_mm() {
+    crate::one_solver_thread();
     for edge in [30.0, 20.0, 10.0] {
         let (_, min_dihedral) = check_mesh(&phantom(edge));
         assert!(
@@ -165,6 +166,7 @@ fn valid_good_quality_and_right_volume_at_30_20_10_mm() {
 
 #[test]
 fn other_sizes_are_valid() {
+    crate::one_solver_thread();
     for (band_cm, cup, ptosis) in [(65.0, 'E', 1.0), (100.0, 'A', 0.0), (70.0, 'D', 0.6)] {
         for edge in [30.0, 15.0] {
             let p = TorsoPhantom {
@@ -181,6 +183,7 @@ fn other_sizes_are_valid() {
 
 #[test]
 fn named_sets_and_symmetric_nipples() {
+    crate::one_solver_thread();
     let m = torso_phantom(&phantom(20.0));
     for name in ["posterior", "skin", "nipple_left", "nipple_right"] {
         assert!(!m.node_sets[name].is_empty(), "node set {name}");
@@ -242,6 +245,7 @@ fn named_sets_and_symmetric_nipples() {
 
 #[test]
 fn cup_size_is_monotone() {
+    crate::one_solver_thread();
     let v: Vec<f64> = ['A', 'C', 'E']
         .iter()
         .map(|&cup| {
@@ -267,6 +271,7 @@ fn cup_size_is_monotone() {
 
 #[test]
 fn gravity_static_job_converges_on_the_10_mm_phantom() {
+    crate::one_solver_thread();
     let mesh = torso_phantom(&phantom(10.0));
     let breast = Material::new(
         Law::NeoHookean(NeoHookean { c10: 0.54 }),

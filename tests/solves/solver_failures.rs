@@ -29,6 +29,7 @@ fn block(formulation: Formulation) -> Model {
 
 #[test]
 fn crushing_a_block_reports_the_inverted_element() {
+    crate::one_solver_thread();
     let mut m = block(Formulation::Tet4);
     m.constraints[1].displacement_mm = [0.0, 0.0, -12.0]; // through the bottom
     let opts = StaticOptions {
@@ -44,6 +45,7 @@ fn crushing_a_block_reports_the_inverted_element() {
 
 #[test]
 fn non_convergence_carries_the_residual_history() {
+    crate::one_solver_thread();
     let m = block(Formulation::Mini);
     let opts = StaticOptions {
         steps: 1,
@@ -78,6 +80,7 @@ impl Observer for CancelAfter {
 
 #[test]
 fn a_cancelled_solve_stops_with_cancelled() {
+    crate::one_solver_thread();
     let m = block(Formulation::Mini);
     let obs = CancelAfter {
         calls: AtomicUsize::new(0),
@@ -100,6 +103,7 @@ fn a_cancelled_solve_stops_with_cancelled() {
 
 #[test]
 fn progress_is_reported_every_iteration_and_the_log_matches() {
+    crate::one_solver_thread();
     let m = block(Formulation::Mini);
     let obs = CancelAfter {
         calls: AtomicUsize::new(0),

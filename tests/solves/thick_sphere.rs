@@ -45,6 +45,7 @@ fn by_quadrature(la: f64) -> f64 {
 
 #[test]
 fn closed_form_matches_published_checks_and_quadrature() {
+    crate::one_solver_thread();
     for (la, p) in [(1.2, 0.480), (1.5, 0.755), (2.0, 0.807), (3.0, 0.635)] {
         assert!(
             (closed_form(la) - p).abs() < 6e-4,
@@ -114,6 +115,7 @@ fn octant_model(mu: f64) -> (mammasim::fe::mesh::Mesh, Model) {
 
 #[test]
 fn inner_radius_follows_the_closed_form_up_to_stretch_1_5() {
+    crate::one_solver_thread();
     let mu = 1.0;
     let (mesh, mut model) = octant_model(mu);
     let p_max = closed_form(1.5) * mu;
@@ -175,6 +177,7 @@ impl Observer for PressureRecorder {
 /// follows the closed form within 2 %.
 #[test]
 fn a_volume_controlled_cavity_follows_the_closed_form_past_the_pressure_maximum() {
+    crate::one_solver_thread();
     let mu = 1.0;
     let (mesh, mut model) = octant_model(mu);
     // the wall oriented out of the cavity; the symmetry planes meet at the apex, the centre

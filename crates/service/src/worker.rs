@@ -30,9 +30,12 @@ impl Drop for WorkerPool {
 
 impl WorkerPool {
     /// Starts `n` worker threads (none for an API-only server) holding their jobs with
-    /// leases of `lease_ms`.
+    /// leases of `lease_ms`; each runs its solves on a thread pool of its own of
+    /// `job_threads` threads (0: the cores shared out among the workers, at least one each),
+    /// so that jobs running side by side do not oversubscribe the cores.
     pub fn start(
         n: usize,
+        job_threads: usize,
         lease_ms: i64,
         store: Store,
         events: Arc<EventHub>,
@@ -52,9 +55,21 @@ impl WorkerPool {
                     abandon.clone(),
                 );
                 let owner = format!("{}-{}-{k}", std::process::id(), uuid::Uuid::new_v4());
+                let threads = threads_per_job(n, job_threads);
                 std::thread::Builder::new()
                     .name(format!("mammasim-worker-{k}"))
                     .spawn(move || {
+                        let pool = match rayon::ThreadPoolBuilder::new()
+                            .num_threads(threads)
+                            .thread_name(move |i| format!("mammasim-solve-{k}-{i}"))
+                            .build()
+                        {
+                            Ok(p) => p,
+                            Err(e) => {
+                                tracing::error!(error = %e, "no thread pool: worker not started");
+                                return;
+                            }
+                        };
                         let worker = Worker {
                             owner: &owner,
                             lease_ms,
@@ -63,7 +78,7 @@ impl WorkerPool {
                             builtins: &builtins,
                             handle: &handle,
                         };
-                        worker.run(&stop, &abandon)
+                        pool.install(|| worker.run(&stop, &abandon))
                     })
                     .expect("spawn worker thread")
             })
@@ -91,6 +106,15 @@ impl WorkerPool {
             let _ = t.join();
         }
     }
+}
+
+/// The threads of one worker's solves: `job_threads`, or the cores shared out among `workers`.
+fn threads_per_job(workers: usize, job_threads: usize) -> usize {
+    if job_threads > 0 {
+        return job_threads;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (cores / workers.max(1)).max(1)
 }
 
 /// One worker thread's identity and what it works with.

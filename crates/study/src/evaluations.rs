@@ -178,7 +178,10 @@ pub trait Dispatch: Sync {
     ) -> Result<Vec<EvaluationOutcome>, CalibrationError>;
 }
 
-/// Evaluates here, at most `parallel` at a time (threads; `settings.parallel`).
+/// Evaluates here, at most `parallel` at a time (threads; `settings.parallel`), each of
+/// those side by side on its own share of the solver threads (a pool of
+/// `current_num_threads / parallel`, at least one), so that they do not oversubscribe the
+/// cores.
 pub struct Here {
     pub parallel: usize,
 }
@@ -195,10 +198,20 @@ impl Dispatch for Here {
                 out.push(local(*task)?);
                 continue;
             }
+            let share = (rayon::current_num_threads() / chunk.len()).max(1);
             let results: Vec<Result<EvaluationOutcome, CalibrationError>> =
                 std::thread::scope(|s| {
-                    let handles: Vec<_> =
-                        chunk.iter().map(|&t| s.spawn(move || local(t))).collect();
+                    let handles: Vec<_> = chunk
+                        .iter()
+                        .map(|&t| {
+                            s.spawn(move || {
+                                match rayon::ThreadPoolBuilder::new().num_threads(share).build() {
+                                    Ok(pool) => pool.install(|| local(t)),
+                                    Err(_) => local(t),
+                                }
+                            })
+                        })
+                        .collect();
                     handles
                         .into_iter()
                         .map(|h| {

@@ -23,6 +23,10 @@ pub struct Settings {
     pub database_url: Option<String>,
     /// 0: the number of cores.
     pub workers: usize,
+    /// Threads of each worker's solves; 0: the cores shared out among the workers (one
+    /// worker: all of them), so that side-by-side jobs do not oversubscribe the cores.
+    #[serde(default)]
+    pub job_threads: usize,
     pub job_body_limit_mib: usize,
     pub upload_body_limit_mib: usize,
     pub shutdown_grace_s: u64,
@@ -49,6 +53,7 @@ impl Default for Settings {
             data_dir: PathBuf::from("data"),
             database_url: None,
             workers: 0,
+            job_threads: 0,
             job_body_limit_mib: 64,
             upload_body_limit_mib: 256,
             shutdown_grace_s: 30,
@@ -142,6 +147,7 @@ impl Settings {
             api_keys: self.api_keys.clone(),
             store_reserve_bytes: self.store_reserve_mib << 20,
             lease_ms: (self.lease_s * 1000.0).round() as i64,
+            job_threads: self.job_threads,
             serves: super::Serves::Api,
         }
     }

@@ -54,6 +54,8 @@ pub struct Config {
     pub store_reserve_bytes: u64,
     /// How long a worker's claim on a job lasts without a heartbeat, ms.
     pub lease_ms: i64,
+    /// Threads of each worker's solves (0: the cores shared out among the workers).
+    pub job_threads: usize,
     /// What the process serves on `bind`: the whole API (`serve`), health and metrics only
     /// (`worker --health-bind`), or nothing (`worker`).
     pub serves: Serves,
@@ -82,6 +84,7 @@ impl Default for Config {
             api_keys: Vec::new(),
             store_reserve_bytes: crate::store::STORE_RESERVE_BYTES,
             lease_ms: crate::job_observer::LEASE_MS,
+            job_threads: 0,
             serves: Serves::Api,
         }
     }
@@ -348,6 +351,7 @@ pub async fn start(config: Config) -> Result<Running, ServeError> {
     });
     let pool = WorkerPool::start(
         config.workers,
+        config.job_threads,
         config.lease_ms,
         store,
         events,
