@@ -13,7 +13,6 @@
 //! `postgres://postgres@127.0.0.1:5432/test`); `-- --claims-only` skips the calibrations.
 
 use mammasim::store::{NewJob, Store};
-use serde_json::json;
 use sqlx::Connection;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -167,17 +166,12 @@ async fn calibration_wall_s(url: &str, workers: usize) -> f64 {
         ));
         wait_ready(&client, &format!("http://127.0.0.1:{p}")).await;
     }
-    let spec = json!({"kind": "calibrate",
-        "subject": {"mesh": "phantom_coarse", "materials": {
-            "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
-                       "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
-            "chestwall": {"model": "mooney_rivlin", "c10_kpa": 5.0, "c01_kpa": 5.0, "nu": 0.495}}},
-        "trace": {"synthetic": {"alpha": 7.25, "noise_mm": 0.5, "seed": 3}},
-        "settings": {"refinement_interval": [6.25, 8.25], "refinement_step": 0.25,
-                     "objective": "trajectories",
-                     "unload": {"method": "inverse_gravity"},
-                     "dynamics": {"dt_s": 0.05, "drive_knot_s": 0.25},
-                     "uncertainty": {"draws": 40, "drive_draws": 1}}});
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/benches/data/calibration_nine_evaluations.json"
+    );
+    let spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("the spec")).expect("JSON");
     let t = Instant::now();
     let job: serde_json::Value = client
         .post(format!("{base}/v1/jobs"))

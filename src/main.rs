@@ -596,6 +596,19 @@ fn init_logging(json: bool) {
     }
 }
 
+/// The service settings of `config` (then `MAMMASIM_*`), changed by the command's flags
+/// (`flags`), checked; logging started in their format.
+fn settings(
+    config: &std::path::Path,
+    flags: impl FnOnce(&mut mammasim::api::config::Settings),
+) -> Result<mammasim::api::config::Settings> {
+    let mut settings = mammasim::api::config::Settings::load(config)?;
+    flags(&mut settings);
+    settings.check()?;
+    init_logging(settings.log_format == "json");
+    Ok(settings)
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
@@ -607,21 +620,20 @@ fn main() -> Result<()> {
             workers,
             no_workers,
         } => {
-            let mut settings = mammasim::api::config::Settings::load(&config)?;
-            if let Some(b) = bind {
-                settings.bind = b;
-            }
-            if let Some(d) = data_dir {
-                settings.data_dir = d;
-            }
-            if database_url.is_some() {
-                settings.database_url = database_url;
-            }
-            if let Some(w) = workers {
-                settings.workers = w;
-            }
-            settings.check()?;
-            init_logging(settings.log_format == "json");
+            let settings = settings(&config, |s| {
+                if let Some(b) = bind {
+                    s.bind = b;
+                }
+                if let Some(d) = data_dir {
+                    s.data_dir = d;
+                }
+                if database_url.is_some() {
+                    s.database_url = database_url;
+                }
+                if let Some(w) = workers {
+                    s.workers = w;
+                }
+            })?;
             serve(settings, no_workers)
         }
         Command::Worker {
@@ -630,27 +642,25 @@ fn main() -> Result<()> {
             workers,
             health_bind,
         } => {
-            let mut settings = mammasim::api::config::Settings::load(&config)?;
-            if database_url.is_some() {
-                settings.database_url = database_url;
-            }
-            if let Some(w) = workers {
-                settings.workers = w;
-            }
-            settings.check()?;
-            init_logging(settings.log_format == "json");
+            let settings = settings(&config, |s| {
+                if database_url.is_some() {
+                    s.database_url = database_url;
+                }
+                if let Some(w) = workers {
+                    s.workers = w;
+                }
+            })?;
             worker(settings, health_bind)
         }
         Command::Migrate {
             config,
             database_url,
         } => {
-            let mut settings = mammasim::api::config::Settings::load(&config)?;
-            if database_url.is_some() {
-                settings.database_url = database_url;
-            }
-            settings.check()?;
-            init_logging(settings.log_format == "json");
+            let settings = settings(&config, |s| {
+                if database_url.is_some() {
+                    s.database_url = database_url;
+                }
+            })?;
             let url = settings.database_url.clone().unwrap_or_else(|| {
                 mammasim::store::sqlite_url(&settings.data_dir.join("mammasim.db"))
             });

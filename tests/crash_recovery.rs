@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Api, TempDir};
+use common::{free_port, Api, TempDir};
 use serde_json::json;
 use std::process::{Child, Stdio};
 use std::time::Duration;
@@ -26,14 +26,6 @@ async fn serve(api: &Api, dir: &std::path::Path, port: u16) -> Child {
         .expect("server starts");
     api.wait_ready(Duration::from_secs(20)).await;
     child
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -5,19 +5,11 @@
 
 mod common;
 
-use common::{Api, Engine};
+use common::{free_port, Api, Engine};
 use serde_json::json;
 use sqlx::Connection;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
 
 /// The lease the processes are started with: short, so that a killed worker's job is
 /// taken over within seconds (the default is 30 s), yet several heartbeats long.
@@ -83,19 +75,17 @@ fn owner_pid(owner: &str) -> u32 {
 }
 
 /// A calibration whose dynamic stage has 9 evaluations (alpha 6.25 to 8.25 by 0.25), on
-/// the coarse phantom and a synthetic trace (the static stage is skipped).
+/// the coarse phantom and a synthetic trace (the static stage is skipped): the scale-out
+/// bench's spec, its trace's noise drawn with `seed`.
 fn calibration(seed: u64) -> serde_json::Value {
-    json!({"kind": "calibrate",
-        "subject": {"mesh": "phantom_coarse", "materials": {
-            "breast": {"model": "mooney_rivlin", "c10_kpa": 0.3, "c01_kpa": 0.31, "c11_kpa": 2.25,
-                       "c20_kpa": 4.72, "c02_kpa": 3.8, "nu": 0.495},
-            "chestwall": {"model": "mooney_rivlin", "c10_kpa": 5.0, "c01_kpa": 5.0, "nu": 0.495}}},
-        "trace": {"synthetic": {"alpha": 7.25, "noise_mm": 0.5, "seed": seed}},
-        "settings": {"refinement_interval": [6.25, 8.25], "refinement_step": 0.25,
-                     "objective": "trajectories",
-                     "unload": {"method": "inverse_gravity"},
-                     "dynamics": {"dt_s": 0.05, "drive_knot_s": 0.25},
-                     "uncertainty": {"draws": 40, "drive_draws": 1}}})
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/benches/data/calibration_nine_evaluations.json"
+    );
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("the spec")).expect("JSON");
+    spec["trace"]["synthetic"]["seed"] = json!(seed);
+    spec
 }
 
 /// (task key, status, attempts, lease owner) of every child of `parent`.

@@ -49,6 +49,15 @@ pub enum Engine {
     Postgres,
 }
 
+/// A loopback port free at the time of asking (for a process the test starts).
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .expect("a free port")
+        .local_addr()
+        .expect("its address")
+        .port()
+}
+
 /// The PostgreSQL database the tests use unless `MAMMASIM_TEST_POSTGRES` names another.
 pub const POSTGRES: &str = "postgres://postgres@127.0.0.1:5432/test";
 
