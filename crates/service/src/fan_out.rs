@@ -111,11 +111,11 @@ impl Dispatch for StoreDispatch<'_> {
                 .handle
                 .block_on(obs.store.children(&self.parent.id))
                 .map_err(store_error)?;
-            if let Some(outcomes) = self.outcomes(tasks, &specs, &rows)? {
+            if let Some(outcomes) = self.outcomes(&specs, &rows)? {
                 return Ok(outcomes);
             }
             // renews the parent's lease while others work
-            obs.beat(None);
+            obs.beat_if_due(|| None);
             std::thread::sleep(POLL);
         }
     }
@@ -192,11 +192,10 @@ impl StoreDispatch<'_> {
         }
     }
 
-    /// The outcomes in the order of `tasks` once every child succeeded; None while some
+    /// The outcomes in the order of the tasks (`specs`: key, task) once every child succeeded; None while some
     /// still run; the first failure otherwise.
     fn outcomes(
         &self,
-        tasks: &[EvaluationTask],
         specs: &[(String, String)],
         rows: &[ChildRow],
     ) -> Result<Option<Vec<EvaluationOutcome>>, CalibrationError> {
@@ -232,7 +231,7 @@ impl StoreDispatch<'_> {
         if mine.iter().any(|r| r.status != "succeeded") {
             return Ok(None);
         }
-        let mut out = Vec::with_capacity(tasks.len());
+        let mut out = Vec::with_capacity(mine.len());
         for row in mine {
             let json = row.result.as_deref().unwrap_or("null");
             let wire: OutcomeWire = serde_json::from_str(json).map_err(|e| {

@@ -57,6 +57,26 @@ impl JobObserver<'_> {
             Err(e) => tracing::warn!(error = %e, "heartbeat failed"),
         }
     }
+
+    /// [`JobObserver::beat`] when the last one is a [`HEARTBEAT`] old: progress comes at
+    /// every Newton iteration, a waiting parent polls every 200 ms; the store needs neither.
+    pub(crate) fn beat_if_due(&self, progress: impl FnOnce() -> Option<String>) {
+        let due = {
+            let mut last = match self.last_beat.lock() {
+                Ok(l) => l,
+                Err(e) => e.into_inner(),
+            };
+            if last.elapsed() >= HEARTBEAT {
+                *last = Instant::now();
+                true
+            } else {
+                false
+            }
+        };
+        if due {
+            self.beat(progress());
+        }
+    }
 }
 
 impl Observer for JobObserver<'_> {
@@ -71,21 +91,7 @@ impl Observer for JobObserver<'_> {
             percent: 100.0 * p.fraction,
             eta_s,
         };
-        let due = {
-            let mut last = match self.last_beat.lock() {
-                Ok(l) => l,
-                Err(e) => e.into_inner(),
-            };
-            if last.elapsed() >= HEARTBEAT {
-                *last = Instant::now();
-                true
-            } else {
-                false
-            }
-        };
-        if due {
-            self.beat(serde_json::to_string(&event).ok());
-        }
+        self.beat_if_due(|| serde_json::to_string(&event).ok());
         self.events.publish(self.id, event);
     }
     fn cancelled(&self) -> bool {

@@ -118,6 +118,12 @@ enum EngineKind {
     Postgres,
 }
 
+/// Whether `database_url` names an engine the store has (`sqlite:`, `postgres://`,
+/// `postgresql://`): the configuration checks it at start with the store's own rule.
+pub fn check_database_url(database_url: &str) -> Result<(), StoreError> {
+    engine_of(database_url).map(|_| ())
+}
+
 fn engine_of(database_url: &str) -> Result<EngineKind, StoreError> {
     if database_url.starts_with("sqlite:") {
         Ok(EngineKind::Sqlite)
@@ -251,7 +257,7 @@ pub enum Lease {
 
 /// The engine holding a [`Store`].
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Engine {
+enum Engine {
     /// An embedded SQLite file, owned by one process; `dir` is its folder, whose
     /// filesystem's free space is checked.
     Sqlite { dir: PathBuf },
@@ -352,11 +358,6 @@ impl Store {
                 Ok((pool, Engine::Postgres))
             }
         }
-    }
-
-    /// The engine holding this store.
-    pub fn engine(&self) -> &Engine {
-        &self.engine
     }
 
     /// The same store with another free-space reserve (bytes; see [`STORE_RESERVE_BYTES`]).

@@ -63,12 +63,6 @@ pub enum EvaluationTask {
 }
 
 impl EvaluationTask {
-    pub fn alpha(&self) -> f64 {
-        match *self {
-            EvaluationTask::Static { alpha } | EvaluationTask::Dynamic { alpha } => alpha,
-        }
-    }
-
     /// A name unique within one calibration (a child task's key in a job queue).
     pub fn key(&self) -> String {
         match self {

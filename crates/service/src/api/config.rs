@@ -112,15 +112,10 @@ impl Settings {
             });
         }
         if let Some(url) = &self.database_url {
-            if !["sqlite:", "postgres://", "postgresql://"]
-                .iter()
-                .any(|p| url.starts_with(p))
-            {
-                return Err(ConfigError::Invalid {
-                    field: "database_url",
-                    message: "must start with postgres://, postgresql:// or sqlite:".into(),
-                });
-            }
+            crate::store::check_database_url(url).map_err(|e| ConfigError::Invalid {
+                field: "database_url",
+                message: e.to_string(),
+            })?;
         }
         if self.api_keys.iter().any(|k| k.key.len() < 8) {
             return Err(ConfigError::Invalid {
