@@ -3,10 +3,12 @@
 //! 1. The claim's latency with 10,000 jobs queued, on SQLite and on PostgreSQL: the
 //!    store's own `claim`, timed 200 times (median and 95th percentile), with 10,000
 //!    finished jobs beside the queued ones.
-//! 2. The same calibration (9 dynamic evaluations, the coarse phantom, a synthetic trace)
-//!    run by one API process and 1 or 2 worker processes, each `mammasim` built by this
-//!    bench. The 2 cores are shared out (`job_threads`: 2 for one worker, 1 each for two),
-//!    so the comparison is one process using both cores against two using one each.
+//! 2. The same calibration (9 dynamic evaluations and a drive-noise check, the coarse
+//!    phantom, a synthetic trace) run by one API process and worker processes, each
+//!    `mammasim` built by this bench: one worker on one solver thread (a one-core host),
+//!    two such workers (two hosts), and one worker on both cores (`job_threads` 2, this
+//!    machine's default for a lone job). The first two give the scaling in hosts; the last
+//!    what a second process gains over one that already uses both cores.
 //!
 //! It prints both tables and how far the queue would carry more hosts.
 //! `cargo bench --bench scale_out` (`MAMMASIM_TEST_POSTGRES` names the server, default
@@ -130,9 +132,20 @@ async fn wait_ready(client: &reqwest::Client, base: &str) {
     panic!("{base} did not become ready");
 }
 
-/// The calibration's wall time (submission to finish) with `workers` worker processes,
-/// and the wall time of its slowest evaluation.
-async fn calibration_wall_s(url: &str, workers: usize) -> f64 {
+/// What one calibration run measured.
+struct Run {
+    /// Submission to finish, s.
+    wall_s: f64,
+    /// The calibration's own stages (`timings` of the result), s.
+    dynamic_stage_s: f64,
+    drive_noise_s: f64,
+    total_s: f64,
+    /// Wall time of each fanned-out evaluation, s.
+    evaluation_s: Vec<f64>,
+}
+
+/// The calibration run by `workers` worker processes of `threads` solver threads each.
+async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
     let port = free_port();
     let base = format!("http://127.0.0.1:{port}");
     let _api = mammasim(
@@ -148,7 +161,7 @@ async fn calibration_wall_s(url: &str, workers: usize) -> f64 {
     );
     let client = reqwest::Client::new();
     wait_ready(&client, &base).await;
-    let threads = (2 / workers).max(1).to_string();
+    let threads = threads.to_string();
     let mut procs = Vec::new();
     for _ in 0..workers {
         let p = free_port();
@@ -198,7 +211,26 @@ async fn calibration_wall_s(url: &str, workers: usize) -> f64 {
             _ => tokio::time::sleep(Duration::from_millis(200)).await,
         }
     }
-    t.elapsed().as_secs_f64()
+    let wall_s = t.elapsed().as_secs_f64();
+    let r: serde_json::Value = client
+        .get(format!("{base}/v1/jobs/{id}/result"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    Run {
+        wall_s,
+        dynamic_stage_s: f(&r["timings"]["dynamic_stage_s"]),
+        drive_noise_s: f(&r["timings"]["drive_noise_s"]),
+        total_s: f(&r["timings"]["total_s"]),
+        evaluation_s: r["refinement"]
+            .as_array()
+            .map(|a| a.iter().map(|e| f(&e["wall_s"])).collect())
+            .unwrap_or_default(),
+    }
 }
 
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
@@ -237,22 +269,30 @@ async fn main() {
     }
 
     println!();
-    println!("| worker processes | threads each | calibration wall s | speed-up |");
-    println!("|---|---|---|---|");
-    let mut one = 0.0;
+    println!(
+        "| worker processes | solver threads each | wall s | before the calibration s | dynamic stage s | drive check s | evaluation s (mean) | speed-up over one one-core worker |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut one = f64::NAN;
     let mut per_evaluation_s = 0.0;
-    for workers in [1, 2] {
+    for (workers, threads) in [(1, 1), (2, 1), (1, 2)] {
         let url = schema(&base, "mammasim_bench_calibration").await;
-        let wall = calibration_wall_s(&url, workers).await;
+        let run = calibration(&url, workers, threads).await;
         drop_schema(&base, "mammasim_bench_calibration").await;
-        if workers == 1 {
-            one = wall;
-            per_evaluation_s = wall / 9.0;
+        let mean = run.evaluation_s.iter().sum::<f64>() / run.evaluation_s.len().max(1) as f64;
+        if (workers, threads) == (1, 1) {
+            one = run.wall_s;
+        }
+        if (workers, threads) == (1, 2) {
+            per_evaluation_s = mean;
         }
         println!(
-            "| {workers} | {} | {wall:.1} | {:.2} |",
-            (2 / workers).max(1),
-            one / wall
+            "| {workers} | {threads} | {:.1} | {:.1} | {:.1} | {:.1} | {mean:.1} | {:.2} |",
+            run.wall_s,
+            run.wall_s - run.total_s,
+            run.dynamic_stage_s,
+            run.drive_noise_s,
+            one / run.wall_s
         );
     }
     // a queue that answers one claim in `pg_median` ms serves 1/pg_median claims a second;

@@ -163,9 +163,31 @@ async fn a_calibration_fans_out_to_three_workers_survives_a_killed_one_and_is_ca
         .collect();
     let expected: Vec<f64> = (0..9).map(|k| 6.25 + 0.25 * k as f64).collect();
     assert_eq!(alphas, expected, "each alpha once, in order");
-    // counted in the database: nine children, each claimed once, the killed one twice
+    // the drive-noise re-simulation (one, `drive_draws`) ran as a child too, at the best alpha
+    let checks = result["drive_checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 1, "{result}");
+    assert!(checks[0]["trajectories_change_mm"].as_f64().unwrap() > 0.0);
+    // counted in the database: nine evaluations and the check, each claimed once, the killed
+    // one twice
     let rows = children(&mut db, &id).await;
-    assert_eq!(rows.len(), 9);
+    let keys: Vec<&str> = rows.iter().map(|r| r.0.as_str()).collect();
+    assert_eq!(
+        keys.iter().filter(|k| k.starts_with("dynamic/")).count(),
+        9,
+        "{keys:?}"
+    );
+    let best = result["best_alpha_by_objective"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["objective"] == "trajectories")
+        .and_then(|b| b["alpha"].as_f64())
+        .unwrap();
+    assert!(
+        keys.contains(&format!("drive/{best}/0").as_str()),
+        "{keys:?}"
+    );
+    assert_eq!(rows.len(), 10, "{keys:?}");
     for (k, status, attempts, _) in &rows {
         assert_eq!(status, "succeeded");
         let want = if *k == key { 2 } else { 1 };

@@ -12,9 +12,8 @@ use crate::marker_trace::MarkerTrace;
 use crate::outcome::{facts, JobOutput, PlanFacts, Report, RunError};
 use crate::source::{SyntheticSpec, TraceSource};
 use crate::spec_error::SpecError;
-use mammasim_fe::dynamics::DynamicError;
 use mammasim_fe::mesh::Mesh;
-use mammasim_fe::solver::{Observer, SolveError, StaticOptions};
+use mammasim_fe::solver::{Observer, StaticOptions};
 use mammasim_io::curves::write_curves_csv;
 use mammasim_study::calibrate::{
     calibrate, calibrate_with, evaluate, CalibrationError, CalibrationReport, Dispatch,
@@ -26,7 +25,7 @@ use mammasim_study::trace_processing::{
 };
 use mammasim_study::twin::{synthetic_lean, TorsoMarkers};
 use mammasim_study::uncertainty::Objective;
-use mammasim_study::unloaded::{UnloadError, UnloadOptions};
+use mammasim_study::unloaded::UnloadOptions;
 use mammasim_study::walking::{simulate_walking, WalkingReport, WalkingTrace};
 
 /// Load steps of the static solves inside a lean study (scan posture, unloading).
@@ -40,11 +39,10 @@ fn solver() -> StaticOptions {
 }
 
 pub(crate) fn lean_error(e: LeanError) -> RunError {
-    match e {
-        LeanError::Static(SolveError::Cancelled)
-        | LeanError::Unload(UnloadError::Solve(SolveError::Cancelled))
-        | LeanError::Dynamic(DynamicError::Cancelled) => RunError::Cancelled,
-        e => RunError::Failed(e.to_string()),
+    if e.is_cancelled() {
+        RunError::Cancelled
+    } else {
+        RunError::Failed(e.to_string())
     }
 }
 

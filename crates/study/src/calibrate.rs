@@ -28,8 +28,8 @@ use super::body_frame::measured_nipple_displacements;
 pub use super::calibration_error::CalibrationError;
 use super::drive_sensitivity::DriveSensitivity;
 pub use super::evaluations::{
-    Dispatch, DynamicEvaluation, EvaluationOutcome, EvaluationTask, Here, LeanWire, OutcomeWire,
-    StaticEvaluation,
+    Dispatch, DriveRun, DynamicEvaluation, EvaluationOutcome, EvaluationTask, Here, LeanWire,
+    OutcomeWire, StaticEvaluation,
 };
 use super::field_error::FieldError;
 use super::lean::simulated_nipple_displacements;
@@ -492,32 +492,47 @@ fn evaluate_in(
         EvaluationTask::Dynamic { alpha } => EvaluationOutcome::Dynamic(Box::new(
             evaluate_dynamic(subject, exp, settings, solver, alpha, observer)?,
         )),
+        EvaluationTask::DriveCheck { alpha, draw } => EvaluationOutcome::DriveCheck(
+            evaluate_drive_check(subject, exp, settings, solver, alpha, draw, observer)?,
+        ),
     })
 }
 
-/// The static outcomes of `outcomes` (a dispatcher returns what it was given to run).
-fn statics(outcomes: Vec<EvaluationOutcome>) -> Result<Vec<StaticEvaluation>, CalibrationError> {
+/// A stage's outcomes of one kind (a dispatcher returns what it was given to run).
+fn of_kind<T>(
+    outcomes: Vec<EvaluationOutcome>,
+    kind: &str,
+    pick: impl Fn(EvaluationOutcome) -> Option<T>,
+) -> Result<Vec<T>, CalibrationError> {
     outcomes
         .into_iter()
-        .map(|o| match o {
-            EvaluationOutcome::Static(e) => Ok(e),
-            EvaluationOutcome::Dynamic(_) => Err(CalibrationError::Invalid(
-                "a static task came back as a dynamic evaluation".into(),
-            )),
+        .map(|o| {
+            pick(o).ok_or_else(|| {
+                CalibrationError::Invalid(format!("a {kind} task came back as another kind"))
+            })
         })
         .collect()
 }
 
+fn statics(outcomes: Vec<EvaluationOutcome>) -> Result<Vec<StaticEvaluation>, CalibrationError> {
+    of_kind(outcomes, "static", |o| match o {
+        EvaluationOutcome::Static(e) => Some(e),
+        _ => None,
+    })
+}
+
 fn dynamics(outcomes: Vec<EvaluationOutcome>) -> Result<Vec<DynamicEvaluation>, CalibrationError> {
-    outcomes
-        .into_iter()
-        .map(|o| match o {
-            EvaluationOutcome::Dynamic(e) => Ok(*e),
-            EvaluationOutcome::Static(_) => Err(CalibrationError::Invalid(
-                "a dynamic task came back as a static evaluation".into(),
-            )),
-        })
-        .collect()
+    of_kind(outcomes, "dynamic", |o| match o {
+        EvaluationOutcome::Dynamic(e) => Some(*e),
+        _ => None,
+    })
+}
+
+fn drive_runs(outcomes: Vec<EvaluationOutcome>) -> Result<Vec<DriveRun>, CalibrationError> {
+    of_kind(outcomes, "drive-check", |o| match o {
+        EvaluationOutcome::DriveCheck(r) => Some(r),
+        _ => None,
+    })
 }
 
 /// The static objective at `alpha` (Eq. 6).
@@ -594,84 +609,132 @@ fn perturb(tracks: &mut [&mut Vec<[f64; 3]>], sigma: f64, g: &mut super::twin::G
     }
 }
 
-/// Full re-simulations at the reference's alpha under re-noised drives (torso markers with
-/// fresh noise of the trace's own size, driven and placed by their angles, as a repeated
-/// trial would be), each against the linearized effect of the same drive.
-#[allow(clippy::too_many_arguments)]
-fn drive_checks(
+/// The noise of the trace's markers (mm), the size of a re-noised drive's noise.
+fn marker_noise_mm(lean: &ProcessedLean) -> f64 {
+    estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm
+}
+
+/// Drive-noise re-simulation `draw` of `prepared` (the subject unloaded at the reference's
+/// alpha): the torso markers given fresh noise of the trace's own size, the lean driven and
+/// placed by their angles, as a repeated trial would be. A failure on the re-noised drive
+/// leaves the draw out; only a cancellation is an error.
+fn drive_run(
     subject: &Subject,
     exp: &Experiment,
     settings: &CalibrationSettings,
     solver: &StaticOptions,
-    reference: &DynamicEvaluation,
-    sigma: f64,
-    share: &Share,
-    warnings: &mut Vec<String>,
-) -> Vec<DriveCheck> {
-    let count = settings.uncertainty.drive_draws;
-    if count == 0 || sigma <= 0.0 || reference.drive.is_empty() {
-        return Vec::new();
-    }
-    // an evaluation that ran in another process comes without its unloaded subject
-    let unloaded;
-    let prepared = match &reference.prepared {
-        Some(p) => p,
-        None => match subject.prepare(reference.alpha, &settings.unload, solver, share) {
-            Ok(p) => {
-                unloaded = p;
-                &unloaded
-            }
-            Err(e) => {
-                warnings.push(format!(
-                    "drive-noise checks left out: unloading failed: {e}"
-                ));
-                return Vec::new();
-            }
-        },
-    };
+    prepared: &Prepared,
+    draw: u64,
+    observer: &dyn Observer,
+) -> Result<DriveRun, CalibrationError> {
     let lean = exp.lean;
     let n = exp.phase_end + 1;
+    let seed = settings.uncertainty.seed ^ (0x9e37_79b9 + draw);
+    let mut g = super::twin::Gaussian::new(seed);
+    let mut t = lean.tracks.clone();
+    perturb(
+        &mut [&mut t.lpsis, &mut t.rpsis, &mut t.t7],
+        marker_noise_mm(lean),
+        &mut g,
+    );
+    let p = match process_lean(&lean.times, &t.to_markers(), lean.filter_window) {
+        Ok(p) => p,
+        Err(e) => {
+            return Ok(DriveRun::LeftOut {
+                reason: e.to_string(),
+            })
+        }
+    };
+    let theta = &p.theta_deg[..n];
+    match simulate_curves(
+        subject,
+        prepared,
+        exp,
+        &lean.times[..n],
+        theta,
+        theta,
+        settings,
+        solver,
+        observer,
+    ) {
+        Ok((c, _)) => Ok(DriveRun::Simulated {
+            theta_deg: theta.to_vec(),
+            dl_grid_pct: c.dl_grid,
+            body_mm: c.body,
+        }),
+        Err(CalibrationError::Lean(e)) if e.is_cancelled() => Err(CalibrationError::Lean(e)),
+        Err(e) => Ok(DriveRun::LeftOut {
+            reason: e.to_string(),
+        }),
+    }
+}
+
+/// The drive-noise check `task` where no unloaded subject is at hand (another process): the
+/// subject unloaded at the task's alpha first.
+fn evaluate_drive_check(
+    subject: &Subject,
+    exp: &Experiment,
+    settings: &CalibrationSettings,
+    solver: &StaticOptions,
+    alpha: f64,
+    draw: u64,
+    observer: &dyn Observer,
+) -> Result<DriveRun, CalibrationError> {
+    match subject.prepare(alpha, &settings.unload, solver, observer) {
+        Ok(prepared) => drive_run(subject, exp, settings, solver, &prepared, draw, observer),
+        Err(e) if e.is_cancelled() => Err(e.into()),
+        Err(e) => Ok(DriveRun::LeftOut {
+            reason: format!("unloading failed: {e}"),
+        }),
+    }
+}
+
+/// The re-simulations under re-noised drives against the linearized effect of the same
+/// drive at `reference` ([`super::drive_sensitivity`]); a draw left out becomes a warning.
+fn drive_checks(
+    exp: &Experiment,
+    reference: &DynamicEvaluation,
+    runs: Vec<DriveRun>,
+    warnings: &mut Vec<String>,
+) -> Vec<DriveCheck> {
     let base = Curves {
         dl_grid: reference.dl_fem_pct.clone(),
         body: reference.body_mm.clone(),
     };
-    let one = |j: u64| -> Result<DriveCheck, CalibrationError> {
-        let seed = settings.uncertainty.seed ^ (0x9e37_79b9 + j);
-        let mut g = super::twin::Gaussian::new(seed);
-        let mut t = lean.tracks.clone();
-        perturb(&mut [&mut t.lpsis, &mut t.rpsis, &mut t.t7], sigma, &mut g);
-        let p = process_lean(&lean.times, &t.to_markers(), lean.filter_window)?;
-        let theta = &p.theta_deg[..n];
-        let (c, _) = simulate_curves(
-            subject,
-            prepared,
-            exp,
-            &lean.times[..n],
-            theta,
-            theta,
-            settings,
-            solver,
-            share,
-        )?;
-        let simulated = c.minus(&base);
-        let linear = reference.drive.effect(theta, &exp.grid)?;
+    let mut out = Vec::new();
+    for (j, run) in runs.into_iter().enumerate() {
+        let (theta, curves) = match run {
+            DriveRun::Simulated {
+                theta_deg,
+                dl_grid_pct,
+                body_mm,
+            } => (
+                theta_deg,
+                Curves {
+                    dl_grid: dl_grid_pct,
+                    body: body_mm,
+                },
+            ),
+            DriveRun::LeftOut { reason } => {
+                warnings.push(format!("drive-noise check {j} left out: {reason}"));
+                continue;
+            }
+        };
+        let linear = match reference.drive.effect(&theta, &exp.grid) {
+            Ok(l) => l,
+            Err(e) => {
+                warnings.push(format!("drive-noise check {j} left out: {e}"));
+                continue;
+            }
+        };
+        let simulated = curves.minus(&base);
         let misfit = linear.minus(&simulated);
-        Ok(DriveCheck {
+        out.push(DriveCheck {
             dl_change_pct: simulated.rms(Objective::NippleDistance),
             dl_misfit_pct: misfit.rms(Objective::NippleDistance),
             trajectories_change_mm: simulated.rms(Objective::Trajectories),
             trajectories_misfit_mm: misfit.rms(Objective::Trajectories),
-        })
-    };
-    // a check that fails (a solver failure on a re-noised drive) is left out, not fatal
-    let mut out = Vec::new();
-    for j in 0..count as u64 {
-        let r = one(j);
-        share.finish_one();
-        match r {
-            Ok(c) => out.push(c),
-            Err(e) => warnings.push(format!("drive-noise check {j} left out: {e}")),
-        }
+        });
     }
     out
 }
@@ -1019,20 +1082,35 @@ pub fn calibrate_with(
     // trajectories (the richer data) when the objective is chosen afterwards
     let first_choice = settings.objective.unwrap_or(Objective::Trajectories);
     // Drive noise: linearized at the best alpha, checked by re-simulations there.
-    let sigma = estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm;
+    let sigma = marker_noise_mm(lean);
     let t_drive = Instant::now();
     let (drive, checks) = match best_under(&refinement, first_choice) {
         Some(best) if refinement.len() >= 3 && settings.uncertainty.draws > 0 => {
-            let checks = drive_checks(
-                subject,
-                &exp,
-                settings,
-                solver,
-                best,
-                sigma,
-                &share,
-                &mut warnings,
-            );
+            let draws = settings.uncertainty.drive_draws as u64;
+            let checks = if draws == 0 || sigma <= 0.0 || best.drive.is_empty() {
+                Vec::new()
+            } else {
+                let tasks: Vec<EvaluationTask> = (0..draws)
+                    .map(|draw| EvaluationTask::DriveCheck {
+                        alpha: best.alpha,
+                        draw,
+                    })
+                    .collect();
+                // here the reference's unloaded subject is reused; elsewhere it is unloaded again
+                let local = |task: EvaluationTask| {
+                    let r = match (task, &best.prepared) {
+                        (EvaluationTask::DriveCheck { draw, .. }, Some(p)) => {
+                            drive_run(subject, &exp, settings, solver, p, draw, &share)
+                                .map(EvaluationOutcome::DriveCheck)
+                        }
+                        _ => evaluate_in(subject, &exp, settings, solver, task, &share),
+                    };
+                    share.finish_one();
+                    r
+                };
+                let runs = drive_runs(dispatch.run(&tasks, &local)?)?;
+                drive_checks(&exp, best, runs, &mut warnings)
+            };
             (best.drive.clone(), checks)
         }
         _ => (DriveSensitivity::default(), Vec::new()),

@@ -60,6 +60,9 @@ pub enum EvaluationTask {
     Static { alpha: f64 },
     /// The dynamic lean at `alpha` (Eq. 19 and the 3D trajectories).
     Dynamic { alpha: f64 },
+    /// Drive-noise re-simulation `draw` at `alpha`: the dynamic lean driven by the trace's
+    /// torso markers re-noised (seeded by the draw), which checks the linearized drive effect.
+    DriveCheck { alpha: f64, draw: u64 },
 }
 
 impl EvaluationTask {
@@ -68,6 +71,7 @@ impl EvaluationTask {
         match self {
             EvaluationTask::Static { alpha } => format!("static/{alpha}"),
             EvaluationTask::Dynamic { alpha } => format!("dynamic/{alpha}"),
+            EvaluationTask::DriveCheck { alpha, draw } => format!("drive/{alpha}/{draw}"),
         }
     }
 }
@@ -77,6 +81,26 @@ impl EvaluationTask {
 pub enum EvaluationOutcome {
     Static(StaticEvaluation),
     Dynamic(Box<DynamicEvaluation>),
+    DriveCheck(DriveRun),
+}
+
+/// What a drive-noise re-simulation found: the re-noised drive and the curves it produced
+/// (the calibrating process compares them with the linearized effect), or why the draw was
+/// left out (a solver failure on a re-noised drive does not fail the calibration).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "result", rename_all = "snake_case")]
+pub enum DriveRun {
+    Simulated {
+        /// The re-noised drive's lean angle per frame of the lean phase, degrees.
+        theta_deg: Vec<f64>,
+        /// dL on the angle grid, percent.
+        dl_grid_pct: Vec<f64>,
+        /// Body-frame displacement of both nipples per frame, mm.
+        body_mm: Vec<[f64; 6]>,
+    },
+    LeftOut {
+        reason: String,
+    },
 }
 
 /// The wire form of an outcome (serialize it with any serde format; the service uses JSON):
@@ -96,6 +120,10 @@ pub enum OutcomeWire {
         body_mm: Vec<[f64; 6]>,
         drive: DriveSensitivity,
     },
+    DriveCheck {
+        #[serde(flatten)]
+        run: DriveRun,
+    },
 }
 
 impl From<&EvaluationOutcome> for OutcomeWire {
@@ -112,6 +140,7 @@ impl From<&EvaluationOutcome> for OutcomeWire {
                 body_mm: e.body_mm.clone(),
                 drive: e.drive.clone(),
             },
+            EvaluationOutcome::DriveCheck(run) => OutcomeWire::DriveCheck { run: run.clone() },
         }
     }
 }
@@ -129,6 +158,7 @@ impl From<OutcomeWire> for EvaluationOutcome {
                 drive,
                 ..*evaluation
             })),
+            OutcomeWire::DriveCheck { run } => EvaluationOutcome::DriveCheck(run),
         }
     }
 }
@@ -250,7 +280,7 @@ mod tests {
         assert!(from_json(json).is_err());
         let e = match from_json(&json.replace("\"drive\":null", "\"drive\":{\"times\":[0.0],\"theta_deg\":[1.0],\"scan_angle_deg\":0.0,\"phi\":[0.1],\"dl_pct\":[0.2],\"ddl_dphi\":[0.3],\"dbody_dphi\":[[1,1,1,1,1,1]],\"knot_s\":null}")).unwrap() {
             EvaluationOutcome::Dynamic(e) => e,
-            EvaluationOutcome::Static(_) => panic!("a dynamic outcome"),
+            _ => panic!("a dynamic outcome"),
         };
         assert_eq!(e.body_mm, vec![[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]]);
         assert!(!e.drive.is_empty());
@@ -266,5 +296,43 @@ mod tests {
             EvaluationTask::Dynamic { alpha: 7.25 }.key(),
             "dynamic/7.25"
         );
+    }
+
+    /// A drive-noise check keeps its drive and curves, or its reason, through the wire; its
+    /// task is named by alpha and draw.
+    #[test]
+    fn a_drive_check_survives_its_wire_form() {
+        let run = DriveRun::Simulated {
+            theta_deg: vec![0.5, 1.5],
+            dl_grid_pct: vec![0.25],
+            body_mm: vec![[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]],
+        };
+        let json = to_json(&EvaluationOutcome::DriveCheck(run));
+        assert!(json.contains(r#""stage":"drive_check""#), "{json}");
+        let EvaluationOutcome::DriveCheck(DriveRun::Simulated {
+            theta_deg, body_mm, ..
+        }) = from_json(&json).unwrap()
+        else {
+            panic!("a simulated drive check: {json}")
+        };
+        assert_eq!((theta_deg, body_mm[0][5]), (vec![0.5, 1.5], 6.0));
+        let left = EvaluationOutcome::DriveCheck(DriveRun::LeftOut {
+            reason: "diverged".into(),
+        });
+        let EvaluationOutcome::DriveCheck(DriveRun::LeftOut { reason }) =
+            from_json(&to_json(&left)).unwrap()
+        else {
+            panic!("a left-out drive check")
+        };
+        assert_eq!(reason, "diverged");
+        // a task read back is the task written
+        let task = EvaluationTask::DriveCheck {
+            alpha: 7.5,
+            draw: 2,
+        };
+        assert_eq!(task.key(), "drive/7.5/2");
+        let back: EvaluationTask =
+            serde_json::from_str(&serde_json::to_string(&task).unwrap()).unwrap();
+        assert_eq!(back, task);
     }
 }

@@ -61,6 +61,18 @@ pub enum LeanError {
     History(String),
 }
 
+impl LeanError {
+    /// Whether the solve stopped because its job was cancelled (not a failure of the model).
+    pub fn is_cancelled(&self) -> bool {
+        matches!(
+            self,
+            LeanError::Static(SolveError::Cancelled)
+                | LeanError::Unload(UnloadError::Solve(SolveError::Cancelled))
+                | LeanError::Dynamic(mammasim_fe::dynamics::DynamicError::Cancelled)
+        )
+    }
+}
+
 /// Time integration and damping of the dynamic model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
