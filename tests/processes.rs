@@ -152,7 +152,32 @@ async fn a_calibration_fans_out_to_three_workers_survives_a_killed_one_and_is_ca
     drop(workers[holder].take()); // SIGKILL
     println!("killed the worker running {key}");
 
-    let finished = api.wait_finished(&id, Duration::from_secs(600)).await;
+    // the parent's progress, read from its row while it runs, counts the evaluations other
+    // workers finished: by the drive check (the last tenth) it is past 80 %, where the ones
+    // the parent ran itself (at most six of the nine) would leave it at 70 % or less
+    let mut highest = 0.0f64;
+    let t0 = Instant::now();
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(600), "not finished");
+        let (status, progress): (String, Option<String>) =
+            sqlx::query_as("SELECT status, progress FROM jobs WHERE id = $1")
+                .bind(&id)
+                .fetch_one(&mut db)
+                .await
+                .unwrap();
+        if status != "running" && status != "queued" {
+            break;
+        }
+        if let Some(p) = progress.and_then(|p| serde_json::from_str::<serde_json::Value>(&p).ok()) {
+            highest = highest.max(p["percent"].as_f64().unwrap_or(0.0));
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    assert!(
+        highest > 80.0,
+        "the parent's progress reached only {highest} %"
+    );
+    let finished = api.wait_finished(&id, Duration::from_secs(10)).await;
     assert_eq!(finished["status"], "succeeded", "{finished}");
     let result = api.get_json(&format!("{job}/result")).await;
     let alphas: Vec<f64> = result["refinement"]
@@ -236,6 +261,60 @@ async fn a_calibration_fans_out_to_three_workers_survives_a_killed_one_and_is_ca
     );
     let parent = api.wait_finished(&id, Duration::from_secs(10)).await;
     assert_eq!(parent["status"], "cancelled", "{parent}");
+}
+
+/// A child that fails fails its parent with the child's key and reason, and its queued
+/// siblings are cancelled. The failure is a child task whose stored spec is not a task
+/// (written into the queue while it waits, as a corrupted row would be): the worker that
+/// claims it fails it, as it would fail an evaluation whose solve failed.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_failing_child_fails_the_calibration_with_its_reason_and_stops_its_siblings() {
+    let url = Engine::Postgres.fresh_database_url().await.unwrap();
+    // one worker: it runs the children one after another, in the order of their alphas
+    let (_api_process, api, _workers) = cluster(&url, 1).await;
+    let mut db = sqlx::PgConnection::connect(&url).await.unwrap();
+    let r = api.post("/v1/jobs", &calibration(5)).await;
+    assert_eq!(r.status, 202);
+    let id = r.json()["id"].as_str().unwrap().to_string();
+    let t0 = Instant::now();
+    loop {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no child ran");
+        let rows = children(&mut db, &id).await;
+        if rows.iter().any(|c| c.1 == "running") {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let spoiled = sqlx::query(
+        "UPDATE jobs SET spec = '{\"stage\": \"nonsense\"}' \
+         WHERE parent_id = $1 AND task_key = 'dynamic/6.5' AND status = 'queued'",
+    )
+    .bind(&id)
+    .execute(&mut db)
+    .await
+    .unwrap()
+    .rows_affected();
+    assert_eq!(spoiled, 1, "dynamic/6.5 was still queued");
+
+    let parent = api.wait_finished(&id, Duration::from_secs(300)).await;
+    assert_eq!(parent["status"], "failed", "{parent}");
+    let error = parent["error"].to_string();
+    assert!(
+        error.contains("dynamic/6.5") && error.contains("nonsense"),
+        "the parent's error names the child and its reason: {error}"
+    );
+    let rows = children(&mut db, &id).await;
+    let status = |key: &str| rows.iter().find(|c| c.0 == key).unwrap().1.clone();
+    assert_eq!(status("dynamic/6.5"), "failed", "{rows:?}");
+    assert_eq!(status("dynamic/6.25"), "succeeded", "{rows:?}");
+    // the siblings after it never ran
+    for key in ["dynamic/6.75", "dynamic/7.5", "dynamic/8.25"] {
+        assert_eq!(status(key), "cancelled", "{rows:?}");
+    }
+    assert!(
+        rows.iter().all(|c| c.1 != "queued" && c.1 != "running"),
+        "{rows:?}"
+    );
 }
 
 /// A static solve of `steps` increments on the built-in breast-on-slab mesh.

@@ -11,7 +11,7 @@ use crate::store::{ChildRow, JobRow, Lease, NewChild};
 use mammasim_fe::solver::Observer;
 use mammasim_jobs::{Artifact, FanOut, RunError};
 use mammasim_study::calibrate::{
-    CalibrationError, Dispatch, EvaluationOutcome, EvaluationTask, LeanWire, OutcomeWire,
+    CalibrationError, Dispatch, EvaluationOutcome, EvaluationTask, Evaluator, LeanWire, OutcomeWire,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -62,7 +62,7 @@ impl Dispatch for StoreDispatch<'_> {
     fn run(
         &self,
         tasks: &[EvaluationTask],
-        local: &(dyn Fn(EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> + Sync),
+        local: &dyn Evaluator,
     ) -> Result<Vec<EvaluationOutcome>, CalibrationError> {
         let obs = self.obs;
         let specs: Vec<(String, String)> = tasks
@@ -88,12 +88,28 @@ impl Dispatch for StoreDispatch<'_> {
             return Err(CalibrationError::Cancelled);
         }
         tracing::info!(tasks = tasks.len(), "evaluations fanned out");
+        // the children that finished, here or counted as finished elsewhere
+        let mut counted: std::collections::HashSet<String> = Default::default();
         loop {
             if obs.cancelled() {
                 let _ = obs
                     .handle
                     .block_on(obs.store.cancel_children(&self.parent.id));
                 return Err(CalibrationError::Cancelled);
+            }
+            // a failure anywhere ends the stage before this worker claims another child
+            let rows = obs
+                .handle
+                .block_on(obs.store.children(&self.parent.id))
+                .map_err(store_error)?;
+            for row in &rows {
+                let mine = specs.iter().any(|(key, _)| *key == row.key);
+                if mine && row.status == "succeeded" && counted.insert(row.key.clone()) {
+                    local.finished_elsewhere();
+                }
+            }
+            if let Some(outcomes) = self.outcomes(&specs, &rows)? {
+                return Ok(outcomes);
             }
             // this worker runs its own children while any is queued
             let claimed = obs
@@ -105,17 +121,11 @@ impl Dispatch for StoreDispatch<'_> {
                 .map_err(store_error)?;
             if let Some(child) = claimed {
                 self.run_here(&child, local);
+                counted.extend(child.task_key.clone());
                 continue;
             }
-            let rows = obs
-                .handle
-                .block_on(obs.store.children(&self.parent.id))
-                .map_err(store_error)?;
-            if let Some(outcomes) = self.outcomes(&specs, &rows)? {
-                return Ok(outcomes);
-            }
             // renews the parent's lease while others work
-            obs.beat_if_due(|| None);
+            obs.beat_if_due(None);
             std::thread::sleep(POLL);
         }
     }
@@ -124,11 +134,7 @@ impl Dispatch for StoreDispatch<'_> {
 impl StoreDispatch<'_> {
     /// Runs a child this worker claimed: `local` evaluates it here while a helper thread
     /// renews the child's lease; the outcome is written fenced on that lease.
-    fn run_here(
-        &self,
-        child: &JobRow,
-        local: &(dyn Fn(EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> + Sync),
-    ) {
+    fn run_here(&self, child: &JobRow, local: &dyn Evaluator) {
         let obs = self.obs;
         let span = tracing::info_span!("evaluation", id = %child.id, key = ?child.task_key);
         let _guard = span.enter();
@@ -157,7 +163,7 @@ impl StoreDispatch<'_> {
             });
             let r = serde_json::from_str::<EvaluationTask>(&child.spec)
                 .map_err(|e| CalibrationError::Invalid(format!("the stored task: {e}")))
-                .and_then(local)
+                .and_then(|t| local.here(t))
                 .and_then(|o| {
                     serde_json::to_string(&OutcomeWire::from(&o))
                         .map_err(|e| CalibrationError::Invalid(e.to_string()))

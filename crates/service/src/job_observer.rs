@@ -31,6 +31,9 @@ pub(crate) struct JobObserver<'a> {
     pub(crate) abandon: &'a AtomicBool,
     pub(crate) lost: AtomicBool,
     pub(crate) last_beat: Mutex<Instant>,
+    /// The newest progress the store has not been sent (it goes with the next heartbeat, so
+    /// that a parent waiting on others records where it is).
+    pub(crate) unsent: Mutex<Option<JobEvent>>,
     pub(crate) started: Instant,
 }
 
@@ -58,24 +61,29 @@ impl JobObserver<'_> {
         }
     }
 
-    /// [`JobObserver::beat`] when the last one is a [`HEARTBEAT`] old: progress comes at
-    /// every Newton iteration, a waiting parent polls every 200 ms; the store needs neither.
-    pub(crate) fn beat_if_due(&self, progress: impl FnOnce() -> Option<String>) {
-        let due = {
+    /// [`JobObserver::beat`] when the last one is a [`HEARTBEAT`] old, with the newest
+    /// progress (`progress` or one kept from before): progress comes at every Newton
+    /// iteration, a waiting parent polls every 200 ms; the store needs neither.
+    pub(crate) fn beat_if_due(&self, progress: Option<JobEvent>) {
+        let send = {
+            let mut unsent = match self.unsent.lock() {
+                Ok(u) => u,
+                Err(e) => e.into_inner(),
+            };
+            if progress.is_some() {
+                *unsent = progress;
+            }
             let mut last = match self.last_beat.lock() {
                 Ok(l) => l,
                 Err(e) => e.into_inner(),
             };
-            if last.elapsed() >= HEARTBEAT {
-                *last = Instant::now();
-                true
-            } else {
-                false
+            if last.elapsed() < HEARTBEAT {
+                return;
             }
+            *last = Instant::now();
+            unsent.take()
         };
-        if due {
-            self.beat(progress());
-        }
+        self.beat(send.and_then(|e| serde_json::to_string(&e).ok()));
     }
 }
 
@@ -91,7 +99,7 @@ impl Observer for JobObserver<'_> {
             percent: 100.0 * p.fraction,
             eta_s,
         };
-        self.beat_if_due(|| serde_json::to_string(&event).ok());
+        self.beat_if_due(Some(event.clone()));
         self.events.publish(self.id, event);
     }
     fn cancelled(&self) -> bool {

@@ -167,6 +167,7 @@ impl Worker<'_> {
                 abandon,
                 lost: AtomicBool::new(false),
                 last_beat: Mutex::new(Instant::now()),
+                unsent: Mutex::new(None),
                 started: Instant::now(),
             };
             let outcome = run_job(&job, builtins, &obs);

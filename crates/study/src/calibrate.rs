@@ -28,8 +28,8 @@ use super::body_frame::measured_nipple_displacements;
 pub use super::calibration_error::CalibrationError;
 use super::drive_sensitivity::DriveSensitivity;
 pub use super::evaluations::{
-    Dispatch, DriveRun, DynamicEvaluation, EvaluationOutcome, EvaluationTask, Here, LeanWire,
-    OutcomeWire, StaticEvaluation,
+    Dispatch, DriveRun, DynamicEvaluation, EvaluationOutcome, EvaluationTask, Evaluator, Here,
+    LeanWire, OutcomeWire, StaticEvaluation,
 };
 use super::field_error::FieldError;
 use super::lean::simulated_nipple_displacements;
@@ -496,6 +496,43 @@ fn evaluate_in(
             evaluate_drive_check(subject, exp, settings, solver, alpha, draw, observer)?,
         ),
     })
+}
+
+/// The calibrating process's evaluator: every task through [`evaluate_in`] (a drive check on
+/// `prepared`, the reference's unloaded subject, when it is at hand), each counted in `share`.
+#[derive(Clone, Copy)]
+struct Local<'a> {
+    subject: &'a Subject,
+    exp: &'a Experiment<'a>,
+    settings: &'a CalibrationSettings,
+    solver: &'a StaticOptions,
+    share: &'a Share<'a>,
+    prepared: Option<&'a Prepared>,
+}
+
+impl Evaluator for Local<'_> {
+    fn here(&self, task: EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> {
+        let (subject, exp, settings, solver, share) = (
+            self.subject,
+            self.exp,
+            self.settings,
+            self.solver,
+            self.share,
+        );
+        let r = match (task, self.prepared) {
+            (EvaluationTask::DriveCheck { draw, .. }, Some(p)) => {
+                drive_run(subject, exp, settings, solver, p, draw, share)
+                    .map(EvaluationOutcome::DriveCheck)
+            }
+            _ => evaluate_in(subject, exp, settings, solver, task, share),
+        };
+        share.finish_one();
+        r
+    }
+
+    fn finished_elsewhere(&self) {
+        self.share.finish_elsewhere();
+    }
 }
 
 /// A stage's outcomes of one kind (a dispatcher returns what it was given to run).
@@ -999,10 +1036,13 @@ pub fn calibrate_with(
         n_static + n_dynamic + settings.uncertainty.drive_draws,
     );
     // every evaluation, wherever the dispatcher runs it; counted in the progress here
-    let local = |task: EvaluationTask| -> Result<EvaluationOutcome, CalibrationError> {
-        let r = evaluate_in(subject, &exp, settings, solver, task, &share);
-        share.finish_one();
-        r
+    let local = Local {
+        subject,
+        exp: &exp,
+        settings,
+        solver,
+        share: &share,
+        prepared: None,
     };
     // Static stage.
     let mut static_evaluations: Vec<StaticEvaluation> = Vec::new();
@@ -1097,16 +1137,9 @@ pub fn calibrate_with(
                     })
                     .collect();
                 // here the reference's unloaded subject is reused; elsewhere it is unloaded again
-                let local = |task: EvaluationTask| {
-                    let r = match (task, &best.prepared) {
-                        (EvaluationTask::DriveCheck { draw, .. }, Some(p)) => {
-                            drive_run(subject, &exp, settings, solver, p, draw, &share)
-                                .map(EvaluationOutcome::DriveCheck)
-                        }
-                        _ => evaluate_in(subject, &exp, settings, solver, task, &share),
-                    };
-                    share.finish_one();
-                    r
+                let local = Local {
+                    prepared: best.prepared.as_ref(),
+                    ..local
                 };
                 let runs = drive_runs(dispatch.run(&tasks, &local)?)?;
                 drive_checks(&exp, best, runs, &mut warnings)

@@ -191,14 +191,22 @@ impl LeanWire {
     }
 }
 
-/// Runs a stage's evaluations. `local` evaluates one task in this process (and counts it
-/// in the calibration's progress); an implementation returns the outcomes in the order of
-/// `tasks`, each task evaluated once, or the first failure.
+/// What a dispatcher evaluates with: a task here, in the calibrating process, and a tally
+/// of the tasks that finished elsewhere; both count in the calibration's progress.
+pub trait Evaluator: Sync {
+    /// Evaluates `task` in this process.
+    fn here(&self, task: EvaluationTask) -> Result<EvaluationOutcome, CalibrationError>;
+    /// One more of the stage's tasks finished in another process.
+    fn finished_elsewhere(&self);
+}
+
+/// Runs a stage's evaluations: an implementation returns the outcomes in the order of
+/// `tasks`, each task evaluated once (by `local` or elsewhere), or the first failure.
 pub trait Dispatch: Sync {
     fn run(
         &self,
         tasks: &[EvaluationTask],
-        local: &(dyn Fn(EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> + Sync),
+        local: &dyn Evaluator,
     ) -> Result<Vec<EvaluationOutcome>, CalibrationError>;
 }
 
@@ -214,12 +222,12 @@ impl Dispatch for Here {
     fn run(
         &self,
         tasks: &[EvaluationTask],
-        local: &(dyn Fn(EvaluationTask) -> Result<EvaluationOutcome, CalibrationError> + Sync),
+        local: &dyn Evaluator,
     ) -> Result<Vec<EvaluationOutcome>, CalibrationError> {
         let mut out = Vec::with_capacity(tasks.len());
         for chunk in tasks.chunks(self.parallel.max(1)) {
             if let [task] = chunk {
-                out.push(local(*task)?);
+                out.push(local.here(*task)?);
                 continue;
             }
             let share = (rayon::current_num_threads() / chunk.len()).max(1);
@@ -230,8 +238,8 @@ impl Dispatch for Here {
                         .map(|&t| {
                             s.spawn(move || {
                                 match rayon::ThreadPoolBuilder::new().num_threads(share).build() {
-                                    Ok(pool) => pool.install(|| local(t)),
-                                    Err(_) => local(t),
+                                    Ok(pool) => pool.install(|| local.here(t)),
+                                    Err(_) => local.here(t),
                                 }
                             })
                         })

@@ -26,6 +26,25 @@ impl<'a> Share<'a> {
             *d += 1.0;
         }
     }
+
+    /// One more solve is done in another process: counted, and the job's progress told
+    /// (no solve here reports it).
+    pub(crate) fn finish_elsewhere(&self) {
+        let done = match self.done.lock() {
+            Ok(mut d) => {
+                *d += 1.0;
+                *d
+            }
+            Err(_) => return,
+        };
+        self.inner.progress(&Progress {
+            step: 0,
+            iteration: 0,
+            t: 0.0,
+            residual: 0.0,
+            fraction: (done / self.total).min(1.0),
+        });
+    }
 }
 
 impl Observer for Share<'_> {
@@ -40,5 +59,37 @@ impl Observer for Share<'_> {
     }
     fn cancelled(&self) -> bool {
         self.inner.cancelled()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Record(Mutex<Vec<f64>>);
+    impl Observer for Record {
+        fn progress(&self, p: &Progress) {
+            self.0.lock().unwrap().push(p.fraction);
+        }
+    }
+
+    /// A solve finished elsewhere moves the job's progress at once; one here moves it at
+    /// its next report, from where the others left it.
+    #[test]
+    fn solves_finished_elsewhere_count_in_the_progress() {
+        let record = Record(Mutex::new(Vec::new()));
+        let share = Share::new(&record, 4);
+        share.finish_elsewhere();
+        share.finish_elsewhere();
+        share.progress(&Progress {
+            step: 1,
+            iteration: 2,
+            t: 0.5,
+            residual: 1e-3,
+            fraction: 0.5,
+        });
+        share.finish_one();
+        share.finish_elsewhere();
+        assert_eq!(*record.0.lock().unwrap(), vec![0.25, 0.5, 0.625, 1.0]);
     }
 }
