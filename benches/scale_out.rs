@@ -132,6 +132,17 @@ async fn wait_ready(client: &reqwest::Client, base: &str) {
     panic!("{base} did not become ready");
 }
 
+async fn get_json(client: &reqwest::Client, url: &str) -> serde_json::Value {
+    client
+        .get(url)
+        .send()
+        .await
+        .expect("the API answers")
+        .json()
+        .await
+        .expect("JSON")
+}
+
 /// What one calibration run measured.
 struct Run {
     /// Submission to finish, s.
@@ -197,14 +208,7 @@ async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
         .unwrap();
     let id = job["id"].as_str().unwrap().to_string();
     loop {
-        let j: serde_json::Value = client
-            .get(format!("{base}/v1/jobs/{id}"))
-            .send()
-            .await
-            .unwrap()
-            .json()
-            .await
-            .unwrap();
+        let j = get_json(&client, &format!("{base}/v1/jobs/{id}")).await;
         match j["status"].as_str() {
             Some("succeeded") => break,
             Some("failed") | Some("cancelled") => panic!("the calibration ended: {j}"),
@@ -212,14 +216,7 @@ async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
         }
     }
     let wall_s = t.elapsed().as_secs_f64();
-    let r: serde_json::Value = client
-        .get(format!("{base}/v1/jobs/{id}/result"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let r = get_json(&client, &format!("{base}/v1/jobs/{id}/result")).await;
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     Run {
         wall_s,

@@ -48,7 +48,6 @@ pub struct SparseSolver {
     l_values: Vec<f64>,
     lu_symbolic: Option<faer::sparse::linalg::solvers::SymbolicLu<usize>>,
     lu: Option<faer::sparse::linalg::solvers::Lu<usize, f64>>,
-    par: Par,
     /// A copy of the last factorized values, for the accuracy check and refinement.
     values: Vec<f64>,
     pub symbolic_analyses: usize,
@@ -81,6 +80,25 @@ pub struct OrderingReport {
     pub nested_dissection_factor_nnz: Option<usize>,
 }
 
+/// Factors with fewer entries than this are computed on one thread even in a pool of
+/// several: faer's supernodal factorization parallelizes only inside its dense updates,
+/// and on small fronts setting up the threads costs more than it gains (the 20 mm torso's
+/// tangent, 5.8M entries: 0.55 s on two threads against 0.44 s on one for 7
+/// factorizations; the 10 mm torso's: 1.25 s against 1.63 s).
+pub const PARALLEL_FACTOR_FROM_NNZ: usize = 10_000_000;
+
+/// The parallelism of a numeric factorization of a factor of `factor_nnz` entries: the
+/// threads of the rayon pool it runs in, read when it runs (a solver may be made outside
+/// the pool that factorizes), or faer's sequential kernels on one thread and on small
+/// factors ([`PARALLEL_FACTOR_FROM_NNZ`]); its parallel kernels on one thread still set up
+/// a team.
+fn factorization_par(factor_nnz: usize) -> Par {
+    match rayon::current_num_threads() {
+        n if n > 1 && factor_nnz >= PARALLEL_FACTOR_FROM_NNZ => Par::rayon(n),
+        _ => Par::Seq,
+    }
+}
+
 impl SparseSolver {
     pub fn new(kind: Factorization) -> Self {
         Self {
@@ -90,7 +108,6 @@ impl SparseSolver {
             l_values: Vec::new(),
             lu_symbolic: None,
             lu: None,
-            par: Par::rayon(0),
             values: Vec::new(),
             symbolic_analyses: 0,
             fallbacks: 0,
@@ -216,7 +233,7 @@ impl SparseSolver {
             .as_ref()
             .ok_or_else(|| LinearError::Symbolic("missing".into()))?;
         let a = SparseColMatRef::new(pattern.symbolic(), values);
-        let par = self.par;
+        let par = factorization_par(sym.len_val());
         match kind {
             Factorization::Cholesky => {
                 let mut mem = MemBuffer::new(
@@ -294,20 +311,21 @@ impl SparseSolver {
                 let Some(sym) = self.cholesky.as_ref() else {
                     return;
                 };
-                let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, self.par));
+                // one right-hand side: the triangular solves gain nothing from a second thread
+                let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
                 let stack = MemStack::new(&mut mem);
                 if kind == Factorization::Cholesky {
                     LltRef::new(sym, &self.l_values).solve_in_place_with_conj(
                         Conj::No,
                         mat,
-                        self.par,
+                        Par::Seq,
                         stack,
                     );
                 } else {
                     LdltRef::new(sym, &self.l_values).solve_in_place_with_conj(
                         Conj::No,
                         mat,
-                        self.par,
+                        Par::Seq,
                         stack,
                     );
                 }
