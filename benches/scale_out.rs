@@ -14,10 +14,17 @@
 //! `cargo bench --bench scale_out` (`MAMMASIM_TEST_POSTGRES` names the server, default
 //! `postgres://postgres@127.0.0.1:5432/test`); `-- --claims-only` skips the calibrations.
 
+#[path = "../tests/common/mod.rs"]
+mod test_common;
+
 use mammasim::store::{NewJob, Store};
 use sqlx::Connection;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
+use test_common::{free_port, Api};
+
+/// How long a started process may take to answer its readiness probe.
+const READY: Duration = Duration::from_secs(30);
 
 const POSTGRES: &str = "postgres://postgres@127.0.0.1:5432/test";
 const QUEUED: usize = 10_000;
@@ -100,17 +107,9 @@ impl Drop for Process {
     }
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 fn mammasim(args: &[&str], threads: &str) -> Process {
     Process(
-        Command::new(env!("CARGO_BIN_EXE_mammasim"))
+        test_common::mammasim()
             .args(args)
             .env("MAMMASIM_JOB_THREADS", threads)
             .stdout(Stdio::null())
@@ -118,29 +117,6 @@ fn mammasim(args: &[&str], threads: &str) -> Process {
             .spawn()
             .expect("mammasim starts"),
     )
-}
-
-async fn wait_ready(client: &reqwest::Client, base: &str) {
-    for _ in 0..300 {
-        if let Ok(r) = client.get(format!("{base}/readyz")).send().await {
-            if r.status().is_success() {
-                return;
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-    panic!("{base} did not become ready");
-}
-
-async fn get_json(client: &reqwest::Client, url: &str) -> serde_json::Value {
-    client
-        .get(url)
-        .send()
-        .await
-        .expect("the API answers")
-        .json()
-        .await
-        .expect("JSON")
 }
 
 /// What one calibration run measured.
@@ -158,7 +134,6 @@ struct Run {
 /// The calibration run by `workers` worker processes of `threads` solver threads each.
 async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
     let port = free_port();
-    let base = format!("http://127.0.0.1:{port}");
     let _api = mammasim(
         &[
             "serve",
@@ -170,8 +145,8 @@ async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
         ],
         "1",
     );
-    let client = reqwest::Client::new();
-    wait_ready(&client, &base).await;
+    let api = Api::new(&format!("http://127.0.0.1:{port}"));
+    api.wait_ready(READY).await;
     let threads = threads.to_string();
     let mut procs = Vec::new();
     for _ in 0..workers {
@@ -188,7 +163,9 @@ async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
             ],
             &threads,
         ));
-        wait_ready(&client, &format!("http://127.0.0.1:{p}")).await;
+        Api::new(&format!("http://127.0.0.1:{p}"))
+            .wait_ready(READY)
+            .await;
     }
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -197,26 +174,14 @@ async fn calibration(url: &str, workers: usize, threads: usize) -> Run {
     let spec: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).expect("the spec")).expect("JSON");
     let t = Instant::now();
-    let job: serde_json::Value = client
-        .post(format!("{base}/v1/jobs"))
-        .json(&spec)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
-    let id = job["id"].as_str().unwrap().to_string();
-    loop {
-        let j = get_json(&client, &format!("{base}/v1/jobs/{id}")).await;
-        match j["status"].as_str() {
-            Some("succeeded") => break,
-            Some("failed") | Some("cancelled") => panic!("the calibration ended: {j}"),
-            _ => tokio::time::sleep(Duration::from_millis(200)).await,
-        }
-    }
+    let id = api.submit(&spec).await["id"]
+        .as_str()
+        .expect("a job id")
+        .to_string();
+    let job = api.wait_finished(&id, Duration::from_secs(3600)).await;
+    assert_eq!(job["status"], "succeeded", "the calibration ended: {job}");
     let wall_s = t.elapsed().as_secs_f64();
-    let r = get_json(&client, &format!("{base}/v1/jobs/{id}/result")).await;
+    let r = api.get_json(&format!("/v1/jobs/{id}/result")).await;
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     Run {
         wall_s,

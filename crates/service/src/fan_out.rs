@@ -198,8 +198,8 @@ impl StoreDispatch<'_> {
         }
     }
 
-    /// The outcomes in the order of the tasks (`specs`: key, task) once every child succeeded; None while some
-    /// still run; the first failure otherwise.
+    /// The outcomes in the order of the tasks (`specs`: key, task) once every child
+    /// succeeded; None while some still run; the first failure otherwise.
     fn outcomes(
         &self,
         specs: &[(String, String)],

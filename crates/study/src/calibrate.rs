@@ -375,6 +375,8 @@ struct Experiment<'a> {
     exclude_below: f64,
     /// The measured curves the fixed-step stage compares against.
     measured: Curves,
+    /// The noise of the trace's markers (the bootstrap's, and a re-noised drive's, size).
+    noise: NoiseEstimate,
 }
 
 /// The curves of a processed trial on `grid` over frames `0..=phase_end`.
@@ -453,6 +455,7 @@ fn experiment<'a>(
     let upright = th[..standing].iter().sum::<f64>() / standing as f64;
     Ok(Experiment {
         lean,
+        noise: estimate_noise(&lean.tracks.named(), lean.standing_frames),
         dl_static: dl_grid[dl_grid.len() - 1],
         static_angles: [upright, end],
         grid,
@@ -646,11 +649,6 @@ fn perturb(tracks: &mut [&mut Vec<[f64; 3]>], sigma: f64, g: &mut super::twin::G
     }
 }
 
-/// The noise of the trace's markers (mm), the size of a re-noised drive's noise.
-fn marker_noise_mm(lean: &ProcessedLean) -> f64 {
-    estimate_noise(&lean.tracks.named(), lean.standing_frames).sigma_mm
-}
-
 /// Drive-noise re-simulation `draw` of `prepared` (the subject unloaded at the reference's
 /// alpha): the torso markers given fresh noise of the trace's own size, the lean driven and
 /// placed by their angles, as a repeated trial would be. A failure on the re-noised drive
@@ -671,7 +669,7 @@ fn drive_run(
     let mut t = lean.tracks.clone();
     perturb(
         &mut [&mut t.lpsis, &mut t.rpsis, &mut t.t7],
-        marker_noise_mm(lean),
+        exp.noise.sigma_mm,
         &mut g,
     );
     let p = match process_lean(&lean.times, &t.to_markers(), lean.filter_window) {
@@ -912,8 +910,7 @@ fn uncertainty_of(
         Some(m) => exp.measured.minus(m),
         None => exp.measured.clone(),
     };
-    let named = lean.tracks.named();
-    let noise = estimate_noise(&named, lean.standing_frames);
+    let noise = exp.noise.clone();
     let alphas: Vec<f64> = refinement.iter().map(|e| e.alpha).collect();
     let curves: Vec<Curves> = refinement
         .iter()
@@ -1122,7 +1119,7 @@ pub fn calibrate_with(
     // trajectories (the richer data) when the objective is chosen afterwards
     let first_choice = settings.objective.unwrap_or(Objective::Trajectories);
     // Drive noise: linearized at the best alpha, checked by re-simulations there.
-    let sigma = marker_noise_mm(lean);
+    let sigma = exp.noise.sigma_mm;
     let t_drive = Instant::now();
     let (drive, checks) = match best_under(&refinement, first_choice) {
         Some(best) if refinement.len() >= 3 && settings.uncertainty.draws > 0 => {

@@ -22,28 +22,28 @@ impl<'a> Share<'a> {
 
     /// One more solve is done.
     pub(crate) fn finish_one(&self) {
-        if let Ok(mut d) = self.done.lock() {
-            *d += 1.0;
-        }
+        self.count_one();
     }
 
     /// One more solve is done in another process: counted, and the job's progress told
     /// (no solve here reports it).
     pub(crate) fn finish_elsewhere(&self) {
-        let done = match self.done.lock() {
-            Ok(mut d) => {
-                *d += 1.0;
-                *d
-            }
-            Err(_) => return,
-        };
-        self.inner.progress(&Progress {
-            step: 0,
-            iteration: 0,
-            t: 0.0,
-            residual: 0.0,
-            fraction: (done / self.total).min(1.0),
-        });
+        if let Some(done) = self.count_one() {
+            self.inner.progress(&Progress {
+                step: 0,
+                iteration: 0,
+                t: 0.0,
+                residual: 0.0,
+                fraction: (done / self.total).min(1.0),
+            });
+        }
+    }
+
+    /// Counts one more finished solve; the count (None when the lock is poisoned).
+    fn count_one(&self) -> Option<f64> {
+        let mut d = self.done.lock().ok()?;
+        *d += 1.0;
+        Some(*d)
     }
 }
 
