@@ -637,6 +637,7 @@ components:
             - 1.0
             - 10.0
             damping_ratio: 0.2
+            displacement_tol: 0.0001
             drive_knot_s: null
             dt_s: 0.02
             gamma: 0.5
@@ -914,6 +915,7 @@ components:
             - 1.0
             - 10.0
             damping_ratio: 0.2
+            displacement_tol: 0.0001
             drive_knot_s: null
             dt_s: 0.02
             gamma: 0.5
@@ -1221,6 +1223,13 @@ components:
         damping_ratio:
           default: 0.2
           description: Damping ratio of the Rayleigh damping (Cai et al. 2018 measured 0.1–0.4 in vivo).
+          format: double
+          type: number
+        displacement_tol:
+          default: 0.0001
+          description: |-
+            Also converged once the residual is below `sqrt(residual_tol)` and the step is
+            predicted to be within this fraction of the mean edge length of its solution (0: off).
           format: double
           type: number
         drive_knot_s:
@@ -2476,6 +2485,7 @@ components:
           solver:
             $ref: '#/components/schemas/SolverSpec'
             default:
+              displacement_tol: 0.0001
               divergence_ratio: 100000000.0
               energy_tol: 1e-6
               line_search: true
@@ -2516,6 +2526,7 @@ components:
               - 1.0
               - 10.0
               damping_ratio: 0.2
+              displacement_tol: 0.0001
               drive_knot_s: null
               dt_s: 0.02
               gamma: 0.5
@@ -2570,6 +2581,7 @@ components:
                 - 1.0
                 - 10.0
                 damping_ratio: 0.2
+                displacement_tol: 0.0001
                 drive_knot_s: null
                 dt_s: 0.02
                 gamma: 0.5
@@ -2702,6 +2714,7 @@ components:
           solver:
             $ref: '#/components/schemas/SolverSpec'
             default:
+              displacement_tol: 0.0001
               divergence_ratio: 100000000.0
               energy_tol: 1e-6
               line_search: true
@@ -4141,6 +4154,10 @@ components:
         ([`mammasim_fe::solver::KNOBS`], rendered in README.md); the defaults come from
         [`StaticOptions::default`] and nowhere else.
       properties:
+        displacement_tol:
+          default: 0.0001
+          format: double
+          type: number
         divergence_ratio:
           default: 100000000.0
           format: double
@@ -4380,6 +4397,7 @@ components:
         solver:
           $ref: '#/components/schemas/SolverSpec'
           default:
+            displacement_tol: 0.0001
             divergence_ratio: 100000000.0
             energy_tol: 1e-6
             line_search: true

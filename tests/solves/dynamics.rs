@@ -209,6 +209,24 @@ fn static_at(model: &Model, theta: f64) -> (Vec<f64>, [f64; 3]) {
 /// The lean of seed 000: theta(t) = theta_end (1 - cos(pi t / T)) / 2 over T seconds.
 /// Returns the body-frame nipple displacement after every step.
 fn lean(model: &Model, theta_end: f64, duration: f64, dt: f64) -> Vec<(f64, Vector3<f64>)> {
+    lean_with(
+        model,
+        theta_end,
+        duration,
+        dt,
+        DynamicOptions::default().displacement_tol,
+    )
+    .0
+}
+
+/// [`lean`] with the Newton stop's `displacement_tol`; also the Newton iterations.
+fn lean_with(
+    model: &Model,
+    theta_end: f64,
+    duration: f64,
+    dt: f64,
+    displacement_tol: f64,
+) -> (Vec<(f64, Vector3<f64>)>, usize) {
     let (x0, _) = static_at(model, 0.0);
     let ts: Vec<f64> = (0..=200).map(|i| duration * i as f64 / 200.0).collect();
     let th: Vec<f64> = ts
@@ -230,6 +248,7 @@ fn lean(model: &Model, theta_end: f64, duration: f64, dt: f64) -> Vec<(f64, Vect
         dt,
         rayleigh_mass: am,
         rayleigh_stiffness: bk,
+        displacement_tol,
         ..Default::default()
     };
     let nip = m.mesh.node_sets["nipple"][0];
@@ -248,7 +267,8 @@ fn lean(model: &Model, theta_end: f64, duration: f64, dt: f64) -> Vec<(f64, Vect
     );
     let x_ref = Vector3::from(m.mesh.nodes[nip]);
     let s = track.samples.lock().unwrap();
-    s.iter()
+    let path = s
+        .iter()
         .map(|(t, u)| {
             // back to the body frame: x_body = c + R^T (x_lab - c)
             let r = rotation_about(Vector3::x(), spline.eval(*t).0);
@@ -256,7 +276,33 @@ fn lean(model: &Model, theta_end: f64, duration: f64, dt: f64) -> Vec<(f64, Vect
             let x_lab = x_ref + Vector3::from(*u);
             (*t, c + r.transpose() * (x_lab - c) - x_ref)
         })
-        .collect()
+        .collect();
+    (path, sol.newton_iterations)
+}
+
+/// The displacement stop saves Newton iterations on a fast lean and keeps the nipple's path
+/// within its per-step tolerance (1e-4 of the mean edge length) of the path converged by the
+/// residual alone, although the integration carries each step's error on.
+#[test]
+fn the_displacement_stop_saves_iterations_on_a_lean_and_keeps_the_path() {
+    crate::one_solver_thread();
+    let model = lean_model(0.3);
+    let tol = DynamicOptions::default().displacement_tol;
+    let (exact, exact_its) = lean_with(&model, 0.5, 1.0, 0.02, 0.0);
+    let (stopped, stopped_its) = lean_with(&model, 0.5, 1.0, 0.02, tol);
+    let off = exact
+        .iter()
+        .zip(&stopped)
+        .map(|((_, a), (_, b))| (a - b).norm())
+        .fold(0.0, f64::max);
+    let tol_mm = tol * model.mesh.mean_edge_length();
+    println!(
+        "Newton iterations {exact_its} -> {stopped_its}; the nipple's path {off:.2e} mm from \
+         the residual-converged one (per-step tolerance {tol_mm:.2e} mm)"
+    );
+    assert_eq!(exact.len(), stopped.len());
+    assert!(stopped_its < exact_its, "{stopped_its} vs {exact_its}");
+    assert!(off <= tol_mm, "{off} mm");
 }
 
 fn at(samples: &[(f64, Vector3<f64>)], t: f64) -> Vector3<f64> {

@@ -57,6 +57,8 @@ fn newton_converges_quadratically_near_the_solution() {
         steps: 2,
         residual_tol: 1e-13,
         energy_tol: 1e-26,
+        // the raw Newton iteration is studied here, to the round-off floor
+        displacement_tol: 0.0,
         ..Default::default()
     };
     let s = solve_static(&m, &opts, &Silent).unwrap();
@@ -84,6 +86,46 @@ fn newton_converges_quadratically_near_the_solution() {
         quadratic_pairs >= 1,
         "no iterations in the asymptotic range: {r:?}"
     );
+}
+
+/// The displacement stop ends each increment one iteration sooner than the residual test
+/// alone (tolerance 1e-8), and leaves every node within its tolerance (1e-4 of the mean edge
+/// length) of the answer converged to round-off.
+#[test]
+fn the_displacement_stop_saves_iterations_and_keeps_every_node_within_its_tolerance() {
+    crate::one_solver_thread();
+    let m = model(&smooth_breast(10), Formulation::Mini);
+    let solve = |residual_tol: f64, displacement_tol: f64| {
+        let opts = StaticOptions {
+            steps: 2,
+            residual_tol,
+            displacement_tol,
+            ..Default::default()
+        };
+        solve_static(&m, &opts, &Silent).unwrap()
+    };
+    let exact = solve(1e-13, 0.0);
+    let residual_only = solve(1e-8, 0.0);
+    let stopped = solve(1e-8, StaticOptions::default().displacement_tol);
+    let tol_mm = StaticOptions::default().displacement_tol * m.mesh.mean_edge_length();
+    let off = stopped
+        .displacement
+        .iter()
+        .zip(&exact.displacement)
+        .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    println!(
+        "Newton iterations: residual test {} , with the displacement stop {}; largest nodal \
+         distance to the exact answer {off:.2e} mm (tolerance {tol_mm:.2e} mm)",
+        residual_only.newton_iterations, stopped.newton_iterations
+    );
+    assert!(
+        stopped.newton_iterations < residual_only.newton_iterations,
+        "{} vs {}",
+        stopped.newton_iterations,
+        residual_only.newton_iterations
+    );
+    assert!(off <= tol_mm, "{off} mm off, tolerance {tol_mm} mm");
 }
 
 /// The converged reference is the same problem (the same faceted geometry) on the mesh

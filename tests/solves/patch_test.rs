@@ -136,6 +136,8 @@ fn element_stress_of_the_patch_is_the_closed_form_stress() {
             &model,
             &StaticOptions {
                 steps: 1,
+                // the closed form to 1e-8: converged by the residual, not to a micron
+                displacement_tol: 0.0,
                 ..Default::default()
             },
             &Silent,

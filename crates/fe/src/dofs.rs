@@ -13,6 +13,21 @@ use super::model::{Formulation, Model, NodeRef};
 
 pub const NONE: u32 = u32::MAX;
 
+/// The largest Euclidean norm of the free components of `du` (by equation) over the
+/// consecutive triples of `eq`.
+pub fn largest_move(eq: &[u32], du: &[f64]) -> f64 {
+    let mut largest = 0.0f64;
+    for node in eq.chunks_exact(3) {
+        let d2: f64 = node
+            .iter()
+            .filter(|&&q| q != NONE)
+            .map(|&q| du[q as usize] * du[q as usize])
+            .sum();
+        largest = largest.max(d2);
+    }
+    largest.sqrt()
+}
+
 #[derive(Debug, Clone)]
 pub struct DofMap {
     /// Mesh vertices.
@@ -212,6 +227,12 @@ impl DofMap {
             }
         }
         (f.sqrt(), v.sqrt())
+    }
+
+    /// The largest distance a displacement node moves under the correction `du` (by
+    /// equation), mm: the max over nodes of the Euclidean norm of their free components.
+    pub fn largest_nodal_move(&self, du: &[f64]) -> f64 {
+        largest_move(&self.eq[..3 * self.n_disp_nodes], du)
     }
 
     /// The displacement node of a model node, if it exists.

@@ -32,6 +32,8 @@ use super::element::ElementFailure;
 use super::linear::{Factorization, LinearError, SparseSolver};
 use super::mass::NodalMass;
 use super::model::{Formulation, Model};
+use super::solver::options::DEFAULT_DISPLACEMENT_TOL;
+use super::solver::rules::displacement_converged;
 use super::solver::{Observer, Progress, Timings};
 use super::system::{SetupError, System};
 use super::time_series::CubicSpline;
@@ -166,6 +168,10 @@ pub struct DynamicOptions {
     pub max_iterations: usize,
     /// Force residual relative to the larger of the weight and the inertial force.
     pub residual_tol: f64,
+    /// Converged also once the residual is below `sqrt(residual_tol)` and the step's state
+    /// is predicted to lie within `displacement_tol` times the mean edge length of the
+    /// solution ([`displacement_converged`]); `0` is off.
+    pub displacement_tol: f64,
     /// Keep the factorization while Newton contracts by at least 4x per iteration.
     pub reuse_factorization: bool,
 }
@@ -183,6 +189,7 @@ impl Default for DynamicOptions {
             rayleigh_stiffness: 0.0,
             max_iterations: 25,
             residual_tol: 1e-8,
+            displacement_tol: DEFAULT_DISPLACEMENT_TOL,
             reuse_factorization: true,
         }
     }
@@ -375,6 +382,7 @@ pub fn solve_dynamic(
         dofs.free_norms(&residual).0
     };
     let volume_ref = 1e-3 * mesh.volume() / (dofs.pressure_node.len().max(1) as f64).sqrt();
+    let displacement_tol_mm = opts.displacement_tol * mesh.mean_edge_length();
 
     let mut ctx = StepContext {
         timings: Timings::default(),
@@ -423,6 +431,7 @@ pub fn solve_dynamic(
                 positions0: &positions0,
                 anchors: &anchors,
                 volume_ref,
+                displacement_tol_mm,
             },
             opts,
             t_new,
@@ -519,6 +528,8 @@ struct StepData<'a> {
     /// Held nodes of membrane and beam parts (displacement node, reference position).
     anchors: &'a [(usize, Vector3<f64>)],
     volume_ref: f64,
+    /// [`DynamicOptions::displacement_tol`] in mm.
+    displacement_tol_mm: f64,
 }
 
 type Kinematics<'a> = (&'a [f64], &'a [f64], &'a [f64]);
@@ -588,6 +599,8 @@ impl StepContext {
         let mut ma = vec![0.0; nd];
         let mut history = Vec::new();
         let mut prev = f64::INFINITY;
+        // largest nodal move of the last correction, mm
+        let mut step_mm = f64::INFINITY;
         let mut predictor_reset = false;
         let mut first = 1e-300;
         for it in 0..=opts.max_iterations {
@@ -674,7 +687,16 @@ impl StepContext {
                 self.newton_iterations += it;
                 return Err(StepError::NoConvergence(history));
             }
-            if rel <= opts.residual_tol && vol <= opts.residual_tol * d.volume_ref {
+            // the displacement test takes the volumetric residual to the same square root
+            let converged = (rel <= opts.residual_tol && vol <= opts.residual_tol * d.volume_ref)
+                || (displacement_converged(
+                    rel,
+                    prev,
+                    step_mm,
+                    d.displacement_tol_mm,
+                    opts.residual_tol,
+                ) && vol <= opts.residual_tol.sqrt() * d.volume_ref);
+            if converged {
                 self.newton_iterations += it;
                 self.last_iterations = it;
                 return Ok(potential);
@@ -718,6 +740,7 @@ impl StepContext {
                 .solve(&sys.assembler.pattern, &mut du)
                 .map_err(StepError::Linear)?;
             self.timings.solve_s += t0.elapsed().as_secs_f64();
+            step_mm = sys.dofs.largest_nodal_move(&du);
             for (i, &q) in eq.iter().enumerate() {
                 if q != NONE {
                     x[i] += du[q as usize];

@@ -314,6 +314,7 @@ pub struct SolverSpec {
     pub max_iterations: usize,
     pub residual_tol: f64,
     pub energy_tol: f64,
+    pub displacement_tol: f64,
     pub line_search: bool,
     pub divergence_ratio: f64,
     pub tangent: TangentUpdate,
@@ -332,6 +333,7 @@ impl Default for SolverSpec {
             max_iterations: o.max_iterations,
             residual_tol: o.residual_tol,
             energy_tol: o.energy_tol,
+            displacement_tol: o.displacement_tol,
             line_search: o.line_search,
             divergence_ratio: o.divergence_ratio,
             tangent: o.tangent,
@@ -356,6 +358,7 @@ impl SolverSpec {
             max_iterations: self.max_iterations,
             residual_tol: self.residual_tol,
             energy_tol: self.energy_tol,
+            displacement_tol: self.displacement_tol,
             line_search: self.line_search,
             divergence_ratio: self.divergence_ratio,
             tangent: self.tangent,
@@ -384,6 +387,12 @@ impl SolverSpec {
         }
         if !(self.energy_tol > 0.0 && self.energy_tol < 1.0) {
             return bad("energy_tol", "must be in (0, 1)");
+        }
+        if !(0.0..1.0).contains(&self.displacement_tol) {
+            return bad(
+                "displacement_tol",
+                "must be in [0, 1) (a fraction of the mean edge length; 0 is off)",
+            );
         }
         if let Some(m) = self.max_increment {
             if !(m > 0.0 && m <= 1.0) {

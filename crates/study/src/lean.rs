@@ -18,6 +18,7 @@ use mammasim_fe::dynamics::{
     rayleigh_coefficients, rotation_about, solve_dynamic, DynamicError, DynamicOptions,
     InitialState, RigidBaseMotion,
 };
+use mammasim_fe::solver::options::DEFAULT_DISPLACEMENT_TOL;
 use mammasim_fe::solver::{solve_static_from, Observer, SolveError, StaticOptions};
 use mammasim_fe::time_series::CubicSpline;
 use mammasim_fe::Model;
@@ -94,6 +95,9 @@ pub struct DynamicsSettings {
     /// Newton tolerance: force residual relative to the weight (1e-6 moves a nipple by
     /// less than 1e-4 mm).
     pub residual_tol: f64,
+    /// Also converged once the residual is below `sqrt(residual_tol)` and the step is
+    /// predicted to be within this fraction of the mean edge length of its solution (0: off).
+    pub displacement_tol: f64,
 }
 
 /// The shortest time step a lean is run with, s (a 600 s trace at it is six million steps).
@@ -122,6 +126,12 @@ impl DynamicsSettings {
         if !(self.residual_tol > 0.0 && self.residual_tol < 1e-2) {
             return Err(FieldError::new("/residual_tol", "must be in (0, 0.01)"));
         }
+        if !(0.0..1.0).contains(&self.displacement_tol) {
+            return Err(FieldError::new(
+                "/displacement_tol",
+                "must be in [0, 1) (a fraction of the mean edge length; 0 is off)",
+            ));
+        }
         if let Some(h) = self.drive_knot_s {
             if !(0.0..=1.0).contains(&h) {
                 return Err(FieldError::new("/drive_knot_s", "must be in [0, 1] s"));
@@ -149,6 +159,7 @@ impl Default for DynamicsSettings {
             gamma: 0.5,
             drive_knot_s: None,
             residual_tol: 1e-6,
+            displacement_tol: DEFAULT_DISPLACEMENT_TOL,
         }
     }
 }
@@ -276,6 +287,7 @@ impl DynamicsSettings {
             rayleigh_mass: am,
             rayleigh_stiffness: bk,
             residual_tol: self.residual_tol,
+            displacement_tol: self.displacement_tol,
             ..Default::default()
         }
     }

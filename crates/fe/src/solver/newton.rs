@@ -13,7 +13,11 @@
 //! **Convergence.** With `r_k = ‖R_k‖ / ‖R_0‖` the relative force residual and
 //! `e_k = |Δx_{k−1} · R_{k−1}| / |Δx_0 · R_0|` the relative energy norm of the last
 //! correction, the increment has converged at the first `k >= 1` with `r_k <= residual_tol`
-//! and `e_k <= energy_tol`, or with the force residual at round-off ([`RESIDUAL_FLOOR`]) (at
+//! and `e_k <= energy_tol`; or with `r_k <= sqrt(residual_tol)`, `e_k <= energy_tol` and
+//! the distance to the solution estimated from the last step below `displacement_tol`
+//! times the mean edge length ([`displacement_converged`]: Newton's last iteration, which
+//! takes the residual from 1e-7 to 1e-11 and moves no node by more than a micron, is
+//! saved); or with the force residual at round-off ([`RESIDUAL_FLOOR`]) (at
 //! `k = 0` when `R_0 = 0`), and in every case with the volumetric residual of the mixed
 //! elements below `residual_tol` times its reference ([`VOLUME_REFERENCE`]). The scale
 //! `‖R_0‖` is that of a plain start: a predicted start, closer to the solution, must not
@@ -49,10 +53,11 @@ use super::options::StaticOptions;
 use super::progress::{Observer, Progress};
 use super::report::{IterationRecord, SolveError, Timings};
 use super::rules::{
-    ACCEPT_FROM_TRIAL, BACKTRACK, CORRECTION_ACCURACY, EW_GAMMA, EW_SAFEGUARD, FORCING_MARGIN,
-    FORCING_MAX, FORCING_MIN, KRYLOV_MAX, KRYLOV_REFRESH, LINE_SEARCH_FLOOR, LINE_SEARCH_TRIALS,
-    LOST_FROM_ITERATION, LOST_RATIO, NONZERO, RESIDUAL_FLOOR, SETTLING_CHECK_FROM, SETTLING_GROWTH,
-    STALL_REDUCTION, STALL_WINDOW, SUFFICIENT_DECREASE, VOLUME_REFERENCE,
+    displacement_converged, ACCEPT_FROM_TRIAL, BACKTRACK, CORRECTION_ACCURACY, EW_GAMMA,
+    EW_SAFEGUARD, FORCING_MARGIN, FORCING_MAX, FORCING_MIN, KRYLOV_MAX, KRYLOV_REFRESH,
+    LINE_SEARCH_FLOOR, LINE_SEARCH_TRIALS, LOST_FROM_ITERATION, LOST_RATIO, NONZERO,
+    RESIDUAL_FLOOR, SETTLING_CHECK_FROM, SETTLING_GROWTH, STALL_REDUCTION, STALL_WINDOW,
+    SUFFICIENT_DECREASE, VOLUME_REFERENCE,
 };
 use super::stabilization::{cap_nodal_step, Stabilizer};
 use crate::dofs::NONE;
@@ -130,6 +135,8 @@ pub(super) struct Newton<'a> {
     pub start: Instant,
     /// Reference of the volumetric residual (see [`VOLUME_REFERENCE`]).
     volume_ref: f64,
+    /// [`StaticOptions::displacement_tol`] in mm.
+    displacement_tol_mm: f64,
     /// Iterations of the last increment: those it converged in or was given up after by a
     /// rule (lost, stalled, `max_iterations`, every line-search trial inverted); 0 when it
     /// diverged or a linear solve or a re-evaluation failed (those are not counted).
@@ -184,6 +191,13 @@ struct Monitor {
     volume_ref: f64,
     /// Relative residuals `r_0 = 1, r_1, ...` (the start is 1 by definition).
     history: Vec<f64>,
+    /// The relative residual of the last iteration recorded (`r_{k−1}` at iteration `k`,
+    /// the start's own at `k = 1`).
+    last_rel: f64,
+    /// Largest nodal move of the last step taken, mm.
+    step_mm: f64,
+    /// [`StaticOptions::displacement_tol`] in mm (times the mean edge length).
+    displacement_tol_mm: f64,
     best: f64,
     first: f64,
     /// `|Δx_0 · R_0|` (times `energy_scale`) and the last `e_k`.
@@ -205,6 +219,12 @@ impl Monitor {
             self.history.push(rel);
         }
         rel
+    }
+
+    /// Records the last step's largest nodal move, mm, and the residual it started from.
+    fn record_step(&mut self, rel: f64, step_mm: f64) {
+        self.last_rel = rel;
+        self.step_mm = step_mm;
     }
 
     /// The energy norm `|Δx_k · R_k|` of iteration `it`'s correction, recorded relative to
@@ -242,8 +262,18 @@ impl Monitor {
         }
         self.best = self.best.min(rel);
         let volume_ok = v <= opts.residual_tol * self.volume_ref;
+        // the displacement test stands for the energy test (it bounds the corrections still
+        // to come) and takes the volumetric residual to the same square root
+        let displacements_ok = displacement_converged(
+            rel,
+            self.last_rel,
+            self.step_mm,
+            self.displacement_tol_mm,
+            opts.residual_tol,
+        ) && v <= opts.residual_tol.sqrt() * self.volume_ref;
         let converged = (self.f0 == 0.0 && volume_ok)
             || (it > 0 && rel <= opts.residual_tol && self.energy <= opts.energy_tol && volume_ok)
+            || (it > 0 && displacements_ok)
             || (it > 0 && f <= RESIDUAL_FLOOR * self.force_scale.max(1.0) && volume_ok);
         if converged {
             Verdict::Converged
@@ -315,6 +345,7 @@ impl<'a> Newton<'a> {
             log: Vec::new(),
             start,
             volume_ref: VOLUME_REFERENCE * sys.model.mesh.volume() / n_pressure.sqrt(),
+            displacement_tol_mm: opts.displacement_tol * sys.model.mesh.mean_edge_length(),
             last_iterations: 0,
             gmres: lagged.then(|| Gmres::new(sys.dofs.n_eq, KRYLOV_MAX)),
             factorized: false,
@@ -421,6 +452,7 @@ impl<'a> Newton<'a> {
                 }
                 Err(LineSearchFailure::Inverted(e)) => return Err(StepFailure::Inversion(e)),
             };
+            monitor.record_step(rel, eta * sys.dofs.largest_nodal_move(&du));
             current.x.copy_from_slice(&self.trial_x);
             self.accept_trial();
         }
@@ -448,6 +480,9 @@ impl<'a> Newton<'a> {
             },
             volume_ref: self.volume_ref,
             history: vec![1.0],
+            last_rel: f64::NAN,
+            step_mm: f64::INFINITY,
+            displacement_tol_mm: self.displacement_tol_mm,
             best: f64::INFINITY,
             first: f64::NAN,
             energy0: f64::NAN,

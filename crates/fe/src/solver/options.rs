@@ -18,6 +18,10 @@ pub const DEFAULT_RESIDUAL_TOL: f64 = 1e-8;
 /// Default of [`StaticOptions::energy_tol`]: the residual criterion decides; at 1e-14 the
 /// energy was met one iteration after the residual in nearly every increment.
 pub const DEFAULT_ENERGY_TOL: f64 = 1e-6;
+/// Default of [`StaticOptions::displacement_tol`] (and of the dynamic solver's): a
+/// ten-thousandth of the mean edge length, far below the discretization error of any mesh
+/// (which is of the order of the element size times the strain's variation across it).
+pub const DEFAULT_DISPLACEMENT_TOL: f64 = 1e-4;
 /// Default of [`StaticOptions::line_search`].
 pub const DEFAULT_LINE_SEARCH: bool = true;
 /// Default of [`StaticOptions::divergence_ratio`].
@@ -47,6 +51,11 @@ pub struct StaticOptions {
     pub residual_tol: f64,
     /// Energy norm `|du . R|` relative to that of the first iteration of the increment.
     pub energy_tol: f64,
+    /// Converged also once the force residual is below `sqrt(residual_tol)` and the iterate
+    /// is predicted to lie within `displacement_tol` times the mesh's mean edge length of
+    /// the solution (see [`displacement_converged`](super::rules::displacement_converged));
+    /// `0` is off.
+    pub displacement_tol: f64,
     /// The secant line search on `du . R(x + eta du)` (off: full Newton steps).
     pub line_search: bool,
     /// Residual norm past which an increment is considered diverging (relative to its first).
@@ -73,6 +82,7 @@ impl Default for StaticOptions {
             max_iterations: DEFAULT_MAX_ITERATIONS,
             residual_tol: DEFAULT_RESIDUAL_TOL,
             energy_tol: DEFAULT_ENERGY_TOL,
+            displacement_tol: DEFAULT_DISPLACEMENT_TOL,
             line_search: DEFAULT_LINE_SEARCH,
             divergence_ratio: DEFAULT_DIVERGENCE_RATIO,
             tangent: DEFAULT_TANGENT,
@@ -209,6 +219,13 @@ pub const KNOBS: &[Knob] = &[
               iteration's; tighten both.",
     },
     Knob {
+        name: "displacement_tol",
+        default: KnobDefault::Real(DEFAULT_DISPLACEMENT_TOL),
+        unit: "1 (of the mean edge length)",
+        doc: "Also converged when the residual is below sqrt(residual_tol) and the next \
+              correction would move no node farther than this; 0 off (exact comparisons).",
+    },
+    Knob {
         name: "line_search",
         default: KnobDefault::Flag(DEFAULT_LINE_SEARCH),
         unit: "flag",
@@ -280,6 +297,7 @@ mod tests {
             max_iterations,
             residual_tol,
             energy_tol,
+            displacement_tol,
             line_search,
             divergence_ratio,
             tangent,
@@ -293,6 +311,10 @@ mod tests {
         assert_eq!(shown("max_iterations"), KnobDefault::Count(max_iterations));
         assert_eq!(shown("residual_tol"), KnobDefault::Real(residual_tol));
         assert_eq!(shown("energy_tol"), KnobDefault::Real(energy_tol));
+        assert_eq!(
+            shown("displacement_tol"),
+            KnobDefault::Real(displacement_tol)
+        );
         assert_eq!(shown("line_search"), KnobDefault::Flag(line_search));
         assert_eq!(
             shown("divergence_ratio"),
@@ -301,7 +323,7 @@ mod tests {
         assert_eq!(shown("tangent"), KnobDefault::Tangent(tangent));
         assert_eq!(shown("stabilization"), KnobDefault::Real(stabilization));
         assert_eq!(shown("predictor"), KnobDefault::Flag(predictor));
-        assert_eq!(KNOBS.len(), 11, "one row per field, no more");
+        assert_eq!(KNOBS.len(), 12, "one row per field, no more");
     }
 
     #[test]

@@ -19,6 +19,7 @@
 //! | [`STALL_REDUCTION`] | Newton: stalled, the reduction required |
 //! | [`RESIDUAL_FLOOR`] | Newton: converged at round-off |
 //! | [`VOLUME_REFERENCE`] | Newton: the scale of the volumetric residual |
+//! | [`displacement_converged`] | Newton: converged in the displacements |
 //! | [`EW_GAMMA`] | forcing term: Eisenstat–Walker's `γ` |
 //! | [`EW_SAFEGUARD`] | forcing term: when the safeguard applies |
 //! | [`FORCING_MAX`] | forcing term: largest, and the first |
@@ -93,6 +94,31 @@ pub const RESIDUAL_FLOOR: f64 = 1e-13;
 /// volume, `n_p` the pressure unknowns): a thousandth of the volume spread over the pressure
 /// unknowns in the 2-norm.
 pub const VOLUME_REFERENCE: f64 = 1e-3;
+
+/// Whether an iterate has converged in its displacements: the force residual is below
+/// `sqrt(residual_tol)` (relative, `rel`), it contracted over the last step (`ρ = rel /
+/// prev_rel < 1`), and the distance still to go, estimated as for a contraction with that
+/// rate from the largest nodal move of the last step (`step_mm`),
+///
+/// ```text
+/// ‖x_k − x*‖_∞ ≲ ρ / (1 − ρ) · ‖x_k − x_{k−1}‖_∞ ≤ tol_mm,
+/// ```
+///
+/// is within `tol_mm` (`0`: the test is off). Newton near the solution contracts
+/// quadratically, so the estimate is pessimistic: the iteration that would take the
+/// residual from `1e-7` to `1e-11` moves the nodes by about `1e-6` mm and is saved.
+pub fn displacement_converged(
+    rel: f64,
+    prev_rel: f64,
+    step_mm: f64,
+    tol_mm: f64,
+    residual_tol: f64,
+) -> bool {
+    // every comparison is false on a NaN, so an undefined rate or step never converges
+    let applies = tol_mm > 0.0 && rel <= residual_tol.sqrt() && prev_rel > 0.0;
+    let rho = rel / prev_rel;
+    applies && rho < 1.0 && step_mm * rho / (1.0 - rho) <= tol_mm
+}
 
 // ---------------------------------------------------------------------------------------
 // Newton: the forcing term of the inexact (lagged-tangent) iteration
@@ -186,3 +212,30 @@ pub const FRICTION_TOLERANCE: f64 = 1e-3;
 /// penalty over the stiffness the body opposes to it); at the bra fit's 10 kPa/mm against
 /// breast tissue a pass takes off most of it, so a few reach 0.01 mm.
 pub const AUGMENTATION_PASSES: usize = 10;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_displacement_test_bounds_the_distance_still_to_go_by_the_contraction() {
+        // a residual from 1e-3 to 1e-7 (rate 1e-4) after a step of 1e-2 mm: 1e-6 mm to go
+        assert!(displacement_converged(1e-7, 1e-3, 1e-2, 2e-6, 1e-8));
+        assert!(!displacement_converged(1e-7, 1e-3, 1e-2, 0.5e-6, 1e-8));
+        // a slow contraction (rate 1/2) leaves as much to go as the last step
+        assert!(!displacement_converged(1e-5, 2e-5, 1e-3, 0.9e-3, 1e-8));
+        assert!(displacement_converged(1e-5, 2e-5, 1e-3, 1.1e-3, 1e-8));
+        // no contraction, a residual above sqrt(residual_tol), the test off, no step yet
+        assert!(!displacement_converged(1e-5, 1e-5, 1e-9, 1.0, 1e-8));
+        assert!(!displacement_converged(2e-4, 1.0, 1e-9, 1.0, 1e-8));
+        assert!(!displacement_converged(1e-7, 1e-3, 1e-9, 0.0, 1e-8));
+        assert!(!displacement_converged(1e-7, f64::NAN, 1e-9, 1.0, 1e-8));
+        assert!(!displacement_converged(
+            1e-7,
+            1e-3,
+            f64::INFINITY,
+            1.0,
+            1e-8
+        ));
+    }
+}

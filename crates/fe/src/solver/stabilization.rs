@@ -28,7 +28,7 @@
 //! mode (the state is unstable without them): the last settled state is kept, and its
 //! residual without the springs reported.
 
-use crate::dofs::NONE;
+use crate::dofs::{largest_move, NONE};
 use crate::system::System;
 
 /// The springs of [`StaticOptions::stabilization`](super::StaticOptions::stabilization):
@@ -115,16 +115,7 @@ impl Stabilizer {
 /// lands far outside where the contact set it was computed with holds. Steps of at most an
 /// element walk along that mode instead (a trust region in the max norm).
 pub(super) fn cap_nodal_step(eq: &[u32], du: &mut [f64], cap: f64) -> f64 {
-    let mut largest = 0.0f64;
-    for node in eq.chunks_exact(3) {
-        let d2: f64 = node
-            .iter()
-            .filter(|&&q| q != NONE)
-            .map(|&q| du[q as usize] * du[q as usize])
-            .sum();
-        largest = largest.max(d2);
-    }
-    let largest = largest.sqrt();
+    let largest = largest_move(eq, du);
     if largest <= cap || !largest.is_finite() {
         return 1.0;
     }
