@@ -115,7 +115,7 @@ fn the_displacement_stop_saves_iterations_and_keeps_every_node_within_its_tolera
         .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt())
         .fold(0.0, f64::max);
     println!(
-        "Newton iterations: residual test {} , with the displacement stop {}; largest nodal \
+        "Newton iterations: residual test {}, with the displacement stop {}; largest nodal \
          distance to the exact answer {off:.2e} mm (tolerance {tol_mm:.2e} mm)",
         residual_only.newton_iterations, stopped.newton_iterations
     );

@@ -687,15 +687,15 @@ impl StepContext {
                 self.newton_iterations += it;
                 return Err(StepError::NoConvergence(history));
             }
-            // the displacement test takes the volumetric residual to the same square root
             let converged = (rel <= opts.residual_tol && vol <= opts.residual_tol * d.volume_ref)
-                || (displacement_converged(
+                || displacement_converged(
                     rel,
                     prev,
                     step_mm,
                     d.displacement_tol_mm,
                     opts.residual_tol,
-                ) && vol <= opts.residual_tol.sqrt() * d.volume_ref);
+                    vol / d.volume_ref,
+                );
             if converged {
                 self.newton_iterations += it;
                 self.last_iterations = it;

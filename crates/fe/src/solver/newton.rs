@@ -13,13 +13,13 @@
 //! **Convergence.** With `r_k = ‖R_k‖ / ‖R_0‖` the relative force residual and
 //! `e_k = |Δx_{k−1} · R_{k−1}| / |Δx_0 · R_0|` the relative energy norm of the last
 //! correction, the increment has converged at the first `k >= 1` with `r_k <= residual_tol`
-//! and `e_k <= energy_tol`; or with `r_k <= sqrt(residual_tol)`, `e_k <= energy_tol` and
-//! the distance to the solution estimated from the last step below `displacement_tol`
-//! times the mean edge length ([`displacement_converged`]: Newton's last iteration, which
-//! takes the residual from 1e-7 to 1e-11 and moves no node by more than a micron, is
-//! saved); or with the force residual at round-off ([`RESIDUAL_FLOOR`]) (at
-//! `k = 0` when `R_0 = 0`), and in every case with the volumetric residual of the mixed
-//! elements below `residual_tol` times its reference ([`VOLUME_REFERENCE`]). The scale
+//! and `e_k <= energy_tol`, or with the force residual at round-off ([`RESIDUAL_FLOOR`]) (at
+//! `k = 0` when `R_0 = 0`), in both cases with the volumetric residual of the mixed
+//! elements below `residual_tol` times its reference ([`VOLUME_REFERENCE`]); or, without
+//! the energy test, with both residuals below `sqrt(residual_tol)` and the distance to the
+//! solution estimated from the last step below `displacement_tol` times the mean edge
+//! length ([`displacement_converged`]: Newton's last iteration, which takes the residual
+//! from 1e-7 to 1e-11 and moves no node by more than a micron, is saved). The scale
 //! `‖R_0‖` is that of a plain start: a predicted start, closer to the solution, must not
 //! tighten the absolute tolerance (see [`Newton::force_scale`]).
 //!
@@ -262,15 +262,16 @@ impl Monitor {
         }
         self.best = self.best.min(rel);
         let volume_ok = v <= opts.residual_tol * self.volume_ref;
-        // the displacement test stands for the energy test (it bounds the corrections still
-        // to come) and takes the volumetric residual to the same square root
+        // the displacement test stands for the energy test: it bounds the corrections still
+        // to come
         let displacements_ok = displacement_converged(
             rel,
             self.last_rel,
             self.step_mm,
             self.displacement_tol_mm,
             opts.residual_tol,
-        ) && v <= opts.residual_tol.sqrt() * self.volume_ref;
+            v / self.volume_ref,
+        );
         let converged = (self.f0 == 0.0 && volume_ok)
             || (it > 0 && rel <= opts.residual_tol && self.energy <= opts.energy_tol && volume_ok)
             || (it > 0 && displacements_ok)

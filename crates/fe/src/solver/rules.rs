@@ -95,10 +95,12 @@ pub const RESIDUAL_FLOOR: f64 = 1e-13;
 /// unknowns in the 2-norm.
 pub const VOLUME_REFERENCE: f64 = 1e-3;
 
-/// Whether an iterate has converged in its displacements: the force residual is below
-/// `sqrt(residual_tol)` (relative, `rel`), it contracted over the last step (`ρ = rel /
-/// prev_rel < 1`), and the distance still to go, estimated as for a contraction with that
-/// rate from the largest nodal move of the last step (`step_mm`),
+/// Whether an iterate has converged in its displacements: the force residual (relative,
+/// `rel`) and the volumetric residual of the mixed elements (relative to its reference,
+/// `volume_rel`; 0 without pressures) are below `sqrt(residual_tol)`, the force residual
+/// contracted over the last step (`ρ = rel / prev_rel < 1`), and the distance still to go,
+/// estimated as for a contraction with that rate from the largest nodal move of the last
+/// step (`step_mm`),
 ///
 /// ```text
 /// ‖x_k − x*‖_∞ ≲ ρ / (1 − ρ) · ‖x_k − x_{k−1}‖_∞ ≤ tol_mm,
@@ -113,9 +115,11 @@ pub fn displacement_converged(
     step_mm: f64,
     tol_mm: f64,
     residual_tol: f64,
+    volume_rel: f64,
 ) -> bool {
     // every comparison is false on a NaN, so an undefined rate or step never converges
-    let applies = tol_mm > 0.0 && rel <= residual_tol.sqrt() && prev_rel > 0.0;
+    let loose = residual_tol.sqrt();
+    let applies = tol_mm > 0.0 && rel <= loose && volume_rel <= loose && prev_rel > 0.0;
     let rho = rel / prev_rel;
     applies && rho < 1.0 && step_mm * rho / (1.0 - rho) <= tol_mm
 }
@@ -220,22 +224,32 @@ mod tests {
     #[test]
     fn the_displacement_test_bounds_the_distance_still_to_go_by_the_contraction() {
         // a residual from 1e-3 to 1e-7 (rate 1e-4) after a step of 1e-2 mm: 1e-6 mm to go
-        assert!(displacement_converged(1e-7, 1e-3, 1e-2, 2e-6, 1e-8));
-        assert!(!displacement_converged(1e-7, 1e-3, 1e-2, 0.5e-6, 1e-8));
+        assert!(displacement_converged(1e-7, 1e-3, 1e-2, 2e-6, 1e-8, 0.0));
+        assert!(!displacement_converged(1e-7, 1e-3, 1e-2, 0.5e-6, 1e-8, 0.0));
         // a slow contraction (rate 1/2) leaves as much to go as the last step
-        assert!(!displacement_converged(1e-5, 2e-5, 1e-3, 0.9e-3, 1e-8));
-        assert!(displacement_converged(1e-5, 2e-5, 1e-3, 1.1e-3, 1e-8));
+        assert!(!displacement_converged(1e-5, 2e-5, 1e-3, 0.9e-3, 1e-8, 0.0));
+        assert!(displacement_converged(1e-5, 2e-5, 1e-3, 1.1e-3, 1e-8, 0.0));
         // no contraction, a residual above sqrt(residual_tol), the test off, no step yet
-        assert!(!displacement_converged(1e-5, 1e-5, 1e-9, 1.0, 1e-8));
-        assert!(!displacement_converged(2e-4, 1.0, 1e-9, 1.0, 1e-8));
-        assert!(!displacement_converged(1e-7, 1e-3, 1e-9, 0.0, 1e-8));
-        assert!(!displacement_converged(1e-7, f64::NAN, 1e-9, 1.0, 1e-8));
+        assert!(!displacement_converged(1e-5, 1e-5, 1e-9, 1.0, 1e-8, 0.0));
+        assert!(!displacement_converged(2e-4, 1.0, 1e-9, 1.0, 1e-8, 0.0));
+        assert!(!displacement_converged(1e-7, 1e-3, 1e-9, 0.0, 1e-8, 0.0));
+        assert!(!displacement_converged(
+            1e-7,
+            f64::NAN,
+            1e-9,
+            1.0,
+            1e-8,
+            0.0
+        ));
+        // the volumetric residual above sqrt(residual_tol) of its reference
+        assert!(!displacement_converged(1e-7, 1e-3, 1e-2, 2e-6, 1e-8, 2e-4));
         assert!(!displacement_converged(
             1e-7,
             1e-3,
             f64::INFINITY,
             1.0,
-            1e-8
+            1e-8,
+            0.0
         ));
     }
 }
