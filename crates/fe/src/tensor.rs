@@ -32,7 +32,7 @@ pub fn from_voigt(v: &Vec6) -> Matrix3<f64> {
 }
 
 /// `(A (.) A)_ijkl = (A_ik A_jl + A_il A_jk) / 2` in Voigt form, for symmetric `A`.
-#[inline]
+#[inline(always)]
 pub fn symmetric_product(a: &Matrix3<f64>) -> Mat6 {
     let mut m = Mat6::zeros();
     for (p, &(i, j)) in VOIGT.iter().enumerate() {

@@ -4,7 +4,7 @@ use crate::tensor::Vec6;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// `F = I + sum_a u_a (x) dN_a/dX`.
-#[inline]
+#[inline(always)]
 pub fn deformation_gradient(u: &[Vector3<f64>], grad: &[Vector3<f64>]) -> Matrix3<f64> {
     let mut f = Matrix3::identity();
     for (ua, ga) in u.iter().zip(grad) {
@@ -15,7 +15,7 @@ pub fn deformation_gradient(u: &[Vector3<f64>], grad: &[Vector3<f64>]) -> Matrix
 
 /// The 6x3 matrix `B_a` with `dE_v = B_a du_a` (engineering shear) for a shape function
 /// with reference gradient `g`: rows `[11, 22, 33, 12, 23, 13]` of `sym(F^T (du (x) g))`.
-#[inline]
+#[inline(always)]
 pub fn strain_displacement(f: &Matrix3<f64>, g: &Vector3<f64>) -> SMatrix<f64, 6, 3> {
     let mut b = SMatrix::<f64, 6, 3>::zeros();
     for k in 0..3 {

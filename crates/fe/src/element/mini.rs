@@ -18,11 +18,13 @@
 //! Newton's method on the uncondensed system, so it converges as fast, while each element
 //! costs one evaluation instead of the two or three of a local solve to round-off.
 
-use super::kinematics::{geometric_factor, strain_displacement};
+use super::kinematics::strain_displacement;
 use super::mixed_point::mixed_point;
 use super::{ElementFailure, ElementOutput, TetGeometry};
 use crate::material::Material;
 use crate::quadrature::{BUBBLE_MEAN, TET4_POINTS, TET4_WEIGHTS};
+use crate::tensor::from_voigt;
+use multiversion::multiversion;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 /// Local unknowns: 4 nodes x (ux, uy, uz, p), node-major.
@@ -40,7 +42,7 @@ pub struct Uncondensed {
 }
 
 /// Gradient of the bubble `256 L1 L2 L3 L4` at barycentric point `l`.
-#[inline]
+#[inline(always)]
 fn bubble_gradient(geom: &TetGeometry, l: &[f64; 4]) -> Vector3<f64> {
     let mut g = Vector3::zeros();
     for i in 0..4 {
@@ -55,6 +57,19 @@ fn bubble_gradient(geom: &TetGeometry, l: &[f64; 4]) -> Vector3<f64> {
     g
 }
 
+impl Uncondensed {
+    pub fn zeros() -> Self {
+        Self {
+            energy: 0.0,
+            r_a: SVector::zeros(),
+            r_b: Vector3::zeros(),
+            k_aa: SMatrix::zeros(),
+            k_ab: SMatrix::zeros(),
+            k_bb: Matrix3::zeros(),
+        }
+    }
+}
+
 /// Evaluates the element with explicit bubble displacement `b`.
 pub fn uncondensed(
     geom: &TetGeometry,
@@ -64,14 +79,29 @@ pub fn uncondensed(
     material: &Material,
     body_force: &Vector3<f64>,
 ) -> Result<Uncondensed, ElementFailure> {
-    let mut out = Uncondensed {
-        energy: 0.0,
-        r_a: SVector::zeros(),
-        r_b: Vector3::zeros(),
-        k_aa: SMatrix::zeros(),
-        k_ab: SMatrix::zeros(),
-        k_bb: Matrix3::zeros(),
-    };
+    let mut out = Uncondensed::zeros();
+    uncondensed_into(geom, u, p, b, material, body_force, &mut out)?;
+    Ok(out)
+}
+
+/// [`uncondensed`] into `out` (overwritten), so the hot loop moves no 2.7 kB result around.
+///
+/// At each quadrature point, with `B_m` the strain–displacement matrix of "node" `m` (the four
+/// corners and the bubble), `CC` the material tangent, `S` the stress and `w` the weight:
+/// `K_mn = B_m^T CC B_n w + (g_m . S g_n) w I`, the pressure coupling
+/// `G_mc = B_m^T (J C^-1) w L_c` and the pressure block `-L_c L_d w / K`. The blocks are
+/// summed over the points in a 5 x 5 grid of 3 x 3 blocks (the upper triangle) and placed into
+/// the node-major corner layout once, after the loop.
+#[multiversion(targets("x86_64+avx2+fma"))]
+pub fn uncondensed_into(
+    geom: &TetGeometry,
+    u: &[Vector3<f64>; 4],
+    p: &[f64; 4],
+    b: &Vector3<f64>,
+    material: &Material,
+    body_force: &Vector3<f64>,
+    out: &mut Uncondensed,
+) -> Result<(), ElementFailure> {
     let v = geom.volume;
     let inv_k = 1.0 / material.bulk_modulus;
     // Linear part of F is constant over the element.
@@ -79,78 +109,110 @@ pub fn uncondensed(
     for a in 0..4 {
         f_lin += u[a] * geom.grad[a].transpose();
     }
+    let mut energy = 0.0;
+    // displacement blocks (m <= n), displacement residuals, pressure couplings (node m,
+    // pressure c), pressure residuals and the pressure block
+    let mut k_uu = [[Matrix3::<f64>::zeros(); 5]; 5];
+    let mut r_u = [Vector3::<f64>::zeros(); 5];
+    let mut g_up = [[Vector3::<f64>::zeros(); 4]; 5];
+    let mut r_p = [0.0; 4];
+    let mut k_pp = nalgebra::Matrix4::<f64>::zeros();
     for (l, wq) in TET4_POINTS.iter().zip(TET4_WEIGHTS) {
         let w = wq * v;
         let gb = bubble_gradient(geom, l);
         let f = f_lin + b * gb.transpose();
         let pq: f64 = (0..4).map(|a| l[a] * p[a]).sum();
         let mp = mixed_point(material, &f, pq)?;
-        let (j, s, cc, jc) = (mp.jacobian, mp.stress, mp.tangent, mp.j_cinv);
-        out.energy += w * mp.energy;
+        let j = mp.jacobian;
+        energy += w * mp.energy;
 
         let grads = [geom.grad[0], geom.grad[1], geom.grad[2], geom.grad[3], gb];
-        let bm = grads.map(|g| strain_displacement(&f, &g));
-        let cb = bm.map(|bmat| cc * bmat);
-        // index of the first displacement unknown of "node" m in the local (a | b) vector
+        let cc_w = mp.tangent * w;
+        let s_w = mp.stress * w;
+        let sm_w = from_voigt(&s_w);
+        let jc_w = mp.j_cinv * w;
+        // (explicit loops: `[T; 5]::map` copies its elements through memcpy here)
+        let mut bm = [SMatrix::<f64, 6, 3>::zeros(); 5];
+        let mut cb = [SMatrix::<f64, 6, 3>::zeros(); 5];
+        let mut s_grads = [Vector3::<f64>::zeros(); 5];
         for m in 0..5 {
-            let rm = bm[m].transpose() * s * w;
-            let pm = bm[m].transpose() * jc * w; // d r_m / d p_q (per unit p_q)
-                                                 // the block (m, n) for n >= m; (n, m) is its transpose
+            bm[m] = strain_displacement(&f, &grads[m]);
+            cb[m] = cc_w * bm[m];
+            s_grads[m] = sm_w * grads[m];
+        }
+        for m in 0..5 {
+            let bt = bm[m].transpose();
+            r_u[m] += bt * s_w;
             for n in m..5 {
-                let kmn = bm[m].transpose() * cb[n] * w;
-                let geo = w * geometric_factor(&grads[m], &s, &grads[n]);
-                for i in 0..3 {
-                    for k in 0..3 {
-                        let val = kmn[(i, k)] + if i == k { geo } else { 0.0 };
-                        match (m < 4, n < 4) {
-                            (true, true) => {
-                                out.k_aa[(4 * m + i, 4 * n + k)] += val;
-                                if n != m {
-                                    out.k_aa[(4 * n + k, 4 * m + i)] += val;
-                                }
-                            }
-                            (true, false) => out.k_ab[(4 * m + i, k)] += val,
-                            (false, true) => {} // not reached: n >= m
-                            (false, false) => out.k_bb[(i, k)] += val,
-                        }
-                    }
-                }
+                let geo = grads[m].dot(&s_grads[n]);
+                let kmn = &mut k_uu[m][n];
+                kmn.gemm(1.0, &bt, &cb[n], 1.0);
+                kmn[(0, 0)] += geo;
+                kmn[(1, 1)] += geo;
+                kmn[(2, 2)] += geo;
             }
-            for k in 0..3 {
-                if m < 4 {
-                    out.r_a[4 * m + k] += rm[k];
-                } else {
-                    out.r_b[k] += rm[k];
-                }
-            }
-            for (c_node, lc) in l.iter().enumerate() {
-                for k in 0..3 {
-                    if m < 4 {
-                        out.k_aa[(4 * m + k, 4 * c_node + 3)] += pm[k] * lc;
-                        out.k_aa[(4 * c_node + 3, 4 * m + k)] += pm[k] * lc;
-                    } else {
-                        out.k_ab[(4 * c_node + 3, k)] += pm[k] * lc;
-                    }
-                }
+            // d r_m / d p_c
+            let pm = bt * jc_w;
+            for c in 0..4 {
+                g_up[m][c] += pm * l[c];
             }
         }
-        for (c_node, lc) in l.iter().enumerate() {
-            out.r_a[4 * c_node + 3] += w * lc * ((j - 1.0) - pq * inv_k);
-            for (d_node, ld) in l.iter().enumerate() {
-                out.k_aa[(4 * c_node + 3, 4 * d_node + 3)] -= w * lc * ld * inv_k;
+        for c in 0..4 {
+            r_p[c] += w * l[c] * ((j - 1.0) - pq * inv_k);
+            for d in 0..4 {
+                k_pp[(c, d)] -= w * l[c] * l[d] * inv_k;
             }
         }
     }
     // Dead body force, integrated exactly: int N_a = V/4, int bubble = 32/105 V.
     for a in 0..4 {
-        for k in 0..3 {
-            out.r_a[4 * a + k] -= 0.25 * v * body_force[k];
-        }
-        out.energy -= 0.25 * v * body_force.dot(&u[a]);
+        r_u[a] -= body_force * (0.25 * v);
+        energy -= 0.25 * v * body_force.dot(&u[a]);
     }
-    out.r_b -= body_force * (BUBBLE_MEAN * v);
-    out.energy -= BUBBLE_MEAN * v * body_force.dot(b);
-    Ok(out)
+    r_u[4] -= body_force * (BUBBLE_MEAN * v);
+    energy -= BUBBLE_MEAN * v * body_force.dot(b);
+
+    // Into the node-major corner layout `4 a + (x, y, z, p)` and the bubble blocks.
+    out.energy = energy;
+    for a in 0..4 {
+        for i in 0..3 {
+            out.r_a[4 * a + i] = r_u[a][i];
+        }
+        out.r_a[4 * a + 3] = r_p[a];
+    }
+    out.r_b = r_u[4];
+    for m in 0..4 {
+        for n in m..4 {
+            for i in 0..3 {
+                for k in 0..3 {
+                    let val = k_uu[m][n][(i, k)];
+                    out.k_aa[(4 * m + i, 4 * n + k)] = val;
+                    out.k_aa[(4 * n + k, 4 * m + i)] = val;
+                }
+            }
+        }
+        for i in 0..3 {
+            for k in 0..3 {
+                out.k_ab[(4 * m + i, k)] = k_uu[m][4][(i, k)];
+            }
+        }
+        for c in 0..4 {
+            for i in 0..3 {
+                out.k_aa[(4 * m + i, 4 * c + 3)] = g_up[m][c][i];
+                out.k_aa[(4 * c + 3, 4 * m + i)] = g_up[m][c][i];
+            }
+        }
+    }
+    for c in 0..4 {
+        for i in 0..3 {
+            out.k_ab[(4 * c + 3, i)] = g_up[4][c][i];
+        }
+        for d in 0..4 {
+            out.k_aa[(4 * c + 3, 4 * d + 3)] = k_pp[(c, d)];
+        }
+    }
+    out.k_bb = k_uu[4][4];
+    Ok(())
 }
 
 /// Condensed element: solves the bubble equation locally (updating `bubble` in place) and
@@ -164,36 +226,40 @@ pub fn mini(
     body_force: &Vector3<f64>,
     out: &mut ElementOutput<NDOF>,
 ) -> Result<(), ElementFailure> {
+    let mut e = Uncondensed::zeros();
+    let kinv = solve_bubble(geom, u, p, bubble, material, body_force, &mut e)?;
+    condense(&e, &kinv, out);
+    Ok(())
+}
+
+/// The local Newton solve of the bubble equation `r_b = 0` for fixed corner unknowns
+/// (updating `bubble` in place); leaves the element at the solution in `e` and returns
+/// `K_bb^-1` there.
+fn solve_bubble(
+    geom: &TetGeometry,
+    u: &[Vector3<f64>; 4],
+    p: &[f64; 4],
+    bubble: &mut Vector3<f64>,
+    material: &Material,
+    body_force: &Vector3<f64>,
+    e: &mut Uncondensed,
+) -> Result<Matrix3<f64>, ElementFailure> {
     let h = geom.volume.abs().cbrt();
     let scale = material.initial_shear_modulus().abs().max(1e-30) * h * h;
-    let mut e = uncondensed(geom, u, p, bubble, material, body_force)?;
-    let mut converged = false;
+    uncondensed_into(geom, u, p, bubble, material, body_force, e)?;
     for _ in 0..25 {
         let kinv = e.k_bb.try_inverse().ok_or(ElementFailure::Condensation)?;
         if e.r_b.norm() <= 1e-11 * scale {
-            converged = true;
-            condense(&e, &kinv, out);
-            break;
+            return Ok(kinv);
         }
         let db = -(kinv * e.r_b);
         *bubble += db;
-        let next = uncondensed(geom, u, p, bubble, material, body_force);
-        match next {
-            Ok(n) => e = n,
-            Err(err) => return Err(err),
-        }
+        uncondensed_into(geom, u, p, bubble, material, body_force, e)?;
         if db.norm() <= 1e-14 * h {
-            let kinv = e.k_bb.try_inverse().ok_or(ElementFailure::Condensation)?;
-            converged = true;
-            condense(&e, &kinv, out);
-            break;
+            return e.k_bb.try_inverse().ok_or(ElementFailure::Condensation);
         }
     }
-    if converged {
-        Ok(())
-    } else {
-        Err(ElementFailure::Condensation)
-    }
+    Err(ElementFailure::Condensation)
 }
 
 /// The bubble of one element and the linearization of its equation at the last evaluation.
@@ -247,25 +313,23 @@ pub fn mini_linearized(
     out: &mut ElementOutput<NDOF>,
 ) -> Result<(), ElementFailure> {
     let corners = corner_vector(u, p);
-    let mut evaluated = None;
+    let mut e = Uncondensed::zeros();
+    let mut kinv = None;
     if state.linearized {
         let da = corners - state.corners;
         let predicted = state.bubble - state.kinv_rb - state.kinv_kba * da;
-        if let Ok(e) = uncondensed(geom, u, p, &predicted, material, body_force) {
-            if let Some(kinv) = e.k_bb.try_inverse() {
+        if uncondensed_into(geom, u, p, &predicted, material, body_force, &mut e).is_ok() {
+            kinv = e.k_bb.try_inverse();
+            if kinv.is_some() {
                 state.bubble = predicted;
-                evaluated = Some((e, kinv));
             }
         }
     }
-    let (e, kinv) = match evaluated {
-        Some(ek) => ek,
+    let kinv = match kinv {
+        Some(k) => k,
         None => {
             state.linearized = false;
-            mini(geom, u, p, &mut state.bubble, material, body_force, out)?;
-            let e = uncondensed(geom, u, p, &state.bubble, material, body_force)?;
-            let kinv = e.k_bb.try_inverse().ok_or(ElementFailure::Condensation)?;
-            (e, kinv)
+            solve_bubble(geom, u, p, &mut state.bubble, material, body_force, &mut e)?
         }
     };
     condense(&e, &kinv, out);
@@ -276,10 +340,18 @@ pub fn mini_linearized(
     Ok(())
 }
 
-#[inline]
+#[multiversion(targets("x86_64+avx2+fma"))]
 fn condense(e: &Uncondensed, k_bb_inv: &Matrix3<f64>, out: &mut ElementOutput<NDOF>) {
     let kab_kinv = e.k_ab * k_bb_inv;
     out.energy = e.energy;
-    out.residual = e.r_a - kab_kinv * e.r_b;
-    out.tangent = e.k_aa - kab_kinv * e.k_ab.transpose();
+    out.residual.copy_from(&e.r_a);
+    out.residual.gemv(-1.0, &kab_kinv, &e.r_b, 1.0);
+    // K* = K_aa - (K_ab K_bb^-1) K_ab^T, column by column (contiguous in i)
+    for j in 0..NDOF {
+        let (c0, c1, c2) = (e.k_ab[(j, 0)], e.k_ab[(j, 1)], e.k_ab[(j, 2)]);
+        for i in 0..NDOF {
+            out.tangent[(i, j)] = e.k_aa[(i, j)]
+                - (kab_kinv[(i, 0)] * c0 + kab_kinv[(i, 1)] * c1 + kab_kinv[(i, 2)] * c2);
+        }
+    }
 }

@@ -3,7 +3,7 @@
 //! `J C^-1` (d S / d p) and the two-field energy density `W_iso + p (J - 1) - p^2 / (2K)`.
 
 use super::ElementFailure;
-use crate::material::{isochoric_response, volumetric_response, Material};
+use crate::material::{decoupled_response, Material};
 use crate::tensor::{to_voigt, Mat6, Vec6};
 use nalgebra::Matrix3;
 
@@ -16,7 +16,7 @@ pub struct MixedPoint {
     pub j_cinv: Vec6,
 }
 
-#[inline]
+#[inline(always)]
 pub fn mixed_point(
     material: &Material,
     f: &Matrix3<f64>,
@@ -27,14 +27,13 @@ pub fn mixed_point(
         return Err(ElementFailure::Inverted { jacobian: j });
     }
     let c = f.transpose() * f;
-    let iso = isochoric_response(&material.law, &c);
-    let vol = volumetric_response(&c, p, 0.0);
+    let r = decoupled_response(&material.law, &c, p, 0.0);
     let cinv = c.try_inverse().unwrap_or_else(Matrix3::zeros);
     Ok(MixedPoint {
         jacobian: j,
-        energy: iso.energy + p * (j - 1.0) - 0.5 * p * p / material.bulk_modulus,
-        stress: iso.stress + vol.stress,
-        tangent: iso.tangent + vol.tangent,
+        energy: r.energy + p * (j - 1.0) - 0.5 * p * p / material.bulk_modulus,
+        stress: r.stress,
+        tangent: r.tangent,
         j_cinv: to_voigt(&cinv) * j,
     })
 }

@@ -13,6 +13,7 @@ use super::{ElementFailure, ElementOutput, TetGeometry};
 use crate::material::Material;
 use crate::mesh::quadratic::TET10_EDGES;
 use crate::quadrature::{TET4_POINTS, TET4_WEIGHTS};
+use multiversion::multiversion;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Local unknowns: 10 nodes x 3 displacement components (node-major), then 4 pressures.
@@ -34,6 +35,7 @@ pub fn shape_functions(geom: &TetGeometry, l: &[f64; 4]) -> ([f64; 10], [Vector3
     (n, g)
 }
 
+#[multiversion(targets("x86_64+avx2+fma"))]
 pub fn tet10(
     geom: &TetGeometry,
     u: &[Vector3<f64>; 10],

@@ -2,17 +2,19 @@
 //! incompressible materials; kept as `"element": "tet4"` for comparison and for compressible
 //! regions.
 
-use super::kinematics::{geometric_factor, strain_displacement};
+use super::kinematics::strain_displacement;
 use super::{deformation_gradient, ElementFailure, ElementOutput, TetGeometry};
 use crate::material::Material;
-use nalgebra::{Matrix3, Vector3};
+use crate::tensor::from_voigt;
+use multiversion::multiversion;
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// Local unknowns: 4 nodes x 3 displacement components, node-major.
 pub const NDOF: usize = 12;
 
 /// Energy, residual and tangent of a tet4 under the dead body force `body_force`
 /// (per unit reference volume, mN/mm^3).
-#[inline]
+#[multiversion(targets("x86_64+avx2+fma"))]
 pub fn tet4(
     geom: &TetGeometry,
     u: &[Vector3<f64>; 4],
@@ -28,23 +30,34 @@ pub fn tet4(
     let c: Matrix3<f64> = f.transpose() * f;
     let r = material.response(&c);
     let v = geom.volume;
-    let b = geom.grad.map(|g| strain_displacement(&f, &g));
+    let cc_v = r.tangent * v;
+    let s_v = from_voigt(&r.stress) * v;
+    // (explicit loops: `[T; 4]::map` copies its elements through memcpy here)
+    let mut b = [SMatrix::<f64, 6, 3>::zeros(); 4];
+    let mut cb = [SMatrix::<f64, 6, 3>::zeros(); 4];
+    let mut s_grads = [Vector3::<f64>::zeros(); 4];
+    for a in 0..4 {
+        b[a] = strain_displacement(&f, &geom.grad[a]);
+        cb[a] = cc_v * b[a];
+        s_grads[a] = s_v * geom.grad[a];
+    }
     out.energy = v * r.energy;
     for a in 0..4 {
-        let fa = b[a].transpose() * r.stress * v - body_force * (0.25 * v);
+        let bt = b[a].transpose();
+        let fa = bt * r.stress * v - body_force * (0.25 * v);
         out.energy -= 0.25 * v * body_force.dot(&u[a]);
         for k in 0..3 {
             out.residual[3 * a + k] = fa[k];
         }
-        let cb = r.tangent * b[a];
-        for bb in 0..4 {
-            let kab = b[bb].transpose() * cb * v;
-            let geo = v * geometric_factor(&geom.grad[bb], &r.stress, &geom.grad[a]);
+        // the block (a, bb) = B_a^T CC B_bb V + (g_a . S g_bb) V I, and (bb, a) its transpose
+        for bb in a..4 {
+            let geo = geom.grad[a].dot(&s_grads[bb]);
+            let kab = bt * cb[bb];
             for i in 0..3 {
                 for k in 0..3 {
-                    // row: node bb comp i; column: node a comp k
-                    out.tangent[(3 * bb + i, 3 * a + k)] =
-                        kab[(i, k)] + if i == k { geo } else { 0.0 };
+                    let val = kab[(i, k)] + if i == k { geo } else { 0.0 };
+                    out.tangent[(3 * a + i, 3 * bb + k)] = val;
+                    out.tangent[(3 * bb + k, 3 * a + i)] = val;
                 }
             }
         }

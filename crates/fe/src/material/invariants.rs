@@ -24,12 +24,28 @@ pub struct Response {
 /// invariants.
 #[inline]
 pub fn isochoric_response<L: Hyperelastic + ?Sized>(law: &L, c: &Matrix3<f64>) -> Response {
+    decoupled_response(law, c, 0.0, 0.0)
+}
+
+/// The isochoric part plus a volumetric energy `U(J)` given by its derivatives
+/// `psi_j = dU/dJ`, `psi_jj = d2U/dJ2`, in one pass of the chain rule: the sum of
+/// [`isochoric_response`] and [`volumetric_response`], with `C^-1` formed once. The energy field
+/// is `W_iso` alone (callers know `U`). With `psi_j = p`, `psi_jj = 0` it is the material point
+/// of the two-field elements.
+#[inline(always)]
+pub fn decoupled_response<L: Hyperelastic + ?Sized>(
+    law: &L,
+    c: &Matrix3<f64>,
+    psi_j: f64,
+    psi_jj: f64,
+) -> Response {
     let i1 = c.trace();
     let c2 = c * c;
     let i2 = 0.5 * (i1 * i1 - c2.trace());
     let i3 = c.determinant();
     let j = i3.sqrt();
-    let a = j.powf(-2.0 / 3.0);
+    // J^(-2/3) = I3^(-1/3)
+    let a = 1.0 / i3.cbrt();
     let b = a * a;
     let i1b = i1 * a;
     let i2b = i2 * b;
@@ -55,6 +71,9 @@ pub fn isochoric_response<L: Hyperelastic + ?Sized>(law: &L, c: &Matrix3<f64>) -
     hess[(1, 2)] += e.dw[1] * (-4.0 * b / (3.0 * j));
     hess[(2, 1)] += e.dw[1] * (-4.0 * b / (3.0 * j));
     hess[(2, 2)] += e.dw[1] * (28.0 * i2b / (9.0 * j * j));
+    // the volumetric energy adds to the J-derivatives
+    let grad = grad + Vector3::new(0.0, 0.0, psi_j);
+    hess[(2, 2)] += psi_jj;
 
     invariant_chain_rule(c, i1, j, e.w, &grad, &hess)
 }
@@ -77,6 +96,7 @@ pub fn volumetric_response(c: &Matrix3<f64>, psi_j: f64, psi_jj: f64) -> Respons
     }
 }
 
+#[inline(always)]
 fn invariant_chain_rule(
     c: &Matrix3<f64>,
     i1: f64,
@@ -91,13 +111,11 @@ fn invariant_chain_rule(
     let civ = to_voigt(&cinv);
     let a = [id, id * i1 - cv, civ * (0.5 * j)];
     let stress = (a[0] * grad[0] + a[1] * grad[1] + a[2] * grad[2]) * 2.0;
+    // sum_pq psi_pq A_p (x) A_q = sum_p A_p (x) (sum_q psi_pq A_q)
     let mut tangent = Mat6::zeros();
     for p in 0..3 {
-        for q in 0..3 {
-            if hess[(p, q)] != 0.0 {
-                tangent += a[p] * a[q].transpose() * hess[(p, q)];
-            }
-        }
+        let t = a[0] * hess[(p, 0)] + a[1] * hess[(p, 1)] + a[2] * hess[(p, 2)];
+        tangent += a[p] * t.transpose();
     }
     if grad[1] != 0.0 {
         tangent += (id * id.transpose() - symmetric_identity()) * grad[1];

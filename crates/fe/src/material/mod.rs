@@ -11,7 +11,7 @@ mod mooney_rivlin;
 mod neo_hookean;
 mod stability;
 
-pub use invariants::{isochoric_response, volumetric_response, Response};
+pub use invariants::{decoupled_response, isochoric_response, volumetric_response, Response};
 pub use mooney_rivlin::MooneyRivlin;
 pub use neo_hookean::NeoHookean;
 pub use stability::{drucker_check, StabilityWarning};
@@ -44,7 +44,7 @@ pub enum Law {
 }
 
 impl Hyperelastic for Law {
-    #[inline]
+    #[inline(always)]
     fn isochoric(&self, i1_bar: f64, i2_bar: f64) -> IsochoricEnergy {
         match self {
             Law::NeoHookean(m) => m.isochoric(i1_bar, i2_bar),
@@ -141,16 +141,14 @@ impl Material {
     }
 
     /// Full response (energy, S, material tangent) for the right Cauchy–Green tensor `c`.
-    #[inline]
+    #[inline(always)]
     pub fn response(&self, c: &Matrix3<f64>) -> Response {
-        let iso = isochoric_response(&self.law, c);
         let j = c.determinant().max(0.0).sqrt();
         let (u, du, d2u) = self.volumetric(j);
-        let vol = volumetric_response(c, du, d2u);
+        let r = decoupled_response(&self.law, c, du, d2u);
         Response {
-            energy: iso.energy + u,
-            stress: iso.stress + vol.stress,
-            tangent: iso.tangent + vol.tangent,
+            energy: r.energy + u,
+            ..r
         }
     }
 
