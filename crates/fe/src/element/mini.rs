@@ -70,21 +70,8 @@ impl Uncondensed {
     }
 }
 
-/// Evaluates the element with explicit bubble displacement `b`.
-pub fn uncondensed(
-    geom: &TetGeometry,
-    u: &[Vector3<f64>; 4],
-    p: &[f64; 4],
-    b: &Vector3<f64>,
-    material: &Material,
-    body_force: &Vector3<f64>,
-) -> Result<Uncondensed, ElementFailure> {
-    let mut out = Uncondensed::zeros();
-    uncondensed_into(geom, u, p, b, material, body_force, &mut out)?;
-    Ok(out)
-}
-
-/// [`uncondensed`] into `out` (overwritten), so the hot loop moves no 2.7 kB result around.
+/// Evaluates the element with explicit bubble displacement `b` into `out` (overwritten; in
+/// place, so the hot loop moves no 2.7 kB result around).
 ///
 /// At each quadrature point, with `B_m` the strain–displacement matrix of "node" `m` (the four
 /// corners and the bubble), `CC` the material tangent, `S` the stress and `w` the weight:

@@ -1,6 +1,6 @@
 //! Finite-difference checks of every element residual and tangent.
 
-use super::mini::{mini, uncondensed};
+use super::mini::{mini, uncondensed_into, Uncondensed};
 use super::tet4::tet4;
 use super::*;
 use crate::material::{bulk_modulus_from_nu, Law, Material, MooneyRivlin, NeoHookean};
@@ -87,7 +87,12 @@ fn mini_uncondensed_matches_finite_differences() {
         let u0 = displacements();
         let p0 = [0.05, -0.02, 0.11, 0.07];
         let b0 = Vector3::new(0.2, -0.1, 0.3);
-        let e = uncondensed(&g, &u0, &p0, &b0, &m, &BODY).unwrap();
+        let uncondensed = |u: &[Vector3<f64>; 4], p: &[f64; 4], b: &Vector3<f64>| {
+            let mut e = Uncondensed::zeros();
+            uncondensed_into(&g, u, p, b, &m, &BODY, &mut e).unwrap();
+            e
+        };
+        let e = uncondensed(&u0, &p0, &b0);
         let mut r = SVector::<f64, 19>::zeros();
         r.fixed_rows_mut::<16>(0).copy_from(&e.r_a);
         r.fixed_rows_mut::<3>(16).copy_from(&e.r_b);
@@ -108,7 +113,7 @@ fn mini_uncondensed_matches_finite_differences() {
             } else {
                 b[d - 16] += h;
             }
-            let e = uncondensed(&g, &u, &p, &b, &m, &BODY).unwrap();
+            let e = uncondensed(&u, &p, &b);
             let mut r = SVector::<f64, 19>::zeros();
             r.fixed_rows_mut::<16>(0).copy_from(&e.r_a);
             r.fixed_rows_mut::<3>(16).copy_from(&e.r_b);
