@@ -6,7 +6,7 @@
 //! is the accurate one for nearly incompressible tissue.
 
 use super::element::{deformation_gradient, TetGeometry};
-use super::material::{isochoric_response, volumetric_response};
+use super::material::decoupled_response;
 use super::model::Model;
 use super::placement::TetShifts;
 use super::tensor::from_voigt;
@@ -57,9 +57,8 @@ pub fn element_fields(
         let mat = model.material_of(e);
         let (s, w) = match element_pressure {
             Some(p) => {
-                let iso = isochoric_response(&mat.law, &c);
-                let vol = volumetric_response(&c, p[e], 0.0);
-                (iso.stress + vol.stress, iso.energy + mat.volumetric(j).0)
+                let r = decoupled_response(&mat.law, &c, p[e], 0.0);
+                (r.stress, r.energy + mat.volumetric(j).0)
             }
             None => {
                 let r = mat.response(&c);

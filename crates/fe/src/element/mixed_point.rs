@@ -3,8 +3,8 @@
 //! `J C^-1` (d S / d p) and the two-field energy density `W_iso + p (J - 1) - p^2 / (2K)`.
 
 use super::ElementFailure;
-use crate::material::{decoupled_response, Material};
-use crate::tensor::{to_voigt, Mat6, Vec6};
+use crate::material::{decoupled_point, Material};
+use crate::tensor::{Mat6, Vec6};
 use nalgebra::Matrix3;
 
 pub struct MixedPoint {
@@ -27,13 +27,12 @@ pub fn mixed_point(
         return Err(ElementFailure::Inverted { jacobian: j });
     }
     let c = f.transpose() * f;
-    let r = decoupled_response(&material.law, &c, p, 0.0);
-    let cinv = c.try_inverse().unwrap_or_else(Matrix3::zeros);
+    let (r, cinv) = decoupled_point(&material.law, &c, p, 0.0);
     Ok(MixedPoint {
         jacobian: j,
         energy: r.energy + p * (j - 1.0) - 0.5 * p * p / material.bulk_modulus,
         stress: r.stress,
         tangent: r.tangent,
-        j_cinv: to_voigt(&cinv) * j,
+        j_cinv: cinv * j,
     })
 }

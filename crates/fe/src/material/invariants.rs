@@ -28,10 +28,10 @@ pub fn isochoric_response<L: Hyperelastic + ?Sized>(law: &L, c: &Matrix3<f64>) -
 }
 
 /// The isochoric part plus a volumetric energy `U(J)` given by its derivatives
-/// `psi_j = dU/dJ`, `psi_jj = d2U/dJ2`, in one pass of the chain rule: the sum of
-/// [`isochoric_response`] and [`volumetric_response`], with `C^-1` formed once. The energy field
-/// is `W_iso` alone (callers know `U`). With `psi_j = p`, `psi_jj = 0` it is the material point
-/// of the two-field elements.
+/// `psi_j = dU/dJ`, `psi_jj = d2U/dJ2`, in one pass of the chain rule (the volumetric
+/// derivatives add to those in `J`). The energy field is `W_iso` alone (callers know `U`).
+/// With `psi_j = p`, `psi_jj = 0` it is the material point of the two-field elements, whose
+/// pressure term is `p J C^-1`.
 #[inline(always)]
 pub fn decoupled_response<L: Hyperelastic + ?Sized>(
     law: &L,
@@ -39,6 +39,18 @@ pub fn decoupled_response<L: Hyperelastic + ?Sized>(
     psi_j: f64,
     psi_jj: f64,
 ) -> Response {
+    decoupled_point(law, c, psi_j, psi_jj).0
+}
+
+/// [`decoupled_response`] and the `C^-1` it was formed with (Voigt, no factors), for the
+/// callers that need `C^-1` too (the two-field elements' `J C^-1`).
+#[inline(always)]
+pub fn decoupled_point<L: Hyperelastic + ?Sized>(
+    law: &L,
+    c: &Matrix3<f64>,
+    psi_j: f64,
+    psi_jj: f64,
+) -> (Response, Vec6) {
     let i1 = c.trace();
     let c2 = c * c;
     let i2 = 0.5 * (i1 * i1 - c2.trace());
@@ -78,24 +90,6 @@ pub fn decoupled_response<L: Hyperelastic + ?Sized>(
     invariant_chain_rule(c, i1, j, e.w, &grad, &hess)
 }
 
-/// Volumetric part for an energy of `J` alone with derivatives `psi_j = dU/dJ`,
-/// `psi_jj = d2U/dJ2`; with `psi_j = p`, `psi_jj = 0` it is the pressure term `p J C^-1` of the
-/// mixed formulation. The energy field of the result is 0 (callers know `U`).
-#[inline]
-pub fn volumetric_response(c: &Matrix3<f64>, psi_j: f64, psi_jj: f64) -> Response {
-    let j = c.determinant().sqrt();
-    let cinv = c.try_inverse().unwrap_or_else(Matrix3::zeros);
-    let ci = to_voigt(&cinv);
-    let stress = ci * (psi_j * j);
-    let tangent = ci * ci.transpose() * (psi_jj * j * j + psi_j * j)
-        - symmetric_product(&cinv) * (2.0 * psi_j * j);
-    Response {
-        energy: 0.0,
-        stress,
-        tangent,
-    }
-}
-
 #[inline(always)]
 fn invariant_chain_rule(
     c: &Matrix3<f64>,
@@ -104,7 +98,7 @@ fn invariant_chain_rule(
     energy: f64,
     grad: &Vector3<f64>,
     hess: &nalgebra::Matrix3<f64>,
-) -> Response {
+) -> (Response, Vec6) {
     let cinv = c.try_inverse().unwrap_or_else(Matrix3::zeros);
     let id = Vec6::new(1.0, 1.0, 1.0, 0.0, 0.0, 0.0);
     let cv = to_voigt(c);
@@ -124,9 +118,12 @@ fn invariant_chain_rule(
         tangent +=
             (civ * civ.transpose() * (0.25 * j) - symmetric_product(&cinv) * (0.5 * j)) * grad[2];
     }
-    Response {
-        energy,
-        stress,
-        tangent: tangent * 4.0,
-    }
+    (
+        Response {
+            energy,
+            stress,
+            tangent: tangent * 4.0,
+        },
+        civ,
+    )
 }

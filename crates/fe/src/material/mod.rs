@@ -11,7 +11,7 @@ mod mooney_rivlin;
 mod neo_hookean;
 mod stability;
 
-pub use invariants::{decoupled_response, isochoric_response, volumetric_response, Response};
+pub use invariants::{decoupled_point, decoupled_response, isochoric_response, Response};
 pub use mooney_rivlin::MooneyRivlin;
 pub use neo_hookean::NeoHookean;
 pub use stability::{drucker_check, StabilityWarning};
