@@ -56,6 +56,11 @@ impl Gmres {
         }
     }
 
+    /// The most iterations one solve can take without a restart (the basis's length less one).
+    pub fn restart(&self) -> usize {
+        self.restart
+    }
+
     pub fn len(&self) -> usize {
         self.n
     }

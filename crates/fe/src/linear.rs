@@ -39,9 +39,26 @@ pub enum LinearError {
     Singular(String),
 }
 
+/// The arithmetic of a symmetric numeric factorization and of its triangular solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// `f64` throughout.
+    Double,
+    /// The factor in `f32`, the right-hand sides converted on the way in and out: half the
+    /// memory the solves stream and about half the factorization's time. For a factor that
+    /// preconditions GMRES, which works in `f64` and corrects its error; a factor too
+    /// inaccurate for that ([`SparseSolver::solve_to`] cannot refine to its target) is
+    /// replaced by a `Double` one for the rest of the solve.
+    Single,
+}
+
 /// A factorization kept between Newton iterations, with its symbolic analysis.
 pub struct SparseSolver {
     kind: Factorization,
+    precision: Precision,
+    /// The factor's values under [`Precision::Single`], and the matrix converted for it.
+    l_values_single: Vec<f32>,
+    values_single: Vec<f32>,
     /// The kind actually used by the last factorization (after any fallback).
     used: Factorization,
     cholesky: Option<SymbolicCholesky<usize>>,
@@ -69,6 +86,18 @@ pub struct SymbolicShape {
     pub factor_nnz: usize,
     /// The widest supernode (columns).
     pub widest_supernode: usize,
+    /// Floating-point operations of one numeric factorization (multiplications and additions;
+    /// a supernode of `w` columns over `r` rows below it costs `w^3 / 3 + r w^2 + r^2 w`:
+    /// its dense diagonal block, its panel and its update of the ancestors).
+    pub factor_flops: f64,
+}
+
+impl SymbolicShape {
+    /// Floating-point operations of one solve with the factor (forward and backward
+    /// substitution, a multiplication and an addition per entry each way).
+    pub fn solve_flops(&self) -> f64 {
+        4.0 * self.factor_nnz as f64
+    }
 }
 
 /// The fill-reducing ordering chosen for the symmetric factorization.
@@ -103,6 +132,9 @@ impl SparseSolver {
     pub fn new(kind: Factorization) -> Self {
         Self {
             kind,
+            precision: Precision::Double,
+            l_values_single: Vec::new(),
+            values_single: Vec::new(),
             used: kind,
             cholesky: None,
             l_values: Vec::new(),
@@ -123,6 +155,16 @@ impl SparseSolver {
         self
     }
 
+    /// Sets the arithmetic of the symmetric factorizations from the next one on.
+    pub fn set_precision(&mut self, precision: Precision) {
+        self.precision = precision;
+    }
+
+    /// The arithmetic of the symmetric factorizations.
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
+
     /// The factorization used last (after any fallback).
     pub fn used(&self) -> Factorization {
         self.used
@@ -133,19 +175,40 @@ impl SparseSolver {
         use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
         let sym = self.cholesky.as_ref()?;
         Some(match sym.raw() {
-            SymbolicCholeskyRaw::Simplicial(_) => SymbolicShape {
-                supernodal: false,
-                supernodes: 0,
-                factor_nnz: sym.len_val(),
-                widest_supernode: 1,
-            },
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                // column j with c_j entries below its diagonal: c_j^2 for its update
+                let cp = s.col_ptr();
+                let factor_flops = cp
+                    .windows(2)
+                    .map(|w| {
+                        let c = (w[1] - w[0]).saturating_sub(1) as f64;
+                        c * c + c
+                    })
+                    .sum();
+                SymbolicShape {
+                    supernodal: false,
+                    supernodes: 0,
+                    factor_nnz: sym.len_val(),
+                    widest_supernode: 1,
+                    factor_flops,
+                }
+            }
             SymbolicCholeskyRaw::Supernodal(s) => {
                 let (b, e) = (s.supernode_begin(), s.supernode_end());
+                let rows = s.col_ptr_for_row_idx();
+                let factor_flops = (0..s.n_supernodes())
+                    .map(|k| {
+                        let w = (e[k] - b[k]) as f64;
+                        let r = (rows[k + 1] - rows[k]) as f64;
+                        w * w * w / 3.0 + r * w * w + r * r * w
+                    })
+                    .sum();
                 SymbolicShape {
                     supernodal: true,
                     supernodes: s.n_supernodes(),
                     factor_nnz: sym.len_val(),
                     widest_supernode: b.iter().zip(e).map(|(b, e)| e - b).max().unwrap_or(0),
+                    factor_flops,
                 }
             }
         })
@@ -169,6 +232,12 @@ impl SparseSolver {
                     self.fallbacks += 1;
                     self.kind = Factorization::Ldlt;
                     result = self.factorize_symmetric(pattern, values, Factorization::Ldlt);
+                }
+                if result.is_err() && self.precision == Precision::Single {
+                    // the breakdown may be single precision's: double before LU
+                    self.fallbacks += 1;
+                    self.precision = Precision::Double;
+                    result = self.factorize_symmetric(pattern, values, self.kind);
                 }
                 match result {
                     Ok(()) => Ok(()),
@@ -222,49 +291,41 @@ impl SparseSolver {
                     }
                 }
             }
-            tracing::debug!(?report, "symbolic factorization");
             self.ordering = Some(report);
-            self.l_values = vec![0.0; sym.len_val()];
             self.cholesky = Some(sym);
             self.symbolic_analyses += 1;
+            tracing::debug!(report = ?self.ordering, shape = ?self.symbolic_shape(), "symbolic factorization");
         }
         let sym = self
             .cholesky
             .as_ref()
             .ok_or_else(|| LinearError::Symbolic("missing".into()))?;
-        let a = SparseColMatRef::new(pattern.symbolic(), values);
         let par = factorization_par(sym.len_val());
-        match kind {
-            Factorization::Cholesky => {
-                let mut mem = MemBuffer::new(
-                    sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
-                );
-                sym.factorize_numeric_llt(
-                    &mut self.l_values,
-                    a,
-                    Side::Upper,
-                    Default::default(),
-                    par,
-                    MemStack::new(&mut mem),
-                    Default::default(),
-                )
-                .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+        match self.precision {
+            Precision::Double => {
+                self.l_values_single = Vec::new();
+                self.l_values.resize(sym.len_val(), 0.0);
+                let a = SparseColMatRef::new(pattern.symbolic(), values);
+                factorize_numeric(sym, &mut self.l_values, a, kind, par)?;
+                if kind != Factorization::Cholesky && self.l_values.iter().any(|v| !v.is_finite()) {
+                    return Err(LinearError::Singular("non-finite LDLT factor".into()));
+                }
             }
-            _ => {
-                let mut mem = MemBuffer::new(
-                    sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
-                );
-                sym.factorize_numeric_ldlt(
-                    &mut self.l_values,
-                    a,
-                    Side::Upper,
-                    Default::default(),
-                    par,
-                    MemStack::new(&mut mem),
-                    Default::default(),
-                )
-                .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
-                if self.l_values.iter().any(|v| !v.is_finite()) {
+            Precision::Single => {
+                self.l_values = Vec::new();
+                self.l_values_single.resize(sym.len_val(), 0.0);
+                self.values_single.clear();
+                self.values_single.extend(values.iter().map(|&v| v as f32));
+                if self.values_single.iter().any(|v| !v.is_finite()) {
+                    return Err(LinearError::Singular(
+                        "the matrix overflows single precision".into(),
+                    ));
+                }
+                let a = SparseColMatRef::new(pattern.symbolic(), &self.values_single[..]);
+                factorize_numeric(sym, &mut self.l_values_single, a, kind, par)?;
+                if kind != Factorization::Cholesky
+                    && self.l_values_single.iter().any(|v| !v.is_finite())
+                {
                     return Err(LinearError::Singular("non-finite LDLT factor".into()));
                 }
             }
@@ -311,23 +372,16 @@ impl SparseSolver {
                 let Some(sym) = self.cholesky.as_ref() else {
                     return;
                 };
-                // one right-hand side: the triangular solves gain nothing from a second thread
-                let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
-                let stack = MemStack::new(&mut mem);
-                if kind == Factorization::Cholesky {
-                    LltRef::new(sym, &self.l_values).solve_in_place_with_conj(
-                        Conj::No,
-                        mat,
-                        Par::Seq,
-                        stack,
-                    );
-                } else {
-                    LdltRef::new(sym, &self.l_values).solve_in_place_with_conj(
-                        Conj::No,
-                        mat,
-                        Par::Seq,
-                        stack,
-                    );
+                match self.precision {
+                    Precision::Double => solve_symmetric(sym, &self.l_values, kind, mat),
+                    Precision::Single => {
+                        let mut single: Vec<f32> = rhs.iter().map(|&v| v as f32).collect();
+                        let m = MatMut::from_column_major_slice_mut(&mut single, n, 1);
+                        solve_symmetric(sym, &self.l_values_single, kind, m);
+                        rhs.iter_mut()
+                            .zip(&single)
+                            .for_each(|(x, &s)| *x = f64::from(s));
+                    }
                 }
             }
         }
@@ -371,6 +425,25 @@ impl SparseSolver {
         pattern.matvec(&self.values, rhs, &mut ax);
         let r: Vec<f64> = b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect();
         rel = rel.min(norm(&r) / bnorm);
+        if (rel > target || !rel.is_finite())
+            && self.precision == Precision::Single
+            && self.used != Factorization::Lu
+        {
+            // the single-precision factor is too inaccurate to refine to the target: the
+            // rest of the solve factorizes in double precision
+            self.fallbacks += 1;
+            tracing::debug!(
+                residual = rel,
+                "single-precision factor too inaccurate: refactorizing in double"
+            );
+            self.precision = Precision::Double;
+            let values = std::mem::take(&mut self.values);
+            let refactorized = self.factorize(pattern, &values);
+            self.values = values;
+            refactorized?;
+            rhs.copy_from_slice(&b);
+            return self.solve_to(pattern, rhs, target);
+        }
         if (rel > LU_FALLBACK_ABOVE || !rel.is_finite()) && self.used != Factorization::Lu {
             self.fallbacks += 1;
             tracing::debug!(
@@ -388,6 +461,66 @@ impl SparseSolver {
             return Err(LinearError::Singular("solution is not finite".into()));
         }
         Ok(rel)
+    }
+}
+
+/// The numeric LL^T or LDL^T of `a` into `l_values` on the symbolic analysis `sym`.
+fn factorize_numeric<T: faer::traits::ComplexField + Copy>(
+    sym: &SymbolicCholesky<usize>,
+    l_values: &mut [T],
+    a: SparseColMatRef<'_, usize, T>,
+    kind: Factorization,
+    par: Par,
+) -> Result<(), LinearError> {
+    let scratch = match kind {
+        Factorization::Cholesky => sym.factorize_numeric_llt_scratch::<T>(par, Default::default()),
+        _ => sym.factorize_numeric_ldlt_scratch::<T>(par, Default::default()),
+    };
+    let mut mem = MemBuffer::new(scratch);
+    let stack = MemStack::new(&mut mem);
+    match kind {
+        Factorization::Cholesky => sym
+            .factorize_numeric_llt(
+                l_values,
+                a,
+                Side::Upper,
+                Default::default(),
+                par,
+                stack,
+                Default::default(),
+            )
+            .map(|_| ())
+            .map_err(|e| LinearError::Singular(format!("{e:?}"))),
+        _ => {
+            sym.factorize_numeric_ldlt(
+                l_values,
+                a,
+                Side::Upper,
+                Default::default(),
+                par,
+                stack,
+                Default::default(),
+            )
+            .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+            Ok(())
+        }
+    }
+}
+
+/// `rhs <- A^-1 rhs` with the LL^T or LDL^T factor `l_values`, on one thread (one right-hand
+/// side: the triangular solves gain nothing from a second).
+fn solve_symmetric<T: faer::traits::ComplexField + Copy>(
+    sym: &SymbolicCholesky<usize>,
+    l_values: &[T],
+    kind: Factorization,
+    rhs: MatMut<'_, T>,
+) {
+    let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<T>(1, Par::Seq));
+    let stack = MemStack::new(&mut mem);
+    if kind == Factorization::Cholesky {
+        LltRef::new(sym, l_values).solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+    } else {
+        LdltRef::new(sym, l_values).solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
     }
 }
 
@@ -452,6 +585,44 @@ mod tests {
             Factorization::Lu,
         ] {
             check(k, &p, &v);
+        }
+    }
+
+    /// A single-precision factor solves to single precision alone, is refined to double
+    /// precision on a well-conditioned matrix, and gives way to a double-precision factor
+    /// where refinement cannot get there (a Laplacian of condition number 1e7).
+    #[test]
+    fn a_single_precision_factor_is_refined_or_gives_way_to_double() {
+        for kind in [Factorization::Cholesky, Factorization::Ldlt] {
+            let (p, v) = laplacian(40);
+            let mut s = SparseSolver::new(kind);
+            s.set_precision(Precision::Single);
+            s.factorize(&p, &v).unwrap();
+            let x_true: Vec<f64> = (0..p.n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut b = vec![0.0; p.n];
+            p.matvec(&v, &x_true, &mut b);
+            let err = |x: &[f64]| {
+                x.iter()
+                    .zip(&x_true)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            };
+            let mut raw = b.clone();
+            s.apply_inverse(&mut raw);
+            assert!(err(&raw) > 1e-12 && err(&raw) < 1e-3, "{}", err(&raw));
+            let rel = s.solve(&p, &mut b).unwrap();
+            assert!(rel < 1e-12 && err(&b) < 1e-9, "{rel} {}", err(&b));
+            assert_eq!((s.precision(), s.fallbacks), (Precision::Single, 0));
+
+            let (p, v) = laplacian(6000);
+            let mut s = SparseSolver::new(kind);
+            s.set_precision(Precision::Single);
+            s.factorize(&p, &v).unwrap();
+            let mut b: Vec<f64> = (0..p.n).map(|i| (i as f64 * 0.01).cos()).collect();
+            let rel = s.solve(&p, &mut b).unwrap();
+            assert!(rel < 1e-12, "{rel}");
+            assert_eq!(s.precision(), Precision::Double, "single gave way");
+            assert_eq!(s.used(), kind, "not LU");
         }
     }
 
