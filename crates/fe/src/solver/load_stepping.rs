@@ -26,7 +26,7 @@ use super::rules::{
     FRICTION_TOLERANCE, GROWTH_FACTOR, GROWTH_ITERATIONS, SNAP_TO_END, STALL_CUTBACK,
 };
 use crate::contact::Uzawa;
-use crate::linear::{Factorization, SparseSolver};
+use crate::linear::{Factorization, Precision, SparseSolver};
 use crate::model::{Formulation, Model};
 use crate::system::System;
 use std::time::Instant;
@@ -215,7 +215,7 @@ impl<'a> StaticSolve<'a> {
             (Formulation::Tet4, true) => Factorization::Cholesky,
             (Formulation::Mini | Formulation::Tet10, true) => Factorization::Ldlt,
         };
-        let linear = SparseSolver::new(kind).with_positions(sys.equation_positions());
+        let mut linear = SparseSolver::new(kind).with_positions(sys.equation_positions());
         let n_dofs = sys.dofs.n_dofs;
         let x = match initial {
             Some(x0) if x0.len() == n_dofs => x0.to_vec(),
@@ -226,6 +226,10 @@ impl<'a> StaticSolve<'a> {
             state: sys.initial_state(),
         };
         let newton = Newton::new(&sys, opts, observer, start);
+        if newton.is_lagged() {
+            // a lagged factor only preconditions GMRES: single precision serves
+            linear.set_precision(Precision::Single);
+        }
         Ok(StaticSolve {
             opts,
             observer,

@@ -50,4 +50,4 @@ pub use load_stepping::{solve_static, solve_static_from};
 pub use options::{knob_table_markdown, Knob, KnobDefault, StaticOptions, TangentUpdate, KNOBS};
 pub use progress::{Observer, Progress, Silent};
 pub use report::{IterationRecord, SolveError, StaticSolution, Timings};
-pub use rules::{KRYLOV_REFRESH, LAGGED_FROM_EQUATIONS};
+pub use rules::LAGGED_FROM_EQUATIONS;

@@ -40,7 +40,10 @@
 //! ```
 //!
 //! ([`EW_GAMMA`], [`EW_SAFEGUARD`], [`FORCING_MARGIN`], [`FORCING_MIN`], [`FORCING_MAX`]), and
-//! refactorizes when GMRES is slow or fails ([`KRYLOV_REFRESH`], [`KRYLOV_MAX`]).
+//! refactorizes when GMRES is slow or fails ([`krylov_refresh`], [`krylov_budget`]: a
+//! correction may spend on GMRES as many iterations as a factorization costs, estimated from
+//! the factor's flops). After a refactorization the next correction lags again on the fresh
+//! factor; an increment whose GMRES fails twice factorizes for the rest of it.
 //!
 //! **The line search** on the directional residual `s(η) = Δx · R(x + η Δx)` (the derivative
 //! of the energy along the step): the full step is taken when `|s(1)| <= 0.9 |s(0)|`
@@ -53,17 +56,17 @@ use super::options::StaticOptions;
 use super::progress::{Observer, Progress};
 use super::report::{IterationRecord, SolveError, Timings};
 use super::rules::{
-    displacement_converged, ACCEPT_FROM_TRIAL, BACKTRACK, CORRECTION_ACCURACY, EW_GAMMA,
-    EW_SAFEGUARD, FORCING_MARGIN, FORCING_MAX, FORCING_MIN, KRYLOV_MAX, KRYLOV_REFRESH,
-    LINE_SEARCH_FLOOR, LINE_SEARCH_TRIALS, LOST_FROM_ITERATION, LOST_RATIO, NONZERO,
-    RESIDUAL_FLOOR, SETTLING_CHECK_FROM, SETTLING_GROWTH, STALL_REDUCTION, STALL_WINDOW,
-    SUFFICIENT_DECREASE, VOLUME_REFERENCE,
+    displacement_converged, factorization_in_krylov_iterations, krylov_budget, krylov_refresh,
+    ACCEPT_FROM_TRIAL, BACKTRACK, CORRECTION_ACCURACY, EW_GAMMA, EW_SAFEGUARD, FORCING_MARGIN,
+    FORCING_MAX, FORCING_MIN, KRYLOV_MIN, LAG_FAILURES, LINE_SEARCH_FLOOR, LINE_SEARCH_TRIALS,
+    LOST_FROM_ITERATION, LOST_RATIO, NONZERO, RESIDUAL_FLOOR, SETTLING_CHECK_FROM, SETTLING_GROWTH,
+    STALL_REDUCTION, STALL_WINDOW, SUFFICIENT_DECREASE, VOLUME_REFERENCE,
 };
 use super::stabilization::{cap_nodal_step, Stabilizer};
 use crate::dofs::NONE;
 use crate::element::ElementFailure;
 use crate::krylov::Gmres;
-use crate::linear::{LinearError, SparseSolver};
+use crate::linear::{LinearError, Precision, SparseSolver};
 use crate::system::{ElementState, System};
 use std::time::Instant;
 
@@ -147,8 +150,11 @@ pub(super) struct Newton<'a> {
     factorized: bool,
     /// GMRES iterations of the last lagged correction.
     last_krylov: usize,
-    /// Cleared when GMRES fails within an increment: the rest of it factorizes.
-    lag_in_increment: bool,
+    /// GMRES iterations a correction may spend before refactorizing ([`krylov_budget`] of the
+    /// factor in `linear`).
+    krylov_budget: usize,
+    /// GMRES failures in this increment: from [`LAG_FAILURES`] on the rest of it factorizes.
+    lag_failures: usize,
     /// First residual of the last unpredicted increment and that increment's length.
     pub scale: Option<(f64, f64)>,
     /// Whether this increment starts from the predictor.
@@ -348,10 +354,11 @@ impl<'a> Newton<'a> {
             volume_ref: VOLUME_REFERENCE * sys.model.mesh.volume() / n_pressure.sqrt(),
             displacement_tol_mm: opts.displacement_tol * sys.model.mesh.mean_edge_length(),
             last_iterations: 0,
-            gmres: lagged.then(|| Gmres::new(sys.dofs.n_eq, KRYLOV_MAX)),
+            gmres: lagged.then(|| Gmres::new(sys.dofs.n_eq, KRYLOV_MIN)),
             factorized: false,
             last_krylov: 0,
-            lag_in_increment: true,
+            krylov_budget: KRYLOV_MIN,
+            lag_failures: 0,
             scale: None,
             predicted: false,
             stabilizer: Stabilizer::for_options(sys, opts.stabilization),
@@ -383,7 +390,7 @@ impl<'a> Newton<'a> {
         self.accept_trial();
         let mut monitor = self.monitor(sys, inc);
         let mut du = vec![0.0; sys.dofs.n_eq];
-        self.lag_in_increment = true;
+        self.lag_failures = 0;
         let mut forcing = FORCING_MAX;
         let mut prev_rel = 1.0;
         let mut eta = 1.0;
@@ -682,11 +689,14 @@ impl<'a> Newton<'a> {
         du: &mut [f64],
         forcing: f64,
     ) -> Result<(), StepFailure> {
-        let lagged = self.gmres.is_some() && self.factorized && self.lag_in_increment;
-        if lagged && self.last_krylov <= KRYLOV_REFRESH && self.krylov(sys, linear, du, forcing) {
+        let lagged = self.gmres.is_some() && self.factorized && self.lag_failures < LAG_FAILURES;
+        if lagged
+            && !krylov_refresh(self.last_krylov, self.krylov_budget)
+            && self.krylov(sys, linear, du, forcing)
+        {
             return Ok(());
         }
-        self.factorized_correction(sys, linear, du)
+        self.factorized_correction(sys, linear, du, forcing)
     }
 
     /// GMRES on the current tangent preconditioned with the factorization in `linear`;
@@ -701,6 +711,9 @@ impl<'a> Newton<'a> {
         let Some(gmres) = self.gmres.as_mut() else {
             return false;
         };
+        if gmres.restart() < self.krylov_budget {
+            *gmres = Gmres::new(sys.dofs.n_eq, self.krylov_budget);
+        }
         let pattern = &sys.assembler.pattern;
         let t0 = Instant::now();
         let values = &self.values;
@@ -710,14 +723,15 @@ impl<'a> Newton<'a> {
             &self.rhs,
             du,
             forcing,
-            KRYLOV_MAX,
+            self.krylov_budget,
         );
         self.timings.solve_s += t0.elapsed().as_secs_f64();
         self.timings.krylov_iterations += out.iterations;
         self.last_krylov = out.iterations;
         if !out.converged {
-            // the tangent is changing fast (contact): full Newton for this increment
-            self.lag_in_increment = false;
+            // the tangent is changing fast (contact): refactorize, and after a second
+            // failure factorize for the rest of the increment
+            self.lag_failures += 1;
             tracing::debug!(
                 ?out,
                 "lagged tangent: GMRES did not converge; refactorizing"
@@ -726,29 +740,62 @@ impl<'a> Newton<'a> {
         out.converged
     }
 
-    /// Factorizes the current tangent and solves `K du = rhs` with it.
+    /// Factorizes the current tangent and solves `K du = rhs` with it: refined to
+    /// [`CORRECTION_ACCURACY`] under the full tangent; under the lagged one by GMRES on the
+    /// fresh factor to the forcing term, like any lagged correction, and by a
+    /// double-precision factor when a single-precision one cannot get there.
     fn factorized_correction(
         &mut self,
         sys: &System,
         linear: &mut SparseSolver,
         du: &mut [f64],
+        forcing: f64,
     ) -> Result<(), StepFailure> {
-        let pattern = &sys.assembler.pattern;
+        self.factorize(sys, linear)?;
+        if self.gmres.is_some() {
+            if self.krylov(sys, linear, du, forcing) {
+                return Ok(());
+            }
+            if linear.precision() == Precision::Single {
+                tracing::debug!("GMRES on a fresh single-precision factor failed: double");
+                linear.set_precision(Precision::Double);
+                self.factorize(sys, linear)?;
+            }
+        }
+        let t0 = Instant::now();
+        du.copy_from_slice(&self.rhs);
+        linear
+            .solve_to(&sys.assembler.pattern, du, CORRECTION_ACCURACY)
+            .map_err(StepFailure::Linear)?;
+        self.timings.solve_s += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// The numeric factorization of the current tangent, and the GMRES budget it sets.
+    fn factorize(&mut self, sys: &System, linear: &mut SparseSolver) -> Result<(), StepFailure> {
         let t0 = Instant::now();
         linear
-            .factorize(pattern, &self.values)
+            .factorize(&sys.assembler.pattern, &self.values)
             .map_err(StepFailure::Linear)?;
         self.timings.factorization_s += t0.elapsed().as_secs_f64();
         self.timings.factorizations += 1;
         self.factorized = true;
         self.last_krylov = 0;
-        let t0 = Instant::now();
-        du.copy_from_slice(&self.rhs);
-        linear
-            .solve_to(pattern, du, CORRECTION_ACCURACY)
-            .map_err(StepFailure::Linear)?;
-        self.timings.solve_s += t0.elapsed().as_secs_f64();
+        self.krylov_budget = linear
+            .symbolic_shape()
+            .map(|s| {
+                krylov_budget(factorization_in_krylov_iterations(
+                    s.factor_flops,
+                    s.solve_flops(),
+                ))
+            })
+            .unwrap_or(KRYLOV_MIN);
         Ok(())
+    }
+
+    /// Whether the corrections are lagged (GMRES on an older factor).
+    pub fn is_lagged(&self) -> bool {
+        self.gmres.is_some()
     }
 }
 

@@ -105,8 +105,8 @@ pub enum TangentUpdate {
     /// Factorize the current tangent at every iteration.
     Full,
     /// Solve the current tangent by GMRES preconditioned with the last factorization;
-    /// factorize again when GMRES needs more than
-    /// [`KRYLOV_REFRESH`](super::rules::KRYLOV_REFRESH) iterations or fails.
+    /// factorize again when GMRES needs more than half its budget
+    /// ([`krylov_refresh`](super::rules::krylov_refresh)) or fails.
     Lagged,
 }
 

@@ -31,8 +31,9 @@
 //! | [`LINE_SEARCH_FLOOR`] | line search: smallest secant factor |
 //! | [`BACKTRACK`] | line search: after an inversion |
 //! | [`LAGGED_FROM_EQUATIONS`] | correction: the lagged tangent under `auto` |
-//! | [`KRYLOV_REFRESH`] | correction: refactorize after a GMRES this long |
-//! | [`KRYLOV_MAX`] | correction: GMRES iterations before refactorizing |
+//! | [`krylov_budget`] | correction: GMRES iterations before refactorizing (a factorization's worth, [`SOLVE_FLOP_COST`], [`KRYLOV_MIN`], [`KRYLOV_CAP`]) |
+//! | [`LAG_FAILURES`] | correction: GMRES failures after which an increment factorizes |
+//! | [`krylov_refresh`] | correction: refactorize after a GMRES this long ([`KRYLOV_REFRESH_SHARE`]) |
 //! | [`CORRECTION_ACCURACY`] | correction: refinement of a factorized solve |
 //! | [`FINAL_INCREMENT`] | stabilization: the last increment of the path |
 //! | [`SETTLING_FACTORS`] | stabilization: the springs of the settling increments |
@@ -165,12 +166,53 @@ pub const BACKTRACK: f64 = 0.5;
 /// [`TangentUpdate::Auto`](super::TangentUpdate::Auto): below it a factorization costs little
 /// more than a few triangular solves.
 pub const LAGGED_FROM_EQUATIONS: usize = 20_000;
-/// GMRES iterations past which the next correction refactorizes (its preconditioner has
-/// gone stale).
-pub const KRYLOV_REFRESH: usize = 5;
-/// GMRES iterations before giving up on the old factor for this correction: one triangular
-/// solve costs about a tenth of a factorization on the breast meshes.
-pub const KRYLOV_MAX: usize = 8;
+/// The time of one GMRES iteration per flop of its triangular solves, counted in flops of
+/// the numeric factorization. The solves stream the factor from memory, the factorization
+/// works on dense blocks in cache: on the NiftySim breast with MINI (2.5e11 flops per
+/// factorization, 1.1e8 factor entries) a factorization took 6.5 s (38 GFlop/s on 2 cores)
+/// and a GMRES iteration 0.145 s (3.0 GFlop/s of its solves), a ratio of 12.5 per flop.
+pub const SOLVE_FLOP_COST: f64 = 12.0;
+/// Fewest GMRES iterations a correction may spend on the old factor, however cheap a
+/// factorization is.
+pub const KRYLOV_MIN: usize = 8;
+/// Most GMRES iterations a correction may spend (and the length of its basis, which holds one
+/// more vector of the system's size).
+pub const KRYLOV_CAP: usize = 60;
+/// The share of [`krylov_budget`] past which the next correction refactorizes: a GMRES that
+/// long says the old factor has gone stale, and the next one would take longer.
+pub const KRYLOV_REFRESH_SHARE: f64 = 0.5;
+
+/// How many GMRES iterations cost as much as one numeric factorization of `factor_flops`
+/// whose solves take `solve_flops` each: `factor_flops / (SOLVE_FLOP_COST solve_flops)`
+/// (45 for MINI on the NiftySim breast, 29 for tet4 on it, under 10 for the systems of a
+/// few ten thousand equations).
+pub fn factorization_in_krylov_iterations(factor_flops: f64, solve_flops: f64) -> f64 {
+    factor_flops / (SOLVE_FLOP_COST * solve_flops.max(1.0))
+}
+
+/// The GMRES iterations a correction may spend on the old factor before it gives up and
+/// refactorizes: as many as one factorization costs (the break-even rule of a rent-or-buy
+/// choice: whatever GMRES does, the correction costs at most twice the better choice made
+/// in hindsight), within [`KRYLOV_MIN`] and [`KRYLOV_CAP`].
+pub fn krylov_budget(factorization_in_iterations: f64) -> usize {
+    let b = factorization_in_iterations.round();
+    if b.is_finite() {
+        (b as usize).clamp(KRYLOV_MIN, KRYLOV_CAP)
+    } else {
+        KRYLOV_MIN
+    }
+}
+
+/// Whether a correction should refactorize before trying GMRES, the last GMRES on the same
+/// factor having taken `last` iterations of a `budget` (see [`KRYLOV_REFRESH_SHARE`]).
+pub fn krylov_refresh(last: usize, budget: usize) -> bool {
+    last as f64 > KRYLOV_REFRESH_SHARE * budget as f64
+}
+/// GMRES failures in one increment from which the rest of it factorizes at every iteration:
+/// the first failure is met with a fresh factor to lag on, a second says the tangent changes
+/// faster than lagging pays.
+pub const LAG_FAILURES: usize = 2;
+
 /// Relative residual to which a factorized Newton correction is refined: as accurate as the
 /// lagged corrections need, far below the Newton tolerances.
 pub const CORRECTION_ACCURACY: f64 = 1e-10;
@@ -220,6 +262,25 @@ pub const AUGMENTATION_PASSES: usize = 10;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_krylov_budget_is_a_factorization_s_worth_of_iterations_within_its_bounds() {
+        // MINI on the NiftySim breast: 2.48e11 flops, 1.10e8 factor entries
+        let r = factorization_in_krylov_iterations(2.48e11, 4.0 * 1.10e8);
+        assert!((r - 47.0).abs() < 1.0, "{r}");
+        assert_eq!(krylov_budget(r), 47);
+        // a small system: the floor; a huge one: the cap; nonsense: the floor
+        assert_eq!(
+            krylov_budget(factorization_in_krylov_iterations(1e8, 4e6)),
+            KRYLOV_MIN
+        );
+        assert_eq!(krylov_budget(1e6), KRYLOV_CAP);
+        assert_eq!(krylov_budget(f64::NAN), KRYLOV_MIN);
+        // refactorize once a GMRES took more than half the budget
+        assert!(!krylov_refresh(23, 47));
+        assert!(krylov_refresh(24, 47));
+        assert!(!krylov_refresh(4, 8) && krylov_refresh(5, 8));
+    }
 
     #[test]
     fn the_displacement_test_bounds_the_distance_still_to_go_by_the_contraction() {
