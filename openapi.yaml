@@ -3723,6 +3723,16 @@ components:
           maxItems: 3
           minItems: 3
           type: array
+        smoothing_mm:
+          default: null
+          description: |-
+            Width of the smoothed penalty, mm: the stiffness ramps from 0 at contact to the
+            penalty at this penetration (default 0: the sharp penalty, which converged in fewer
+            iterations on the NiftySim breast than `h / 100` or a band either side of the plane).
+          format: double
+          type:
+          - number
+          - 'null'
         travel_mm:
           items:
             format: double
@@ -4611,8 +4621,8 @@ components:
       - const: lagged
         description: |-
           Solve the current tangent by GMRES preconditioned with the last factorization;
-          factorize again when GMRES needs more than
-          [`KRYLOV_REFRESH`](super::rules::KRYLOV_REFRESH) iterations or fails.
+          factorize again when GMRES needs more than half its budget
+          ([`krylov_refresh`](super::rules::krylov_refresh)) or fails.
         type: string
     TargetSurfaceSpec:
       additionalProperties: false

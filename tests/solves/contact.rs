@@ -51,10 +51,19 @@ fn uniaxial_nominal_stress(lambda: f64, k: f64) -> f64 {
         + k * (j - 1.0) * lt * lt
 }
 
+/// The closed form holds for either element, for the full tangent and for the lagged one
+/// (GMRES on an older single-precision factor), and with the sharp or the smoothed penalty
+/// (its band only changes where lightly loaded nodes sit).
 #[test]
 fn plate_compression_of_a_block_matches_uniaxial_stress() {
     crate::one_solver_thread();
-    for formulation in [Formulation::Mini, Formulation::Tet4] {
+    use mammasim::fe::solver::TangentUpdate;
+    for (formulation, tangent, smoothing_mm) in [
+        (Formulation::Mini, TangentUpdate::Full, 0.0),
+        (Formulation::Tet4, TangentUpdate::Full, 0.0),
+        (Formulation::Mini, TangentUpdate::Lagged, 0.004),
+        (Formulation::Tet4, TangentUpdate::Lagged, 0.004),
+    ] {
         let mesh = box_mesh(SIDE, SIDE, SIDE, [3, 3, 3]);
         let k_bulk = bulk_modulus_from_nu(2.0 * C10, 0.45);
         let mat = Material::new(Law::NeoHookean(NeoHookean { c10: C10 }), k_bulk, 1000.0);
@@ -73,16 +82,14 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
             travel_mm: [0.0, 0.0, -6.0],
             curve: Default::default(),
             penalty_mn_per_mm: penalty,
+            smoothing_mm,
         });
-        let sol = solve_static(
-            &m,
-            &StaticOptions {
-                steps: 4,
-                ..Default::default()
-            },
-            &Silent,
-        )
-        .unwrap();
+        let opts = StaticOptions {
+            steps: 4,
+            tangent,
+            ..Default::default()
+        };
+        let sol = solve_static(&m, &opts, &Silent).unwrap();
         let positions = deformed_positions(&mesh.nodes, &sol.displacement);
         let (force, count, depth) = m.plates[0].reaction(&positions, 1.0);
         let top_z: Vec<f64> = top.iter().map(|&n| positions[n][2]).collect();
@@ -92,7 +99,7 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
             .fold(0.0f64, |a, z| a.max((z - lambda * SIDE).abs()));
         let expected = uniaxial_nominal_stress(lambda, k_bulk) * SIDE * SIDE;
         println!(
-            "{formulation:?}: lambda {lambda:.6} (plate at {:.4}), {count} nodes in contact, \
+            "{formulation:?} {tangent:?} smoothing {smoothing_mm}: lambda {lambda:.6} (plate at {:.4}), {count} nodes in contact, \
              penetration {depth:.2e} mm, force {:.4} mN vs closed form {expected:.4} mN",
             (SIDE - 6.0) / SIDE,
             force[2]
@@ -100,7 +107,10 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
         assert_eq!(count, top.len(), "every top node touches the plate");
         // corner and edge nodes carry less force, so they penetrate less: the top is flat to
         // within the penetration
-        assert!(spread <= depth + 1e-12, "the top stays flat: {spread}");
+        assert!(
+            spread <= depth + smoothing_mm + 1e-12,
+            "the top stays flat: {spread}"
+        );
         assert!(depth < 0.01 && depth > 0.0, "penetration {depth}");
         assert!(force[0].abs() < 1e-6 * expected.abs() && force[1].abs() < 1e-6 * expected.abs());
         assert!(
@@ -145,6 +155,7 @@ fn stabilized_squeeze_between_two_plates_settles_on_the_equilibrium() {
             travel_mm: [0.0, 0.0, travel],
             curve: Default::default(),
             penalty_mn_per_mm: penalty,
+            smoothing_mm: 0.0,
         };
         m.plates.push(plate("lower", bottom, 0.0, 1.0, 2.0));
         m.plates.push(plate("upper", top.clone(), SIDE, -1.0, -4.0));
@@ -246,6 +257,7 @@ fn a_sphere_on_a_flat_follows_hertz() {
         travel_mm: [0.0, D, 0.0],
         curve: Default::default(),
         penalty_mn_per_mm: 100.0,
+        smoothing_mm: 0.0,
     });
     let sol = solve_static(
         &m,

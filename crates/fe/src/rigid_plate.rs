@@ -9,7 +9,21 @@
 //! * residual (internal minus external force) `r = k g n`, i.e. a contact force `-k g n`,
 //! * tangent `k n n^T` (exact: the plane does not turn),
 //!
-//! and nothing where `g >= 0`. Frictionless, so the breast slides freely along the plate. The
+//! and nothing where `g >= 0`. With a smoothing width `ε > 0` the law's stiffness ramps from
+//! 0 at `g = 0` to `k` at `g = −ε` instead of jumping at `g = 0` (a smoothed penalty, after
+//! Wriggers, *Computational Contact Mechanics*, 2nd ed., §10.3):
+//!
+//! ```text
+//! ψ(g) = k (−g)^3 / (6 ε)                  for −ε < g < 0,
+//! ψ(g) = k (g + ε/2)^2 / 2 + k ε^2 / 24     for g <= −ε,
+//! ```
+//!
+//! so that force and stiffness are continuous, both still vanish at `g = 0` (a node that
+//! only touches the plate feels nothing), and past `−ε` the law is the sharp one shifted by
+//! `ε / 2` of penetration. Newton's method no longer meets a jump of the tangent where a node
+//! touches down.
+//!
+//! Frictionless, so the breast slides freely along the plate. The
 //! penalty leaves a penetration `f / k` for a nodal contact force `f`; [`auto_penalty`] picks
 //! `k` from the stiffest material and the mesh size so that it stays far below the element
 //! size while the system stays well conditioned. The Newton iteration converges
@@ -35,6 +49,8 @@ pub struct RigidPlate {
     pub curve: LoadCurve,
     /// Penalty stiffness per node, mN/mm.
     pub penalty_mn_per_mm: f64,
+    /// Width `ε` of the smoothed penalty, mm (0: the sharp law).
+    pub smoothing_mm: f64,
 }
 
 /// One node's contact with a plate.
@@ -71,15 +87,12 @@ impl RigidPlate {
     /// The penalty response of a node at current position `x`, or `None` out of contact.
     pub fn node_response(&self, x: &Vector3<f64>, t: f64) -> Option<NodeContact> {
         let g = self.gap(x, t);
-        if g >= 0.0 || !g.is_finite() {
-            return None;
-        }
+        let (energy, force, stiffness) = penalty_law(g, self.penalty_mn_per_mm, self.smoothing_mm)?;
         let n = self.unit_normal();
-        let k = self.penalty_mn_per_mm;
         Some(NodeContact {
-            energy: 0.5 * k * g * g,
-            residual: n * (k * g),
-            tangent: n * n.transpose() * k,
+            energy,
+            residual: n * force,
+            tangent: n * n.transpose() * stiffness,
         })
     }
 
@@ -109,6 +122,25 @@ impl RigidPlate {
         }
         (force.into(), count, depth)
     }
+}
+
+/// The penalty law at gap `g` for stiffness `k` and smoothing width `eps` (module docs):
+/// `(ψ, dψ/dg, d²ψ/dg²)`, or `None` where it is zero (`g >= 0`, or `g` not finite).
+pub fn penalty_law(g: f64, k: f64, eps: f64) -> Option<(f64, f64, f64)> {
+    let eps = eps.max(0.0);
+    if !g.is_finite() || g >= 0.0 {
+        return None;
+    }
+    if g <= -eps {
+        let s = g + 0.5 * eps;
+        return Some((0.5 * k * s * s + k * eps * eps / 24.0, k * s, k));
+    }
+    let d = -g;
+    Some((
+        k * d * d * d / (6.0 * eps),
+        -k * d * d / (2.0 * eps),
+        k * d / eps,
+    ))
 }
 
 /// Current positions of displacement nodes: `reference` plus the first `3 n` entries of a
@@ -141,7 +173,47 @@ mod tests {
             travel_mm: [0.0, -4.0, 0.0],
             curve: LoadCurve::ramp(),
             penalty_mn_per_mm: 50.0,
+            smoothing_mm: 0.0,
         }
+    }
+
+    /// The smoothed law: its derivatives by central differences across the band and past it,
+    /// continuity at both ends of the band, the sharp law shifted by `ε / 2` past `−ε`, and
+    /// nothing from `g = 0` on.
+    #[test]
+    fn the_smoothed_penalty_is_consistent_and_joins_the_sharp_law() {
+        let (k, eps) = (40.0, 0.2);
+        let law = |g: f64| penalty_law(g, k, eps).unwrap_or((0.0, 0.0, 0.0));
+        let h = 1e-6;
+        for g in [-0.7, -0.25, -0.19, -0.1, -0.05, -0.01] {
+            let (e, f, s) = law(g);
+            let (ep, fp, _) = law(g + h);
+            let (em, fm, _) = law(g - h);
+            assert!(((ep - em) / (2.0 * h) - f).abs() < 1e-6, "dψ at {g}");
+            assert!(((fp - fm) / (2.0 * h) - s).abs() < 1e-5, "d²ψ at {g}");
+            assert!(e > 0.0 && f < 0.0 && s > 0.0);
+        }
+        for g in [-eps, 0.0] {
+            let (a, b) = (law(g - 1e-9), law(g + 1e-9));
+            assert!(
+                (a.0 - b.0).abs() < 1e-7 && (a.1 - b.1).abs() < 1e-6,
+                "C1 at {g}"
+            );
+            assert!((a.2 - b.2).abs() < 1e-6, "stiffness continuous at {g}");
+        }
+        let (_, f, s) = law(-0.5);
+        assert!(
+            (f - k * (-0.5 + eps / 2.0)).abs() < 1e-12 && s == k,
+            "past -eps"
+        );
+        assert!(penalty_law(0.0, k, eps).is_none() && penalty_law(1.0, k, eps).is_none());
+        assert!(penalty_law(f64::NAN, k, eps).is_none());
+        // eps = 0 is the sharp law
+        assert_eq!(
+            penalty_law(-0.3, k, 0.0),
+            Some((0.5 * k * 0.09, -0.3 * k, k))
+        );
+        assert!(penalty_law(0.0, k, 0.0).is_none());
     }
 
     /// The residual is the derivative of the energy and the tangent that of the residual

@@ -137,6 +137,7 @@ pub fn static_spec_from_niftysim(
             travel_mm: p.disp,
             curve: None,
             penalty_mn_per_mm: None,
+            smoothing_mm: None,
         })
         .collect();
     let spec = StaticSpec {

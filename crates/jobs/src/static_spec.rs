@@ -172,6 +172,11 @@ pub struct PlateSpec {
     /// mesh: a penetration of about h/100 under a nodal force mu h^2).
     #[serde(default)]
     pub penalty_mn_per_mm: Option<f64>,
+    /// Width of the smoothed penalty, mm: the stiffness ramps from 0 at contact to the
+    /// penalty at this penetration (default 0: the sharp penalty, which converged in fewer
+    /// iterations on the NiftySim breast than `h / 100` or a band either side of the plane).
+    #[serde(default)]
+    pub smoothing_mm: Option<f64>,
 }
 
 /// `{"surface": "skin", "thickness_mm": 1.0, "young_kpa": 650, "poisson": 0.3}`: a
@@ -621,6 +626,11 @@ impl StaticSpec {
                     Some(_) => return Err(SpecError::new(ptr("penalty_mn_per_mm"), "must be > 0")),
                     None => mammasim_fe::contact::auto_penalty(mu_max, h, 100.0),
                 };
+                let smoothing_mm = match p.smoothing_mm {
+                    Some(e) if e.is_finite() && e >= 0.0 => e,
+                    Some(_) => return Err(SpecError::new(ptr("smoothing_mm"), "must be >= 0")),
+                    None => 0.0,
+                };
                 plates.push(mammasim_fe::RigidPlate {
                     name: p.name.clone(),
                     nodes: set(ptr("nodes"), &p.nodes)?,
@@ -629,6 +639,7 @@ impl StaticSpec {
                     travel_mm: p.travel_mm,
                     curve: curve(&ptr("curve"), &p.curve)?,
                     penalty_mn_per_mm: penalty,
+                    smoothing_mm,
                 });
             }
         }
@@ -792,6 +803,37 @@ mod tests {
             "\"nu\": 0.495, \"d1_per_kpa\": 0.1},\n",
         );
         assert_eq!(err_pointer(&both), "/materials/breast");
+    }
+
+    #[test]
+    fn a_plate_s_penalty_and_smoothing_default_and_are_checked() {
+        let with = |extra: &str| {
+            GOOD.replace(
+                "\"steps\": 10",
+                &format!(
+                    "\"steps\": 10, \"plates\": [{{\"name\": \"paddle\", \"nodes\": \"posterior\", \
+                     \"point_mm\": [0, 0, 0], \"normal\": [0, 1, 0], \"travel_mm\": [0, 5, 0]{extra}}}]"
+                ),
+            )
+        };
+        let (m, _) = spec(&with("")).to_model(mesh()).unwrap();
+        assert_eq!(
+            m.plates[0].smoothing_mm, 0.0,
+            "the sharp penalty by default"
+        );
+        assert!(m.plates[0].penalty_mn_per_mm > 0.0);
+        let (m, _) = spec(&with(", \"smoothing_mm\": 0.05"))
+            .to_model(mesh())
+            .unwrap();
+        assert_eq!(m.plates[0].smoothing_mm, 0.05);
+        assert_eq!(
+            err_pointer(&with(", \"smoothing_mm\": -1")),
+            "/plates/0/smoothing_mm"
+        );
+        assert_eq!(
+            err_pointer(&with(", \"penalty_mn_per_mm\": 0")),
+            "/plates/0/penalty_mn_per_mm"
+        );
     }
 
     #[test]
