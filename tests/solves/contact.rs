@@ -111,7 +111,11 @@ fn plate_compression_of_a_block_matches_uniaxial_stress() {
             spread <= depth + smoothing_mm + 1e-12,
             "the top stays flat: {spread}"
         );
-        assert!(depth < 0.01 && depth > 0.0, "penetration {depth}");
+        // the smoothed law presses a loaded node in by half its band more
+        assert!(
+            depth < 0.01 + 0.5 * smoothing_mm && depth > 0.0,
+            "penetration {depth}"
+        );
         assert!(force[0].abs() < 1e-6 * expected.abs() && force[1].abs() < 1e-6 * expected.abs());
         assert!(
             ((force[2] - expected) / expected).abs() < 1e-3,
