@@ -699,8 +699,9 @@ impl<'a> Newton<'a> {
         self.factorized_correction(sys, linear, du, forcing)
     }
 
-    /// GMRES on the current tangent preconditioned with the factorization in `linear`;
-    /// whether it converged (when not, the rest of the increment factorizes).
+    /// GMRES on the current tangent preconditioned with the factorization in `linear`, for at
+    /// most the budget; whether it converged (when not, the correction refactorizes, and
+    /// after [`LAG_FAILURES`] failures the rest of the increment does).
     fn krylov(
         &mut self,
         sys: &System,
