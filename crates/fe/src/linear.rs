@@ -55,7 +55,10 @@ pub enum Precision {
 /// A factorization kept between Newton iterations, with its symbolic analysis.
 pub struct SparseSolver {
     kind: Factorization,
+    /// The arithmetic of the next symmetric factorization.
     precision: Precision,
+    /// The arithmetic of the symmetric factor held (which the solves read).
+    factored_in: Precision,
     /// The factor's values under [`Precision::Single`], and the matrix converted for it.
     l_values_single: Vec<f32>,
     values_single: Vec<f32>,
@@ -133,6 +136,7 @@ impl SparseSolver {
         Self {
             kind,
             precision: Precision::Double,
+            factored_in: Precision::Double,
             l_values_single: Vec::new(),
             values_single: Vec::new(),
             used: kind,
@@ -307,9 +311,6 @@ impl SparseSolver {
                 self.l_values.resize(sym.len_val(), 0.0);
                 let a = SparseColMatRef::new(pattern.symbolic(), values);
                 factorize_numeric(sym, &mut self.l_values, a, kind, par)?;
-                if kind != Factorization::Cholesky && self.l_values.iter().any(|v| !v.is_finite()) {
-                    return Err(LinearError::Singular("non-finite LDLT factor".into()));
-                }
             }
             Precision::Single => {
                 self.l_values = Vec::new();
@@ -323,14 +324,10 @@ impl SparseSolver {
                 }
                 let a = SparseColMatRef::new(pattern.symbolic(), &self.values_single[..]);
                 factorize_numeric(sym, &mut self.l_values_single, a, kind, par)?;
-                if kind != Factorization::Cholesky
-                    && self.l_values_single.iter().any(|v| !v.is_finite())
-                {
-                    return Err(LinearError::Singular("non-finite LDLT factor".into()));
-                }
             }
         }
         self.used = kind;
+        self.factored_in = self.precision;
         Ok(())
     }
 
@@ -372,7 +369,7 @@ impl SparseSolver {
                 let Some(sym) = self.cholesky.as_ref() else {
                     return;
                 };
-                match self.precision {
+                match self.factored_in {
                     Precision::Double => solve_symmetric(sym, &self.l_values, kind, mat),
                     Precision::Single => {
                         let mut single: Vec<f32> = rhs.iter().map(|&v| v as f32).collect();
@@ -464,8 +461,10 @@ impl SparseSolver {
     }
 }
 
-/// The numeric LL^T or LDL^T of `a` into `l_values` on the symbolic analysis `sym`.
-fn factorize_numeric<T: faer::traits::ComplexField + Copy>(
+/// The numeric LL^T or LDL^T of `a` into `l_values` on the symbolic analysis `sym`; an
+/// LDL^T (which does not fail on a zero or negative pivot) with a non-finite entry is an
+/// error.
+fn factorize_numeric<T: faer::traits::ComplexField + Copy + Into<f64>>(
     sym: &SymbolicCholesky<usize>,
     l_values: &mut [T],
     a: SparseColMatRef<'_, usize, T>,
@@ -502,6 +501,9 @@ fn factorize_numeric<T: faer::traits::ComplexField + Copy>(
                 Default::default(),
             )
             .map_err(|e| LinearError::Singular(format!("{e:?}")))?;
+            if l_values.iter().any(|&v| !v.into().is_finite()) {
+                return Err(LinearError::Singular("non-finite LDLT factor".into()));
+            }
             Ok(())
         }
     }
@@ -599,8 +601,12 @@ mod tests {
             s.set_precision(Precision::Single);
             s.factorize(&p, &v).unwrap();
             let x_true: Vec<f64> = (0..p.n).map(|i| (i as f64 * 0.37).sin()).collect();
-            let mut b = vec![0.0; p.n];
-            p.matvec(&v, &x_true, &mut b);
+            let b_of = |p: &Pattern, v: &[f64], x: &[f64]| {
+                let mut b = vec![0.0; p.n];
+                p.matvec(v, x, &mut b);
+                b
+            };
+            let mut b = b_of(&p, &v, &x_true);
             let err = |x: &[f64]| {
                 x.iter()
                     .zip(&x_true)
@@ -613,6 +619,17 @@ mod tests {
             let rel = s.solve(&p, &mut b).unwrap();
             assert!(rel < 1e-12 && err(&b) < 1e-9, "{rel} {}", err(&b));
             assert_eq!((s.precision(), s.fallbacks), (Precision::Single, 0));
+            // a precision set for the next factorization leaves the solves with the factor held
+            let mut d = SparseSolver::new(kind);
+            d.factorize(&p, &v).unwrap();
+            d.set_precision(Precision::Single);
+            let mut y = b_of(&p, &v, &x_true);
+            d.apply_inverse(&mut y);
+            assert!(
+                err(&y) < 1e-12,
+                "the double factor still solves: {}",
+                err(&y)
+            );
 
             let (p, v) = laplacian(6000);
             let mut s = SparseSolver::new(kind);
