@@ -96,6 +96,20 @@ impl RigidPlate {
         })
     }
 
+    /// The response of a node *held* in contact (see [`held_penalty_law`]) at current
+    /// position `x`: the same as [`RigidPlate::node_response`] past the smoothing band, and
+    /// the law continued past `g = −ε` (a spring to the plane that also pulls) elsewhere.
+    pub fn held_response(&self, x: &Vector3<f64>, t: f64) -> NodeContact {
+        let (energy, force, stiffness) =
+            held_penalty_law(self.gap(x, t), self.penalty_mn_per_mm, self.smoothing_mm);
+        let n = self.unit_normal();
+        NodeContact {
+            energy,
+            residual: n * force,
+            tangent: n * n.transpose() * stiffness,
+        }
+    }
+
     /// The slave nodes as the solver sees them: for the quadratic element `q` also the edge
     /// nodes of the slave surface (both vertices slaves), which would otherwise pass through
     /// the plate while the vertices carry all of its force.
@@ -143,6 +157,26 @@ pub fn penalty_law(g: f64, k: f64, eps: f64) -> Option<(f64, f64, f64)> {
     ))
 }
 
+/// The penalty law of a node held in contact: the law past the band, `g <= −ε`,
+/// continued to every gap,
+///
+/// ```text
+/// ψ(g) = k (g + ε/2)^2 / 2 + k ε^2 / 24,
+/// ```
+///
+/// so a held node that has left the plate is pulled back to it. The Newton iteration holds a
+/// node that flips in and out of contact from one iterate to the next
+/// (`solver::chatter`) and lets it go once the iterates have converged with it on the
+/// pulling side. `(ψ, dψ/dg, d²ψ/dg²)`; all zero for a gap that is not finite.
+pub fn held_penalty_law(g: f64, k: f64, eps: f64) -> (f64, f64, f64) {
+    if !g.is_finite() {
+        return (0.0, 0.0, 0.0);
+    }
+    let eps = eps.max(0.0);
+    let s = g + 0.5 * eps;
+    (0.5 * k * s * s + k * eps * eps / 24.0, k * s, k)
+}
+
 /// Current positions of displacement nodes: `reference` plus the first `3 n` entries of a
 /// solver state `x` (mm).
 pub fn current_positions(reference: &[[f64; 3]], x: &[f64]) -> Vec<Vector3<f64>> {
@@ -175,6 +209,35 @@ mod tests {
             penalty_mn_per_mm: 50.0,
             smoothing_mm: 0.0,
         }
+    }
+
+    /// The held law is the law past the band, continued: equal to it for `g <= −ε`, a
+    /// spring that pulls for `g > −ε`, with consistent derivatives.
+    #[test]
+    fn the_held_law_continues_the_law_past_the_band() {
+        let (k, eps) = (40.0, 0.2);
+        for g in [-0.7, -0.3, -0.2] {
+            let (a, b) = (penalty_law(g, k, eps).unwrap(), held_penalty_law(g, k, eps));
+            assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12 && a.2 == b.2);
+        }
+        let h = 1e-6;
+        for g in [-0.15, 0.0, 0.05, 0.3] {
+            let (e, f, s) = held_penalty_law(g, k, eps);
+            let (ep, fp, _) = held_penalty_law(g + h, k, eps);
+            let (em, fm, _) = held_penalty_law(g - h, k, eps);
+            assert!(e > 0.0 && s == k);
+            assert!(((ep - em) / (2.0 * h) - f).abs() < 1e-6, "dψ at {g}");
+            assert!(((fp - fm) / (2.0 * h) - s).abs() < 1e-5, "d²ψ at {g}");
+        }
+        // past the band's middle it pulls the node back to the plate
+        assert!(held_penalty_law(0.3, k, eps).1 > 0.0);
+        assert!(held_penalty_law(0.3, k, 0.0).1 == k * 0.3);
+        // a held node on the plate's free side feels the pull, the plate's own law nothing
+        let p = plate();
+        let x = Vector3::new(0.0, 9.0, 0.0); // 1 mm in front of the plane at t = 0
+        assert!(p.node_response(&x, 0.0).is_none());
+        let held = p.held_response(&x, 0.0);
+        assert!((held.residual - Vector3::new(0.0, -50.0, 0.0)).norm() < 1e-9);
     }
 
     /// The smoothed law: its derivatives by central differences across the band and past it,

@@ -79,6 +79,18 @@ pub struct System<'m> {
     shifts: TetShifts,
     /// Each rigid plate's slave nodes as displacement nodes ([`crate::rigid_plate::RigidPlate::solver_slaves`]).
     plate_slaves: Vec<Vec<usize>>,
+    /// Per slave of every plate in turn (the order of [`System::plate_gaps`]): held in
+    /// contact ([`crate::rigid_plate::held_penalty_law`]); empty when none is.
+    plate_held: Vec<bool>,
+}
+
+/// A plate slave's signed gap and its plate's smoothing band and penalty
+/// ([`System::plate_gaps`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlateGap {
+    pub gap_mm: f64,
+    pub band_mm: f64,
+    pub penalty_mn_per_mm: f64,
 }
 
 /// The embedded bodies written on the host: their tets as [`EmbeddedTet`]s and where each of
@@ -308,7 +320,35 @@ impl<'m> System<'m> {
             cavity_v0,
             shifts,
             plate_slaves,
+            plate_held: Vec::new(),
         })
+    }
+
+    /// Every plate slave's gap at state `x` and pseudo-time `t`, plate by plate, into `out`.
+    pub fn plate_gaps(&self, x: &[f64], t: f64, out: &mut Vec<PlateGap>) {
+        out.clear();
+        for (plate, slaves) in self.model.plates.iter().zip(&self.plate_slaves) {
+            for &n in slaves {
+                let gap_mm = match self.positions.get(n) {
+                    Some(_) => plate.gap(&current_position(&self.positions, x, n), t),
+                    None => f64::INFINITY,
+                };
+                out.push(PlateGap {
+                    gap_mm,
+                    band_mm: plate.smoothing_mm.max(0.0),
+                    penalty_mn_per_mm: plate.penalty_mn_per_mm,
+                });
+            }
+        }
+    }
+
+    /// Holds the plate slaves flagged in `held` (the order of [`System::plate_gaps`]) in
+    /// contact whatever their gap; an empty slice lets every one go.
+    pub fn hold_plate_contacts(&mut self, held: &[bool]) {
+        self.plate_held.clear();
+        if held.iter().any(|&h| h) {
+            self.plate_held.extend_from_slice(held);
+        }
     }
 
     /// Each cavity's pressure, volume and target at state `x` and pseudo-time `t`.
@@ -587,12 +627,20 @@ impl<'m> System<'m> {
     ) -> f64 {
         let mut energy = 0.0;
         let nodes = &self.positions;
+        let mut pair = 0;
         for (plate, slaves) in self.model.plates.iter().zip(&self.plate_slaves) {
             for &n in slaves {
+                let held = self.plate_held.get(pair).copied().unwrap_or(false);
+                pair += 1;
                 let Some(x0) = nodes.get(n) else { continue };
                 let cur =
                     Vector3::new(x0[0] + x[3 * n], x0[1] + x[3 * n + 1], x0[2] + x[3 * n + 2]);
-                if let Some(c) = plate.node_response(&cur, t) {
+                let response = if held {
+                    Some(plate.held_response(&cur, t))
+                } else {
+                    plate.node_response(&cur, t)
+                };
+                if let Some(c) = response {
                     energy += c.energy;
                     for i in 0..3 {
                         residual[3 * n + i] += c.residual[i];

@@ -33,9 +33,11 @@
 //! | `report` | [`IterationRecord`], [`Timings`], [`StaticSolution`], [`SolveError`] |
 //! | `load_stepping` | [`solve_static`], [`solve_static_from`]: increments, growth, cut-back |
 //! | `newton` | one increment: convergence tests, forcing term, line search, correction |
+//! | `chatter` | plate slaves that flip in and out of contact, held until convergence |
 //! | `stabilization` | the springs, the settling at full load, the step cap |
 //! | `outputs` | the solution at the converged state |
 
+mod chatter;
 mod load_stepping;
 mod newton;
 pub mod options;

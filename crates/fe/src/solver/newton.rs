@@ -28,6 +28,11 @@
 //! when too slow to finish ([`STALL_WINDOW`]), a spring-free settling when its residual grows
 //! ([`SETTLING_GROWTH`]), and after `max_iterations`; the load stepping then cuts it back.
 //!
+//! **Chatter.** A plate slave that flips in and out of contact from iterate to iterate is
+//! held in contact until the iterates converge, and let go then if the plate would not push
+//! on it (`chatter.rs`, [`CHATTER_FLIPS`](super::rules::CHATTER_FLIPS)); the stall rule
+//! starts its window again from there.
+//!
 //! **The correction.** Under the full tangent `K Δx = −R` is factorized and solved. Under the
 //! lagged tangent it is solved by GMRES preconditioned with the last factorization of `K`, to
 //! the relative residual `η_k` (the forcing term) of an inexact Newton method (Eisenstat &
@@ -52,6 +57,7 @@
 //! the fifth trial on any finite one is taken ([`ACCEPT_FROM_TRIAL`]); when all
 //! [`LINE_SEARCH_TRIALS`] fail, the best one seen.
 
+use super::chatter::ChatterControl;
 use super::options::StaticOptions;
 use super::progress::{Observer, Progress};
 use super::report::{IterationRecord, SolveError, Timings};
@@ -172,6 +178,8 @@ pub(super) struct Newton<'a> {
     pub restart: bool,
     /// The force scale of the last increment solved.
     last_force_scale: f64,
+    /// The plates' chatter control (with plates only).
+    chatter: Option<ChatterControl>,
 }
 
 /// What the residual of an iteration says about the increment.
@@ -213,6 +221,9 @@ struct Monitor {
     energy_scale: f64,
     /// Whether the stall rule applies (not in the settling, whose steps are capped).
     stall_rule: bool,
+    /// The iteration the stall rule's window starts from (0, or where held plate slaves were
+    /// released: the residual their pull left is new, and `best` starts again there).
+    window_from: usize,
     /// Whether this is the spring-free settling, given up when its residual grows.
     spring_free_settling: bool,
 }
@@ -252,7 +263,7 @@ impl Monitor {
             return Verdict::Lost;
         }
         if self.stall_rule
-            && it >= STALL_WINDOW + 2
+            && it >= self.window_from + STALL_WINDOW + 2
             && rel > STALL_REDUCTION * self.history[it - STALL_WINDOW]
         {
             return Verdict::Stalled;
@@ -365,6 +376,7 @@ impl<'a> Newton<'a> {
             step_cap: None,
             restart: false,
             last_force_scale: 0.0,
+            chatter: (!sys.model.plates.is_empty()).then(ChatterControl::default),
         }
     }
 
@@ -382,12 +394,31 @@ impl<'a> Newton<'a> {
         current: &mut Iterate,
         inc: Increment,
     ) -> Result<usize, StepFailure> {
+        let result = self.iterate(sys, linear, current, inc);
+        // what a converged increment holds, the plates' own law gives as well (chatter.rs)
+        sys.hold_plate_contacts(&[]);
+        result
+    }
+
+    /// [`Newton::increment`] with the plates' chatter control on.
+    fn iterate(
+        &mut self,
+        sys: &mut System,
+        linear: &mut SparseSolver,
+        current: &mut Iterate,
+        inc: Increment,
+    ) -> Result<usize, StepFailure> {
         self.last_iterations = 0;
         sys.dofs.apply_prescribed(sys.model, inc.t, &mut current.x);
         self.trial_x.copy_from_slice(&current.x);
         self.eval_into_trial(sys, &mut current.state, inc.t)
             .map_err(StepFailure::Inversion)?;
         self.accept_trial();
+        sys.hold_plate_contacts(&[]);
+        if let Some(c) = self.chatter.as_mut() {
+            sys.plate_gaps(&current.x, inc.t, &mut c.gaps);
+            c.start();
+        }
         let mut monitor = self.monitor(sys, inc);
         let mut du = vec![0.0; sys.dofs.n_eq];
         self.lag_failures = 0;
@@ -405,8 +436,16 @@ impl<'a> Newton<'a> {
             match monitor.verdict(it, rel, f, v, self.opts) {
                 Verdict::Iterate => {}
                 Verdict::Converged => {
-                    self.last_iterations = it;
-                    return Ok(it);
+                    let limits = [
+                        self.opts.residual_tol * monitor.force_scale,
+                        self.opts.residual_tol.sqrt() * monitor.force_scale,
+                    ];
+                    if !self.release_pulled(sys, current, inc, it, limits)? {
+                        self.last_iterations = it;
+                        return Ok(it);
+                    }
+                    monitor.window_from = it;
+                    monitor.best = f64::INFINITY;
                 }
                 Verdict::Diverged => return Err(StepFailure::NoConvergence(monitor.history)),
                 Verdict::Lost => {
@@ -463,9 +502,65 @@ impl<'a> Newton<'a> {
             monitor.record_step(rel, eta * sys.dofs.largest_nodal_move(&du));
             current.x.copy_from_slice(&self.trial_x);
             self.accept_trial();
+            self.hold_chattering(sys, current, inc, it + 1);
         }
         self.last_iterations = self.opts.max_iterations;
         Err(StepFailure::NoConvergence(monitor.history))
+    }
+
+    /// After the accepted iterate `it`: holds the plate slaves that chatter (chatter.rs). The
+    /// held law equals the plate's at a newly held node, so the residual and tangent stand.
+    fn hold_chattering(&mut self, sys: &mut System, current: &Iterate, inc: Increment, it: usize) {
+        let Some(c) = self.chatter.as_mut() else {
+            return;
+        };
+        sys.plate_gaps(&current.x, inc.t, &mut c.gaps);
+        if c.observe() {
+            sys.hold_plate_contacts(c.held());
+            tracing::debug!(
+                t = inc.t,
+                it,
+                held = c.held_count(),
+                "contact chatter: nodes held"
+            );
+        }
+    }
+
+    /// At the converged iterate `it`: releases the held plate slaves the plate would not push
+    /// (chatter.rs; `limits`: the pull in mN kept, of any and of those held again) and, when
+    /// there were any, evaluates the residual again without their pull. Returns whether it
+    /// did (the increment goes on).
+    fn release_pulled(
+        &mut self,
+        sys: &mut System,
+        current: &mut Iterate,
+        inc: Increment,
+        it: usize,
+        limits: [f64; 2],
+    ) -> Result<bool, StepFailure> {
+        let Some(c) = self.chatter.as_mut() else {
+            return Ok(false);
+        };
+        if c.held_count() == 0 {
+            return Ok(false);
+        }
+        sys.plate_gaps(&current.x, inc.t, &mut c.gaps);
+        let released = c.release_pulled(limits[0], limits[1]);
+        if released == 0 {
+            return Ok(false);
+        }
+        sys.hold_plate_contacts(c.held());
+        tracing::debug!(
+            t = inc.t,
+            it,
+            released,
+            "contact chatter: pulled nodes released"
+        );
+        self.trial_x.copy_from_slice(&current.x);
+        self.eval_into_trial(sys, &mut current.state, inc.t)
+            .map_err(StepFailure::Inversion)?;
+        self.accept_trial();
+        Ok(true)
     }
 
     /// The monitor of an increment whose first residual has just been evaluated.
@@ -496,6 +591,7 @@ impl<'a> Newton<'a> {
             energy0: f64::NAN,
             energy: f64::INFINITY,
             stall_rule: !settling,
+            window_from: 0,
             // Dropping the last springs can only remove the residual they leave: when it
             // grows instead, the body is walking off along a mode nothing but the springs
             // held (an unstable one) and the attempt is given up early.

@@ -42,6 +42,7 @@
 //! | [`FRICTION_PASSES`] | friction: re-solves of an increment for its normal forces |
 //! | [`FRICTION_TOLERANCE`] | friction: when the normal forces have settled |
 //! | [`AUGMENTATION_PASSES`] | contact: Uzawa updates of the augmented Lagrangian |
+//! | [`CHATTER_FLIPS`] | plates: a slave that chatters is held in contact (`chatter.rs`) |
 //! | [`NONZERO`] | everywhere: floor of norms that divide |
 
 // ---------------------------------------------------------------------------------------
@@ -124,6 +125,11 @@ pub fn displacement_converged(
     let rho = rel / prev_rel;
     applies && rho < 1.0 && step_mm * rho / (1.0 - rho) <= tol_mm
 }
+
+/// A plate slave is held in contact (`chatter.rs`) after this many changes of its contact
+/// status within one increment: in, out, in again (a node that touches down once changes
+/// once).
+pub const CHATTER_FLIPS: u8 = 2;
 
 // ---------------------------------------------------------------------------------------
 // Newton: the forcing term of the inexact (lagged-tangent) iteration
