@@ -632,9 +632,10 @@ impl<'m> System<'m> {
             for &n in slaves {
                 let held = self.plate_held.get(pair).copied().unwrap_or(false);
                 pair += 1;
-                let Some(x0) = nodes.get(n) else { continue };
-                let cur =
-                    Vector3::new(x0[0] + x[3 * n], x0[1] + x[3 * n + 1], x0[2] + x[3 * n + 2]);
+                if n >= nodes.len() {
+                    continue;
+                }
+                let cur = current_position(nodes, x, n);
                 let response = if held {
                     Some(plate.held_response(&cur, t))
                 } else {

@@ -38,6 +38,7 @@
 //! the plane.
 
 use super::rules::CHATTER_FLIPS;
+use crate::rigid_plate::held_penalty_law;
 use crate::system::PlateGap;
 
 /// The contact statuses of an increment's iterates and the holds they have led to.
@@ -101,7 +102,7 @@ impl ChatterControl {
     /// for good otherwise. Returns how many were released (0: the iterate stands).
     pub fn release_pulled(&mut self, tolerance: f64, loose: f64) -> usize {
         let pulling = |g: &PlateGap| g.gap_mm > -g.band_mm;
-        let pull = |g: &PlateGap| g.penalty_mn_per_mm * (g.gap_mm + 0.5 * g.band_mm);
+        let pull = |g: &PlateGap| held_penalty_law(g.gap_mm, g.penalty_mn_per_mm, g.band_mm).1;
         let (mut all2, mut second2) = (0.0, 0.0);
         for (i, g) in self.gaps.iter().enumerate() {
             if self.held[i] && pulling(g) {
