@@ -8,7 +8,7 @@
 //! torso phantom at 8.5 mm (124k tets, a thin shell over the chest). `cargo bench --bench
 //! factorization`; `-- --sizes niftysim` runs one.
 
-use mammasim::fe::linear::{Factorization, SparseSolver};
+use mammasim::fe::linear::{Factorization, Precision, SparseSolver};
 use mammasim::fe::system::System;
 use mammasim::fe::{Formulation, Model};
 use mammasim::jobs::builtin::Builtins;
@@ -102,10 +102,30 @@ fn run_one(case: &str) {
     solver
         .factorize(&sys.assembler.pattern, &values)
         .expect("factorizes");
+    // one triangular solve (forward and back) with the factor, median of 5, per precision:
+    // what a GMRES iteration of the lagged tangent pays (on one thread, as the solver runs it)
+    let mut solve_times = Vec::new();
+    for precision in [Precision::Double, Precision::Single] {
+        solver.set_precision(precision);
+        solver
+            .factorize(&sys.assembler.pattern, &values)
+            .expect("factorizes");
+        let mut t: Vec<f64> = (0..5)
+            .map(|_| {
+                let mut rhs = residual.clone();
+                let t0 = Instant::now();
+                solver.apply_inverse(&mut rhs);
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        solve_times.push(t[2]);
+    }
+    solver.set_precision(Precision::Double);
     let shape = solver.symbolic_shape().expect("a symmetric factorization");
     let ordering = solver.ordering.clone().expect("an ordering report");
     println!(
-        "| {case} | {} | {} | {} | {:.1}M | {} | {:.1}M | {} | {} | {} (widest {}) | {:.2} | {:.2} | {:.0} |",
+        "| {case} | {} | {} | {} | {:.1}M | {} | {:.1}M | {} | {} | {} (widest {}) | {:.2} | {:.2} | {:.3} | {:.3} | {:.0} |",
         model.mesh.n_tets(),
         sys.dofs.n_eq,
         sys.assembler.pattern.nnz(),
@@ -124,6 +144,8 @@ fn run_one(case: &str) {
         shape.widest_supernode,
         times[0],
         times[1],
+        solve_times[0],
+        solve_times[1],
         peak_rss_mb(),
     );
 }
@@ -131,7 +153,7 @@ fn run_one(case: &str) {
 fn main() {
     common::run_sizes(
         &CASES,
-        "| case | tets | equations | matrix nnz | factor nnz, AMD | factor nnz, ND | factor nnz used | ordering | faer | supernodes | 1 thread s | 2 threads s | peak RSS MB |",
+        "| case | tets | equations | matrix nnz | factor nnz, AMD | factor nnz, ND | factor nnz used | ordering | faer | supernodes | 1 thread s | 2 threads s | solve s (f64) | solve s (f32) | peak RSS MB |",
         run_one,
     );
 }

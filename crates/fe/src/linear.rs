@@ -510,7 +510,9 @@ fn factorize_numeric<T: faer::traits::ComplexField + Copy + Into<f64>>(
 }
 
 /// `rhs <- A^-1 rhs` with the LL^T or LDL^T factor `l_values`, on one thread (one right-hand
-/// side: the triangular solves gain nothing from a second).
+/// side: the triangular solves gain nothing from a second; on the NiftySim breast's MINI
+/// factor of 1.1e8 entries 0.078 s in single precision on one thread and on two,
+/// `benches/factorization.rs`).
 fn solve_symmetric<T: faer::traits::ComplexField + Copy>(
     sym: &SymbolicCholesky<usize>,
     l_values: &[T],
