@@ -104,12 +104,15 @@ fn run_one(case: &str) {
         .expect("factorizes");
     // one triangular solve (forward and back) with the factor, median of 5, per precision:
     // what a GMRES iteration of the lagged tangent pays (on one thread, as the solver runs it)
+    // (the factor above is the double-precision one)
     let mut solve_times = Vec::new();
     for precision in [Precision::Double, Precision::Single] {
-        solver.set_precision(precision);
-        solver
-            .factorize(&sys.assembler.pattern, &values)
-            .expect("factorizes");
+        if precision != solver.precision() {
+            solver.set_precision(precision);
+            solver
+                .factorize(&sys.assembler.pattern, &values)
+                .expect("factorizes");
+        }
         let mut t: Vec<f64> = (0..5)
             .map(|_| {
                 let mut rhs = residual.clone();
@@ -121,7 +124,6 @@ fn run_one(case: &str) {
         t.sort_by(f64::total_cmp);
         solve_times.push(t[2]);
     }
-    solver.set_precision(Precision::Double);
     let shape = solver.symbolic_shape().expect("a symmetric factorization");
     let ordering = solver.ordering.clone().expect("an ordering report");
     println!(

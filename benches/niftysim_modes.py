@@ -21,7 +21,7 @@ import numpy as np
 
 
 def vtu_point_arrays(path):
-    """The Points and the point arrays of a mammasim .vtu (inline binary, UInt64 headers)."""
+    """The named arrays of a mammasim .vtu (inline binary, UInt64 headers)."""
     text = open(path).read()
     types = {"Float64": "<f8", "Float32": "<f4", "Int64": "<i8", "Int32": "<i4", "UInt8": "u1"}
     out = {}
@@ -31,8 +31,8 @@ def vtu_point_arrays(path):
         n = int.from_bytes(raw[:8], "little")
         a = np.frombuffer(raw[8 : 8 + n], dtype=types[attrs["type"]])
         nc = int(attrs.get("NumberOfComponents", 1))
-        name = attrs.get("Name", "Points" if "Points" not in out else "?")
-        out.setdefault(name, a.reshape(-1, nc) if nc > 1 else a)
+        if "Name" in attrs:
+            out.setdefault(attrs["Name"], a.reshape(-1, nc) if nc > 1 else a)
     return out
 
 

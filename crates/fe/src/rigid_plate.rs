@@ -86,22 +86,24 @@ impl RigidPlate {
 
     /// The penalty response of a node at current position `x`, or `None` out of contact.
     pub fn node_response(&self, x: &Vector3<f64>, t: f64) -> Option<NodeContact> {
-        let g = self.gap(x, t);
-        let (energy, force, stiffness) = penalty_law(g, self.penalty_mn_per_mm, self.smoothing_mm)?;
-        let n = self.unit_normal();
-        Some(NodeContact {
-            energy,
-            residual: n * force,
-            tangent: n * n.transpose() * stiffness,
-        })
+        let law = penalty_law(self.gap(x, t), self.penalty_mn_per_mm, self.smoothing_mm)?;
+        Some(self.along_normal(law))
     }
 
     /// The response of a node *held* in contact (see [`held_penalty_law`]) at current
     /// position `x`: the same as [`RigidPlate::node_response`] past the smoothing band, and
     /// the law continued past `g = −ε` (a spring to the plane that also pulls) elsewhere.
     pub fn held_response(&self, x: &Vector3<f64>, t: f64) -> NodeContact {
-        let (energy, force, stiffness) =
-            held_penalty_law(self.gap(x, t), self.penalty_mn_per_mm, self.smoothing_mm);
+        self.along_normal(held_penalty_law(
+            self.gap(x, t),
+            self.penalty_mn_per_mm,
+            self.smoothing_mm,
+        ))
+    }
+
+    /// A law's `(ψ, dψ/dg, d²ψ/dg²)` as a node's energy, residual `ψ' n` and tangent
+    /// `ψ'' n n^T`.
+    fn along_normal(&self, (energy, force, stiffness): (f64, f64, f64)) -> NodeContact {
         let n = self.unit_normal();
         NodeContact {
             energy,
@@ -146,8 +148,7 @@ pub fn penalty_law(g: f64, k: f64, eps: f64) -> Option<(f64, f64, f64)> {
         return None;
     }
     if g <= -eps {
-        let s = g + 0.5 * eps;
-        return Some((0.5 * k * s * s + k * eps * eps / 24.0, k * s, k));
+        return Some(held_penalty_law(g, k, eps));
     }
     let d = -g;
     Some((

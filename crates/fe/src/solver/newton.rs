@@ -414,7 +414,7 @@ impl<'a> Newton<'a> {
         self.eval_into_trial(sys, &mut current.state, inc.t)
             .map_err(StepFailure::Inversion)?;
         self.accept_trial();
-        sys.hold_plate_contacts(&[]);
+        // no slave is held here: `increment` lets them all go after every increment
         if let Some(c) = self.chatter.as_mut() {
             sys.plate_gaps(&current.x, inc.t, &mut c.gaps);
             c.start();
@@ -544,7 +544,8 @@ impl<'a> Newton<'a> {
         if c.held_count() == 0 {
             return Ok(false);
         }
-        sys.plate_gaps(&current.x, inc.t, &mut c.gaps);
+        // `c.gaps` are those of `current.x`: taken at the increment's start and after every
+        // accepted iterate (`hold_chattering`), and a release does not move the nodes
         let released = c.release_pulled(limits[0], limits[1]);
         if released == 0 {
             return Ok(false);
