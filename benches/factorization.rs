@@ -2,10 +2,12 @@
 //! tet4 and for MINI on the same mesh, to see why the mixed system costs more than its size
 //! says. Per case: equations, the matrix's nonzeros, the factor's nonzeros with AMD and with
 //! the geometric nested dissection (the smaller is used), whether faer factors it supernodally,
-//! its supernodes, and the numeric factorization's time (median of 3) on 1 and on 2 threads.
+//! its supernodes, and the numeric factorization's time.
 //!
 //! Meshes: the NiftySim breast (95,865 tets; shared/data/niftysim-breast-compression) and the
-//! torso phantom at 8.5 mm (124k tets, a thin shell over the chest). `cargo bench --bench
+//! torso phantom at 8.5 mm (124k tets, a thin shell over the chest), and at the peer
+//! comparison's 20 and 10 mm. The factorization is timed on 1 thread, and on 2 with faer's
+//! own factorization and with the subtree-parallel one (five rounds in turn, medians). `cargo bench --bench
 //! factorization`; `-- --sizes niftysim` runs one.
 
 use mammasim::fe::linear::{Factorization, Precision, SparseSolver};
@@ -19,7 +21,14 @@ use std::time::Instant;
 mod common;
 use common::peak_rss_mb;
 
-const CASES: [&str; 4] = ["niftysim-tet4", "niftysim-mini", "torso-tet4", "torso-mini"];
+const CASES: [&str; 6] = [
+    "niftysim-tet4",
+    "niftysim-mini",
+    "torso-tet4",
+    "torso-mini",
+    "torso20-tet4",
+    "torso10-tet4",
+];
 
 /// The case's model: the NiftySim example's breast, or the torso phantom's static posture.
 fn model(case: &str) -> Model {
@@ -39,9 +48,17 @@ fn model(case: &str) -> Model {
         let spec: CompressionSpec = serde_json::from_value(v).expect("a compression spec");
         spec.breast
     } else {
+        // torso20/torso10: the peer comparison's gravity meshes (benches/peer)
+        let edge_mm = if case.starts_with("torso20") {
+            20.0
+        } else if case.starts_with("torso10") {
+            10.0
+        } else {
+            8.5
+        };
         let m = |c10: f64| serde_json::json!({"model": "neo_hookean", "c10_kpa": c10, "nu": 0.495, "density_kg_m3": 1000});
         serde_json::from_value(serde_json::json!({
-            "mesh": {"phantom": {"edge_mm": 8.5}},
+            "mesh": {"phantom": {"edge_mm": edge_mm}},
             "materials": {"breast": m(0.54), "chestwall": m(5.0)},
             "gravity_m_s2": [0, -9.81, 0], "fixed": ["posterior"]
         }))
@@ -77,27 +94,35 @@ fn run_one(case: &str) {
     } else {
         Factorization::Ldlt
     };
-    let mut times = Vec::new();
-    for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("a pool");
-        let mut t: Vec<f64> = (0..3)
-            .map(|_| {
-                let mut solver = SparseSolver::new(kind).with_positions(sys.equation_positions());
-                // the symbolic analysis once, outside the timing
-                pool.install(|| solver.factorize(&sys.assembler.pattern, &values))
-                    .expect("factorizes");
-                let t0 = Instant::now();
-                pool.install(|| solver.factorize(&sys.assembler.pattern, &values))
-                    .expect("factorizes");
-                t0.elapsed().as_secs_f64()
-            })
-            .collect();
-        t.sort_by(f64::total_cmp);
-        times.push(t[1]);
+    // 1 thread, 2 threads with faer's own factorization, 2 threads with the subtree-parallel
+    // one: 5 rounds taking the three in turn (the machine is noisy), medians
+    let configs = [(1usize, false), (2, false), (2, true)];
+    let mut samples: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
+    for _ in 0..5 {
+        for (k, &(threads, subtree)) in configs.iter().enumerate() {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a pool");
+            let mut solver = SparseSolver::new(kind)
+                .with_positions(sys.equation_positions())
+                .with_subtree_parallelism(subtree);
+            // the symbolic analysis once, outside the timing
+            pool.install(|| solver.factorize(&sys.assembler.pattern, &values))
+                .expect("factorizes");
+            let t0 = Instant::now();
+            pool.install(|| solver.factorize(&sys.assembler.pattern, &values))
+                .expect("factorizes");
+            samples[k].push(t0.elapsed().as_secs_f64());
+        }
     }
+    let times: Vec<f64> = samples
+        .iter_mut()
+        .map(|t| {
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        })
+        .collect();
     let mut solver = SparseSolver::new(kind).with_positions(sys.equation_positions());
     solver
         .factorize(&sys.assembler.pattern, &values)
@@ -127,7 +152,7 @@ fn run_one(case: &str) {
     let shape = solver.symbolic_shape().expect("a symmetric factorization");
     let ordering = solver.ordering.clone().expect("an ordering report");
     println!(
-        "| {case} | {} | {} | {} | {:.1}M | {} | {:.1}M | {} | {} | {} (widest {}) | {:.2} | {:.2} | {:.3} | {:.3} | {:.0} |",
+        "| {case} | {} | {} | {} | {:.1}M | {} | {:.1}M | {} | {} | {} (widest {}) | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} |",
         model.mesh.n_tets(),
         sys.dofs.n_eq,
         sys.assembler.pattern.nnz(),
@@ -146,6 +171,7 @@ fn run_one(case: &str) {
         shape.widest_supernode,
         times[0],
         times[1],
+        times[2],
         solve_times[0],
         solve_times[1],
         peak_rss_mb(),
@@ -155,7 +181,7 @@ fn run_one(case: &str) {
 fn main() {
     common::run_sizes(
         &CASES,
-        "| case | tets | equations | matrix nnz | factor nnz, AMD | factor nnz, ND | factor nnz used | ordering | faer | supernodes | 1 thread s | 2 threads s | solve s (f64) | solve s (f32) | peak RSS MB |",
+        "| case | tets | equations | matrix nnz | factor nnz, AMD | factor nnz, ND | factor nnz used | ordering | faer | supernodes | 1 thread s | 2 threads s, faer | 2 threads s, subtrees | solve s (f64) | solve s (f32) | peak RSS MB |",
         run_one,
     );
 }

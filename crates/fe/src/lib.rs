@@ -32,6 +32,7 @@ pub mod quadrature;
 pub mod rigid_plate;
 pub mod solver;
 pub mod spatial;
+mod subtree_factorization;
 pub mod surface;
 pub mod system;
 pub mod tensor;

@@ -21,6 +21,7 @@ use faer::sparse::SparseColMatRef;
 use faer::{Conj, MatMut, Par, Side};
 
 pub use super::pattern::Pattern;
+use super::subtree_factorization::SubtreePlan;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
@@ -65,6 +66,10 @@ pub struct SparseSolver {
     /// The kind actually used by the last factorization (after any fallback).
     used: Factorization,
     cholesky: Option<SymbolicCholesky<usize>>,
+    /// The symbolic analysis arranged for the subtree-parallel factorization (several
+    /// threads), made on the first such factorization.
+    subtree: Option<SubtreePlan>,
+    subtree_planned: bool,
     l_values: Vec<f64>,
     lu_symbolic: Option<faer::sparse::linalg::solvers::SymbolicLu<usize>>,
     lu: Option<faer::sparse::linalg::solvers::Lu<usize, f64>>,
@@ -112,18 +117,26 @@ pub struct OrderingReport {
     pub nested_dissection_factor_nnz: Option<usize>,
 }
 
-/// Factors with fewer entries than this are computed on one thread even in a pool of
-/// several: faer's supernodal factorization parallelizes only inside its dense updates,
-/// and on small fronts setting up the threads costs more than it gains (the 20 mm torso's
-/// tangent, 5.8M entries: 0.55 s on two threads against 0.44 s on one for 7
-/// factorizations; the 10 mm torso's: 1.25 s against 1.63 s).
+/// Factors with fewer entries than this are computed by the subtree-parallel factorization
+/// on a pool of several threads, larger ones by faer's, parallel inside its dense blocks:
+/// faer's sets up a thread team for each dense update past a tiny size, which on small
+/// fronts costs more than it gains, and the large factors' top separators (3,569 columns
+/// on the NiftySim breast) are dense work faer's kernels share best. Measured on 2 threads
+/// (`benches/factorization.rs`): the 20 mm torso's 5.8M entries 0.082–0.093 s subtree-parallel
+/// against 0.114–0.134 s for faer's; the 10 mm torso's 28M entries 0.50 s against 0.43 s.
 pub const PARALLEL_FACTOR_FROM_NNZ: usize = 10_000_000;
 
-/// The parallelism of a numeric factorization of a factor of `factor_nnz` entries: the
+/// Whether a factor of `factor_nnz` entries is computed subtree-parallel: on several threads,
+/// below [`PARALLEL_FACTOR_FROM_NNZ`].
+fn subtree_parallel(factor_nnz: usize) -> bool {
+    rayon::current_num_threads() > 1 && factor_nnz < PARALLEL_FACTOR_FROM_NNZ
+}
+
+/// The parallelism of faer's numeric factorization of a factor of `factor_nnz` entries: the
 /// threads of the rayon pool it runs in, read when it runs (a solver may be made outside
-/// the pool that factorizes), or faer's sequential kernels on one thread and on small
-/// factors ([`PARALLEL_FACTOR_FROM_NNZ`]); its parallel kernels on one thread still set up
-/// a team.
+/// the pool that factorizes), or its sequential kernels on one thread and on small factors
+/// ([`PARALLEL_FACTOR_FROM_NNZ`], which the subtree-parallel factorization takes on several
+/// threads); its parallel kernels on one thread still set up a team.
 fn factorization_par(factor_nnz: usize) -> Par {
     match rayon::current_num_threads() {
         n if n > 1 && factor_nnz >= PARALLEL_FACTOR_FROM_NNZ => Par::rayon(n),
@@ -141,6 +154,8 @@ impl SparseSolver {
             values_single: Vec::new(),
             used: kind,
             cholesky: None,
+            subtree: None,
+            subtree_planned: false,
             l_values: Vec::new(),
             lu_symbolic: None,
             lu: None,
@@ -156,6 +171,14 @@ impl SparseSolver {
     /// (keeping the smaller factor); `positions[i]` is the location of equation `i`.
     pub fn with_positions(mut self, positions: Vec<[f64; 3]>) -> Self {
         self.positions = Some(positions);
+        self
+    }
+
+    /// Whether a symmetric factorization on several threads splits the elimination tree's
+    /// subtrees among them (the default) or runs faer's own factorization, parallel only
+    /// inside its dense blocks (kept for comparisons, `benches/factorization.rs`).
+    pub fn with_subtree_parallelism(mut self, on: bool) -> Self {
+        self.subtree_planned = !on;
         self
     }
 
@@ -305,12 +328,26 @@ impl SparseSolver {
             .as_ref()
             .ok_or_else(|| LinearError::Symbolic("missing".into()))?;
         let par = factorization_par(sym.len_val());
+        if subtree_parallel(sym.len_val()) && !self.subtree_planned {
+            // several threads: the subtree-parallel factorization, where the analysis allows
+            self.subtree = SubtreePlan::new(sym, pattern);
+            self.subtree_planned = true;
+        }
+        let subtree = self
+            .subtree
+            .as_ref()
+            .filter(|_| subtree_parallel(sym.len_val()));
         match self.precision {
             Precision::Double => {
                 self.l_values_single = Vec::new();
                 self.l_values.resize(sym.len_val(), 0.0);
-                let a = SparseColMatRef::new(pattern.symbolic(), values);
-                factorize_numeric(sym, &mut self.l_values, a, kind, par)?;
+                match subtree {
+                    Some(plan) => plan.factorize(&mut self.l_values, values, kind)?,
+                    None => {
+                        let a = SparseColMatRef::new(pattern.symbolic(), values);
+                        factorize_numeric(sym, &mut self.l_values, a, kind, par)?;
+                    }
+                }
             }
             Precision::Single => {
                 self.l_values = Vec::new();
@@ -322,8 +359,24 @@ impl SparseSolver {
                         "the matrix overflows single precision".into(),
                     ));
                 }
-                let a = SparseColMatRef::new(pattern.symbolic(), &self.values_single[..]);
-                factorize_numeric(sym, &mut self.l_values_single, a, kind, par)?;
+                match subtree {
+                    Some(plan) => {
+                        plan.factorize(&mut self.l_values_single, &self.values_single, kind)?
+                    }
+                    None => {
+                        let a = SparseColMatRef::new(pattern.symbolic(), &self.values_single[..]);
+                        factorize_numeric(sym, &mut self.l_values_single, a, kind, par)?;
+                    }
+                }
+            }
+        }
+        if kind == Factorization::Ldlt && subtree.is_some() {
+            let finite = match self.precision {
+                Precision::Double => self.l_values.iter().all(|v| v.is_finite()),
+                Precision::Single => self.l_values_single.iter().all(|v| v.is_finite()),
+            };
+            if !finite {
+                return Err(LinearError::Singular("non-finite LDLT factor".into()));
             }
         }
         self.used = kind;
@@ -643,6 +696,44 @@ mod tests {
             assert!(rel < 1e-10, "{rel}");
             assert_eq!(s.precision(), Precision::Double, "single gave way");
             assert_eq!(s.used(), kind, "not LU");
+        }
+    }
+
+    /// On two threads a small factor goes the subtree-parallel way, and its solves are as
+    /// accurate as the one-thread factor's; a mixed-like (quasi-definite) tangent handed to
+    /// Cholesky falls back to the subtree-parallel LDL^T.
+    #[test]
+    fn two_threads_factorize_subtree_parallel_and_solve_as_accurately() {
+        use crate::subtree_factorization::tests::grid_matrix;
+        for (dofs, kind) in [(3, Factorization::Cholesky), (4, Factorization::Cholesky)] {
+            let (p, v) = grid_matrix(12, dofs);
+            let x_true: Vec<f64> = (0..p.n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut b = vec![0.0; p.n];
+            p.matvec(&v, &x_true, &mut b);
+            let mut errors = Vec::new();
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut s = SparseSolver::new(kind);
+                let mut x = b.clone();
+                let rel = pool
+                    .install(|| {
+                        s.factorize(&p, &v)?;
+                        s.solve(&p, &mut x)
+                    })
+                    .unwrap();
+                assert!(rel < 1e-12, "{rel}");
+                assert_eq!(s.subtree.is_some(), threads == 2, "{threads} threads");
+                assert_eq!(s.used(), if dofs == 3 { kind } else { Factorization::Ldlt });
+                let err = x
+                    .iter()
+                    .zip(&x_true)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                errors.push(err);
+            }
+            assert!(errors[1] < 1e-9, "{errors:?}");
         }
     }
 
