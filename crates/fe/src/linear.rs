@@ -21,7 +21,7 @@ use faer::sparse::SparseColMatRef;
 use faer::{Conj, MatMut, Par, Side};
 
 pub use super::pattern::Pattern;
-use super::subtree_factorization::SubtreePlan;
+use super::subtree_factorization::{SubtreePlan, Symmetric};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, schemars::JsonSchema))]
@@ -342,7 +342,7 @@ impl SparseSolver {
                 self.l_values_single = Vec::new();
                 self.l_values.resize(sym.len_val(), 0.0);
                 match subtree {
-                    Some(plan) => plan.factorize(&mut self.l_values, values, kind)?,
+                    Some(plan) => plan.factorize(&mut self.l_values, values, symmetric(kind))?,
                     None => {
                         let a = SparseColMatRef::new(pattern.symbolic(), values);
                         factorize_numeric(sym, &mut self.l_values, a, kind, par)?;
@@ -360,9 +360,11 @@ impl SparseSolver {
                     ));
                 }
                 match subtree {
-                    Some(plan) => {
-                        plan.factorize(&mut self.l_values_single, &self.values_single, kind)?
-                    }
+                    Some(plan) => plan.factorize(
+                        &mut self.l_values_single,
+                        &self.values_single,
+                        symmetric(kind),
+                    )?,
                     None => {
                         let a = SparseColMatRef::new(pattern.symbolic(), &self.values_single[..]);
                         factorize_numeric(sym, &mut self.l_values_single, a, kind, par)?;
@@ -514,6 +516,21 @@ impl SparseSolver {
     }
 }
 
+/// The subtree-parallel factorization of a symmetric `kind`.
+fn symmetric(kind: Factorization) -> Symmetric {
+    if kind == Factorization::Cholesky {
+        Symmetric::Llt
+    } else {
+        Symmetric::Ldlt
+    }
+}
+
+impl From<super::subtree_factorization::PivotError> for LinearError {
+    fn from(e: super::subtree_factorization::PivotError) -> Self {
+        LinearError::Singular(e.to_string())
+    }
+}
+
 /// The numeric LL^T or LDL^T of `a` into `l_values` on the symbolic analysis `sym`; an
 /// LDL^T (which does not fail on a zero or negative pivot) with a non-finite entry is an
 /// error.
@@ -591,6 +608,8 @@ fn norm(v: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::subtree_factorization::tests::{amd_analysis, grid_matrix};
+    use crate::subtree_factorization::Scalar;
 
     /// 1D Laplacian (SPD) and a saddle-point system `[A B; B^T -C]`.
     fn laplacian(n: usize) -> (Pattern, Vec<f64>) {
@@ -699,12 +718,72 @@ mod tests {
         }
     }
 
+    /// faer's own sequential factor of the same analysis.
+    fn faer_factor<T: Scalar + Into<f64>>(
+        sym: &SymbolicCholesky<usize>,
+        p: &Pattern,
+        values: &[T],
+        kind: Factorization,
+    ) -> Vec<T> {
+        let mut l = vec![T::ZERO; sym.len_val()];
+        let a = SparseColMatRef::new(p.symbolic(), values);
+        factorize_numeric(sym, &mut l, a, kind, Par::Seq).unwrap();
+        l
+    }
+
+    /// The subtree-parallel factor equals faer's sequential one entry by entry, for LL^T of a
+    /// displacement-like and LDL^T of a mixed-like matrix, in double and single precision,
+    /// on one thread and on two (where subtrees run concurrently).
+    #[test]
+    fn subtree_factor_equals_faers_sequential_factor() {
+        for (dofs, kind) in [(3, Factorization::Cholesky), (4, Factorization::Ldlt)] {
+            let (p, v) = grid_matrix(13, dofs);
+            let sym = amd_analysis(&p);
+            let plan = SubtreePlan::new(&sym, &p).expect("a supernodal analysis");
+            let (branching, gathers_in_halves) = plan.parallel_shape();
+            assert!(branching >= 1, "the tree splits into parallel subtrees");
+            assert!(
+                gathers_in_halves,
+                "a supernode gathers its updates on two threads"
+            );
+            let reference = faer_factor(&sym, &p, &v, kind);
+            let scale = reference.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut l = vec![0.0; sym.len_val()];
+                pool.install(|| plan.factorize(&mut l, &v, symmetric(kind)))
+                    .unwrap();
+                let diff = l
+                    .iter()
+                    .zip(&reference)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(diff <= 1e-12 * scale, "{kind:?} {threads} threads: {diff}");
+                // single precision
+                let v32: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+                let r32 = faer_factor(&sym, &p, &v32, kind);
+                let mut l32 = vec![0.0f32; sym.len_val()];
+                pool.install(|| plan.factorize(&mut l32, &v32, symmetric(kind)))
+                    .unwrap();
+                let diff = l32
+                    .iter()
+                    .zip(&r32)
+                    .fold(0.0f64, |m, (a, b)| m.max(f64::from((a - b).abs())));
+                assert!(
+                    diff <= 1e-4 * scale,
+                    "{kind:?} f32 {threads} threads: {diff}"
+                );
+            }
+        }
+    }
+
     /// On two threads a small factor goes the subtree-parallel way, and its solves are as
     /// accurate as the one-thread factor's; a mixed-like (quasi-definite) tangent handed to
     /// Cholesky falls back to the subtree-parallel LDL^T.
     #[test]
     fn two_threads_factorize_subtree_parallel_and_solve_as_accurately() {
-        use crate::subtree_factorization::tests::grid_matrix;
         for (dofs, kind) in [(3, Factorization::Cholesky), (4, Factorization::Cholesky)] {
             let (p, v) = grid_matrix(12, dofs);
             let x_true: Vec<f64> = (0..p.n).map(|i| (i as f64 * 0.37).sin()).collect();

@@ -22,7 +22,7 @@
 //! left-looking supernode gathers all its descendants' updates (1) itself, so the top
 //! separators carry much of the work (the root a third on the 10 mm torso's tangent): there the
 //! updates (1) are gathered in two halves on two threads and the dense (2)–(3) use faer's
-//! parallel kernels. Used below [`super::linear::PARALLEL_FACTOR_FROM_NNZ`] entries, where it
+//! parallel kernels. Used below `linear::PARALLEL_FACTOR_FROM_NNZ` entries, where it
 //! beats faer's own factorization on two threads; above, faer's parallel dense kernels on
 //! the large top separators win (`benches/factorization.rs`).
 
@@ -36,8 +36,22 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::{Accum, MatMut, MatRef, Par};
 
-use super::linear::{Factorization, LinearError};
 use super::pattern::Pattern;
+
+/// Which symmetric factorization: `L L^T`, or `L D L^T` with a unit lower `L`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Symmetric {
+    Llt,
+    Ldlt,
+}
+
+/// A pivot of the dense factorization (2) that is not positive (LL^T) or is zero (LDL^T).
+#[derive(Debug, thiserror::Error)]
+#[error("{kind:?}: a non-positive or zero pivot in the columns from {column}")]
+pub(crate) struct PivotError {
+    kind: Symmetric,
+    column: usize,
+}
 
 /// The real arithmetic a factor is computed in (`f64`, or `f32` for a preconditioner).
 pub(crate) trait Scalar:
@@ -277,6 +291,21 @@ impl SubtreePlan {
         })
     }
 
+    /// How many supernodes split into two or more subtrees worth a task each, and whether
+    /// some supernode gathers its updates in two halves (what the tests must exercise).
+    #[cfg(test)]
+    pub(crate) fn parallel_shape(&self) -> (usize, bool) {
+        let worth = |c: &usize| self.subtree_flops[*c] >= TASK_SHARE * self.total_flops;
+        let branching = (0..self.n_super())
+            .filter(|&s| self.children(s).iter().filter(|c| worth(c)).count() >= 2)
+            .count();
+        let halves = self
+            .update_flops
+            .iter()
+            .any(|&f| f >= PARALLEL_DENSE_FROM_FLOPS);
+        (branching, halves)
+    }
+
     fn n_super(&self) -> usize {
         self.begin.len() - 1
     }
@@ -292,10 +321,10 @@ impl SubtreePlan {
         &self,
         l_values: &mut [T],
         values: &[T],
-        kind: Factorization,
-    ) -> Result<(), LinearError> {
+        kind: Symmetric,
+    ) -> Result<(), PivotError> {
         let threads = rayon::current_num_threads();
-        let ldlt = kind != Factorization::Cholesky;
+        let ldlt = kind == Symmetric::Ldlt;
         let roots: Vec<usize> = (0..self.n_super())
             .filter(|&k| {
                 self.row_ptr[k + 1] == self.row_ptr[k] // no rows below: a root
@@ -429,7 +458,7 @@ impl<T: Scalar> Job<'_, T> {
 
     /// Factorizes the subtrees of `roots` (consecutive, in increasing order) into `vals`,
     /// which begins at the value offset `base` and spans exactly those subtrees.
-    fn forest(&self, roots: &[usize]) -> Result<(), LinearError> {
+    fn forest(&self, roots: &[usize]) -> Result<(), PivotError> {
         let p = self.plan;
         let work: f64 = roots.iter().map(|&r| p.subtree_flops[r]).sum();
         match roots {
@@ -468,7 +497,7 @@ impl<T: Scalar> Job<'_, T> {
     /// sequentially when small or on one thread, else its children's subtrees in parallel
     /// and then the chain of supernodes above them, each with its updates gathered and its
     /// dense blocks computed on all threads.
-    fn subtree(&self, s: usize) -> Result<(), LinearError> {
+    fn subtree(&self, s: usize) -> Result<(), PivotError> {
         let p = self.plan;
         let parallel = self.threads > 1 && p.subtree_flops[s] >= TASK_SHARE * p.total_flops;
         let mut ws = self.workspace();
@@ -494,7 +523,7 @@ impl<T: Scalar> Job<'_, T> {
     /// Equations (1)–(3) for supernode `s`, whose descendants are already in `vals` (value
     /// offset `base`); `shared` when no other task runs, so that its work may use all
     /// threads.
-    fn supernode(&self, s: usize, ws: &mut Workspace<T>, shared: bool) -> Result<(), LinearError> {
+    fn supernode(&self, s: usize, ws: &mut Workspace<T>, shared: bool) -> Result<(), PivotError> {
         let p = self.plan;
         let (s_start, s_end) = (p.begin[s], p.begin[s + 1]);
         let s_cols = s_end - s_start;
@@ -538,15 +567,32 @@ impl<T: Scalar> Job<'_, T> {
         let ls = MatMut::from_column_major_slice_mut(own, s_rows, s_cols);
         let (mut top, mut bottom) = ls.split_at_row_mut(s_cols);
         let stack = MemStack::new(&mut ws.dense);
-        if self.ldlt {
-            ldlt::factor::cholesky_in_place(
+        let (kind, factored) = if self.ldlt {
+            let r = ldlt::factor::cholesky_in_place(
                 top.rb_mut(),
                 Default::default(),
                 par,
                 stack,
                 Default::default(),
-            )
-            .map_err(|e| LinearError::Singular(format!("{e:?} in columns from {s_start}")))?;
+            );
+            (Symmetric::Ldlt, r.is_ok())
+        } else {
+            let r = llt::factor::cholesky_in_place(
+                top.rb_mut(),
+                Default::default(),
+                par,
+                stack,
+                Default::default(),
+            );
+            (Symmetric::Llt, r.is_ok())
+        };
+        if !factored {
+            return Err(PivotError {
+                kind,
+                column: s_start,
+            });
+        }
+        if self.ldlt {
             for j in 1..s_cols {
                 for i in 0..j {
                     top[(i, j)] = T::ZERO;
@@ -560,14 +606,6 @@ impl<T: Scalar> Job<'_, T> {
                 }
             }
         } else {
-            llt::factor::cholesky_in_place(
-                top.rb_mut(),
-                Default::default(),
-                par,
-                stack,
-                Default::default(),
-            )
-            .map_err(|e| LinearError::Singular(format!("{e:?} in columns from {s_start}")))?;
             solve_lower_triangular_in_place(top.rb(), bottom.rb_mut().transpose_mut(), par);
         }
         Ok(())
@@ -687,9 +725,7 @@ struct Target<'a> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
-    use faer::sparse::SparseColMatRef;
     use faer::Side;
 
     /// A node-blocked matrix on a `g^3` grid of nodes, 7-point neighbours: `dofs = 3` gives
@@ -766,120 +802,22 @@ pub(crate) mod tests {
         )
     }
 
-    /// faer's own sequential factor of the same analysis.
-    fn faer_factor<T: Scalar>(
-        sym: &SymbolicCholesky<usize>,
-        p: &Pattern,
-        values: &[T],
-        kind: Factorization,
-    ) -> Vec<T> {
-        let mut l = vec![T::ZERO; sym.len_val()];
-        let a = SparseColMatRef::new(p.symbolic(), values);
-        let req = sym
-            .factorize_numeric_llt_scratch::<T>(Par::Seq, Default::default())
-            .or(sym.factorize_numeric_ldlt_scratch::<T>(Par::Seq, Default::default()));
-        let mut mem = MemBuffer::new(req);
-        let stack = MemStack::new(&mut mem);
-        if kind == Factorization::Cholesky {
-            sym.factorize_numeric_llt(
-                &mut l,
-                a,
-                Side::Upper,
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .unwrap();
-        } else {
-            sym.factorize_numeric_ldlt(
-                &mut l,
-                a,
-                Side::Upper,
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .unwrap();
-        }
-        l
-    }
-
-    /// The subtree-parallel factor equals faer's sequential one entry by entry, for LL^T of a
-    /// displacement-like and LDL^T of a mixed-like matrix, in double and single precision,
-    /// on one thread and on two (where subtrees run concurrently).
-    #[test]
-    fn subtree_factor_equals_faers_sequential_factor() {
-        for (dofs, kind) in [(3, Factorization::Cholesky), (4, Factorization::Ldlt)] {
-            let (p, v) = grid_matrix(13, dofs);
-            let sym = factorize_symbolic_cholesky(
-                p.symbolic(),
-                Side::Upper,
-                SymmetricOrdering::Amd,
-                Default::default(),
-            )
-            .unwrap();
-            let plan = SubtreePlan::new(&sym, &p).expect("supernodal, in postorder");
-            let branching = (0..plan.n_super())
-                .filter(|&s| {
-                    plan.children(s)
-                        .iter()
-                        .filter(|&&c| plan.subtree_flops[c] >= TASK_SHARE * plan.total_flops)
-                        .count()
-                        >= 2
-                })
-                .count();
-            assert!(branching >= 1, "the tree splits into parallel subtrees");
-            assert!(
-                plan.update_flops
-                    .iter()
-                    .any(|&f| f >= PARALLEL_DENSE_FROM_FLOPS),
-                "a supernode gathers its updates on two threads"
-            );
-            let reference = faer_factor(&sym, &p, &v, kind);
-            let scale = reference.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            for threads in [1, 2] {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
-                let mut l = vec![0.0; sym.len_val()];
-                pool.install(|| plan.factorize(&mut l, &v, kind)).unwrap();
-                let diff = l
-                    .iter()
-                    .zip(&reference)
-                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-                assert!(diff <= 1e-12 * scale, "{kind:?} {threads} threads: {diff}");
-                // single precision
-                let v32: Vec<f32> = v.iter().map(|&x| x as f32).collect();
-                let r32 = faer_factor(&sym, &p, &v32, kind);
-                let mut l32 = vec![0.0f32; sym.len_val()];
-                pool.install(|| plan.factorize(&mut l32, &v32, kind))
-                    .unwrap();
-                let diff = l32
-                    .iter()
-                    .zip(&r32)
-                    .fold(0.0f64, |m, (a, b)| m.max(f64::from((a - b).abs())));
-                assert!(
-                    diff <= 1e-4 * scale,
-                    "{kind:?} f32 {threads} threads: {diff}"
-                );
-            }
-        }
+    /// faer's symbolic analysis of `p` under its AMD ordering.
+    pub(crate) fn amd_analysis(p: &Pattern) -> SymbolicCholesky<usize> {
+        factorize_symbolic_cholesky(
+            p.symbolic(),
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .expect("a symbolic analysis")
     }
 
     /// A matrix that is not positive definite fails the LL^T, as faer's does.
     #[test]
     fn an_indefinite_matrix_fails_the_subtree_llt() {
         let (p, v) = grid_matrix(8, 4);
-        let sym = factorize_symbolic_cholesky(
-            p.symbolic(),
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .unwrap();
+        let sym = amd_analysis(&p);
         let plan = SubtreePlan::new(&sym, &p).unwrap();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
@@ -887,7 +825,7 @@ pub(crate) mod tests {
             .unwrap();
         let mut l = vec![0.0; sym.len_val()];
         assert!(pool
-            .install(|| plan.factorize(&mut l, &v, Factorization::Cholesky))
+            .install(|| plan.factorize(&mut l, &v, Symmetric::Llt))
             .is_err());
     }
 }
