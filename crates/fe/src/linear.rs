@@ -372,15 +372,6 @@ impl SparseSolver {
                 }
             }
         }
-        if kind == Factorization::Ldlt && subtree.is_some() {
-            let finite = match self.precision {
-                Precision::Double => self.l_values.iter().all(|v| v.is_finite()),
-                Precision::Single => self.l_values_single.iter().all(|v| v.is_finite()),
-            };
-            if !finite {
-                return Err(LinearError::Singular("non-finite LDLT factor".into()));
-            }
-        }
         self.used = kind;
         self.factored_in = self.precision;
         Ok(())
@@ -525,8 +516,8 @@ fn symmetric(kind: Factorization) -> Symmetric {
     }
 }
 
-impl From<super::subtree_factorization::PivotError> for LinearError {
-    fn from(e: super::subtree_factorization::PivotError) -> Self {
+impl From<super::subtree_factorization::FactorError> for LinearError {
+    fn from(e: super::subtree_factorization::FactorError) -> Self {
         LinearError::Singular(e.to_string())
     }
 }
@@ -719,7 +710,7 @@ mod tests {
     }
 
     /// faer's own sequential factor of the same analysis.
-    fn faer_factor<T: Scalar + Into<f64>>(
+    fn faer_factor<T: Scalar>(
         sym: &SymbolicCholesky<usize>,
         p: &Pattern,
         values: &[T],
@@ -729,6 +720,13 @@ mod tests {
         let a = SparseColMatRef::new(p.symbolic(), values);
         factorize_numeric(sym, &mut l, a, kind, Par::Seq).unwrap();
         l
+    }
+
+    /// The largest entry-by-entry difference of two factors.
+    fn max_difference<T: Scalar>(a: &[T], b: &[T]) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (&x, &y)| m.max((x.into() - y.into()).abs()))
     }
 
     /// The subtree-parallel factor equals faer's sequential one entry by entry, for LL^T of a
@@ -756,10 +754,7 @@ mod tests {
                 let mut l = vec![0.0; sym.len_val()];
                 pool.install(|| plan.factorize(&mut l, &v, symmetric(kind)))
                     .unwrap();
-                let diff = l
-                    .iter()
-                    .zip(&reference)
-                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                let diff = max_difference(&l, &reference);
                 assert!(diff <= 1e-12 * scale, "{kind:?} {threads} threads: {diff}");
                 // single precision
                 let v32: Vec<f32> = v.iter().map(|&x| x as f32).collect();
@@ -767,10 +762,7 @@ mod tests {
                 let mut l32 = vec![0.0f32; sym.len_val()];
                 pool.install(|| plan.factorize(&mut l32, &v32, symmetric(kind)))
                     .unwrap();
-                let diff = l32
-                    .iter()
-                    .zip(&r32)
-                    .fold(0.0f64, |m, (a, b)| m.max(f64::from((a - b).abs())));
+                let diff = max_difference(&l32, &r32);
                 assert!(
                     diff <= 1e-4 * scale,
                     "{kind:?} f32 {threads} threads: {diff}"

@@ -45,12 +45,15 @@ pub(crate) enum Symmetric {
     Ldlt,
 }
 
-/// A pivot of the dense factorization (2) that is not positive (LL^T) or is zero (LDL^T).
+/// Why a subtree-parallel factorization failed.
 #[derive(Debug, thiserror::Error)]
-#[error("{kind:?}: a non-positive or zero pivot in the columns from {column}")]
-pub(crate) struct PivotError {
-    kind: Symmetric,
-    column: usize,
+pub(crate) enum FactorError {
+    /// A pivot of the dense factorization (2) that is not positive (LL^T) or is zero (LDL^T).
+    #[error("{kind:?}: a non-positive or zero pivot in the columns from {column}")]
+    Pivot { kind: Symmetric, column: usize },
+    /// An LDL^T, which does not stop at a negative or tiny pivot, with a non-finite entry.
+    #[error("non-finite LDLT factor")]
+    NonFinite,
 }
 
 /// The real arithmetic a factor is computed in (`f64`, or `f32` for a preconditioner).
@@ -66,6 +69,7 @@ pub(crate) trait Scalar:
     + std::ops::AddAssign
     + std::ops::SubAssign
     + std::ops::MulAssign
+    + Into<f64>
 {
     const ZERO: Self;
     const ONE: Self;
@@ -106,6 +110,8 @@ pub(crate) struct SubtreePlan {
     /// The supernodes in a postorder of the tree, each one's place in it, and the place of
     /// the first of its subtree (which is `post[first[s]..=place[s]]`).
     post: Vec<usize>,
+    /// The roots of the tree (supernodes with no rows below), increasing.
+    roots: Vec<usize>,
     place: Vec<usize>,
     first: Vec<usize>,
     /// Each supernode's children: `children[child_ptr[s]..child_ptr[s + 1]]`, increasing.
@@ -186,7 +192,8 @@ impl SubtreePlan {
         let mut post = Vec::with_capacity(ns);
         let mut place = vec![0usize; ns];
         let mut first = vec![0usize; ns];
-        for root in (0..ns).filter(|&k| parent[k] == NONE) {
+        let roots: Vec<usize> = (0..ns).filter(|&k| parent[k] == NONE).collect();
+        for &root in &roots {
             postorder(
                 root, &child_ptr, &children, &mut post, &mut place, &mut first,
             );
@@ -275,6 +282,7 @@ impl SubtreePlan {
             rows,
             val_ptr,
             post,
+            roots,
             place,
             first,
             child_ptr,
@@ -322,14 +330,9 @@ impl SubtreePlan {
         l_values: &mut [T],
         values: &[T],
         kind: Symmetric,
-    ) -> Result<(), PivotError> {
+    ) -> Result<(), FactorError> {
         let threads = rayon::current_num_threads();
         let ldlt = kind == Symmetric::Ldlt;
-        let roots: Vec<usize> = (0..self.n_super())
-            .filter(|&k| {
-                self.row_ptr[k + 1] == self.row_ptr[k] // no rows below: a root
-            })
-            .collect();
         let job = Job {
             plan: self,
             values,
@@ -341,7 +344,11 @@ impl SubtreePlan {
             threads,
         };
         assert_eq!(l_values.len(), self.val_ptr[self.n_super()]);
-        job.forest(&roots)
+        job.forest(&self.roots)?;
+        if ldlt && l_values.iter().any(|&v| !v.into().is_finite()) {
+            return Err(FactorError::NonFinite);
+        }
+        Ok(())
     }
 }
 
@@ -458,22 +465,13 @@ impl<T: Scalar> Job<'_, T> {
 
     /// Factorizes the subtrees of `roots` (consecutive, in increasing order) into `vals`,
     /// which begins at the value offset `base` and spans exactly those subtrees.
-    fn forest(&self, roots: &[usize]) -> Result<(), PivotError> {
+    fn forest(&self, roots: &[usize]) -> Result<(), FactorError> {
         let p = self.plan;
         let work: f64 = roots.iter().map(|&r| p.subtree_flops[r]).sum();
         match roots {
             [] => Ok(()),
             [s] => self.subtree(*s),
-            _ if self.threads == 1 || work < TASK_SHARE * p.total_flops => {
-                // small subtrees: one task for all
-                let mut ws = self.workspace();
-                for &r in roots {
-                    for &t in &p.post[p.first[r]..=p.place[r]] {
-                        self.supernode(t, &mut ws, false)?;
-                    }
-                }
-                Ok(())
-            }
+            _ if self.threads == 1 || work < TASK_SHARE * p.total_flops => self.sequential(roots),
             _ => {
                 // split the roots where the work halves
                 let total: f64 = roots.iter().map(|&r| p.subtree_flops[r]).sum();
@@ -497,15 +495,11 @@ impl<T: Scalar> Job<'_, T> {
     /// sequentially when small or on one thread, else its children's subtrees in parallel
     /// and then the chain of supernodes above them, each with its updates gathered and its
     /// dense blocks computed on all threads.
-    fn subtree(&self, s: usize) -> Result<(), PivotError> {
+    fn subtree(&self, s: usize) -> Result<(), FactorError> {
         let p = self.plan;
         let parallel = self.threads > 1 && p.subtree_flops[s] >= TASK_SHARE * p.total_flops;
-        let mut ws = self.workspace();
         if !parallel {
-            for &t in &p.post[p.first[s]..=p.place[s]] {
-                self.supernode(t, &mut ws, false)?;
-            }
-            return Ok(());
+            return self.sequential(&[s]);
         }
         // the chain of single children down from s, to where the tree branches (or ends)
         let mut bottom = s;
@@ -513,6 +507,7 @@ impl<T: Scalar> Job<'_, T> {
             bottom = *only;
         }
         self.forest(p.children(bottom))?;
+        let mut ws = self.workspace();
         // the chain follows its bottom in the postorder
         for &t in &p.post[p.place[bottom]..=p.place[s]] {
             self.supernode(t, &mut ws, true)?;
@@ -520,10 +515,21 @@ impl<T: Scalar> Job<'_, T> {
         Ok(())
     }
 
-    /// Equations (1)–(3) for supernode `s`, whose descendants are already in `vals` (value
-    /// offset `base`); `shared` when no other task runs, so that its work may use all
-    /// threads.
-    fn supernode(&self, s: usize, ws: &mut Workspace<T>, shared: bool) -> Result<(), PivotError> {
+    /// Factorizes the subtrees of `roots` one supernode after another, in one task.
+    fn sequential(&self, roots: &[usize]) -> Result<(), FactorError> {
+        let p = self.plan;
+        let mut ws = self.workspace();
+        for &r in roots {
+            for &t in &p.post[p.first[r]..=p.place[r]] {
+                self.supernode(t, &mut ws, false)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Equations (1)–(3) for supernode `s`, whose descendants are finished; `shared` when no
+    /// other task runs, so that its work may use all threads.
+    fn supernode(&self, s: usize, ws: &mut Workspace<T>, shared: bool) -> Result<(), FactorError> {
         let p = self.plan;
         let (s_start, s_end) = (p.begin[s], p.begin[s + 1]);
         let s_cols = s_end - s_start;
@@ -587,7 +593,7 @@ impl<T: Scalar> Job<'_, T> {
             (Symmetric::Llt, r.is_ok())
         };
         if !factored {
-            return Err(PivotError {
+            return Err(FactorError::Pivot {
                 kind,
                 column: s_start,
             });
